@@ -1,0 +1,1 @@
+"""Parameter values over time: tracks, trajectories, clocks and the mixer."""

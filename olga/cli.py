@@ -1,0 +1,72 @@
+"""The ``olga`` command.
+
+One table lists the subcommands.  Each row names a module that provides
+``configure(parser)`` (adds its arguments) and ``main(args) -> int``; modules are imported only
+when their subcommand runs, so ``olga check`` never loads Tk, OpenGL or eSpeak.
+
+Errors of the ``OlgaError`` family end the command with their message and exit status 2, never
+with a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from olga.errors import OlgaError
+
+#: name -> (module, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "check": ("olga.tools.check", "validate a character file and print a summary"),
+    "pose": ("olga.tools.pose", "write a posed mesh, or print posed landmarks"),
+    "import": ("olga.tools.import_", "turn any static mesh into a character file"),
+    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech"),
+    "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),
+    "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
+    "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),
+    "edit": ("editor.cli", "open the graphical deformation editor"),
+    "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
+}
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="olga",
+        description="Olga: build and animate talking agents. With no subcommand, opens the main window.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module_name, help_text) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(_module=module_name)
+        if only is None or name == only:
+            module = importlib.import_module(module_name)
+            module.configure(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv:
+        argv = ["run"]  # the main window with the default character
+    first = argv[0]
+    only = first if first in SUBCOMMANDS else "__none__"
+    if first in ("-h", "--help"):
+        only = "__none__"
+    parser = build_parser(only=only)
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    module = importlib.import_module(args._module)
+    try:
+        return int(module.main(args) or 0)
+    except OlgaError as exc:
+        print(f"olga {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
