@@ -1,0 +1,481 @@
+"""The one renderer: draws a character's current deformed vertices into the current GL context.
+
+The renderer never creates a context; the views (:mod:`olga.render.offscreen`,
+:mod:`olga.render.tkview`) do, make it current and then call :meth:`Renderer.draw`.  It needs
+OpenGL 3.3 (core or compatibility profile).
+
+Buffers: positions and normals live in two ``GL_DYNAMIC_DRAW`` vertex buffers allocated once and
+refreshed with ``glBufferSubData`` by :meth:`Renderer.update`; vertex colours and the triangle
+index buffer (every part's triangles, contiguous, drawn as one range per part) are uploaded once.
+
+Look: cartoon shading in linear light, written out sRGB-encoded (part colours are glTF
+``baseColorFactor``, linear); an inverted-hull outline; back faces culled except on two-sided
+parts.  Conventions: millimetres, +Y up; arrays ``vertices (n, 3) float32``,
+``normals (n, 3) float32``.
+
+Only ``raw`` PyOpenGL entry points are used where PyOpenGL would otherwise keep per-context
+bookkeeping (``glVertexAttribPointer``, ``glDrawElements``): under PyOpenGL's GLX platform an
+EGL context is invisible to that bookkeeping, and the same renderer must draw in both.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from importlib import resources
+
+import numpy as np
+from OpenGL import GL
+from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawArrays as _draw_arrays
+from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _draw_elements
+from OpenGL.raw.GL.VERSION.GL_2_0 import glVertexAttribPointer as _attrib_pointer
+
+from olga.errors import OlgaError
+from olga.render import scene
+from olga.render.camera import Camera
+
+#: key light, eye space, towards the light: from the upper left, in front
+KEY_LIGHT = np.array([-0.45, 0.55, 0.70], dtype=np.float32) / np.linalg.norm([-0.45, 0.55, 0.70])
+
+
+def _shader_source(name: str) -> str:
+    return resources.files("olga.render").joinpath("shaders", name).read_text(encoding="utf-8")
+
+
+def _compile(vertex: str, fragment: str) -> int:
+    """Link the program of two shader files of ``olga/render/shaders``."""
+    program = GL.glCreateProgram()
+    shaders = []
+    for name, kind in ((vertex, GL.GL_VERTEX_SHADER), (fragment, GL.GL_FRAGMENT_SHADER)):
+        shader = GL.glCreateShader(kind)
+        GL.glShaderSource(shader, _shader_source(name))
+        GL.glCompileShader(shader)
+        if not GL.glGetShaderiv(shader, GL.GL_COMPILE_STATUS):
+            log = GL.glGetShaderInfoLog(shader).decode(errors="replace")
+            raise OlgaError(f"shader olga/render/shaders/{name} does not compile: {log}")
+        GL.glAttachShader(program, shader)
+        shaders.append(shader)
+    GL.glLinkProgram(program)
+    for shader in shaders:
+        GL.glDetachShader(program, shader)
+        GL.glDeleteShader(shader)
+    if not GL.glGetProgramiv(program, GL.GL_LINK_STATUS):
+        log = GL.glGetProgramInfoLog(program).decode(errors="replace")
+        raise OlgaError(f"shaders {vertex} + {fragment} do not link: {log}")
+    return program
+
+
+class _Program:
+    """A linked program and its uniform locations."""
+
+    def __init__(self, vertex: str, fragment: str, uniforms: tuple[str, ...]):
+        self.id = _compile(vertex, fragment)
+        self.loc = {name: GL.glGetUniformLocation(self.id, name) for name in uniforms}
+
+    def release(self):
+        GL.glDeleteProgram(self.id)
+
+
+def _srgb_rgba(rgba) -> tuple[float, float, float, float]:
+    r, g, b = scene.srgb_encode(np.asarray(rgba[:3]))
+    return float(r), float(g), float(b), float(rgba[3]) if len(rgba) > 3 else 1.0
+
+
+class Renderer:
+    """Draws one character.  Construct, update and draw with a GL context current.
+
+    Parameters
+    ----------
+    character
+        Anything with ``rest_vertices (n, 3)``, ``triangles (m, 3)``, ``parts`` (``name, first,
+        count, color, two_sided``), optionally ``vertex_colors (n, 4)``.
+    outline
+        Draw the inverted-hull outline (``outline_width`` pixels at a 600-pixel-high view,
+        scaled with the view height).
+    background
+        ``(top, bottom)`` linear RGB of the vertical background gradient, or one RGB for a flat
+        clear colour (cheapest).
+    """
+
+    def __init__(self, character, *, outline: bool = True, outline_width: float = 1.6,
+                 background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58))):
+        self.character = character
+        self.n = len(character.rest_vertices)
+        self.ranges = scene.draw_ranges(character)
+        self.outline = outline
+        self.outline_width = float(outline_width)
+        self.background = background
+        self.wireframe = False
+        self._visible = {r.name: True for r in self.ranges}
+        self._markers = np.zeros((0, 8), dtype=np.float32)
+        self._marker_capacity = 0
+        self._overlay_on = False
+        self._released = False
+        self.vertices = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
+        normals_of = getattr(character, "normals", None)
+        self.normals = (
+            scene.checked_vertices(normals_of(self.vertices), self.n, "normals")
+            if callable(normals_of) else np.tile(np.float32([0, 0, 1]), (self.n, 1))
+        )
+        self._create_gl()
+
+    # ------------------------------------------------------------------ GL setup
+
+    def _create_gl(self):
+        self.mesh_program = _Program(
+            "mesh.vert", "mesh.frag",
+            ("u_view", "u_projection", "u_color", "u_roughness", "u_light"),
+        )
+        self.line_program = _Program(
+            "line.vert", "line.frag",
+            ("u_view", "u_projection", "u_viewport", "u_width", "u_color"),
+        )
+        self.marker_program = _Program(
+            "marker.vert", "marker.frag", ("u_view", "u_projection", "u_scale"),
+        )
+        self.background_program = _Program(
+            "background.vert", "background.frag", ("u_top", "u_bottom"),
+        )
+        self.vao = GL.glGenVertexArrays(1)
+        GL.glBindVertexArray(self.vao)
+        self.position_buffer = self._vertex_buffer(0, 3, self.vertices, GL.GL_DYNAMIC_DRAW)
+        self.normal_buffer = self._vertex_buffer(1, 3, self.normals, GL.GL_DYNAMIC_DRAW)
+        self.color_buffer = self._vertex_buffer(
+            2, 4, scene.vertex_color_array(self.character), GL.GL_STATIC_DRAW
+        )
+        self.overlay_buffer = self._vertex_buffer(
+            3, 4, np.zeros((self.n, 4), dtype=np.float32), GL.GL_DYNAMIC_DRAW
+        )
+        GL.glDisableVertexAttribArray(3)
+        GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
+        indices = np.ascontiguousarray(self.character.triangles, dtype=np.uint32)
+        if indices.size and int(indices.max()) >= self.n:
+            raise OlgaError(
+                f"the triangles index vertex {int(indices.max())} but the mesh has {self.n} vertices"
+            )
+        self.index_buffer = GL.glGenBuffers(1)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.index_buffer)
+        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(indices.nbytes, 4), indices, GL.GL_STATIC_DRAW)
+        GL.glBindVertexArray(0)
+
+        self.marker_vao = GL.glGenVertexArrays(1)
+        self.marker_buffer = GL.glGenBuffers(1)
+        GL.glBindVertexArray(self.marker_vao)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.marker_buffer)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, 32, None, GL.GL_DYNAMIC_DRAW)
+        for location, size, offset in ((0, 3, 0), (1, 4, 12), (2, 1, 28)):
+            _attrib_pointer(location, size, GL.GL_FLOAT, GL.GL_FALSE, 32, ctypes.c_void_p(offset))
+            GL.glEnableVertexAttribArray(location)
+        GL.glBindVertexArray(0)
+        self.empty_vao = GL.glGenVertexArrays(1)  # the background triangle has no attributes
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+    def _vertex_buffer(self, location: int, size: int, data: np.ndarray, usage) -> int:
+        buffer = GL.glGenBuffers(1)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, buffer)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, max(data.nbytes, 4), data, usage)
+        _attrib_pointer(location, size, GL.GL_FLOAT, GL.GL_FALSE, 0, ctypes.c_void_p(0))
+        GL.glEnableVertexAttribArray(location)
+        return buffer
+
+    def release(self) -> None:
+        """Delete the GL objects (the context that made them must be current).  Idempotent."""
+        if self._released:
+            return
+        self._released = True
+        GL.glDeleteBuffers(6, [self.position_buffer, self.normal_buffer, self.color_buffer,
+                               self.overlay_buffer, self.index_buffer, self.marker_buffer])
+        GL.glDeleteVertexArrays(3, [self.vao, self.marker_vao, self.empty_vao])
+        for program in (self.mesh_program, self.line_program, self.marker_program,
+                        self.background_program):
+            program.release()
+
+    # ------------------------------------------------------------------ state
+
+    def update(self, vertices: np.ndarray, normals: np.ndarray) -> None:
+        """Upload the current ``vertices (n, 3)`` and ``normals (n, 3)`` (float32, copied into
+        the existing buffers with ``glBufferSubData``)."""
+        self._check_alive()
+        self.vertices = scene.checked_vertices(vertices, self.n)
+        self.normals = scene.checked_vertices(normals, self.n, "normals")
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
+        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self.vertices.nbytes, self.vertices)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.normal_buffer)
+        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self.normals.nbytes, self.normals)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+    def set_wireframe(self, on: bool) -> None:
+        """Draw the triangle edges over the shaded surface."""
+        self.wireframe = bool(on)
+
+    def set_part_visible(self, name: str, visible: bool) -> None:
+        if name not in self._visible:
+            raise OlgaError(
+                f"no part {name!r} to show or hide: the parts are {', '.join(self._visible)}"
+            )
+        self._visible[name] = bool(visible)
+
+    def part_visible(self, name: str) -> bool:
+        return self._visible[name]
+
+    def set_overlay_colors(self, rgba) -> None:
+        """Per-vertex overlay ``(n, 4)`` linear RGBA (alpha = how much it hides the material),
+        ``(n, 3)``, or ``(n,)`` weights shown as a heat map; ``None`` removes the overlay."""
+        self._check_alive()
+        GL.glBindVertexArray(self.vao)
+        if rgba is None:
+            GL.glDisableVertexAttribArray(3)
+            GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
+            self._overlay_on = False
+        else:
+            data = scene.overlay_array(rgba, self.n)
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.overlay_buffer)
+            GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+            GL.glEnableVertexAttribArray(3)
+            self._overlay_on = True
+        GL.glBindVertexArray(0)
+
+    def set_markers(self, markers) -> None:
+        """Point markers ``[(xyz, rgba, size_px), ...]`` drawn over the mesh (``[]`` clears)."""
+        self._check_alive()
+        self._markers = scene.marker_array(markers)
+        if len(self._markers) == 0:
+            return
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.marker_buffer)
+        if len(self._markers) > self._marker_capacity:
+            self._marker_capacity = max(16, 2 * len(self._markers))
+            GL.glBufferData(GL.GL_ARRAY_BUFFER, self._marker_capacity * 32, None, GL.GL_DYNAMIC_DRAW)
+        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self._markers.nbytes, self._markers)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+    def _check_alive(self):
+        if self._released:
+            raise OlgaError("this renderer was released; make a new Renderer(character)")
+
+    # ------------------------------------------------------------------ drawing
+
+    def draw(self, camera: Camera, width: int, height: int, *, scale: float = 1.0) -> None:
+        """Clear and draw the character into the bound framebuffer, a ``width x height``
+        viewport at the origin.  ``scale``: device pixels per logical pixel (outline width and
+        marker sizes follow it)."""
+        self._check_alive()
+        width, height = max(int(width), 1), max(int(height), 1)
+        view = camera.view_matrix()
+        projection = camera.projection_matrix(width / height)
+        GL.glViewport(0, 0, width, height)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glColorMask(GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
+        self._draw_background()
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glFrontFace(GL.GL_CCW)
+        GL.glCullFace(GL.GL_BACK)
+        GL.glDisable(GL.GL_BLEND)
+        visible = [r for r in self.ranges if self._visible[r.name] and r.count]
+
+        GL.glBindVertexArray(self.vao)
+        self._draw_lit(visible, view, projection)
+        if self.outline:
+            self._draw_outline(visible, view, projection, width, height, scale)
+        if self.wireframe:
+            self._draw_wireframe(visible, view, projection, width, height)
+        GL.glBindVertexArray(0)
+        if len(self._markers):
+            self._draw_markers(view, projection, scale)
+        GL.glUseProgram(0)
+
+    def _draw_background(self):
+        bg = np.asarray(self.background, dtype=np.float64)
+        if bg.shape == (3,):
+            r, g, b, _ = _srgb_rgba(bg)
+            GL.glClearColor(r, g, b, 1.0)
+            GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
+            return
+        GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
+        p = self.background_program
+        GL.glUseProgram(p.id)
+        GL.glUniform3f(p.loc["u_top"], *_srgb_rgba(bg[0])[:3])
+        GL.glUniform3f(p.loc["u_bottom"], *_srgb_rgba(bg[1])[:3])
+        GL.glDisable(GL.GL_DEPTH_TEST)
+        GL.glDisable(GL.GL_CULL_FACE)
+        GL.glDepthMask(GL.GL_FALSE)
+        GL.glBindVertexArray(self.empty_vao)
+        _draw_arrays(GL.GL_TRIANGLES, 0, 3)
+        GL.glDepthMask(GL.GL_TRUE)
+
+    def _elements(self, r: scene.DrawRange):
+        _draw_elements(GL.GL_TRIANGLES, 3 * r.count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(12 * r.first))
+
+    def _draw_lit(self, visible, view, projection):
+        p = self.mesh_program
+        GL.glUseProgram(p.id)
+        GL.glUniformMatrix4fv(p.loc["u_view"], 1, GL.GL_TRUE, view)
+        GL.glUniformMatrix4fv(p.loc["u_projection"], 1, GL.GL_TRUE, projection)
+        GL.glUniform3f(p.loc["u_light"], *KEY_LIGHT)
+        if self.wireframe:
+            GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
+            GL.glPolygonOffset(1.0, 1.0)
+        for r in visible:
+            if r.two_sided:
+                GL.glDisable(GL.GL_CULL_FACE)
+            else:
+                GL.glEnable(GL.GL_CULL_FACE)
+            GL.glUniform4f(p.loc["u_color"], *r.color)
+            GL.glUniform1f(p.loc["u_roughness"], r.roughness)
+            self._elements(r)
+        GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
+
+    def _line_uniforms(self, view, projection, width, height, line_width, color):
+        p = self.line_program
+        GL.glUseProgram(p.id)
+        GL.glUniformMatrix4fv(p.loc["u_view"], 1, GL.GL_TRUE, view)
+        GL.glUniformMatrix4fv(p.loc["u_projection"], 1, GL.GL_TRUE, projection)
+        GL.glUniform2f(p.loc["u_viewport"], float(width), float(height))
+        GL.glUniform1f(p.loc["u_width"], float(line_width))
+        GL.glUniform4f(p.loc["u_color"], *color)
+
+    def _draw_outline(self, visible, view, projection, width, height, scale):
+        ranges = [r for r in visible if r.outline]
+        if not ranges:
+            return
+        line_width = self.outline_width * max(height / 600.0, 0.75 * scale)
+        self._line_uniforms(view, projection, width, height, line_width, (0, 0, 0, 1))
+        GL.glEnable(GL.GL_CULL_FACE)
+        GL.glCullFace(GL.GL_FRONT)  # the hull's back faces show around the silhouette
+        loc = self.line_program.loc["u_color"]
+        for r in ranges:
+            dark = np.asarray(r.color[:3]) * 0.12
+            GL.glUniform4f(loc, *_srgb_rgba(dark)[:3], 1.0)
+            self._elements(r)
+        GL.glCullFace(GL.GL_BACK)
+
+    def _draw_wireframe(self, visible, view, projection, width, height):
+        color = (*_srgb_rgba((0.01, 0.015, 0.03))[:3], 1.0)
+        self._line_uniforms(view, projection, width, height, 0.0, color)
+        GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_LINE)
+        for r in visible:
+            if r.two_sided:
+                GL.glDisable(GL.GL_CULL_FACE)
+            else:
+                GL.glEnable(GL.GL_CULL_FACE)
+            self._elements(r)
+        GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
+
+    def _draw_markers(self, view, projection, scale):
+        p = self.marker_program
+        GL.glUseProgram(p.id)
+        GL.glUniformMatrix4fv(p.loc["u_view"], 1, GL.GL_TRUE, view)
+        GL.glUniformMatrix4fv(p.loc["u_projection"], 1, GL.GL_TRUE, projection)
+        GL.glUniform1f(p.loc["u_scale"], float(scale))
+        GL.glEnable(GL.GL_PROGRAM_POINT_SIZE)
+        GL.glDisable(GL.GL_DEPTH_TEST)
+        GL.glEnable(GL.GL_BLEND)
+        GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+        GL.glBindVertexArray(self.marker_vao)
+        _draw_arrays(GL.GL_POINTS, 0, len(self._markers))
+        GL.glBindVertexArray(0)
+        GL.glDisable(GL.GL_BLEND)
+        GL.glEnable(GL.GL_DEPTH_TEST)
+
+
+class Framebuffer:
+    """An offscreen target of ``width x height`` pixels: a multisampled colour + depth FBO
+    (``samples`` > 1 and supported) resolved into a single-sampled RGBA8 one, which is what
+    :meth:`read` and :meth:`blit_to` read.  Needs a current context."""
+
+    def __init__(self, width: int, height: int, samples: int = 4):
+        if width < 1 or height < 1:
+            raise OlgaError(f"a framebuffer needs a positive size, got {width} x {height}")
+        self.width, self.height = int(width), int(height)
+        max_samples = int(GL.glGetIntegerv(GL.GL_MAX_SAMPLES))
+        self.samples = min(int(samples), max_samples) if samples > 1 else 0
+        self._fbos: list[int] = []
+        self._buffers: list[int] = []
+        # the resolve target needs its own depth only when it is also the draw target
+        self.resolve_fbo = self._framebuffer(0, depth=not self.samples)
+        self.draw_fbo = self._framebuffer(self.samples, depth=True) if self.samples else self.resolve_fbo
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+
+    def _framebuffer(self, samples: int, depth: bool) -> int:
+        fbo = GL.glGenFramebuffers(1)
+        self._fbos.append(fbo)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
+        self._renderbuffer(samples, GL.GL_RGBA8, GL.GL_COLOR_ATTACHMENT0)
+        if depth:
+            self._renderbuffer(samples, GL.GL_DEPTH_COMPONENT24, GL.GL_DEPTH_ATTACHMENT)
+        self._check()
+        return fbo
+
+    def _renderbuffer(self, samples, fmt, attachment):
+        rb = GL.glGenRenderbuffers(1)
+        GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
+        if samples:
+            GL.glRenderbufferStorageMultisample(GL.GL_RENDERBUFFER, samples, fmt, self.width, self.height)
+        else:
+            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, fmt, self.width, self.height)
+        GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, attachment, GL.GL_RENDERBUFFER, rb)
+        self._buffers.append(rb)
+        return rb
+
+    def _check(self):
+        status = GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER)
+        if status != GL.GL_FRAMEBUFFER_COMPLETE:
+            raise OlgaError(
+                f"offscreen framebuffer {self.width} x {self.height} with {self.samples} samples "
+                f"is incomplete (status 0x{int(status):04x})"
+            )
+
+    def bind(self) -> None:
+        """Bind for drawing (the multisampled buffer when there is one)."""
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.draw_fbo)
+
+    def resolve(self) -> None:
+        """Resolve the multisampled colour into the single-sampled buffer."""
+        if self.draw_fbo != self.resolve_fbo:
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.draw_fbo)
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.resolve_fbo)
+            GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, self.width, self.height,
+                                 GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.resolve_fbo)
+
+    def read(self) -> np.ndarray:
+        """The resolved image ``(h, w, 3) uint8``, top row first (call :meth:`resolve` first)."""
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.resolve_fbo)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
+        image = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
+        return np.ascontiguousarray(image[::-1])
+
+    def blit_to(self, target: int = 0, width: int | None = None, height: int | None = None) -> None:
+        """Copy the resolved image into framebuffer ``target`` (0 = the window)."""
+        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.resolve_fbo)
+        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, target)
+        GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, width or self.width,
+                             height or self.height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target)
+
+    def release(self) -> None:
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+        if self._buffers:
+            GL.glDeleteRenderbuffers(len(self._buffers), self._buffers)
+        if self._fbos:
+            GL.glDeleteFramebuffers(len(self._fbos), self._fbos)
+        self._buffers, self._fbos = [], []
+
+
+def render_image(renderer: Renderer, camera: Camera, framebuffer: Framebuffer) -> np.ndarray:
+    """Draw into ``framebuffer``, resolve and read back ``(h, w, 3) uint8`` (top row first)."""
+    framebuffer.bind()
+    renderer.draw(camera, framebuffer.width, framebuffer.height)
+    framebuffer.resolve()
+    return framebuffer.read()
+
+
+def gl_info() -> dict:
+    """Vendor, renderer and version strings of the current context."""
+    def text(name):
+        value = GL.glGetString(name)
+        return value.decode(errors="replace") if value else ""
+
+    return {"vendor": text(GL.GL_VENDOR), "renderer": text(GL.GL_RENDERER),
+            "version": text(GL.GL_VERSION), "max_samples": int(GL.glGetIntegerv(GL.GL_MAX_SAMPLES))}

@@ -1,0 +1,23 @@
+#version 330 core
+// Lit mesh pass.  Positions in character space (mm); lighting is done in eye space.
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec4 a_color;    // per-vertex linear colour (white if none)
+layout(location = 3) in vec4 a_overlay;  // editor overlay; alpha 0 = none
+
+uniform mat4 u_view;
+uniform mat4 u_projection;
+
+out vec3 v_normal;   // eye space
+out vec3 v_position; // eye space
+out vec4 v_color;
+out vec4 v_overlay;
+
+void main() {
+    vec4 p = u_view * vec4(a_position, 1.0);
+    v_position = p.xyz;
+    v_normal = mat3(u_view) * a_normal;   // the view matrix is a rigid motion
+    v_color = a_color;
+    v_overlay = a_overlay;
+    gl_Position = u_projection * p;
+}
