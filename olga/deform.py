@@ -1,0 +1,334 @@
+"""Deformators: the central entity of the parametric surface-deformation scheme.
+
+A deformator transforms its own vertices (an influence list of vertex indices with weights in
+[0, 1]) by one of four transformation types.  Its *amount* Xp is computed from control points so
+that the prototype point comes as close to the target point as the transformation allows
+(**target mode**), or is given per unit of the parameter (**direct mode**, e.g. jaw rotation in
+degrees).  Each influenced vertex i is then transformed by Xi = Xp * A * wi, where A is the
+activation.  See docs/deformation.md for the definitions, including *pull*, which the paper names
+but does not define.
+
+Conventions
+-----------
+- positions: millimetres; evaluation works on homogeneous rows ``(n, 4) float32`` (w = 1),
+  modified in place by :func:`apply`.
+- angles: degrees in data, radians inside the maths.
+- Control points (:class:`PointRef`) are resolved against the *current* positions, after every
+  deformator applied before this one.  This is what makes parameter combinations predictable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+KINDS = ("rotation", "scaling", "translation", "pull")
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class PointRef:
+    """A control point: a vertex (follows the mesh as it deforms), or a fixed point in mm.
+
+    ``landmark`` keeps the name a point was given by in the file; the character resolves it to
+    ``vertex`` when it is built.
+    """
+
+    vertex: int | None = None
+    point: tuple[float, float, float] | None = None
+    landmark: str | None = None
+
+    def __post_init__(self):
+        if (self.vertex is None) == (self.point is None):
+            raise ValueError("a control point is either a vertex or a fixed point")
+
+    @classmethod
+    def at(cls, xyz) -> PointRef:
+        x, y, z = (float(c) for c in xyz)
+        return cls(point=(x, y, z))
+
+    def resolve(self, positions: np.ndarray) -> np.ndarray:
+        """The point's current position, ``(3,) float64``."""
+        if self.vertex is not None:
+            return positions[self.vertex, :3].astype(np.float64)
+        return np.asarray(self.point, dtype=np.float64)
+
+
+@dataclass
+class Deformator:
+    """One transformation of a set of vertices.
+
+    kind
+        ``rotation`` (about ``axis`` through ``pivot``), ``scaling`` (per axis about ``pivot``,
+        only the axes in ``axes``), ``translation`` (optionally along ``axis`` only) or ``pull``
+        (towards the target, optionally along ``axis`` only).
+    indices, weights
+        The influence: ``(k,) int64`` sorted unique vertex indices, ``(k,) float32`` in [0, 1].
+    pivot, prototype, target
+        Control points.  ``target`` None means direct mode: ``amount`` gives Xp.
+    amount
+        Direct mode only: degrees (rotation), ``(3,)`` mm (translation) or ``(3,)`` factors
+        (scaling) at activation 1.
+    drive
+        The parameter interval ``(v0, v1)`` mapped to activation 0..1: A = (v - v0) / (v1 - v0),
+        clamped to [0, 1] in target mode (a target cannot be passed) and free in direct mode.
+    """
+
+    kind: str
+    indices: np.ndarray
+    weights: np.ndarray
+    pivot: PointRef | None = None
+    prototype: PointRef | None = None
+    target: PointRef | None = None
+    axis: tuple[float, float, float] | None = None
+    axes: tuple[bool, bool, bool] = (True, True, True)
+    amount: float | tuple[float, float, float] | None = None
+    drive: tuple[float, float] = (0.0, 100.0)
+    name: str = ""
+    # derived, rebuilt by prepare(): never saved
+    _index: object = field(default=None, init=False, repr=False, compare=False)
+    _w1: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _w4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _rigid: bool = field(default=False, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        self.indices = np.asarray(self.indices, dtype=np.int64).reshape(-1)
+        self.weights = np.asarray(self.weights, dtype=np.float32).reshape(-1)
+        problem = check(self)
+        if problem:
+            raise ValueError(problem)
+        self.prepare()
+
+    @property
+    def direct(self) -> bool:
+        return self.target is None
+
+    def prepare(self) -> None:
+        """Build the derived evaluation data (contiguous slice when possible, weight column)."""
+        idx = self.indices
+        if idx.size and idx[-1] - idx[0] + 1 == idx.size:
+            self._index = slice(int(idx[0]), int(idx[-1]) + 1)
+        else:
+            self._index = idx
+        self._w1 = self.weights.astype(np.float32)
+        self._w4 = np.zeros((idx.size, 4), dtype=np.float32)
+        self._w4[:, :3] = self._w1[:, None]
+        self._rigid = bool(np.all(self.weights == 1.0))
+
+    def activation(self, value: float) -> float:
+        v0, v1 = self.drive
+        a = (value - v0) / (v1 - v0)
+        if not self.direct:
+            a = min(max(a, 0.0), 1.0)
+        return a
+
+
+def check(d: Deformator) -> str | None:
+    """What is wrong with a deformator's definition, or None.  (Vertex ranges are checked by the
+    character, which knows how many vertices there are.)"""
+    if d.kind not in KINDS:
+        return f"unknown deformator type {d.kind!r}, expected one of {', '.join(KINDS)}"
+    if d.indices.shape != d.weights.shape:
+        return f"influence has {d.indices.size} indices but {d.weights.size} weights"
+    if d.indices.size and (np.any(np.diff(d.indices) <= 0) or d.indices[0] < 0):
+        return "influence indices must be non-negative, sorted and unique"
+    if not np.all(np.isfinite(d.weights)) or np.any(d.weights < 0) or np.any(d.weights > 1):
+        return "influence weights must lie in [0, 1]"
+    v0, v1 = d.drive
+    if not (np.isfinite(v0) and np.isfinite(v1)) or v0 == v1:
+        return f"drive interval {d.drive} must be two different finite values"
+    if d.axis is not None:
+        ax = np.asarray(d.axis, dtype=np.float64)
+        if ax.shape != (3,) or not np.all(np.isfinite(ax)) or np.linalg.norm(ax) < 1e-12:
+            return f"axis {d.axis} must be a non-zero 3-vector"
+    if d.kind in ("rotation", "scaling") and d.pivot is None:
+        return f"a {d.kind} needs a pivot"
+    if d.direct:
+        if d.kind == "pull":
+            return "a pull needs a target point (pull has no direct mode)"
+        if d.amount is None:
+            return "a deformator without a target needs an amount (direct mode)"
+        if d.kind == "rotation":
+            if d.axis is None:
+                return "a direct rotation needs an axis"
+            if not np.isfinite(float(np.asarray(d.amount).reshape(-1)[0])) or np.size(d.amount) != 1:
+                return "a rotation amount is one angle in degrees"
+        elif np.shape(d.amount) != (3,) or not np.all(np.isfinite(d.amount)):
+            return f"a {d.kind} amount is a 3-vector"
+    elif d.prototype is None and d.kind != "pull":
+        return f"a {d.kind} with a target needs a prototype point"
+    return None
+
+
+# --------------------------------------------------------------------------- maths
+
+
+def rotation_angle(pivot, proto, target, axis=None) -> tuple[np.ndarray, float]:
+    """Axis (unit, (3,)) and angle (radians) that rotate ``proto`` about ``pivot`` as close as
+    possible to ``target``.  With ``axis`` given, both points are projected on the plane normal
+    to it; without, the axis is normal to the plane of pivot, prototype and target."""
+    a = proto - pivot
+    b = target - pivot
+    if axis is not None:
+        k = np.asarray(axis, dtype=np.float64)
+        k = k / np.linalg.norm(k)
+        a = a - k * (k @ a)
+        b = b - k * (k @ b)
+        if np.linalg.norm(a) < _EPS or np.linalg.norm(b) < _EPS:
+            return k, 0.0
+        return k, float(np.arctan2(k @ np.cross(a, b), a @ b))
+    c = np.cross(a, b)
+    s = np.linalg.norm(c)
+    if s < _EPS:
+        return np.array([1.0, 0.0, 0.0]), 0.0
+    return c / s, float(np.arctan2(s, a @ b))
+
+
+def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
+    """``(3, 3)`` rotation by ``angle`` radians about unit ``axis`` (Rodrigues)."""
+    x, y, z = axis
+    kx = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]], dtype=np.float64)
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * (kx @ kx)
+
+
+def affine(linear: np.ndarray, pivot: np.ndarray, shift=None) -> np.ndarray:
+    """The ``(4, 4) float32`` row-vector matrix M of y = L (x - pivot) + pivot + shift, so that
+    homogeneous rows transform as ``y4 = x4 @ M``."""
+    m = np.eye(4)
+    m[:3, :3] = linear.T
+    m[3, :3] = pivot - pivot @ linear.T + (0.0 if shift is None else shift)
+    return m.astype(np.float32)
+
+
+def orthonormal_frame(axis: np.ndarray) -> np.ndarray:
+    """``(3, 3)`` matrix whose columns u, v, k are orthonormal, k along ``axis``."""
+    k = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(helper, k)
+    u /= np.linalg.norm(u)
+    return np.stack([u, np.cross(k, u), k], axis=1)
+
+
+def scale_factors(pivot, proto, target, axes) -> np.ndarray:
+    """Per-axis factors ``(3,)`` that scale ``proto`` about ``pivot`` onto ``target``, on the
+    axes allowed by ``axes``; axes where the prototype sits on the pivot keep factor 1."""
+    a = proto - pivot
+    b = target - pivot
+    f = np.ones(3)
+    ok = np.abs(a) > 1e-6
+    ok &= np.asarray(axes, dtype=bool)
+    f[ok] = b[ok] / a[ok]
+    return f
+
+
+def amount(d: Deformator, pos: np.ndarray):
+    """Xp: the full amount of transformation at activation 1, from the current positions
+    ``pos (n, 3 or 4)``.  Rotation: (unit axis, radians); scaling: (3,) factors; translation:
+    (3,) mm; pull: the target point (3,)."""
+    if d.direct:
+        if d.kind == "rotation":
+            k = np.asarray(d.axis, dtype=np.float64)
+            return k / np.linalg.norm(k), np.radians(float(np.asarray(d.amount).reshape(-1)[0]))
+        return np.asarray(d.amount, dtype=np.float64)
+    target = d.target.resolve(pos)
+    if d.kind == "pull":
+        return target
+    proto = d.prototype.resolve(pos)
+    if d.kind == "rotation":
+        return rotation_angle(d.pivot.resolve(pos), proto, target, d.axis)
+    if d.kind == "scaling":
+        return scale_factors(d.pivot.resolve(pos), proto, target, d.axes)
+    delta = target - proto  # translation
+    if d.axis is not None:
+        k = np.asarray(d.axis, dtype=np.float64)
+        k = k / np.linalg.norm(k)
+        delta = k * (k @ delta)
+    return delta
+
+
+def full_transform(d: Deformator, xp, activation: float, pos: np.ndarray) -> np.ndarray | None:
+    """The ``(4, 4)`` affine matrix of the deformator at activation A for a vertex of weight 1,
+    or None when it does not move anything.  For scaling, translation and pull the weighted
+    transform of the paper, Xi = Xp * A * wi, is exactly x + wi * (M(x) - x)."""
+    if d.kind == "rotation":
+        axis, angle = xp
+        if angle == 0.0:
+            return None
+        return affine(rotation_matrix(axis, angle * activation), d.pivot.resolve(pos))
+    if d.kind == "translation":
+        return affine(np.eye(3), np.zeros(3), xp * activation)
+    if d.kind == "scaling":
+        return affine(np.diag(1.0 + (xp - 1.0) * activation), d.pivot.resolve(pos))
+    # pull: x + A (t - x), or only along the axis: x + A k k^T (t - x); affine in x
+    if d.axis is None:
+        proj = np.eye(3)
+    else:
+        k = np.asarray(d.axis, dtype=np.float64)
+        k = k / np.linalg.norm(k)
+        proj = np.outer(k, k)
+    return affine(np.eye(3) - activation * proj, np.zeros(3), activation * (proj @ xp))
+
+
+def homogeneous(vertices: np.ndarray) -> np.ndarray:
+    """``(n, 4) float32`` C-contiguous copy of ``vertices (n, 3)`` with w = 1: the working
+    layout of evaluation (one matrix product applies an affine transform to a gathered block)."""
+    out = np.ones((len(vertices), 4), dtype=np.float32)
+    out[:, :3] = vertices
+    return out
+
+
+def apply(pos4: np.ndarray, d: Deformator, activation: float) -> None:
+    """Apply deformator ``d`` with activation A to ``pos4 (n, 4) float32`` (homogeneous,
+    C-contiguous; see :func:`homogeneous`) in place.
+
+    Only the rows of the influence are read and written; every other vertex is left
+    bit-for-bit unchanged.
+    """
+    if activation == 0.0 or d.indices.size == 0:
+        return
+    xp = amount(d, pos4)
+    m = full_transform(d, xp, activation, pos4)
+    if m is None:
+        return
+    idx = d._index
+    contiguous = isinstance(idx, slice)
+    x4 = pos4[idx] if contiguous else np.take(pos4, idx, axis=0)
+    if d.kind == "rotation" and not d._rigid:
+        y4 = _rotate_weighted(x4, d, xp, activation, pos4)
+    else:
+        y4 = x4 @ m
+        if not d._rigid:
+            y4 -= x4
+            y4 *= d._w4
+            y4 += x4
+    if contiguous:
+        pos4[idx] = y4
+    else:
+        np.put(pos4.view(_ROW).reshape(-1), idx, y4.view(_ROW).reshape(-1))
+
+
+_ROW = np.dtype((np.void, 16))
+
+
+def _rotate_weighted(x4: np.ndarray, d: Deformator, xp, activation: float, pos4) -> np.ndarray:
+    """Rotation where each vertex turns by its own angle, theta * A * wi, about the axis
+    through the pivot: into a frame (u, v, k) around the pivot, turn (u, v), back."""
+    axis, angle = xp
+    frame = orthonormal_frame(np.asarray(axis, dtype=np.float64))
+    pivot = d.pivot.resolve(pos4)
+    to_frame = np.eye(4)
+    to_frame[:3, :3] = frame
+    to_frame[3, :3] = -pivot @ frame
+    back = np.eye(4)
+    back[:3, :3] = frame.T
+    back[3, :3] = pivot
+    c4 = x4 @ to_frame.astype(np.float32)
+    theta = d._w1 * np.float32(angle * activation)
+    cos, sin = np.cos(theta), np.sin(theta)
+    a = c4[:, 0].copy()
+    b = c4[:, 1]
+    c4[:, 0] = a * cos - b * sin
+    c4[:, 1] = a * sin + b * cos
+    return c4 @ back.astype(np.float32)

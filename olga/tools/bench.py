@@ -1,0 +1,26 @@
+"""``olga bench deform|render|speech [--json]``: benchmarks that print figures and ratios
+measured side by side in one run."""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+BENCHES = {
+    "deform": "olga.tools.bench_deform",
+    "render": "olga.render.bench",
+    "speech": "olga.speech.bench",
+}
+
+
+def configure(parser) -> None:
+    parser.add_argument("which", choices=sorted(BENCHES), help="what to measure")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+def main(args) -> int:
+    module = importlib.import_module(BENCHES[args.which])
+    result = module.run(as_json=args.json)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    return 0
