@@ -1,0 +1,371 @@
+"""The toolkit's Tcl commands: rows of the one command table, ``TABLE``.
+
+Each function takes the :class:`Context` first (the session on stage, the interpreter, the
+window's view if there is one) and its Tcl arguments as keywords, converted by their
+annotations (see ``olga.tclbridge``).  The GUI adds nothing of its own: sliders, menus and the
+console call these same commands.
+
+Units: seconds, degrees, and each parameter's own unit; camera pans in view heights.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from olga.errors import OlgaError
+from olga.tclbridge import CommandTable, Interp
+
+TABLE = CommandTable()
+command = TABLE.command
+
+
+class Context:
+    """What a command acts on.  ``view``: the window's view (None headless); ``render_image``
+    may be replaced by the host (tests, the window) to render ``olga::render``."""
+
+    def __init__(self, session, interp: Interp | None = None, view=None):
+        self.session = session
+        self.interp = interp
+        self.view = view
+
+    def require(self):
+        """The character on stage; an error if there is none."""
+        if self.session is None:
+            raise OlgaError("no session: this interpreter only documents the commands")
+        return self.session.require_character()
+
+    @property
+    def character(self):
+        return self.require()
+
+    def camera(self):
+        """The session's camera, made from the "face" preset on first use."""
+        self.require()
+        if self.session.camera is None:
+            from olga.render.camera import Camera
+
+            self.session.camera = Camera.preset("face", self.session.character, self._vertices())
+        return self.session.camera
+
+    def _vertices(self):
+        return self.session.vertices
+
+    def run_script(self, script: str) -> None:
+        """Evaluate ``script`` at global level now; an error is reported on stderr with its
+        ``errorInfo`` (as Tcl's ``bgerror`` would), not raised into the animation loop."""
+        r = self.interp.evaluate(script)
+        if r.code == 1 and self.interp.exit_code is None:
+            self.interp.write("stderr", f"error in scheduled script: {r.errorinfo}\n")
+
+
+# ---------------------------------------------------------------------------- the character
+
+
+@command("olga::character load", "path")
+def character_load(ctx, path: str) -> str:
+    """Load a character file (`.glb`) and put it on stage; returns the character's name.
+
+    All parameters start at their neutral values; trajectories and scheduled scripts of the
+    previous character are dropped, the camera goes back to the "face" preset."""
+    ctx.session.load(Path(path).expanduser())
+    return ctx.session.character.name
+
+
+@command("olga::character save", "path")
+def character_save(ctx, path: str) -> str:
+    """Save the character on stage to a file (atomically); returns the path."""
+    from olga import charfile
+
+    charfile.save(ctx.character, Path(path).expanduser())
+    return str(path)
+
+
+@command("olga::character info")
+def character_info(ctx) -> dict:
+    """A dict describing the character: `name file vertices triangles parts parameters
+    landmarks`."""
+    c = ctx.character
+    return {
+        "name": c.name,
+        "file": str(ctx.session.path or ""),
+        "vertices": len(c.rest_vertices),
+        "triangles": len(c.triangles),
+        "parts": [p.name for p in c.parts],
+        "parameters": [p.name for p in c.parameters],
+        "landmarks": sorted(c.landmarks),
+    }
+
+
+# ---------------------------------------------------------------------------- parameters
+
+
+@command("olga::params", "?-group speech|face|body|other?")
+def params(ctx, group: str | None = None) -> list:
+    """The parameters as a list of dicts: `name unit min max neutral value group description`.
+
+    `value` is the value shown now.  With `-group`, only that group's parameters."""
+    c = ctx.character
+    t = ctx.session.now()
+    out = []
+    for p in c.parameters:
+        if group is not None and p.group != group:
+            continue
+        out.append({
+            "name": p.name, "unit": p.unit, "min": float(p.min), "max": float(p.max),
+            "neutral": float(p.neutral), "value": ctx.session.mixer.value(p.name, t),
+            "group": p.group, "description": p.description,
+        })
+    return out
+
+
+@command("olga::param", "name ?value?")
+def param(ctx, name: str, value: float | None = None) -> float:
+    """Get a parameter's current value, or set it at once (its trajectories stop).
+
+    The value is in the parameter's unit (see `olga::params`) and must be in its range."""
+    ctx.require()
+    if value is None:
+        return ctx.session.value(name)
+    ctx.session.set_value(name, value)
+    return ctx.session.value(name)
+
+
+@command("olga::pose", "?values?")
+def pose(ctx, values: list | None = None) -> dict:
+    """Get the current pose as a dict `name value ...`, or set several parameters at once.
+
+    All values are checked before any is set.  Returns the pose shown."""
+    ctx.require()
+    if values is not None:
+        if len(values) % 2:
+            raise OlgaError(f"a pose is a list of name-value pairs, got {len(values)} words")
+        from olga.tclbridge import tcl_float
+
+        pairs = {values[i]: tcl_float(values[i + 1]) for i in range(0, len(values), 2)}
+        ctx.session.pose(pairs)
+    t = ctx.session.now()
+    return {n: ctx.session.mixer.value(n, t) for n in ctx.session.mixer.order}
+
+
+@command("olga::reset")
+def reset(ctx) -> None:
+    """Every parameter back to neutral at once; all trajectories and tracks stop."""
+    ctx.require()
+    ctx.session.mixer.reset()
+    ctx.session.changed()
+
+
+# ---------------------------------------------------------------------------- trajectories
+
+
+@command("olga::traj", "name keys ?-interp linear|smooth|step? ?-mode set|add? ?-layer L? ?-priority P?")
+def traj(ctx, name: str, keys: list[float], interp: str = "linear", mode: str = "set",
+         layer: str = "gesture", priority: float | None = None) -> int:
+    """Start a trajectory on a parameter now: `keys` is `{t0 v0 t1 v1 ...}`, times in seconds
+    after now.  Returns the trajectory's id.
+
+    It takes over from the current value without a jump (a first key after 0 starts from the
+    current value; one at 0 is blended into over 0.1 s).  `-interp`: `linear`, `smooth`
+    (monotone cubic, eases in and out) or `step`.  `-mode set` drives the value; `-mode add`
+    adds an offset on top of whatever sets it (speech, other layers).  `-layer` (default
+    `gesture`) and `-priority` choose where it mixes: see docs/animation.md.  When a set
+    trajectory ends, the parameter stays at its last value."""
+    ch = ctx.session.traj(name, keys, interp=interp, mode=mode, layer=layer, priority=priority)
+    return ch.id
+
+
+@command("olga::traj -cancel", "name ?-layer L?")
+def traj_cancel(ctx, name: str, layer: str | None = None) -> int:
+    """Stop the trajectories on a parameter where they are; returns how many were stopped."""
+    return ctx.session.cancel(name, layer)
+
+
+@command("olga::layer", "name ?-priority P? ?-owns params?")
+def layer(ctx, name: str, priority: float | None = None, owns: list | None = None) -> dict:
+    """Get or change a mixing layer (made if new): a dict `name priority owns`.
+
+    Higher priority wins among `set` channels; a layer's owned parameters ignore the other
+    layers while it plays on them (speech owns the occlusions)."""
+    ctx.require()
+    lay = ctx.session.mixer.layer(name, priority, owns)
+    return {"name": lay.name, "priority": lay.priority, "owns": sorted(lay.owns)}
+
+
+@command("olga::stop", "?layer?")
+def stop(ctx, layer: str | None = None) -> int:
+    """Fade out every channel of a layer (or of all layers) over 0.15 s; returns how many."""
+    ctx.require()
+    mixer, t = ctx.session.mixer, ctx.session.now()
+    names = [layer] if layer is not None else list(mixer.layers)
+    n = sum(mixer.stop(lay, t) for lay in names)
+    ctx.session.changed()
+    return n
+
+
+# ---------------------------------------------------------------------------- time
+
+
+@command("olga::time")
+def time_(ctx) -> float:
+    """The animation clock, in seconds."""
+    return ctx.session.now()
+
+
+@command("olga::at", "delay script")
+def at(ctx, delay: float, script: str) -> int:
+    """Evaluate `script` at global level `delay` seconds from now on the animation clock (which
+    offline rendering steps frame by frame).  Returns an id for `olga::at -cancel`."""
+    return ctx.session.at(delay, lambda: ctx.run_script(script))
+
+
+@command("olga::at -cancel", "id")
+def at_cancel(ctx, id: int) -> int:
+    """Cancel a script scheduled with `olga::at`; returns 1 if it was still pending."""
+    return int(ctx.session.cancel_at(id))
+
+
+@command("olga::busy")
+def busy(ctx) -> bool:
+    """1 while trajectories move or scheduled scripts are pending, else 0."""
+    return ctx.session.busy()
+
+
+# ---------------------------------------------------------------------------- camera
+
+
+@command("olga::camera preset", "face|body")
+def camera_preset(ctx, choice: str) -> dict:
+    """Frame the face or the whole body from the front."""
+    from olga.render.camera import Camera
+
+    aspect = ctx.view.aspect if ctx.view is not None and hasattr(ctx.view, "aspect") else 4 / 3
+    ctx.session.camera = Camera.preset(choice, ctx.character, ctx.session.vertices, aspect)
+    ctx.session.changed()
+    return ctx.session.camera.as_dict()
+
+
+@command("olga::camera orbit", "yaw pitch")
+def camera_orbit(ctx, yaw: float, pitch: float) -> dict:
+    """Turn the camera about the target by `yaw` and `pitch` degrees."""
+    cam = ctx.camera()
+    cam.orbit(yaw, pitch)
+    ctx.session.changed()
+    return cam.as_dict()
+
+
+@command("olga::camera zoom", "factor")
+def camera_zoom(ctx, factor: float) -> dict:
+    """Move closer by `factor` (2 is twice as close, 0.5 twice as far)."""
+    cam = ctx.camera()
+    cam.zoom(factor)
+    ctx.session.changed()
+    return cam.as_dict()
+
+
+@command("olga::camera pan", "dx dy")
+def camera_pan(ctx, dx: float, dy: float) -> dict:
+    """Move the view right by `dx` and up by `dy`, in view heights."""
+    cam = ctx.camera()
+    cam.pan(dx, dy)
+    ctx.session.changed()
+    return cam.as_dict()
+
+
+@command("olga::camera get")
+def camera_get(ctx) -> dict:
+    """The camera as a dict: `target {x y z} distance yaw pitch fov` (mm and degrees)."""
+    return ctx.camera().as_dict()
+
+
+@command("olga::camera set", "?-target xyz? ?-distance mm? ?-yaw deg? ?-pitch deg? ?-fov deg?")
+def camera_set(ctx, target: list[float] | None = None, distance: float | None = None,
+               yaw: float | None = None, pitch: float | None = None,
+               fov: float | None = None) -> dict:
+    """Set camera fields; returns the camera as `olga::camera get` does."""
+    import numpy as np
+
+    cam = ctx.camera()
+    if target is not None:
+        if len(target) != 3:
+            raise OlgaError(f"a camera target is {{x y z}}, got {len(target)} numbers")
+        cam.target = np.array(target, dtype=np.float64)
+    if distance is not None:
+        if not distance > 0:
+            raise OlgaError(f"camera distance must be positive, got {distance:g}")
+        cam.distance = distance
+    if yaw is not None:
+        cam.yaw = yaw
+    if pitch is not None:
+        cam.pitch = max(-89.0, min(89.0, pitch))
+    if fov is not None:
+        if not 1.0 <= fov <= 170.0:
+            raise OlgaError(f"camera fov must be within 1..170 degrees, got {fov:g}")
+        cam.fov = fov
+    ctx.session.changed()
+    return cam.as_dict()
+
+
+# ---------------------------------------------------------------------------- images
+
+
+@command("olga::render", "-o file ?-width pixels? ?-height pixels?")
+def render(ctx, o: str, width: int = 800, height: int = 600) -> str:
+    """Render the character as it is now into a PNG file, offscreen (no display needed).
+    Returns the file name."""
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise OlgaError(f"image size {width}x{height}: each side must be within 16..8192 pixels")
+    path = Path(o).expanduser()
+    if path.suffix.lower() != ".png":
+        raise OlgaError(f"{o}: olga::render writes PNG files (name ending in .png)")
+    render_png(ctx.session, path, width, height)
+    return str(path)
+
+
+def render_png(session, path: Path, width: int, height: int) -> Path:
+    """Render the session's character with its camera offscreen and save a PNG."""
+    from PIL import Image
+
+    image = render_image(session, width, height)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(image).save(path)
+    return path
+
+
+_OFFSCREEN = {}
+
+
+def render_image(session, width: int, height: int):
+    """``(height, width, 3) uint8`` image of the session now, drawn by the one renderer into an
+    offscreen (EGL) context; the view is kept and reused for later renders of the same size."""
+    from olga.render.camera import Camera
+    from olga.render.offscreen import OffscreenView
+
+    character = session.require_character()
+    vertices = session.tick(session.now())
+    camera = session.camera or Camera.preset("face", character, vertices, width / height)
+    key = (id(character), width, height)
+    view = _OFFSCREEN.get(key)
+    if view is None:
+        for old in list(_OFFSCREEN.values()):
+            close = getattr(old, "close", None)
+            if close is not None:
+                close()
+        _OFFSCREEN.clear()
+        view = _OFFSCREEN[key] = OffscreenView(character, width, height)
+    return view.render(vertices, camera)
+
+
+# ---------------------------------------------------------------------------- making one
+
+
+def make_interp(session, root=None, view=None, package: bool = True) -> Interp:
+    """An interpreter with the toolkit's commands acting on ``session``, the Tcl package
+    ``olga`` loaded (``tcl/olga.tcl``).  ``root``: a ``tkinter.Tk`` to use (with a display)."""
+    ctx = Context(session, None, view)
+    interp = Interp(TABLE, ctx, root=root)
+    ctx.interp = interp
+    if session is not None:
+        session.error_handler = lambda exc: interp.write("stderr", f"error: {exc}\n")
+    if package:
+        interp.load_package()
+    return interp

@@ -1,0 +1,141 @@
+# olga.tcl -- the Tcl side of the toolkit: package `olga`.
+#
+# Loaded at start into every interpreter (`package require olga`).  The commands written in
+# Python (olga::param, olga::traj, ...) are already there; this file adds helper procedures
+# written in Tcl, documented with `olga::doc` so that `olga::help` shows them, and then sources
+# the template files of tcl/lib/*.tcl (gestures, expressions) in name order.
+#
+# Conventions: user commands are lowercase, internal procs are CamelCase; times in seconds,
+# angles in degrees, other values in each parameter's unit.
+
+package require Tcl 8.6
+package provide olga 0.1
+
+namespace eval ::olga {
+    variable dir [file dirname [file normalize [info script]]]
+}
+
+# ---------------------------------------------------------------------------- options
+
+proc ::olga::options {arglist defaults} {
+    # Parse `-option value` pairs of a template procedure's `args` into variables of the
+    # caller, with defaults: `olga::options $args {-intensity 1.0 -duration 0.5}` sets
+    # `intensity` and `duration`.  An unknown option is an error in Tcl's words.
+    set names [dict keys $defaults]
+    foreach name $names {
+        uplevel 1 [list set [string range $name 1 end] [dict get $defaults $name]]
+    }
+    if {[llength $arglist] % 2} {
+        set usage [lmap n $names {format "?%s value?" $n}]
+        set caller [lindex [info level -1] 0]
+        return -code error -errorcode {TCL WRONGARGS} \
+            "wrong # args: should be \"$caller [join $usage]\""
+    }
+    foreach {name value} $arglist {
+        set matches [lsearch -all -inline -glob $names "$name*"]
+        if {$name in $names} {
+            set matches [list $name]
+        }
+        if {[llength $matches] != 1} {
+            return -code error -errorcode [list TCL LOOKUP INDEX option $name] \
+                "bad option \"$name\": must be [::olga::Either $names]"
+        }
+        uplevel 1 [list set [string range [lindex $matches 0] 1 end] $value]
+    }
+}
+olga::doc olga::options "arglist defaults" {
+Parse the `-option value` arguments of a procedure into variables of the caller.
+
+`defaults` is a dict `-name default ...`: every name becomes a variable (without the dash),
+set to its default or to the value given in `arglist`.  Unique prefixes are accepted; an
+unknown option raises `bad option "-x": must be -a, -b, or -c`.  Template procedures use it:
+
+    proc smile args {
+        olga::options $args {-intensity 1.0 -duration 0.5}
+        olga::traj mouth_width [list $duration [expr {30 * $intensity}]] -mode add -layer expression
+    }
+}
+
+proc ::olga::Either {words} {
+    if {[llength $words] <= 1} {
+        return [lindex $words 0]
+    }
+    if {[llength $words] == 2} {
+        return "[lindex $words 0] or [lindex $words 1]"
+    }
+    return "[join [lrange $words 0 end-1] {, }], or [lindex $words end]"
+}
+
+# ---------------------------------------------------------------------------- parameters
+
+proc ::olga::showparams {{pattern *}} {
+    # Print the parameters matching a glob pattern as a table: name, group, value, range, unit.
+    set rows {}
+    foreach p [olga::params] {
+        if {[string match $pattern [dict get $p name]]} {
+            lappend rows $p
+        }
+    }
+    if {![llength $rows]} {
+        puts "no parameter matches \"$pattern\""
+        return
+    }
+    set w [tcl::mathfunc::max {*}[lmap p $rows {string length [dict get $p name]}]]
+    foreach p $rows {
+        puts [format "%-*s  %-6s  %8.2f  \[%g, %g\] %s" $w [dict get $p name] \
+            [dict get $p group] [dict get $p value] [dict get $p min] [dict get $p max] \
+            [dict get $p unit]]
+    }
+}
+olga::doc olga::showparams "?pattern?" {
+Print the parameters whose names match a glob `pattern` (default `*`) as a table:
+name, group, current value, range and unit.
+}
+
+proc ::olga::range {name} {
+    # The range {min max} of a parameter.
+    foreach p [olga::params] {
+        if {[dict get $p name] eq $name} {
+            return [list [dict get $p min] [dict get $p max]]
+        }
+    }
+    return -code error -errorcode [list OLGA ParameterError] "no parameter \"$name\""
+}
+olga::doc olga::range "name" {
+The range `{min max}` of a parameter, in its unit.
+}
+
+proc ::olga::moveto {name value args} {
+    # Move a parameter smoothly to a value over some seconds.
+    olga::options $args {-duration 0.3 -interp smooth -layer gesture}
+    olga::traj $name [list $duration $value] -interp $interp -layer $layer
+}
+olga::doc olga::moveto "name value ?-duration seconds? ?-interp linear|smooth|step? ?-layer L?" {
+Move a parameter from where it is to `value` over `-duration` seconds (default 0.3),
+eased in and out; it stays there.  A shorthand for `olga::traj name [list $duration $value]`.
+}
+
+proc ::olga::sequence {steps} {
+    # Schedule scripts at times from now: {t0 script0 t1 script1 ...}.
+    set ids {}
+    foreach {t script} $steps {
+        lappend ids [olga::at $t $script]
+    }
+    return $ids
+}
+olga::doc olga::sequence "steps" {
+Schedule several scripts on the animation clock: `steps` is `{t0 script0 t1 script1 ...}`,
+times in seconds from now.  Returns the ids (for `olga::at -cancel`).
+
+    olga::sequence {0 {olga::moveto jaw_rotation 12} 0.5 {olga::moveto jaw_rotation 0}}
+}
+
+# ---------------------------------------------------------------------------- templates
+
+proc ::olga::SourceLib {} {
+    variable dir
+    foreach file [lsort [glob -nocomplain -directory [file join $dir lib] *.tcl]] {
+        uplevel #0 [list source $file]
+    }
+}
+::olga::SourceLib
