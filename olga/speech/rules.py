@@ -1,0 +1,314 @@
+"""The paper's visual speech rules: targets by under-specification, interpolation, smoothing.
+
+Three steps per articulation parameter (Beskow 1995, as in the paper):
+
+1. each (visual) segment gets a target from its phoneme class (``tables/targets.tsv``) or is
+   left undefined (NaN);
+2. undefined targets are linearly interpolated (at segment centres) between the nearest defined
+   segments, so a consonant's lips take the shape of the vowels around it;
+3. the step function is smoothed by a zero-phase low-pass (first order run forwards and
+   backwards, i.e. the two-sided exponential kernel), one time constant per parameter.
+
+Closures survive smoothing: before smoothing each closure step (target >= 95 % on an occlusion)
+is widened by ``tau * ln 10`` into its neighbours (so the smoothed curve crosses 95 % at the
+segment's edges), and after smoothing the curve is raised to the closure target on every sample
+that covers the segment, however short it is.
+
+Visual segments are not eSpeak's events: see :mod:`olga.speech.align` and ``"alignment"`` in
+``tables/rules.json``.  Diphthongs are split into sub-segments (``"diphthong_split"``).
+
+Units: seconds; ``jaw_rotation`` in degrees, every other parameter in percent.  Output:
+``{name: Track}`` sampled at ``rate`` Hz (default 200) over ``[0, utterance.duration]``.
+All work is array maths over segments and samples; the only Python loop is over the seven
+parameters.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from olga.anim.track import Track
+from olga.errors import OlgaError
+from olga.speech.phonemes import TABLES, _read_tsv, lookup
+from olga.speech.tts import Utterance
+
+DEFAULT_RATE = 200.0
+
+
+@lru_cache(maxsize=1)
+def config() -> dict:
+    return json.loads((TABLES / "rules.json").read_text(encoding="utf-8"))
+
+
+PARAMETERS: tuple[str, ...] = tuple(config()["parameters"])
+UNITS: dict[str, str] = dict(config()["units"])
+
+
+@lru_cache(maxsize=1)
+def target_table() -> dict[str, np.ndarray]:
+    """class -> ``(7,) float64`` targets in PARAMETERS order, NaN where undefined."""
+    path = TABLES / "targets.tsv"
+    out = {}
+    for row in _read_tsv(path):
+        if len(row) != 1 + len(PARAMETERS):
+            raise OlgaError(f"{path}: class {row[0]!r} needs {len(PARAMETERS)} targets, "
+                            f"got {len(row) - 1}")
+        out[row[0]] = np.array([np.nan if v.strip() == "-" else float(v) for v in row[1:]])
+    return out
+
+
+@dataclass(frozen=True)
+class VisualSegments:
+    """``starts, ends (n,) float64`` s; ``classes`` n class names; ``targets (n, 7)`` (NaN =
+    undefined); ``source (n,) int`` index of the utterance segment each came from (-1 for the
+    rest segments added at the edges)."""
+
+    starts: np.ndarray
+    ends: np.ndarray
+    classes: tuple[str, ...]
+    targets: np.ndarray
+    source: np.ndarray
+
+
+def _class_of(seg, long_pause: float) -> tuple[str, ...]:
+    ph = lookup(seg.phoneme)
+    if ph.kind == "pause":
+        return ("rest",) if seg.duration >= long_pause else ("pause",)
+    return ph.classes
+
+
+def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dict,
+                     word_initial: np.ndarray | None = None) -> np.ndarray:
+    """Move segment boundaries ``b (n+1,)`` from the acoustic events to the visual gestures.
+
+    ``names``/``kinds`` per segment.  Rules (``cfg["alignment"]``): a voiceless stop's closure
+    starts ``onset_ms`` before its event (at most ``max_share_of_previous`` into the previous
+    segment) and ends at the event (its burst: the aspiration belongs to the next segment's
+    gesture); voiced stops and nasals start ``onset_ms`` from their event and release
+    ``release_before_next_ms`` before a following vowel's event (keeping ``min_share`` of
+    their duration); a rule's ``onset_word_initial_ms``, if given, replaces ``onset_ms`` for
+    segments that begin a word (``word_initial (n,) bool``).  When two rules move one boundary the earlier position wins.
+    """
+    al = cfg["alignment"]
+    n = len(names)
+    out = b.copy()
+    if n == 0:
+        return out
+    name_arr = np.array(names, dtype=object)
+    vowel_next = np.zeros(n, bool)
+    vowel_next[:-1] = np.array([k == "vowel" for k in kinds[1:]], bool)
+    dur = np.diff(b)
+    vl = al["voiceless_stop"]
+    i = np.flatnonzero(np.isin(name_arr, vl["phonemes"]))
+    i = i[i > 0]
+    if i.size:
+        lead = b[i] + vl["onset_ms"] / 1000.0
+        floor = b[i - 1] + (1.0 - vl["max_share_of_previous"]) * dur[i - 1]
+        np.minimum.at(out, i, np.maximum(lead, floor))
+        np.minimum.at(out, i + 1, b[i])  # released at the burst (the event)
+    for key in ("voiced_stop", "nasal"):
+        rule = al[key]
+        i = np.flatnonzero(np.isin(name_arr, rule["phonemes"]))
+        if not i.size:
+            continue
+        onset = np.full(i.size, rule["onset_ms"] / 1000.0)
+        if word_initial is not None and "onset_word_initial_ms" in rule:
+            onset[word_initial[i]] = rule["onset_word_initial_ms"] / 1000.0
+        np.minimum.at(out, i, b[i] + onset)
+        j = i[vowel_next[i]]
+        rel = np.maximum(b[j + 1] - rule["release_before_next_ms"] / 1000.0,
+                         b[j] + rule["min_share"] * dur[j])
+        np.minimum.at(out, j + 1, rel)
+    out[0] = b[0]
+    return np.maximum.accumulate(out)
+
+
+def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegments:
+    """The segments the rules work on: aligned, diphthongs split, rest at both edges."""
+    cfg = config() if cfg is None else cfg
+    table = target_table()
+    segs = utterance.segments
+    long_pause = cfg["pause_long_ms"] / 1000.0
+    edge = cfg["edge_rest_ms"] / 1000.0
+    if not segs:
+        d = max(utterance.duration, 1e-3)
+        return VisualSegments(np.array([-edge]), np.array([d + edge]), ("rest",),
+                              table["rest"][None, :].copy(), np.array([-1]))
+    b = np.array([s.start for s in segs] + [segs[-1].end])
+    names = [lookup(s.phoneme).name for s in segs]
+    kinds = [lookup(s.phoneme).kind for s in segs]
+    words = np.array([s.word for s in segs])
+    word_initial = np.concatenate([[True], words[1:] != words[:-1]]) & (words >= 0)
+    b = align_boundaries(b, names, kinds, cfg, word_initial)
+    classes = [_class_of(s, long_pause) for s in segs]
+    # split diphthongs into sub-segments
+    counts = np.array([len(c) for c in classes])
+    src = np.repeat(np.arange(len(segs)), counts)
+    flat = [c for cs in classes for c in cs]
+    frac_lo = np.concatenate([
+        np.concatenate([[0.0], np.cumsum(cfg["diphthong_split"][str(len(cs))])[:-1]])
+        if len(cs) > 1 else [0.0] for cs in classes])
+    frac_hi = np.concatenate([
+        np.cumsum(cfg["diphthong_split"][str(len(cs))]) if len(cs) > 1 else [1.0]
+        for cs in classes])
+    s0, s1 = b[:-1][src], b[1:][src]
+    starts = s0 + frac_lo * (s1 - s0)
+    ends = s0 + frac_hi * (s1 - s0)
+    targets = np.stack([table.get(c, table["consonant"]) for c in flat])
+    # rest before and after the utterance
+    starts = np.concatenate([[min(starts[0], 0.0) - edge], starts, [ends[-1]]])
+    ends = np.concatenate([[starts[1]], ends, [ends[-1] + edge]])
+    targets = np.concatenate([table["rest"][None], targets, table["rest"][None]])
+    return VisualSegments(starts, ends, ("rest", *flat, "rest"), targets,
+                          np.concatenate([[-1], src, [-1]]))
+
+
+# -- pure maths ---------------------------------------------------------------------------------
+
+def fill_undefined(centres: np.ndarray, targets: np.ndarray, neutral: np.ndarray) -> np.ndarray:
+    """Replace NaN targets ``(n, m)`` by linear interpolation over segment ``centres (n,)``
+    between the nearest defined segments (held constant beyond the outermost ones); a column
+    with no defined target takes ``neutral (m,)``."""
+    out = targets.copy()
+    for j in range(out.shape[1]):
+        col = out[:, j]
+        ok = ~np.isnan(col)
+        if not ok.any():
+            col[:] = neutral[j]
+        elif not ok.all():
+            col[~ok] = np.interp(centres[~ok], centres[ok], col[ok])
+    return out
+
+
+def sample_steps(times: np.ndarray, starts: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The step function ``values (n, m)`` (segment i from ``starts[i]``) at ``times (k,)``."""
+    idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+    return values[idx]
+
+
+def interval_mask(times: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``(k,) bool``: samples covering any interval ``[lo, hi]``: every sample within half a
+    sample period of it, and both samples around an interval too short to hold one."""
+    k = times.size
+    h = times[1] - times[0] if k > 1 else 1.0
+    t0 = times[0]
+    a = np.ceil((lo - t0) / h - 0.5).astype(np.int64)
+    b = np.floor((hi - t0) / h + 0.5).astype(np.int64)
+    short = b < a
+    c = (0.5 * (lo + hi) - t0) / h
+    a = np.where(short, np.floor(c).astype(np.int64), a)
+    b = np.where(short, np.ceil(c).astype(np.int64), b)
+    a, b = np.clip(a, 0, k - 1), np.clip(b, 0, k - 1)
+    diff = np.zeros(k + 1, np.int64)
+    np.add.at(diff, a, 1)
+    np.add.at(diff, b + 1, -1)
+    return np.cumsum(diff[:-1]) > 0
+
+
+def smooth(x: np.ndarray, tau: np.ndarray, rate: float) -> np.ndarray:
+    """Zero-phase first-order low-pass (forwards + backwards) of ``x (k, m)``, time constant
+    ``tau (m,)`` seconds per column: convolution with ``a**|n|`` (a = exp(-1/(tau*rate)))
+    normalised, edges held.  Done by FFT for all columns at once."""
+    k, m = x.shape
+    half = int(math.ceil(7.0 * float(np.max(tau)) * rate)) + 1
+    n = np.arange(-half, half + 1)
+    a = np.exp(-1.0 / (np.maximum(tau, 1e-6) * rate))
+    kern = a[None, :] ** np.abs(n)[:, None]
+    kern /= kern.sum(axis=0, keepdims=True)
+    padded = np.concatenate([np.repeat(x[:1], half, 0), x, np.repeat(x[-1:], half, 0)])
+    size = padded.shape[0] + kern.shape[0] - 1
+    nfft = 1 << (size - 1).bit_length()
+    y = np.fft.irfft(np.fft.rfft(padded, nfft, axis=0) * np.fft.rfft(kern, nfft, axis=0),
+                     nfft, axis=0)
+    return y[2 * half:2 * half + k]
+
+
+def closure_steps(times, starts, ends, targets, col, threshold, widen, gap_share):
+    """Step values of occlusion column ``col`` with each closure widened by ``widen`` s on both
+    sides (at most ``gap_share`` of the gap to the neighbouring closure).  Returns the widened
+    step ``(k,)``, and the closures' ``lo, hi, value`` arrays."""
+    v = targets[:, col]
+    closed = v >= threshold
+    lo, hi, val = starts[closed], ends[closed], v[closed]
+    if lo.size:
+        gaps = lo[1:] - hi[:-1]
+        room = np.maximum(gaps * gap_share, 0.0)
+        left = np.concatenate([[widen], np.minimum(widen, room)])
+        right = np.concatenate([np.minimum(widen, room), [widen]])
+        lo_w, hi_w = lo - left, hi + right
+        idx = np.clip(np.searchsorted(lo_w, times, side="right") - 1, 0, lo.size - 1)
+        inside = (times >= lo_w[idx]) & (times < hi_w[idx])
+        step = sample_steps(times, starts, v[:, None])[:, 0]
+        step = np.where(inside, np.maximum(step, val[idx]), step)
+    else:
+        step = sample_steps(times, starts, v[:, None])[:, 0]
+    return step, lo, hi, val
+
+
+def protect_closures(times, curve, lo, hi, val):
+    """Raise ``curve (k,)`` to each closure's value on the samples covering it."""
+    if not lo.size:
+        return curve
+    out = curve.copy()
+    for value in np.unique(val):
+        sel = val == value
+        mask = interval_mask(times, lo[sel], hi[sel])
+        out[mask] = np.maximum(out[mask], value)
+    return out
+
+
+def grid(duration: float, rate: float) -> np.ndarray:
+    n = int(math.floor(max(duration, 0.0) * rate + 1e-9)) + 1
+    return np.arange(n) / rate
+
+
+def tracks_from_values(times: np.ndarray, values: np.ndarray) -> dict[str, Track]:
+    return {p: Track(times, values[:, j]) for j, p in enumerate(PARAMETERS)}
+
+
+# -- the model ----------------------------------------------------------------------------------
+
+class RulesModel:
+    """The default co-articulation model (the paper's).  ``tracks(utterance, rate)``."""
+
+    name = "rules"
+
+    def __init__(self, cfg: dict | None = None):
+        self.cfg = config() if cfg is None else cfg
+
+    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE):
+        """``times (k,)`` and ``values (k, 7)`` in PARAMETERS order."""
+        if not rate >= 100:
+            raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
+        cfg = self.cfg
+        vs = visual_segments(utterance, cfg)
+        centres = 0.5 * (vs.starts + vs.ends)
+        filled = fill_undefined(centres, vs.targets, target_table()["rest"])
+        pad = cfg["edge_rest_ms"] / 1000.0
+        t_out = grid(utterance.duration, rate)
+        lead = int(math.ceil(pad * rate))
+        times = (np.arange(-lead, t_out.size + lead)) / rate
+        steps = sample_steps(times, vs.starts, filled)
+        taus = np.array([cfg["smoothing_ms"][p] / 1000.0 for p in PARAMETERS])
+        closures = {}
+        for name in cfg["occlusions"]:
+            j = PARAMETERS.index(name)
+            widen = taus[j] * math.log(10.0)
+            step, lo, hi, val = closure_steps(times, vs.starts, vs.ends, filled, j,
+                                              cfg["closure_threshold"], widen,
+                                              cfg["closure_gap_share"])
+            steps[:, j] = step
+            closures[j] = (lo, hi, val)
+        out = smooth(steps, taus, rate)
+        for j, (lo, hi, val) in closures.items():
+            out[:, j] = protect_closures(times, out[:, j], lo, hi, val)
+        return t_out, out[lead:lead + t_out.size]
+
+    def tracks(self, utterance: Utterance, rate: float = DEFAULT_RATE) -> dict[str, Track]:
+        times, values = self.values(utterance, rate)
+        return tracks_from_values(times, values)
