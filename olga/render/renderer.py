@@ -37,6 +37,16 @@ from olga.render.camera import Camera
 KEY_LIGHT = np.array([-0.45, 0.55, 0.70], dtype=np.float32) / np.linalg.norm([-0.45, 0.55, 0.70])
 
 
+def specular_shape(roughness: float) -> tuple[float, float, float]:
+    """The highlight of a part: ``(strength, edge0, edge1)`` of a smoothstep on N.H; glossy
+    parts (small roughness) get a small, bright, crisp highlight, matte parts a faint wide one."""
+    gloss = 1.0 - min(max(float(roughness), 0.0), 1.0)
+    t = min(max((gloss - 0.5) / 0.4, 0.0), 1.0)
+    strength = 0.45 * t * t * (3.0 - 2.0 * t)  # parts of roughness >= 0.5 have none
+    start = 0.93 + 0.06 * gloss
+    return strength, start, start + 0.006 + 0.02 * (1.0 - gloss)
+
+
 def _shader_source(name: str) -> str:
     return resources.files("olga.render").joinpath("shaders", name).read_text(encoding="utf-8")
 
@@ -96,7 +106,7 @@ class Renderer:
         clear colour (cheapest).
     """
 
-    def __init__(self, character, *, outline: bool = True, outline_width: float = 1.6,
+    def __init__(self, character, *, outline: bool = True, outline_width: float = 2.0,
                  background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58))):
         self.character = character
         self.n = len(character.rest_vertices)
@@ -123,7 +133,7 @@ class Renderer:
     def _create_gl(self):
         self.mesh_program = _Program(
             "mesh.vert", "mesh.frag",
-            ("u_view", "u_projection", "u_color", "u_roughness", "u_light"),
+            ("u_view", "u_projection", "u_color", "u_specular", "u_light"),
         )
         self.line_program = _Program(
             "line.vert", "line.frag",
@@ -321,7 +331,7 @@ class Renderer:
             else:
                 GL.glEnable(GL.GL_CULL_FACE)
             GL.glUniform4f(p.loc["u_color"], *r.color)
-            GL.glUniform1f(p.loc["u_roughness"], r.roughness)
+            GL.glUniform3f(p.loc["u_specular"], *specular_shape(r.roughness))
             self._elements(r)
         GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
 

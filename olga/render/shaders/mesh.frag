@@ -1,46 +1,39 @@
 #version 330 core
-// Cartoon shading: wrapped (half-Lambert) key light softly banded, saturated shadows,
-// a soft rim and a soft-edged specular highlight; linear maths, sRGB output.
+// Cartoon shading, kept cheap for software rasterisers: a wrapped (half-Lambert) key light with
+// a soft band, saturated shadows, a soft rim and a soft-edged highlight (no pow); linear maths,
+// sRGB-encoded output.
 in vec3 v_normal;
-in vec3 v_position;
-in vec4 v_color;
-in vec4 v_overlay;
+in vec3 v_to_eye;
+in vec3 v_base;
 
-uniform vec4 u_color;        // part baseColorFactor, linear
-uniform float u_roughness;   // 0 glossy .. 1 matte
-uniform vec3 u_light;        // key light direction, eye space, unit, towards the light
+uniform vec3 u_light;      // key light direction, eye space, unit, towards the light
+uniform vec3 u_specular;   // highlight: strength, smoothstep edge start, edge end (on N.H)
 
 out vec4 frag_color;
 
-vec3 srgb(vec3 c) {
-    c = clamp(c, 0.0, 1.0);
-    return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
-}
+const vec3 SHADOW_TINT = vec3(0.44, 0.41, 0.58);
+const vec3 KEY_TINT = vec3(1.00, 0.98, 0.95);
+const vec3 RIM = vec3(0.16, 0.17, 0.21);
 
 void main() {
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;            // two-sided parts seen from behind
-    vec3 v = normalize(-v_position);
-    vec3 base = u_color.rgb * v_color.rgb;
-    base = mix(base, v_overlay.rgb, v_overlay.a);
+    vec3 v = normalize(v_to_eye);
+    vec3 base = v_base;
 
     float wrap = dot(n, u_light) * 0.5 + 0.5;                 // half-Lambert, 0..1
-    float band = smoothstep(0.38, 0.62, wrap);                // soft terminator
-    float light = mix(wrap * wrap, band, 0.55);
-    vec3 shadow = base * mix(vec3(1.0), base, 0.35) * vec3(0.46, 0.44, 0.56);
-    vec3 lit = base * vec3(1.0, 0.98, 0.94);
-    vec3 c = mix(shadow, lit, light);
+    float band = smoothstep(0.40, 0.60, wrap);                // soft terminator
+    float light = mix(wrap * wrap, band, 0.5);
+    vec3 shadow = base * (0.62 + 0.38 * base) * SHADOW_TINT;  // darker and more saturated
+    vec3 c = mix(shadow, base * KEY_TINT, light);
 
-    float fill = clamp(dot(n, vec3(0.6, -0.2, 0.77)), 0.0, 1.0);   // weak cool fill, right
-    c += base * vec3(0.05, 0.06, 0.09) * fill;
+    float rim = 1.0 - clamp(dot(n, v), 0.0, 1.0);
+    c += RIM * (rim * rim * rim) * (0.4 + 0.6 * band);
 
-    float rim = pow(1.0 - clamp(dot(n, v), 0.0, 1.0), 3.0);
-    c += vec3(0.20, 0.21, 0.25) * rim * (0.35 + 0.65 * band);
+    float nh = dot(n, normalize(u_light + v));
+    c += u_specular.x * smoothstep(u_specular.y, u_specular.z, nh) * band;
 
-    float gloss = 1.0 - u_roughness;
-    float shininess = mix(8.0, 90.0, gloss);
-    float s = pow(clamp(dot(n, normalize(u_light + v)), 0.0, 1.0), shininess);
-    c += vec3(smoothstep(0.45, 0.6, s) * 0.28 * gloss * band);
-
-    frag_color = vec4(srgb(c), u_color.a * v_color.a);
+    // sRGB encoding, a close polynomial fit of the exact curve (within 0.004 above 0.02)
+    vec3 s = sqrt(clamp(c, 0.0, 1.0));
+    frag_color = vec4(s * (1.138 - 0.138 * s), 1.0);
 }

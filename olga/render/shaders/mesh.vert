@@ -7,17 +7,16 @@ layout(location = 3) in vec4 a_overlay;  // editor overlay; alpha 0 = none
 
 uniform mat4 u_view;
 uniform mat4 u_projection;
+uniform vec4 u_color;      // part baseColorFactor, linear
 
 out vec3 v_normal;   // eye space
-out vec3 v_position; // eye space
-out vec4 v_color;
-out vec4 v_overlay;
+out vec3 v_to_eye;   // eye space, from the surface to the eye
+out vec3 v_base;     // linear material colour, overlay mixed in
 
 void main() {
     vec4 p = u_view * vec4(a_position, 1.0);
-    v_position = p.xyz;
+    v_to_eye = -p.xyz;
     v_normal = mat3(u_view) * a_normal;   // the view matrix is a rigid motion
-    v_color = a_color;
-    v_overlay = a_overlay;
+    v_base = mix(u_color.rgb * a_color.rgb, a_overlay.rgb, a_overlay.a);
     gl_Position = u_projection * p;
 }

@@ -1,0 +1,177 @@
+"""``olga bench render``: frames per second of the animation loop, offscreen.
+
+Each frame moves every parameter of the character (a sine per parameter, spread over its
+range), then times the four stages of the loop: deformation (``Character.evaluate``), normals
+(``Character.normals``), upload (``Renderer.update``) and drawing (``Renderer.draw`` plus
+``glFinish``, so the GPU work is counted).  800 x 600, 4x multisampling, an Olga-sized mesh:
+``characters/olga.glb`` if it exists, else a synthetic character of about 20,000 triangles
+with many parameters, built with the core API.  Times in milliseconds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+
+WIDTH, HEIGHT = 800, 600
+TARGET_FPS = 60.0
+
+
+def synthetic_character(n_triangles: int = 20000, n_parameters: int = 40):
+    """A head-like character of about ``n_triangles`` triangles: a skin ellipsoid, two eyes,
+    a nose and two-sided lips, with ``n_parameters`` direct-mode deformators (rotations,
+    translations and scalings on overlapping vertex patches with smooth weights)."""
+    from olga.character import Character, Parameter, Part
+    from olga.deform import Deformator, PointRef
+    from olga.render.scene import uv_sphere
+
+    rows = int(math.sqrt(n_triangles * 0.8 / 2.0 / 1.4))
+    cols = int(rows * 1.4)
+    pieces = [
+        ("skin", (0, 0, 0), (75, 95, 85), (0.80, 0.52, 0.38, 1.0), False, rows, cols),
+        ("eye_left", (30, 18, 68), (13, 13, 13), (0.92, 0.92, 0.90, 1.0), False, 24, 32),
+        ("eye_right", (-30, 18, 68), (13, 13, 13), (0.92, 0.92, 0.90, 1.0), False, 24, 32),
+        ("nose", (0, -8, 86), (11, 15, 13), (0.80, 0.50, 0.37, 1.0), False, 24, 32),
+        ("lips", (0, -45, 72), (26, 8, 10), (0.62, 0.16, 0.16, 1.0), True, 24, 48),
+    ]
+    vertices, triangles, parts, offset, first = [], [], [], 0, 0
+    for name, centre, radii, color, two_sided, r, c in pieces:
+        v, t = uv_sphere(centre, radii, r, c)
+        vertices.append(v)
+        triangles.append(t + offset)
+        parts.append(Part(name, first, len(t), color, two_sided))
+        offset += len(v)
+        first += len(t)
+    v = np.vstack(vertices)
+    t = np.vstack(triangles)
+    rng = np.random.default_rng(7)
+    parameters = []
+    kinds = ("rotation", "translation", "scaling")
+    for i in range(n_parameters):
+        centre = v[rng.integers(len(v))]
+        distance = np.linalg.norm(v - centre, axis=1)
+        radius = 25.0 + 20.0 * rng.random()
+        idx = np.flatnonzero(distance < radius)
+        weights = (0.5 + 0.5 * np.cos(np.pi * distance[idx] / radius)).astype(np.float32)
+        kind = kinds[i % 3]
+        pivot = PointRef.at(centre - (0.0, 10.0, 10.0))
+        if kind == "rotation":
+            d = Deformator(kind, idx, weights, pivot=pivot, axis=(1.0, 0.0, 0.0), amount=8.0)
+        elif kind == "translation":
+            d = Deformator(kind, idx, weights, amount=tuple(rng.normal(0.0, 3.0, 3)))
+        else:
+            d = Deformator(kind, idx, weights, pivot=pivot, amount=(1.1, 0.95, 1.05))
+        parameters.append(Parameter(f"p{i:02d}_{kind}", "%", 0.0, 100.0, 0.0, "face",
+                                    deformators=[d]))
+    landmarks = {"eye_left": _nearest(v, (30, 18, 81)), "eye_right": _nearest(v, (-30, 18, 81)),
+                 "nose_tip": _nearest(v, (0, -8, 99))}
+    return Character("synthetic", v, t, parts, parameters, landmarks)
+
+
+def _nearest(v: np.ndarray, point) -> int:
+    return int(np.argmin(np.linalg.norm(v - np.asarray(point), axis=1)))
+
+
+def load_character():
+    """``characters/olga.glb`` if it exists, else :func:`synthetic_character`."""
+    from olga.paths import CHARACTERS
+
+    path = CHARACTERS / "olga.glb"
+    if path.exists():
+        from olga import charfile
+
+        return charfile.load(path), str(path)
+    return synthetic_character(), "synthetic (about 20,000 triangles)"
+
+
+def moving_values(character, t: float) -> dict:
+    """Every parameter moving: a sine of its own frequency across its whole range."""
+    out = {}
+    for i, p in enumerate(character.parameters):
+        phase = 0.5 + 0.5 * math.sin(2.0 * math.pi * (0.7 + 0.13 * i) * t + i)
+        out[p.name] = p.min + (p.max - p.min) * phase
+    return out
+
+
+def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
+            samples: int = 4, warmup: int = 10, **renderer_options) -> dict:
+    """Run the animation loop offscreen; mean milliseconds per stage and frames per second."""
+    from olga.render.offscreen import OffscreenView
+
+    view = OffscreenView(width, height, samples)
+    from OpenGL import GL
+
+    from olga.render.camera import Camera
+    from olga.render.renderer import Renderer, gl_info
+
+    renderer = Renderer(character, **renderer_options)
+    camera = Camera.preset("face", character, aspect=width / height)
+    stages = np.zeros((frames, 4))
+    clock = time.perf_counter
+    for frame in range(-warmup, frames):
+        t = frame / 60.0
+        t0 = clock()
+        vertices = character.evaluate(moving_values(character, t))
+        t1 = clock()
+        normals = character.normals(vertices)
+        t2 = clock()
+        renderer.update(vertices, normals)
+        t3 = clock()
+        view.framebuffer.bind()
+        renderer.draw(camera, width, height)
+        GL.glFinish()
+        t4 = clock()
+        if frame >= 0:
+            stages[frame] = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
+    info = gl_info()
+    samples_used = view.samples
+    renderer.release()
+    view.release()
+    ms = np.median(stages, axis=0) * 1000.0  # robust to the odd scheduler hiccup
+    total = float(ms.sum())
+    return {
+        "fps": round(1000.0 / total, 1),
+        "deform_ms": round(float(ms[0]), 3),
+        "normals_ms": round(float(ms[1]), 3),
+        "upload_ms": round(float(ms[2]), 3),
+        "draw_ms": round(float(ms[3]), 3),
+        "frame_ms": round(total, 3),
+        "frames": frames,
+        "width": width,
+        "height": height,
+        "samples": samples_used,
+        "vertices": int(len(character.rest_vertices)),
+        "triangles": int(len(character.triangles)),
+        "parameters": len(character.parameters),
+        "renderer": info["renderer"],
+    }
+
+
+def run(as_json: bool = False, frames: int = 120) -> dict:
+    """Measure, print the figures (a table, or JSON with ``as_json``) and return them."""
+    character, source = load_character()
+    result = measure(character, frames=frames)
+    result["character"] = source
+    if as_json:
+        print(json.dumps(result, indent=2))
+        return result
+    total = result["frame_ms"]
+    print(f"render benchmark: {result['width']} x {result['height']}, {result['samples']}x MSAA, "
+          f"{result['renderer']}")
+    print(f"character: {source}: {result['vertices']} vertices, {result['triangles']} triangles, "
+          f"{result['parameters']} parameters, all moving")
+    for key, label in (("deform_ms", "deformation"), ("normals_ms", "normals"),
+                       ("upload_ms", "upload"), ("draw_ms", "drawing")):
+        share = 100.0 * result[key] / total if total else 0.0
+        print(f"  {label:<12} {result[key]:8.2f} ms  {share:5.1f} %")
+    verdict = "meets" if result["fps"] >= TARGET_FPS else "misses"
+    print(f"  {'frame':<12} {total:8.2f} ms  -> {result['fps']:.1f} fps ({verdict} the "
+          f"{TARGET_FPS:.0f} fps target)")
+    return result
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run()
