@@ -1,0 +1,42 @@
+"""Speech: TTS backends, phoneme inventory, co-articulation models, rule tables (data).
+
+``synthesize(text, voice="en", rate=175, pitch=50, ssml=False) -> Utterance`` (audio + phoneme
+segments, words, sentences, SSML marks); ``stream(...)`` yields one Utterance per sentence;
+``get_model("rules" | "cohen-massaro").tracks(utterance) -> {param: Track}`` for the seven
+standard articulation parameters.  See docs/speech.md.
+
+Importing this package loads no TTS engine: eSpeak NG is loaded on the first synthesis.
+"""
+
+from __future__ import annotations
+
+PARAMETERS = (
+    "jaw_rotation", "mouth_width", "lip_rounding", "lip_protrusion",
+    "labiodental_occlusion", "bilabial_occlusion", "tongue_tip_elevation",
+)
+
+
+def synthesize(text, voice="en", rate=175, pitch=50, ssml=False, backend="espeak"):
+    from olga.speech import tts
+
+    return tts.synthesize(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml, backend=backend)
+
+
+def stream(text, voice="en", rate=175, pitch=50, ssml=False, backend="espeak"):
+    from olga.speech import tts
+
+    return tts.stream(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml, backend=backend)
+
+
+def get_model(name="rules"):
+    from olga.speech import models
+
+    return models.get_model(name)
+
+
+def tracks(utterance, model="rules", rate=200.0):
+    """``{param: Track}`` for ``utterance`` from the named co-articulation model."""
+    return get_model(model).tracks(utterance, rate=rate)
+
+
+__all__ = ["PARAMETERS", "get_model", "stream", "synthesize", "tracks"]
