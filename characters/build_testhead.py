@@ -33,15 +33,30 @@ def ellipsoid(radii, center, count=(24, 24)) -> trimesh.Trimesh:
     return m
 
 
-def lip(center, length, radius) -> trimesh.Trimesh:
-    """A capsule along X with its ends pinched, as a simple lip."""
-    m = trimesh.creation.capsule(height=length, radius=radius, count=[16, 16])
-    m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
-    v = m.vertices.copy()
-    taper = 1.0 - 0.6 * (np.abs(v[:, 0]) / (length / 2 + radius)) ** 2
-    v[:, 1] *= taper
-    v[:, 2] *= taper
-    m.vertices = v + np.asarray(center)
+def lip(center, length, radius, segments=32, ring=14) -> trimesh.Trimesh:
+    """A tube along X, thick in the middle and pinched at the corners, as a simple lip."""
+    u = np.linspace(-1.0, 1.0, segments + 1)
+    a = np.linspace(0.0, 2 * np.pi, ring + 1)[:-1]
+    thick = radius * np.sqrt(np.clip(1.0 - u**2, 0.0, 1.0)) * 0.85 + radius * 0.15
+    uu, aa = np.meshgrid(u, a, indexing="ij")
+    r = thick[:, None]
+    x = uu * length / 2
+    y = r * np.cos(aa)
+    z = r * np.sin(aa) * 0.8
+    v = np.stack([x, y, z], -1).reshape(-1, 3)
+    faces = []
+    for i in range(segments):
+        for j in range(ring):
+            p, q = i * ring + j, i * ring + (j + 1) % ring
+            faces += [[p, q, p + ring], [q, q + ring, p + ring]]
+    caps = len(v)
+    v = np.vstack([v, [[-length / 2, 0, 0], [length / 2, 0, 0]]])
+    for j in range(ring):
+        faces.append([caps, (j + 1) % ring, j])
+        last = segments * ring
+        faces.append([caps + 1, last + j, last + (j + 1) % ring])
+    m = trimesh.Trimesh(v + np.asarray(center), np.array(faces), process=False)
+    m.fix_normals()
     return m
 
 
@@ -89,8 +104,8 @@ def build() -> Character:
 
     v = b.vertices()
     lm = b.landmark
-    lm("upper_lip_center", b.nearest((0, -36, 74), "upper_lip"))
-    lm("lower_lip_center", b.nearest((0, -37, 74), "lower_lip"))
+    lm("upper_lip_center", b.nearest((0, -40, 74), "upper_lip"))
+    lm("lower_lip_center", b.nearest((0, -33, 74), "lower_lip"))
     lm("mouth_corner_left", upper.start + int(np.argmax(v[upper.start:upper.stop, 0])))
     lm("mouth_corner_right", upper.start + int(np.argmin(v[upper.start:upper.stop, 0])))
     lm("lower_corner_left", lower.start + int(np.argmax(v[lower.start:lower.stop, 0])))

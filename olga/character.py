@@ -231,11 +231,18 @@ class Character:
     # ------------------------------------------------------------------ evaluation
 
     def evaluate(self, values: Mapping[str, float] | None = None) -> np.ndarray:
-        """Deformed vertex positions ``(n, 3) float32`` for a mapping of parameter values.
+        """Deformed vertex positions ``(n, 3) float32`` (C-contiguous) for a mapping of
+        parameter values.
 
         Missing parameters take their neutral value; unknown names, values outside the range,
         NaN and infinity raise :class:`ParameterError`.
         """
+        return np.ascontiguousarray(self.evaluate_homogeneous(values)[:, :3])
+
+    def evaluate_homogeneous(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """The same as :meth:`evaluate` in the working layout of the evaluation: homogeneous
+        rows ``(n, 4) float32`` with w = 1.  The renderer uploads this array as it is (vertex
+        stride 16 bytes), which saves the copy into ``(n, 3)``."""
         full = self.check_values(values or {})
         if self._rest4 is None:
             self._rest4 = deform.homogeneous(self.rest_vertices)
@@ -246,7 +253,7 @@ class Character:
                 a = d.activation(value)
                 if a != 0.0:
                     deform.apply(pos4, d, a)
-        return np.ascontiguousarray(pos4[:, :3])
+        return pos4
 
     def normals(self, vertices: np.ndarray) -> np.ndarray:
         """Smooth vertex normals ``(n, 3) float32`` of a deformed state."""

@@ -19,6 +19,7 @@ Conventions
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,11 +50,12 @@ class PointRef:
         x, y, z = (float(c) for c in xyz)
         return cls(point=(x, y, z))
 
-    def resolve(self, positions: np.ndarray) -> np.ndarray:
-        """The point's current position, ``(3,) float64``."""
+    def resolve(self, positions: np.ndarray) -> tuple[float, float, float]:
+        """The point's current position (a 3-tuple of floats, mm)."""
         if self.vertex is not None:
-            return positions[self.vertex, :3].astype(np.float64)
-        return np.asarray(self.point, dtype=np.float64)
+            row = positions[self.vertex]
+            return (float(row[0]), float(row[1]), float(row[2]))
+        return self.point
 
 
 @dataclass
@@ -163,75 +165,100 @@ def check(d: Deformator) -> str | None:
 
 
 # --------------------------------------------------------------------------- maths
+#
+# Control-point maths works on 3-vectors as plain tuples of floats: for a handful of numbers
+# Python arithmetic is several times faster than numpy's per-call overhead, and it runs once per
+# deformator per frame.  The per-vertex work is numpy (see apply).
 
 
-def rotation_angle(pivot, proto, target, axis=None) -> tuple[np.ndarray, float]:
-    """Axis (unit, (3,)) and angle (radians) that rotate ``proto`` about ``pivot`` as close as
-    possible to ``target``.  With ``axis`` given, both points are projected on the plane normal
-    to it; without, the axis is normal to the plane of pivot, prototype and target."""
-    a = proto - pivot
-    b = target - pivot
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _scale(a, s: float):
+    return (a[0] * s, a[1] * s, a[2] * s)
+
+
+def _unit(a):
+    n = math.sqrt(_dot(a, a))
+    return (a[0] / n, a[1] / n, a[2] / n)
+
+
+def rotation_angle(pivot, proto, target, axis=None) -> tuple[tuple, float]:
+    """Axis (unit 3-tuple) and angle (radians) that rotate ``proto`` about ``pivot`` as close
+    as possible to ``target``.  With ``axis`` given, both points are projected on the plane
+    normal to it; without, the axis is normal to the plane of pivot, prototype and target."""
+    a = _sub(proto, pivot)
+    b = _sub(target, pivot)
     if axis is not None:
-        k = np.asarray(axis, dtype=np.float64)
-        k = k / np.linalg.norm(k)
-        a = a - k * (k @ a)
-        b = b - k * (k @ b)
-        if np.linalg.norm(a) < _EPS or np.linalg.norm(b) < _EPS:
+        k = _unit(axis)
+        a = _sub(a, _scale(k, _dot(k, a)))
+        b = _sub(b, _scale(k, _dot(k, b)))
+        if _dot(a, a) < _EPS or _dot(b, b) < _EPS:
             return k, 0.0
-        return k, float(np.arctan2(k @ np.cross(a, b), a @ b))
-    c = np.cross(a, b)
-    s = np.linalg.norm(c)
+        return k, math.atan2(_dot(k, _cross(a, b)), _dot(a, b))
+    c = _cross(a, b)
+    s = math.sqrt(_dot(c, c))
     if s < _EPS:
-        return np.array([1.0, 0.0, 0.0]), 0.0
-    return c / s, float(np.arctan2(s, a @ b))
+        return (1.0, 0.0, 0.0), 0.0
+    return _scale(c, 1.0 / s), math.atan2(s, _dot(a, b))
 
 
-def rotation_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
+def rotation_matrix(axis, angle: float) -> np.ndarray:
     """``(3, 3)`` rotation by ``angle`` radians about unit ``axis`` (Rodrigues)."""
     x, y, z = axis
-    kx = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]], dtype=np.float64)
-    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * (kx @ kx)
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    return np.array(
+        [
+            [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+            [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+            [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
+        ]
+    )
 
 
-def affine(linear: np.ndarray, pivot: np.ndarray, shift=None) -> np.ndarray:
+def affine(linear: np.ndarray, pivot, shift=(0.0, 0.0, 0.0)) -> np.ndarray:
     """The ``(4, 4) float32`` row-vector matrix M of y = L (x - pivot) + pivot + shift, so that
     homogeneous rows transform as ``y4 = x4 @ M``."""
-    m = np.eye(4)
+    m = np.eye(4, dtype=np.float32)
     m[:3, :3] = linear.T
-    m[3, :3] = pivot - pivot @ linear.T + (0.0 if shift is None else shift)
-    return m.astype(np.float32)
+    m[3, :3] = np.asarray(pivot) - np.asarray(pivot) @ linear.T + np.asarray(shift)
+    return m
 
 
-def orthonormal_frame(axis: np.ndarray) -> np.ndarray:
+def orthonormal_frame(axis) -> np.ndarray:
     """``(3, 3)`` matrix whose columns u, v, k are orthonormal, k along ``axis``."""
-    k = axis / np.linalg.norm(axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(k[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(helper, k)
-    u /= np.linalg.norm(u)
-    return np.stack([u, np.cross(k, u), k], axis=1)
+    k = _unit(axis)
+    helper = (1.0, 0.0, 0.0) if abs(k[0]) < 0.9 else (0.0, 1.0, 0.0)
+    u = _unit(_cross(helper, k))
+    return np.array([u, _cross(k, u), k]).T
 
 
-def scale_factors(pivot, proto, target, axes) -> np.ndarray:
-    """Per-axis factors ``(3,)`` that scale ``proto`` about ``pivot`` onto ``target``, on the
-    axes allowed by ``axes``; axes where the prototype sits on the pivot keep factor 1."""
-    a = proto - pivot
-    b = target - pivot
-    f = np.ones(3)
-    ok = np.abs(a) > 1e-6
-    ok &= np.asarray(axes, dtype=bool)
-    f[ok] = b[ok] / a[ok]
-    return f
+def scale_factors(pivot, proto, target, axes) -> tuple:
+    """Per-axis factors that scale ``proto`` about ``pivot`` onto ``target``, on the axes
+    allowed by ``axes``; axes where the prototype sits on the pivot keep factor 1."""
+    a = _sub(proto, pivot)
+    b = _sub(target, pivot)
+    return tuple(b[i] / a[i] if axes[i] and abs(a[i]) > 1e-6 else 1.0 for i in range(3))
 
 
 def amount(d: Deformator, pos: np.ndarray):
     """Xp: the full amount of transformation at activation 1, from the current positions
-    ``pos (n, 3 or 4)``.  Rotation: (unit axis, radians); scaling: (3,) factors; translation:
-    (3,) mm; pull: the target point (3,)."""
+    ``pos (n, 3 or 4)``.  Rotation: (unit axis, radians); scaling: per-axis factors;
+    translation: mm; pull: the target point."""
     if d.direct:
         if d.kind == "rotation":
-            k = np.asarray(d.axis, dtype=np.float64)
-            return k / np.linalg.norm(k), np.radians(float(np.asarray(d.amount).reshape(-1)[0]))
-        return np.asarray(d.amount, dtype=np.float64)
+            return _unit(d.axis), math.radians(float(np.asarray(d.amount).reshape(-1)[0]))
+        return tuple(float(c) for c in d.amount)
     target = d.target.resolve(pos)
     if d.kind == "pull":
         return target
@@ -240,11 +267,10 @@ def amount(d: Deformator, pos: np.ndarray):
         return rotation_angle(d.pivot.resolve(pos), proto, target, d.axis)
     if d.kind == "scaling":
         return scale_factors(d.pivot.resolve(pos), proto, target, d.axes)
-    delta = target - proto  # translation
+    delta = _sub(target, proto)  # translation
     if d.axis is not None:
-        k = np.asarray(d.axis, dtype=np.float64)
-        k = k / np.linalg.norm(k)
-        delta = k * (k @ delta)
+        k = _unit(d.axis)
+        delta = _scale(k, _dot(k, delta))
     return delta
 
 
@@ -258,17 +284,19 @@ def full_transform(d: Deformator, xp, activation: float, pos: np.ndarray) -> np.
             return None
         return affine(rotation_matrix(axis, angle * activation), d.pivot.resolve(pos))
     if d.kind == "translation":
-        return affine(np.eye(3), np.zeros(3), xp * activation)
+        m = np.eye(4, dtype=np.float32)
+        m[3, :3] = _scale(xp, activation)
+        return m
     if d.kind == "scaling":
-        return affine(np.diag(1.0 + (xp - 1.0) * activation), d.pivot.resolve(pos))
+        grow = np.diag([1.0 + (f - 1.0) * activation for f in xp])
+        return affine(grow, d.pivot.resolve(pos))
     # pull: x + A (t - x), or only along the axis: x + A k k^T (t - x); affine in x
     if d.axis is None:
         proj = np.eye(3)
     else:
-        k = np.asarray(d.axis, dtype=np.float64)
-        k = k / np.linalg.norm(k)
+        k = np.asarray(_unit(d.axis))
         proj = np.outer(k, k)
-    return affine(np.eye(3) - activation * proj, np.zeros(3), activation * (proj @ xp))
+    return affine(np.eye(3) - activation * proj, (0.0, 0.0, 0.0), activation * (proj @ xp))
 
 
 def homogeneous(vertices: np.ndarray) -> np.ndarray:
@@ -294,7 +322,11 @@ def apply(pos4: np.ndarray, d: Deformator, activation: float) -> None:
         return
     idx = d._index
     contiguous = isinstance(idx, slice)
-    x4 = pos4[idx] if contiguous else np.take(pos4, idx, axis=0)
+    if contiguous:
+        x4 = pos4[idx]
+    else:  # rows gathered as 16-byte records: one memcpy per row, no per-component loop
+        rows = pos4.view(_ROW).reshape(-1)
+        x4 = rows[idx].view(np.float32).reshape(-1, 4)
     if d.kind == "rotation" and not d._rigid:
         y4 = _rotate_weighted(x4, d, xp, activation, pos4)
     else:
@@ -306,7 +338,7 @@ def apply(pos4: np.ndarray, d: Deformator, activation: float) -> None:
     if contiguous:
         pos4[idx] = y4
     else:
-        np.put(pos4.view(_ROW).reshape(-1), idx, y4.view(_ROW).reshape(-1))
+        rows[idx] = y4.view(_ROW).reshape(-1)
 
 
 _ROW = np.dtype((np.void, 16))
@@ -316,8 +348,8 @@ def _rotate_weighted(x4: np.ndarray, d: Deformator, xp, activation: float, pos4)
     """Rotation where each vertex turns by its own angle, theta * A * wi, about the axis
     through the pivot: into a frame (u, v, k) around the pivot, turn (u, v), back."""
     axis, angle = xp
-    frame = orthonormal_frame(np.asarray(axis, dtype=np.float64))
-    pivot = d.pivot.resolve(pos4)
+    frame = orthonormal_frame(axis)
+    pivot = np.asarray(d.pivot.resolve(pos4))
     to_frame = np.eye(4)
     to_frame[:3, :3] = frame
     to_frame[3, :3] = -pivot @ frame

@@ -62,7 +62,7 @@ def dense_evaluate(rest: np.ndarray, dense: list[tuple[Deformator, np.ndarray]],
     pos4 = deform.homogeneous(rest)
     for d, _ in dense:
         deform.apply(pos4, d, a)
-    return np.ascontiguousarray(pos4[:, :3])
+    return pos4
 
 
 def densify(character: Character) -> list[tuple[Deformator, np.ndarray]]:
@@ -93,10 +93,10 @@ def median_ms(fn, repeat: int) -> float:
 def floor_bytes(character: Character) -> int:
     """Bytes one evaluation must read and write: the rest copy (read + write) and, per
     deformator, its vertices (read + write), indices and weights (read)."""
-    total = 2 * character.rest_vertices.nbytes
+    total = 2 * 16 * character.n_vertices  # copy of the rest pose (homogeneous rows)
     for p in character.parameters:
-        for d in p.deformators:
-            total += d.indices.size * (2 * 12 + 8 + 4)
+        for d in p.deformators:  # rows read and written, indices and weights read
+            total += d.indices.size * (2 * 16 + 8 + 4)
     return total
 
 
@@ -112,7 +112,8 @@ def full_rig_values(character: Character) -> dict[str, float]:
 def run(as_json: bool = False) -> dict:
     c = bench_character()
     values = {p.name: 80.0 for p in c.parameters}
-    olga_ms = median_ms(lambda: c.evaluate(values), 50)
+    olga_ms = median_ms(lambda: c.evaluate_homogeneous(values), 50)
+    olga3_ms = median_ms(lambda: c.evaluate(values), 50)
     dense = densify(c)
     dense_ms = median_ms(lambda: dense_evaluate(c.rest_vertices, dense, 0.8), 7)
     nbytes = floor_bytes(c)
@@ -124,6 +125,7 @@ def run(as_json: bool = False) -> dict:
         "deformators": sum(len(p.deformators) for p in c.parameters),
         "influence_share": 0.05,
         "olga_ms": round(olga_ms, 4),
+        "olga_xyz_ms": round(olga3_ms, 4),
         "dense_ms": round(dense_ms, 4),
         "floor_ms": round(floor_ms, 4),
         "floor_bytes": nbytes,
@@ -146,6 +148,7 @@ def run(as_json: bool = False) -> dict:
         print(f"mesh: {result['vertices']} vertices, {result['deformators']} deformators "
               f"of mixed types, each on 5 % of the vertices, all active")
         print(f"  olga (sparse influences)   {olga_ms:9.3f} ms")
+        print(f"  olga, copied to (n, 3)     {olga3_ms:9.3f} ms")
         print(f"  dense (every vertex)       {dense_ms:9.3f} ms   {result['dense_over_olga']:6.1f}x olga"
               "   (target >= 10x)")
         print(f"  memory floor (numpy copy)  {floor_ms:9.3f} ms   olga = {result['olga_over_floor']:.2f}x floor"

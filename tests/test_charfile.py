@@ -1,0 +1,216 @@
+"""The one file: round trip, atomic save, Khronos validation, clear errors for bad files."""
+
+import json
+import os
+import shutil
+import struct
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from olga import charfile
+from olga.errors import CharacterFileError
+from olga.paths import CHARACTERS, ROOT
+
+HEAD = CHARACTERS / "testhead.glb"
+
+
+@pytest.fixture(scope="module")
+def head():
+    return charfile.load(HEAD)
+
+
+def test_save_load_evaluate_identical(head, tmp_path):
+    out = tmp_path / "copy.glb"
+    charfile.save(head, out)
+    again = charfile.load(out)
+    values = {p.name: 0.6 * p.max for p in head.parameters}
+    assert again.evaluate(values).tobytes() == head.evaluate(values).tobytes()
+    assert again.summary() == head.summary()
+    assert out.read_bytes() == charfile.to_bytes(again)  # stable bytes
+
+
+def test_build_script_reproduces_the_test_head(tmp_path):
+    import runpy
+
+    out = tmp_path / "testhead.glb"
+    runpy.run_path(str(CHARACTERS / "build_testhead.py"), run_name="build")["main"](["-o", str(out)])
+    assert out.read_bytes() == HEAD.read_bytes()
+
+
+def test_crash_during_save_keeps_the_old_file(head, tmp_path, monkeypatch):
+    out = tmp_path / "c.glb"
+    charfile.save(head, out)
+    before = out.read_bytes()
+
+    def boom(*a):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", boom)
+    with pytest.raises(CharacterFileError, match="No space left"):
+        charfile.save(head, out)
+    assert out.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["c.glb"]  # no temporary left behind
+
+
+def test_killed_writer_never_leaves_a_half_file(head, tmp_path):
+    """A writer process killed at random moments: the file is always the old or the new one."""
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "c.glb"
+    charfile.save(head, out)
+    old = out.read_bytes()
+    script = (
+        "import sys; from olga import charfile\n"
+        "c = charfile.load(sys.argv[1]); c.name = 'renamed'\n"
+        "while True: charfile.save(c, sys.argv[2])\n"
+    )
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        p = subprocess.Popen([sys.executable, "-c", script, str(HEAD), str(out)])
+        time.sleep(0.3 + rng.uniform(0, 0.4))
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        data = out.read_bytes()
+        loaded = charfile.load(out)
+        assert data == old or loaded.name == "renamed"
+
+
+def validator():
+    node = shutil.which("node")
+    mod = ROOT / ".tools/gltf/node_modules/gltf-validator"
+    if not node or not mod.exists():
+        pytest.fail("the Khronos glTF validator is not installed: run `make setup`")
+    return node
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in CHARACTERS.glob("*.glb")))
+def test_character_files_pass_the_khronos_validator(name):
+    node = validator()
+    env = dict(os.environ, NODE_PATH=str(ROOT / ".tools/gltf/node_modules"))
+    run = subprocess.run([node, str(ROOT / "tools/validate_gltf.js"), str(CHARACTERS / name)],
+                         capture_output=True, text=True, env=env, timeout=120)
+    report = json.loads(run.stdout)
+    errors = [m for m in report["issues"]["messages"] if m["severity"] == 0]
+    assert report["issues"]["numErrors"] == 0, errors
+    assert report["issues"]["numWarnings"] == 0, report["issues"]["messages"]
+
+
+# ----------------------------------------------------------------- bad files
+
+
+def edit_json(path, out, change):
+    doc, blob = charfile.parse_glb(path, path.read_bytes())
+    change(doc)
+    text = json.dumps(doc).encode()
+    text += b" " * ((-len(text)) % 4)
+    data = b"".join([struct.pack("<III", 0x46546C67, 2, 28 + len(text) + len(blob)),
+                     struct.pack("<II", len(text), 0x4E4F534A), text,
+                     struct.pack("<II", len(blob), 0x004E4942), blob])
+    out.write_bytes(data)
+    return out
+
+
+def params(doc):
+    return doc["extras"]["olga"]["parameters"]
+
+
+CASES = [
+    ("truncated", lambda p, o: o.write_bytes(p.read_bytes()[:1000]), "", "truncated"),
+    ("not glTF", lambda p, o: o.write_bytes(b"solid cube\nendsolid\n"), "", "not a glTF binary"),
+    ("wrong version", lambda p, o: edit_json(p, o, lambda d: d["extras"]["olga"].update(version=9)),
+     "extras.olga.version", "format version 9"),
+    ("glTF 1", lambda p, o: edit_json(p, o, lambda d: d["asset"].update(version="1.0")),
+     "asset.version", "expected 2.x"),
+    ("index out of range", lambda p, o: edit_json(
+        p, o, lambda d: d["extras"]["olga"]["landmarks"].update(chin=10**7)),
+     "extras.olga.landmarks.chin", "vertex index"),
+    ("unknown deformator type", lambda p, o: edit_json(
+        p, o, lambda d: params(d)[1]["deformators"][0].update(type="twist")),
+     "extras.olga.parameters[1].deformators[0].type", "unknown deformator type 'twist'"),
+    ("missing vertex", lambda p, o: edit_json(
+        p, o, lambda d: params(d)[3]["deformators"][0].update(prototype={"vertex": 999999})),
+     "extras.olga.parameters[3].deformators[0].prototype.vertex", "vertex index"),
+    ("plain glTF", lambda p, o: edit_json(p, o, lambda d: d.pop("extras")), "extras.olga",
+     "olga import"),
+    ("bad range", lambda p, o: edit_json(p, o, lambda d: params(d)[0].update(min=50)),
+     "extras.olga.parameters[0]", "increasing"),
+]
+
+
+@pytest.mark.parametrize("label, corrupt, where, message", CASES, ids=[c[0] for c in CASES])
+def test_bad_files_give_one_clear_error(tmp_path, label, corrupt, where, message):
+    bad = tmp_path / "bad.glb"
+    corrupt(HEAD, bad)
+    with pytest.raises(CharacterFileError) as err:
+        charfile.load(bad)
+    assert err.value.where == where
+    assert message in err.value.message
+    assert str(bad) in str(err.value)
+
+
+def write_blob_patch(tmp_path, offset, value):
+    data = bytearray(HEAD.read_bytes())
+    data[offset:offset + len(value)] = value
+    out = tmp_path / "patched.glb"
+    out.write_bytes(bytes(data))
+    return out
+
+
+def blob_start():
+    data = HEAD.read_bytes()
+    jlen = struct.unpack_from("<I", data, 12)[0]
+    return 20 + jlen + 8
+
+
+def accessor_offset(where):
+    doc, _ = charfile.parse_glb(HEAD, HEAD.read_bytes())
+    acc = doc["accessors"][where]
+    view = doc["bufferViews"][acc["bufferView"]]
+    return blob_start() + view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+
+
+def test_nan_coordinates_are_reported(tmp_path):
+    bad = write_blob_patch(tmp_path, accessor_offset(0) + 12 * 7, struct.pack("<f", float("nan")))
+    with pytest.raises(CharacterFileError, match="vertex 7 has a coordinate that is not finite"):
+        charfile.load(bad)
+
+
+def test_weights_outside_unit_interval_are_reported(tmp_path):
+    doc, _ = charfile.parse_glb(HEAD, HEAD.read_bytes())
+    acc = params(doc)[0]["deformators"][0]["influence"]["weights"]
+    bad = write_blob_patch(tmp_path, accessor_offset(acc), struct.pack("<f", 1.5))
+    with pytest.raises(CharacterFileError) as err:
+        charfile.load(bad)
+    assert err.value.where == "extras.olga.parameters[0].deformators[0].influence"
+    assert "[0, 1]" in err.value.message
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.data())
+def test_random_corruption_never_gives_another_exception(tmp_path_factory, data):
+    raw = bytearray(HEAD.read_bytes())
+    how = data.draw(st.sampled_from(["flip", "truncate", "json"]))
+    if how == "flip":
+        for _ in range(data.draw(st.integers(1, 20))):
+            i = data.draw(st.integers(0, len(raw) - 1))
+            raw[i] = data.draw(st.integers(0, 255))
+    elif how == "truncate":
+        raw = raw[: data.draw(st.integers(0, len(raw) - 1))]
+    else:  # damage the JSON chunk, keeping its length
+        jlen = struct.unpack_from("<I", raw, 12)[0]
+        for _ in range(data.draw(st.integers(1, 10))):
+            i = data.draw(st.integers(20, 20 + jlen - 1))
+            raw[i] = ord(data.draw(st.sampled_from(list('0123456789{}[]",:-.eE tfn'))))
+    path = Path(tmp_path_factory.mktemp("c")) / "x.glb"
+    path.write_bytes(bytes(raw))
+    try:
+        charfile.load(path)
+    except CharacterFileError:
+        pass
