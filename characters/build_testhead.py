@@ -112,7 +112,7 @@ def build() -> Character:
     lm("lower_corner_right", lower.start + int(np.argmin(v[lower.start:lower.stop, 0])))
     lm("nose_tip", b.nearest((0, -2, 90), "nose"))
     lm("chin", b.nearest((0, -92, 0), "skin"))
-    for side, (c, iris, lid) in eyes.items():
+    for side, (c, _iris, _lid) in eyes.items():
         lm(f"eye_{side}", b.nearest(c + (0, 0, 15), f"iris_{side}"))
 
     # jaw: lower face (smooth weights), lower lip, lower teeth, lower half of the cavity

@@ -178,7 +178,7 @@ def test_vectorised_matches_per_vertex_definition(kind, a, weights):
                    target=PointRef.at(target), axis=(0.0, 0.0, 1.0) if kind == "rotation" else None)
     out = run(v, d, a)
     xp = deform.amount(d, deform.homogeneous(v))
-    for i, wi in zip(idx, w):
+    for i, wi in zip(idx, w, strict=True):
         x = v[i].astype(np.float64)
         s = a * wi
         if kind == "translation":
