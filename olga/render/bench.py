@@ -97,11 +97,18 @@ def moving_values(character, t: float) -> dict:
 
 
 def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-            samples: int = 4, warmup: int = 10, **renderer_options) -> dict:
-    """Run the animation loop offscreen; mean milliseconds per stage and frames per second."""
+            samples: int = 4, warmup: int = 10, view=None, **renderer_options) -> dict:
+    """Run the animation loop offscreen; median milliseconds per stage and frames per second.
+    ``view``: an existing :class:`~olga.render.offscreen.OffscreenView` to draw in (resized to
+    ``width x height``; its sample count is kept), else one is made and released."""
     from olga.render.offscreen import OffscreenView
 
-    view = OffscreenView(width, height, samples)
+    own_view = view is None
+    if own_view:
+        view = OffscreenView(width, height, samples)
+    else:
+        view.make_current()
+        view.resize(width, height)
     from OpenGL import GL
 
     from olga.render.camera import Camera
@@ -129,7 +136,8 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
     info = gl_info()
     samples_used = view.samples
     renderer.release()
-    view.release()
+    if own_view:
+        view.release()
     ms = np.median(stages, axis=0) * 1000.0  # robust to the odd scheduler hiccup
     total = float(ms.sum())
     return {

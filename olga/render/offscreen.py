@@ -48,6 +48,9 @@ def prepare_platform() -> None:
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 
+prepare_platform()
+
+
 class _EGL:
     """The dozen libEGL functions we need, with their C signatures."""
 
@@ -249,10 +252,10 @@ def render_character(character, vertices=None, camera=None, width: int = 800, he
                      samples: int = 4, **renderer_options) -> np.ndarray:
     """One image ``(h, w, 3) uint8`` of ``character`` (its rest pose unless ``vertices (n, 3)``
     are given; the "face" preset unless a ``camera``), in a throw-away offscreen view."""
-    from olga.render.camera import Camera
-    from olga.render.renderer import Renderer
-
     with OffscreenView(width, height, samples) as view:
+        from olga.render.camera import Camera
+        from olga.render.renderer import Renderer
+
         renderer = Renderer(character, **renderer_options)
         if vertices is not None:
             renderer.update(vertices, character.normals(np.asarray(vertices, dtype=np.float32)))

@@ -1,0 +1,287 @@
+"""Offscreen rendering, compared structurally: where the character is, what a change changes."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from olga.errors import OlgaError
+from olga.render import scene
+from olga.render.camera import Camera
+
+pytestmark = pytest.mark.gl
+
+W, H = 320, 240
+
+
+@pytest.fixture
+def renderer(gl, toy_character):
+    from olga.render.renderer import Renderer
+
+    r = Renderer(toy_character)
+    yield r
+    r.release()
+
+
+def front(character) -> Camera:
+    return Camera.preset("face", character, aspect=W / H)
+
+
+def background_image(gl, renderer, camera) -> np.ndarray:
+    names = [r.name for r in renderer.ranges]
+    for name in names:
+        renderer.set_part_visible(name, False)
+    image = gl.render(renderer, camera)
+    for name in names:
+        renderer.set_part_visible(name, True)
+    return image
+
+
+def changed(a: np.ndarray, b: np.ndarray, threshold: int = 8) -> np.ndarray:
+    """``(h, w) bool``: pixels whose colour differs by more than ``threshold``."""
+    return np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=2) > threshold
+
+
+def box_of(mask: np.ndarray) -> tuple[int, int, int, int]:
+    ys, xs = np.nonzero(mask)
+    return int(xs.min()), int(ys.min()), int(xs.max()), int(ys.max())
+
+
+def projected_box(camera, points) -> tuple[float, float, float, float]:
+    p = camera.project(points, W, H)
+    return p[:, 0].min(), p[:, 1].min(), p[:, 0].max(), p[:, 1].max()
+
+
+def test_image_shape_and_type(gl, renderer, toy_character):
+    image = gl.render(renderer, front(toy_character))
+    assert image.shape == (H, W, 3)
+    assert image.dtype == np.uint8
+
+
+def test_character_covers_its_projected_bounds(gl, renderer, toy_character):
+    cam = front(toy_character)
+    image = gl.render(renderer, cam)
+    mask = changed(image, background_image(gl, renderer, cam))
+    x0, y0, x1, y1 = box_of(mask)
+    px0, py0, px1, py1 = projected_box(cam, toy_character.rest_vertices)
+    # the silhouette lies inside the projected bounding box (plus the outline) and fills it
+    assert px0 - 4 <= x0 <= px0 + 12 and px1 - 12 <= x1 <= px1 + 4
+    assert py0 - 4 <= y0 <= py0 + 12 and py1 - 12 <= y1 <= py1 + 4
+    cx, cy = (px0 + px1) / 2, (py0 + py1) / 2
+    assert mask[int(cy), int(cx)]
+    assert not mask[2, 2] and not mask[H - 3, W - 3]
+
+
+def test_top_row_first(gl, renderer, toy_character):
+    """The image is upright: with the camera target moved down the head sits in the top half."""
+    cam = front(toy_character)
+    cam.target = cam.target - np.array([0.0, 90.0, 0.0])
+    image = gl.render(renderer, cam)
+    mask = changed(image, background_image(gl, renderer, cam))
+    assert mask[: H // 2].sum() > 3 * mask[H // 2 :].sum()
+
+
+def test_same_scene_renders_identically(gl, renderer, toy_character):
+    cam = front(toy_character)
+    a = gl.render(renderer, cam).copy()
+    b = gl.render(renderer, cam)
+    assert np.array_equal(a, b)
+
+
+def test_moving_one_part_changes_only_its_region(gl, renderer, toy_character):
+    cam = front(toy_character)
+    before = gl.render(renderer, cam).copy()
+    nose = toy_character.parts[1]
+    assert nose.name == "nose"
+    idx = np.unique(toy_character.triangles[nose.first:nose.first + nose.count])
+    moved = toy_character.rest_vertices.copy()
+    moved[idx] += np.float32([18.0, 10.0, 0.0])
+    renderer.update(moved, toy_character.normals(moved))
+    after = gl.render(renderer, cam)
+    diff = changed(before, after)
+    assert diff.sum() > 100
+    old = projected_box(cam, toy_character.rest_vertices[idx])
+    new = projected_box(cam, moved[idx])
+    x0, y0 = min(old[0], new[0]) - 4, min(old[1], new[1]) - 4
+    x1, y1 = max(old[2], new[2]) + 4, max(old[3], new[3]) + 4
+    ys, xs = np.nonzero(diff)
+    inside = (xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)
+    assert inside.all(), f"{(~inside).sum()} changed pixels outside the nose's region"
+
+
+def test_two_sided_part_visible_from_behind(gl, card_character):
+    from olga.render.renderer import Renderer
+
+    r = Renderer(card_character, outline=False)
+    cam = Camera.preset("body", card_character, aspect=W / H)
+    bg = background_image(gl, r, cam)
+    image_front = gl.render(r, cam).copy()
+    cam.orbit(180.0, 0.0)  # from behind: the two-sided square is now on the left
+    image_back = gl.render(r, cam).copy()
+    r.release()
+    half = W // 2
+    front_mask = changed(image_front, bg)
+    back_mask = changed(image_back, bg)
+    assert front_mask[:, :half].mean() > 0.15 and front_mask[:, half:].mean() > 0.15
+    assert back_mask[:, :half].mean() > 0.15, "the two-sided square vanished from behind"
+    assert back_mask[:, half:].mean() < 0.01, "the one-sided square is not culled from behind"
+
+
+def test_wireframe_differs(gl, renderer, toy_character):
+    cam = front(toy_character)
+    solid = gl.render(renderer, cam).copy()
+    renderer.set_wireframe(True)
+    wire = gl.render(renderer, cam).copy()
+    renderer.set_wireframe(False)
+    again = gl.render(renderer, cam)
+    assert changed(solid, wire).mean() > 0.05
+    assert np.array_equal(solid, again)
+
+
+def test_hidden_part_disappears(gl, renderer, toy_character):
+    cam = front(toy_character)
+    shown = gl.render(renderer, cam).copy()
+    renderer.set_part_visible("nose", False)
+    hidden = gl.render(renderer, cam).copy()
+    renderer.set_part_visible("nose", True)
+    nose_tip = toy_character.rest_vertices[toy_character.landmarks["nose_tip"]]
+    x, y = cam.project(nose_tip, W, H)[0]
+    box = changed(shown, hidden)[int(y) - 3:int(y) + 4, int(x) - 3:int(x) + 4]
+    assert box.all()
+    with pytest.raises(OlgaError, match="no part 'ear'"):
+        renderer.set_part_visible("ear", False)
+
+
+def test_overlay_colours_tint_the_mesh(gl, renderer, toy_character):
+    cam = front(toy_character)
+    plain = gl.render(renderer, cam).copy()
+    n = len(toy_character.rest_vertices)
+    weights = np.zeros(n, dtype=np.float32)
+    weights[toy_character.rest_vertices[:, 0] > 0] = 1.0  # the character's left half: red
+    renderer.set_overlay_colors(weights)
+    tinted = gl.render(renderer, cam).copy()
+    renderer.set_overlay_colors(None)
+    assert np.array_equal(gl.render(renderer, cam), plain)
+    diff = changed(plain, tinted)
+    # the character's left (+X) is on the right of the image seen from the front
+    assert diff[:, W // 2 + 10:].sum() > 20 * max(diff[:, : W // 2 - 10].sum(), 1)
+    y = H // 2 - 20
+    column = np.nonzero(diff[y, W // 2 + 10:])[0]
+    r, g, b = tinted[y, W // 2 + 10 + column[len(column) // 2]].astype(int)
+    assert r > g + 40 and r > b + 40
+
+
+def test_markers_draw_on_top(gl, renderer, toy_character):
+    cam = front(toy_character)
+    plain = gl.render(renderer, cam).copy()
+    point = toy_character.rest_vertices[toy_character.landmarks["nose_tip"]] - (0, 0, 150)
+    renderer.set_markers([(point, (0.0, 1.0, 0.0), 12)])  # inside the head: still visible
+    marked = gl.render(renderer, cam).copy()
+    renderer.set_markers([])
+    x, y = cam.project(point, W, H)[0]
+    diff = changed(plain, marked)
+    ys, xs = np.nonzero(diff)
+    assert abs(xs.mean() - x) < 2 and abs(ys.mean() - y) < 2
+    assert xs.max() - xs.min() <= 13
+    r, g, b = marked[int(y), int(x)].astype(int)
+    assert g > 200 and r < 80 and b < 80
+    with pytest.raises(OlgaError, match="marker 0"):
+        renderer.set_markers([((0, 0), (1, 1, 1), 5)])
+
+
+def test_flat_background_is_gamma_encoded(gl, toy_character):
+    from olga.render.renderer import Renderer
+
+    r = Renderer(toy_character, background=(0.2, 0.2, 0.2))
+    image = gl.render(r, front(toy_character))
+    r.release()
+    expected = np.round(255 * scene.srgb_encode(0.2))  # 124, not 51
+    assert abs(int(image[0, 0, 0]) - expected) <= 1
+
+
+def test_multisampling_smooths_edges(gl, toy_character):
+    from olga.render.renderer import Framebuffer, Renderer, render_image
+
+    if gl.samples < 2:
+        pytest.skip("the context offers no multisampling")
+    r = Renderer(toy_character, outline=False, background=(1.0, 1.0, 1.0))
+    cam = front(toy_character)
+    aliased = Framebuffer(W, H, samples=0)
+    hard = render_image(r, cam, aliased)
+    aliased.release()
+    soft = gl.render(r, cam)
+    r.release()
+
+    def edge_levels(image):  # distinct values along the silhouette on one row
+        row = image[H // 2, :, 1]
+        return len(np.unique(row[row > 0]))
+
+    assert edge_levels(soft) > edge_levels(hard)
+
+
+def test_update_checks_shapes_and_release(gl, toy_character):
+    from olga.render.renderer import Renderer
+
+    r = Renderer(toy_character)
+    with pytest.raises(OlgaError, match=r"shape \(3, 3\)"):
+        r.update(np.zeros((3, 3)), np.zeros((3, 3)))
+    r.release()
+    r.release()  # idempotent
+    with pytest.raises(OlgaError, match="released"):
+        r.update(toy_character.rest_vertices, toy_character.normals(toy_character.rest_vertices))
+
+
+def test_update_uses_buffer_sub_data(gl, renderer, toy_character, monkeypatch):
+    """Per-frame updates refresh the existing buffers; nothing is allocated again."""
+    from OpenGL import GL
+
+    calls = []
+    monkeypatch.setattr(GL, "glBufferData", lambda *a: calls.append("data"))
+    monkeypatch.setattr(GL, "glGenBuffers", lambda *a: calls.append("gen"))
+    v = toy_character.rest_vertices * np.float32(1.01)
+    renderer.update(v, toy_character.normals(v))
+    gl.render(renderer, front(toy_character))
+    assert calls == []
+
+
+def test_resize_and_save_png(gl, renderer, toy_character, tmp_path):
+    from PIL import Image
+
+    gl.resize(200, 100)
+    image = gl.render(renderer, Camera.preset("face", toy_character, aspect=2.0))
+    assert image.shape == (100, 200, 3)
+    path = tmp_path / "face.png"
+    gl.save_png(path)
+    assert np.array_equal(np.asarray(Image.open(path).convert("RGB")), image)
+
+
+def test_bench_measure_reports_every_stage(gl, toy_character):
+    from olga.render import bench
+
+    result = bench.measure(toy_character, frames=3, warmup=1, width=160, height=120, view=gl)
+    for key in ("fps", "deform_ms", "normals_ms", "upload_ms", "draw_ms"):
+        assert result[key] >= 0
+    assert result["fps"] > 0
+
+
+@pytest.mark.slow
+def test_renders_with_no_x_server(tmp_path):
+    """A fresh process without DISPLAY renders a PNG (EGL surfaceless)."""
+    script = (
+        "import sys; sys.path.insert(0, 'tests'); from conftest import _toy_character;"
+        "from olga.render.offscreen import render_character; from olga.render.scene import save_png;"
+        f"save_png(render_character(_toy_character(), width=64, height=48), {str(tmp_path / 'a.png')!r});"
+        "import OpenGL.platform as p; print(type(p.PLATFORM).__name__)"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY",
+                                                            "PYOPENGL_PLATFORM", "EGL_PLATFORM")}
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", script], env=env, cwd=root, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "EGLPlatform"
+    assert (tmp_path / "a.png").stat().st_size > 100
