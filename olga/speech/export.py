@@ -1,0 +1,208 @@
+"""Exports of an utterance: WAV audio, timing JSON, and a speech scientist's plot (PNG).
+
+All files are written atomically: a temporary file in the same folder, flushed and fsync'ed,
+then renamed over the target.
+
+JSON layout (times in seconds, tracks at the rate they were computed, 100 Hz or finer)::
+
+    {"sample_rate": 22050,
+     "phonemes": [{"phoneme": "p", "start": 0.101, "end": 0.134}, ...],
+     "tracks": {"bilabial_occlusion": {"times": [...], "values": [...]}, ...}}
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+import wave
+from pathlib import Path
+
+import numpy as np
+
+from olga.errors import OlgaError
+from olga.speech.tts import Utterance
+
+
+def atomic_write(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder (fsync, rename)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OlgaError(f"cannot write {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def wav_bytes(utterance: Utterance) -> bytes:
+    buf = io.BytesIO()
+    with wave.open(buf, "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(int(utterance.sample_rate))
+        w.writeframes(np.ascontiguousarray(utterance.samples, dtype="<i2").tobytes())
+    return buf.getvalue()
+
+
+def write_wav(utterance: Utterance, path) -> Path:
+    """16-bit mono PCM WAV at the utterance's sample rate."""
+    return atomic_write(path, wav_bytes(utterance))
+
+
+def read_wav(path) -> tuple[np.ndarray, int]:
+    """``samples (k,) int16`` and the sample rate of a mono 16-bit WAV."""
+    with wave.open(str(path), "rb") as w:
+        if w.getsampwidth() != 2 or w.getnchannels() != 1:
+            raise OlgaError(f"{path}: expected 16-bit mono WAV")
+        return np.frombuffer(w.readframes(w.getnframes()), "<i2").astype(np.int16), w.getframerate()
+
+
+def timing(utterance: Utterance, tracks: dict) -> dict:
+    """The JSON document (see the module docstring) as a dict."""
+    return {
+        "sample_rate": int(utterance.sample_rate),
+        "phonemes": [
+            {"phoneme": s.phoneme, "start": round(s.start, 6), "end": round(s.end, 6)}
+            for s in utterance.segments
+        ],
+        "tracks": {
+            name: {"times": np.round(tr.times, 6).tolist(), "values": np.round(tr.values, 3).tolist()}
+            for name, tr in tracks.items()
+        },
+    }
+
+
+def write_json(utterance: Utterance, tracks: dict, path) -> Path:
+    return atomic_write(path, json.dumps(timing(utterance, tracks)).encode("utf-8"))
+
+
+# -- plot ---------------------------------------------------------------------------------------
+
+_COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+            (140, 86, 75), (227, 119, 194)]
+
+
+def _font(size):
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1
+        return ImageFont.load_default()
+
+
+def _nice_step(span: float, target: int = 10) -> float:
+    raw = span / max(target, 1)
+    mag = 10 ** np.floor(np.log10(raw))
+    for m in (1, 2, 5, 10):
+        if m * mag >= raw:
+            return float(m * mag)
+    return float(10 * mag)
+
+
+def plot_image(utterance: Utterance, tracks: dict, width: int = 1600, title: str | None = None):
+    """A PIL image: waveform, phoneme labels on a time axis, the parameter curves below."""
+    from PIL import Image, ImageDraw
+
+    from olga.speech.rules import PARAMETERS, UNITS
+
+    names = [p for p in PARAMETERS if p in tracks] + [p for p in tracks if p not in PARAMETERS]
+    left, right, top = 190, 20, 40
+    wave_h, lab_h, row_h, axis_h = 150, 34, 90, 40
+    height = top + wave_h + lab_h + row_h * len(names) + axis_h
+    img = Image.new("RGB", (width, height), "white")
+    d = ImageDraw.Draw(img)
+    f_small, f_mid = _font(13), _font(15)
+    dur = max(utterance.duration, 1e-3)
+    x0, x1 = left, width - right
+    pw = x1 - x0
+
+    def X(t):
+        return x0 + np.asarray(t) / dur * pw
+
+    d.text((x0, 10), title or f"{utterance.text[:120]!s}  ({utterance.voice}, "
+                             f"{utterance.sample_rate} Hz, {dur:.2f} s)", fill="black", font=f_mid)
+    # time grid
+    step = _nice_step(dur, 12)
+    ticks = np.arange(0, dur + 1e-9, step)
+    y_bottom = height - axis_h
+    for t in ticks:
+        x = float(X(t))
+        d.line([(x, top), (x, y_bottom)], fill=(230, 230, 230))
+        d.text((x - 12, y_bottom + 6), f"{t:.2f}", fill="black", font=f_small)
+    d.text((x0 + pw // 2 - 30, y_bottom + 22), "time (s)", fill="black", font=f_small)
+    # waveform: min/max per pixel column
+    x = utterance.float_samples()
+    if x.size:
+        cols = np.minimum((np.arange(x.size) / x.size * pw).astype(int), pw - 1)
+        lo = np.full(pw, np.inf)
+        hi = np.full(pw, -np.inf)
+        np.minimum.at(lo, cols, x)
+        np.maximum.at(hi, cols, x)
+        ok = np.isfinite(lo)
+        lo[~ok] = hi[~ok] = 0.0
+        scale = (wave_h / 2 - 4) / max(float(np.abs(x).max()), 1e-6)
+        r_top = np.floor(wave_h / 2 - hi * scale).astype(int)
+        r_bot = np.ceil(wave_h / 2 - lo * scale).astype(int)
+        rows = np.arange(wave_h)[:, None]
+        ink = (rows >= r_top[None, :]) & (rows <= r_bot[None, :])
+        patch = np.where(ink[..., None], np.uint8(60), np.uint8(255)).repeat(3, axis=2)
+        img.paste(Image.fromarray(patch.astype(np.uint8), "RGB"), (x0, top))
+    d.rectangle([x0, top, x1, top + wave_h], outline="black")
+    d.text((10, top + wave_h / 2 - 8), "waveform", fill="black", font=f_mid)
+    # phoneme labels and boundaries
+    y_lab = top + wave_h
+    d.rectangle([x0, y_lab, x1, y_lab + lab_h], outline="black")
+    d.text((10, y_lab + 8), "phonemes", fill="black", font=f_mid)
+    for s in utterance.segments:
+        xa, xb = float(X(s.start)), float(X(s.end))
+        for y0, y1 in ((top, y_lab + lab_h), (y_lab + lab_h, y_bottom)):
+            d.line([(xa, y0), (xa, y1)], fill=(200, 200, 255) if y0 != top else (150, 150, 220))
+        if not s.is_pause:
+            label = s.phoneme
+            tw = d.textlength(label, font=f_small)
+            d.text(((xa + xb - tw) / 2, y_lab + 9), label, fill=(0, 0, 160), font=f_small)
+    # parameter curves
+    for r, name in enumerate(names):
+        tr = tracks[name]
+        ya = y_lab + lab_h + r * row_h
+        yb = ya + row_h
+        d.rectangle([x0, ya, x1, yb], outline="black")
+        unit = UNITS.get(name, "")
+        d.text((10, ya + 10), name.replace("_", " "), fill="black", font=f_small)
+        vmax = 100.0 if unit == "%" else max(10.0, float(np.ceil(np.max(tr.values))))
+        d.text((10, ya + 28), f"0-{vmax:g} {unit}", fill=(90, 90, 90), font=f_small)
+        ts = np.linspace(0, dur, pw)
+        v = np.clip(tr.at(ts) / vmax, 0.0, 1.0)
+        pts = list(zip((x0 + np.arange(pw)).tolist(), (yb - 4 - v * (row_h - 8)).tolist(),
+                       strict=True))
+        d.line(pts, fill=_COLOURS[r % len(_COLOURS)], width=2)
+        if name.endswith("occlusion"):
+            y95 = yb - 4 - 0.95 * (row_h - 8)
+            for xs in range(x0, x1, 12):
+                d.line([(xs, y95), (xs + 5, y95)], fill=(200, 80, 80))
+    return img
+
+
+def plot(utterance: Utterance, tracks: dict, path, width: int = 1600) -> Path:
+    """Write the plot as PNG (atomically)."""
+    img = plot_image(utterance, tracks, width=width)
+    buf = io.BytesIO()
+    img.save(buf, format="PNG")
+    return atomic_write(path, buf.getvalue())
