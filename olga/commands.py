@@ -331,28 +331,42 @@ def render_png(session, path: Path, width: int, height: int) -> Path:
     return path
 
 
-_OFFSCREEN = {}
+_OFFSCREEN: dict = {}
 
 
-def render_image(session, width: int, height: int):
-    """``(height, width, 3) uint8`` image of the session now, drawn by the one renderer into an
-    offscreen (EGL) context; the view is kept and reused for later renders of the same size."""
+def render_image(session, width: int, height: int, vertices=None):
+    """``(height, width, 3) uint8`` image of the session now (or of ``vertices (n, 3)``), drawn
+    by the one renderer into an offscreen (EGL) context.  The view and renderer are kept for
+    later renders of the same character and size."""
+    from olga.render import offscreen
+
+    offscreen.prepare_platform()
     from olga.render.camera import Camera
-    from olga.render.offscreen import OffscreenView
+    from olga.render.renderer import Renderer
 
     character = session.require_character()
-    vertices = session.tick(session.now())
+    if vertices is None:
+        vertices = session.tick(session.now())
     camera = session.camera or Camera.preset("face", character, vertices, width / height)
     key = (id(character), width, height)
-    view = _OFFSCREEN.get(key)
-    if view is None:
-        for old in list(_OFFSCREEN.values()):
-            close = getattr(old, "close", None)
-            if close is not None:
-                close()
-        _OFFSCREEN.clear()
-        view = _OFFSCREEN[key] = OffscreenView(character, width, height)
-    return view.render(vertices, camera)
+    if _OFFSCREEN.get("key") != key:
+        release_offscreen()
+        view = offscreen.OffscreenView(width, height)
+        _OFFSCREEN.update(key=key, view=view, renderer=Renderer(character))
+    view, renderer = _OFFSCREEN["view"], _OFFSCREEN["renderer"]
+    view.make_current()
+    renderer.update(vertices, character.normals(vertices))
+    return view.render(renderer, camera)
+
+
+def release_offscreen() -> None:
+    """Free the offscreen view kept by :func:`render_image` (if any)."""
+    if "view" in _OFFSCREEN:
+        view, renderer = _OFFSCREEN["view"], _OFFSCREEN["renderer"]
+        view.make_current()
+        renderer.release()
+        view.release()
+    _OFFSCREEN.clear()
 
 
 # ---------------------------------------------------------------------------- making one

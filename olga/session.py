@@ -70,7 +70,7 @@ class Session:
     def set_character(self, character, path: str | Path | None = None) -> None:
         self.character = character
         self.path = Path(path) if path is not None else None
-        self.mixer = Mixer(character.parameters)
+        self.mixer = Mixer(character)
         self._values = self.mixer.values(self.now())
         self._vertices = None
         self._evaluated = None
@@ -190,6 +190,15 @@ class Session:
         if any(i not in self._cancelled for _, i, _ in self._queue):
             return True
         return self.mixer is not None and self.mixer.busy(t)
+
+    def next_event(self, t: float | None = None) -> float | None:
+        """When something next needs a frame: ``t`` while channels move, else the due time of
+        the next callback, else None (idle)."""
+        t = self.now() if t is None else t
+        if self.mixer is not None and self.mixer.busy(t):
+            return t
+        due = [d for d, i, _ in self._queue if i not in self._cancelled]
+        return min(due) if due else None
 
     def tick(self, t: float | None = None) -> np.ndarray | None:
         """Advance to ``t`` (default: the clock): fire due callbacks, evaluate the mixer, deform.

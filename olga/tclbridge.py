@@ -482,6 +482,14 @@ proc ::exit {{code 0}} {
     ::olga::_py::exit $code
     return -code error -errorcode [list OLGA EXIT $code] "exit $code"
 }
+proc ::olga::BgError {message options} {
+    # errors of `after` scripts and widget callbacks: reported, except the stop asked by `exit`
+    if {[lrange [dict get $options -errorcode] 0 1] eq {OLGA EXIT}} {
+        return
+    }
+    ::olga::_py::write stderr "background error: [dict get $options -errorinfo]\n"
+}
+interp bgerror {} ::olga::BgError
 proc ::olga::Eval {script} {
     variable Result
     variable ErrorInfo {}

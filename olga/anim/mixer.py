@@ -174,6 +174,7 @@ class Mixer:
 
     def __init__(self, parameters):
         params = getattr(parameters, "parameters", parameters)
+        self.owner = getattr(parameters, "name", None)
         self.parameters = {p.name: p for p in params}
         self.order = [p.name for p in params]
         self.base: dict[str, float] = {p.name: float(p.neutral) for p in params}
@@ -186,7 +187,8 @@ class Mixer:
         try:
             return self.parameters[name]
         except KeyError:
-            raise ParameterError(f"no parameter {name!r}" + _suggest(name, self.parameters)) from None
+            who = f"character {self.owner!r} has" if self.owner else "there is"
+            raise ParameterError(f"{who} no parameter {name!r}" + _suggest(name, self.parameters)) from None
 
     def layer(self, name: str, priority: float | None = None,
               owns: Iterable[str] | None = None) -> Layer:
@@ -418,5 +420,6 @@ def _either(words: Sequence[str]) -> str:
 def _suggest(name: str, names) -> str:
     import difflib
 
-    close = difflib.get_close_matches(name, list(names), n=3)
+    close = [n for n in names if n.startswith(name) or name in n][:3]
+    close = close or difflib.get_close_matches(name, list(names), n=3)
     return f" (did you mean {' or '.join(close)}?)" if close else ""
