@@ -1,0 +1,506 @@
+"""Video export: a session rendered offscreen, frame by frame, into an H.264 + AAC MP4.
+
+Timing contract (also in docs/video.md)
+---------------------------------------
+
+- Frame ``k`` shows the state at exactly ``t = k / fps``: the session runs on a
+  :class:`~olga.anim.clock.ManualClock` and every frame is ``session.tick(k / fps)``, the same
+  ``Session`` path as the live window (only the clock differs).  The video stream's time base is
+  ``1 / fps``, so frame ``k`` has ``pts = k`` and is presented at ``k / fps`` in any player.
+- Audio sample ``i`` of a clip started at session time ``s`` sounds at ``s + i / sample_rate``.
+  Speech said at ``t = 0`` therefore starts with the first frame.
+- Length: ``D = max(end of the audio, end of the motion)`` (the motion ends when the session is
+  idle, e.g. after the speech tracks have faded out); the video has
+  ``frames = ceil(D * fps)`` frames (at least 1) and lasts ``frames / fps``; the audio is padded
+  with silence to that same length, so both streams end together (within one AAC frame of
+  1024 samples in the container, ~46 ms at 22 050 Hz; decoders trim to the exact length).
+- Video: H.264 (libx264), yuv420p (so width and height must be even), CRF 18, ``+faststart``.
+  Audio: AAC, mono, at the speech sample rate (eSpeak: 22 050 Hz), 96 kbit/s.
+
+The file is written to a temporary file in the target folder and renamed at the end, so a
+failed or interrupted export never leaves a half-written MP4 under the requested name.
+
+Entry points: :func:`export_mp4` (text -> MP4, used by ``olga say -o out.mp4`` and the demo),
+:func:`render_session` (any prepared session plus a :class:`Soundtrack` -> MP4, used by
+``olga render SCRIPT.tcl -o out.mp4`` and the intelligibility test), :class:`Soundtrack`
+(audio clips placed on the session's time line).
+
+PyAV and the GL stack are imported only when a video is made.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from olga.errors import MissingDependency, OlgaError
+
+DEFAULT_FPS = 30.0
+DEFAULT_SIZE = (640, 480)
+#: x264 constant rate factor (lower is better; 18 is visually lossless for this material)
+CRF = 18
+AUDIO_BITRATE = 96_000
+#: seconds of animation after which a session that never goes idle is cut
+DEFAULT_LIMIT = 600.0
+#: exports with at least this many frames show a progress bar on a TTY
+PROGRESS_MIN_FRAMES = 90
+
+
+def _av():
+    try:
+        import av
+    except ImportError as exc:  # pragma: no cover - the venv has it
+        raise MissingDependency("PyAV (python package 'av')", "pip install av") from exc
+    return av
+
+
+# ---------------------------------------------------------------------------- audio
+
+
+@dataclass
+class Soundtrack:
+    """Mono audio clips placed on the session's time line; mixed into one track on export.
+
+    ``add(samples, sample_rate, start)`` puts a clip (``(k,) int16`` or float in [-1, 1]) at
+    ``start`` seconds; clips at other sample rates than the first are an error (resampling is
+    not this module's job).
+    """
+
+    sample_rate: int | None = None
+    clips: list[tuple[float, np.ndarray]] = field(default_factory=list)
+
+    def add(self, samples, sample_rate: int, start: float = 0.0) -> None:
+        sample_rate = int(sample_rate)
+        if self.sample_rate is None:
+            self.sample_rate = sample_rate
+        elif sample_rate != self.sample_rate:
+            raise OlgaError(f"soundtrack at {self.sample_rate} Hz cannot take a clip at "
+                            f"{sample_rate} Hz")
+        if not (math.isfinite(start) and start >= 0):
+            raise OlgaError(f"a clip must start at a time >= 0 s, got {start!r}")
+        x = np.asarray(samples)
+        x = x.astype(np.float32) / 32768.0 if x.dtype == np.int16 else x.astype(np.float32)
+        if x.ndim != 1:
+            raise OlgaError(f"a soundtrack clip must be mono (k,) samples, got shape {x.shape}")
+        self.clips.append((float(start), x))
+
+    def add_utterance(self, utterance, start: float = 0.0) -> None:
+        self.add(utterance.samples, utterance.sample_rate, start)
+
+    @property
+    def end(self) -> float:
+        """When the last clip ends (0 for no clips), seconds."""
+        if not self.clips or not self.sample_rate:
+            return 0.0
+        return max(s + len(x) / self.sample_rate for s, x in self.clips)
+
+    def mix(self, duration: float) -> np.ndarray:
+        """``(round(duration * sample_rate),) float32``: every clip at its place (summed,
+        clipped to [-1, 1]), silence elsewhere."""
+        sr = self.sample_rate or 22050
+        n = int(round(duration * sr))
+        out = np.zeros(n, np.float32)
+        for start, x in self.clips:
+            i0 = int(round(start * sr))
+            if i0 >= n:
+                continue
+            k = min(len(x), n - i0)
+            out[i0:i0 + k] += x[:k]
+        return np.clip(out, -1.0, 1.0)
+
+
+# ---------------------------------------------------------------------------- the encoder
+
+
+class Mp4Writer:
+    """H.264 yuv420p video + optional AAC mono audio into one MP4 with PyAV.
+
+    ``write(image)`` takes ``(height, width, 3) uint8`` RGB frames in order (frame ``k`` gets
+    ``pts = k`` in a ``1 / fps`` time base); ``write_audio(samples)`` the whole ``(k,) float32``
+    track once; ``close()`` flushes both encoders.
+    """
+
+    def __init__(self, path, width: int, height: int, fps: float, sample_rate: int | None = None):
+        av = _av()
+        self.path = Path(path)
+        self.rate = Fraction(fps).limit_denominator(1001000)
+        self.container = av.open(str(self.path), mode="w", format="mp4",
+                                 options={"movflags": "+faststart"})
+        self.video = self.container.add_stream("libx264", rate=self.rate)
+        self.video.width, self.video.height = int(width), int(height)
+        self.video.pix_fmt = "yuv420p"
+        self.video.options = {"crf": str(CRF), "preset": "veryfast"}
+        self.audio = None
+        if sample_rate:
+            self.audio = self.container.add_stream("aac", rate=int(sample_rate))
+            self.audio.layout = "mono"
+            self.audio.bit_rate = AUDIO_BITRATE
+            self.audio.time_base = Fraction(1, int(sample_rate))
+        self.frames = 0
+
+    def write(self, image: np.ndarray) -> None:
+        av = _av()
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image), format="rgb24")
+        frame = frame.reformat(format="yuv420p")
+        frame.pts = self.frames
+        self.frames += 1
+        for packet in self.video.encode(frame):
+            self.container.mux(packet)
+
+    def write_audio(self, samples: np.ndarray) -> None:
+        if self.audio is None:
+            raise OlgaError("this MP4 was opened without an audio stream")
+        av = _av()
+        ctx = self.audio.codec_context
+        size = ctx.frame_size or 1024
+        x = np.asarray(samples, np.float32)
+        sr = self.audio.rate
+        for i in range(0, len(x), size):
+            chunk = x[i:i + size]
+            frame = av.AudioFrame.from_ndarray(chunk.reshape(1, -1), format="fltp", layout="mono")
+            frame.sample_rate = sr
+            frame.pts = i
+            frame.time_base = Fraction(1, sr)
+            for packet in self.audio.encode(frame):
+                self.container.mux(packet)
+
+    def close(self) -> None:
+        for stream in (self.video, self.audio):
+            if stream is not None:
+                for packet in stream.encode(None):
+                    self.container.mux(packet)
+        self.container.close()
+
+    def abort(self) -> None:
+        try:
+            self.container.close()
+        except Exception:  # noqa: BLE001 - already failing; the temp file is removed anyway
+            pass
+
+
+# ---------------------------------------------------------------------------- progress
+
+
+class Progress:
+    """A one-line progress bar on stderr: ``[#####-----]  48%  130/270 frames  95 fps  1.5 s``."""
+
+    def __init__(self, total: int, label: str = "rendering", stream=None, width: int = 30):
+        self.total, self.label, self.width = max(int(total), 1), label, width
+        self.stream = stream or sys.stderr
+        self.t0 = time.perf_counter()
+        self._last = -1.0
+
+    def update(self, done: int, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not force and now - self._last < 0.1 and done < self.total:
+            return
+        self._last = now
+        frac = done / self.total
+        elapsed = now - self.t0
+        rate = done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else 0.0
+        bar = "#" * int(round(frac * self.width))
+        self.stream.write(f"\r{self.label} [{bar:<{self.width}}] {frac:4.0%} "
+                          f"{done}/{self.total} frames  {rate:5.0f} fps  ETA {eta:4.1f} s ")
+        self.stream.flush()
+
+    def close(self) -> None:
+        self.update(self.total, force=True)
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def _want_progress(progress, frames: int) -> bool:
+    if progress is not None:
+        return bool(progress)
+    return frames >= PROGRESS_MIN_FRAMES and sys.stderr.isatty()
+
+
+# ---------------------------------------------------------------------------- rendering
+
+
+@dataclass
+class VideoInfo:
+    """What an export produced.  Durations in seconds; ``render_s`` is wall-clock time."""
+
+    path: Path
+    frames: int
+    fps: float
+    width: int
+    height: int
+    duration: float  # frames / fps
+    audio_duration: float  # the audio as written (padded to the video's length); 0 without
+    speech_duration: float  # the sound itself, before padding
+    sample_rate: int | None
+    render_s: float
+    size_bytes: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def frames_per_second(self) -> float:
+        """Export speed: frames rendered and encoded per wall-clock second."""
+        return self.frames / self.render_s if self.render_s > 0 else float("inf")
+
+    def summary(self) -> str:
+        audio = (f", audio {self.speech_duration:.2f} s AAC {self.sample_rate} Hz"
+                 if self.sample_rate else ", no audio")
+        return (f"{self.path}: {self.frames} frames at {self.fps:g} fps = {self.duration:.3f} s, "
+                f"{self.width}x{self.height} H.264{audio}; {self.size_bytes / 1024:.0f} KiB; "
+                f"rendered in {self.render_s:.1f} s ({self.frames_per_second:.0f} frames/s)")
+
+
+def frame_count(duration: float, fps: float) -> int:
+    """``ceil(duration * fps)`` frames (at least 1): frame ``k`` is at ``k / fps``, so the last
+    frame is at or after ``duration - 1 / fps`` and the video covers the whole duration."""
+    return max(1, int(math.ceil(duration * fps - 1e-9)))
+
+
+def check_size(width: int, height: int) -> tuple[int, int]:
+    width, height = int(width), int(height)
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise OlgaError(f"video size {width}x{height}: each side must be within 16..8192 pixels")
+    if width % 2 or height % 2:
+        raise OlgaError(f"video size {width}x{height}: H.264 in yuv420p needs an even width and "
+                        "height")
+    return width, height
+
+
+def check_fps(fps: float) -> float:
+    fps = float(fps)
+    if not (math.isfinite(fps) and 1.0 <= fps <= 240.0):
+        raise OlgaError(f"fps {fps!r}: must be within 1..240 frames per second")
+    return fps
+
+
+def check_output(path) -> Path:
+    path = Path(path).expanduser()
+    if path.suffix.lower() != ".mp4":
+        raise OlgaError(f"{path}: a video is written as MP4 (name ending in .mp4)")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OlgaError(f"cannot write {path}: folder {folder} does not exist")
+    if path.is_dir():
+        raise OlgaError(f"cannot write {path}: it is a folder")
+    return path
+
+
+def motion_end(session, start: float = 0.0, limit: float = DEFAULT_LIMIT) -> float:
+    """When the session goes idle (no moving channel, no callback due), seconds; ``start``
+    if it is idle already.  Callbacks may start new motion, so this is only a first estimate;
+    :func:`render_session` keeps rendering while the session is busy."""
+    end = start
+    if session.mixer is not None:
+        nxt = session.mixer.next_change(start)
+        if nxt is not None:
+            end = max(end, nxt)
+    pending = session.pending()
+    if pending:
+        end = max(end, pending[-1][0])
+    return min(end, start + limit)
+
+
+def render_session(session, path, *, soundtrack: Soundtrack | None = None,
+                   duration: float | None = None, fps: float = DEFAULT_FPS,
+                   width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1], camera=None,
+                   progress: bool | None = None, limit: float = DEFAULT_LIMIT,
+                   before_frame=None) -> VideoInfo:
+    """Render ``session`` (on a :class:`ManualClock` at 0, as made by :func:`manual_session`)
+    into an MP4 at ``path``, with ``soundtrack`` as its audio.
+
+    ``duration``: seconds to render; by default until the soundtrack has ended and the session
+    is idle (see the module docstring).  ``camera``: an ``olga.render.camera.Camera``, the
+    session's camera, or the "face" preset.  ``before_frame(session, k)`` runs before each
+    frame is ticked (e.g. to pump a Tcl event loop).  Returns a :class:`VideoInfo`.
+    """
+    from olga.anim.clock import ManualClock
+
+    path = check_output(path)
+    fps = check_fps(fps)
+    width, height = check_size(width, height)
+    character = session.require_character()
+    clock = session.clock
+    if not isinstance(clock, ManualClock):
+        raise OlgaError("render_session needs a session on a ManualClock (frame k at k / fps)")
+    clock.fps = fps
+    t0 = clock.now()
+    if t0 != 0.0:
+        raise OlgaError(f"render_session starts at t = 0, but the session clock is at {t0:g} s")
+
+    audio_end = soundtrack.end if soundtrack is not None else 0.0
+    fixed = duration is not None
+    if fixed:
+        duration = float(duration)
+        if not (math.isfinite(duration) and duration > 0):
+            raise OlgaError(f"video duration must be a positive number of seconds, got {duration!r}")
+    else:
+        duration = max(audio_end, motion_end(session, 0.0, limit))
+    frames = frame_count(duration, fps)
+
+    from olga.render import offscreen
+
+    offscreen.prepare_platform()
+    from olga.render.camera import Camera
+    from olga.render.renderer import Renderer
+
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".mp4", dir=folder)
+    os.close(fd)
+    sample_rate = soundtrack.sample_rate if soundtrack is not None and soundtrack.clips else None
+    bar = None
+    started = time.perf_counter()
+    writer = None
+    view = renderer = None
+    try:
+        writer = Mp4Writer(tmp, width, height, fps, sample_rate)
+        view = offscreen.OffscreenView(width, height)
+        renderer = Renderer(character)
+        vertices = session.tick(0.0)
+        cam = camera or session.camera or Camera.preset("face", character, vertices, width / height)
+        if _want_progress(progress, frames):
+            bar = Progress(frames, f"{path.name}")
+        last_vertices, image = None, None
+        k = 0
+        while True:
+            if before_frame is not None:
+                before_frame(session, k)
+            t = clock.frame(k)
+            vertices = session.tick(t)
+            if vertices is not last_vertices or image is None:
+                renderer.update(vertices, character.normals(vertices))
+                image = view.render(renderer, cam)
+                last_vertices = vertices
+            writer.write(image)
+            k += 1
+            if bar is not None:
+                bar.total = max(bar.total, frames)
+                bar.update(k)
+            if k >= frames:
+                if fixed or not session.busy((k - 1) / fps) or k / fps >= limit:
+                    break
+                frames = k + 1  # a callback started new motion: keep going until idle
+        if bar is not None:
+            bar.close()
+        video_duration = frames / fps
+        speech = 0.0
+        audio_duration = 0.0
+        if sample_rate:
+            mixed = soundtrack.mix(video_duration)
+            writer.write_audio(mixed)
+            speech = audio_end
+            audio_duration = len(mixed) / sample_rate
+        writer.close()
+        writer = None
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    finally:
+        if renderer is not None:
+            view.make_current()
+            renderer.release()
+        if view is not None:
+            view.release()
+    return VideoInfo(path, frames, fps, width, height, video_duration, audio_duration, speech,
+                     sample_rate, time.perf_counter() - started, path.stat().st_size)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+# ---------------------------------------------------------------------------- text to video
+
+
+def manual_session(character=None, fps: float = DEFAULT_FPS):
+    """A :class:`~olga.session.Session` on a :class:`ManualClock` at 0, with ``character``
+    (a Character, a file name, or None for ``olga.paths.default_character()``) on stage."""
+    from olga import paths
+    from olga.anim.clock import ManualClock
+    from olga.session import Session
+
+    session = Session(clock=ManualClock(fps=check_fps(fps)))
+    if character is None or isinstance(character, (str, os.PathLike)):
+        file = Path(character).expanduser() if character is not None else paths.default_character()
+        if not file.exists():
+            raise OlgaError(f"{file}: no such character file")
+        session.load(file)
+    else:
+        session.set_character(character)
+    return session
+
+
+def speak(session, utterance, tracks, soundtrack: Soundtrack | None = None,
+          start: float | None = None):
+    """Put ``utterance`` on stage now (or at ``start``): its ``{param: Track}`` as the speech
+    layer of the session's mixer, its audio on ``soundtrack``.  Tracks for parameters the
+    character lacks are left out (a character need not have all seven).  Returns the channels."""
+    start = session.now() if start is None else float(start)
+    known = set(session.mixer.parameters)
+    usable = {name: tr for name, tr in tracks.items() if name in known}
+    channels = session.mixer.add_tracks(usable, start, layer="speech")
+    session.changed()
+    if soundtrack is not None:
+        soundtrack.add_utterance(utterance, start)
+    return channels
+
+
+def export_mp4(text: str | None, path, *, fps: float = DEFAULT_FPS, width: int = DEFAULT_SIZE[0],
+               height: int = DEFAULT_SIZE[1], character=None, voice: str = "en", rate: int = 175,
+               pitch: int = 50, model: str = "rules", ssml: bool = False, utterance=None,
+               tracks=None, camera: str | object = "face", progress: bool | None = None,
+               session=None, setup=None, tail: float = 0.0) -> VideoInfo:
+    """Say ``text`` into an MP4 at ``path``: synthesis, co-articulation, offscreen rendering.
+
+    ``character``: a file name or Character (default: the best available); ``voice``, ``rate``,
+    ``pitch``, ``ssml``: eSpeak's; ``model``: the co-articulation model ("rules" or
+    "cohen-massaro").  A ready ``utterance`` (and its ``tracks``) may be given instead of text.
+    ``camera``: a preset name ("face", "body") or a Camera.  ``session``: a prepared manual
+    session to speak in (else one is made); ``setup(session)`` runs before the speech starts
+    (to pose the face or start gestures).  ``tail``: extra seconds of picture after the end.
+    Returns a :class:`VideoInfo`.
+    """
+    from olga import speech
+
+    path = check_output(path)
+    fps = check_fps(fps)
+    width, height = check_size(width, height)
+    if utterance is None:
+        if not text or not str(text).strip():
+            raise OlgaError("nothing to say: the text is empty")
+        utterance = speech.synthesize(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml)
+    if tracks is None:
+        tracks = speech.tracks(utterance, model=model)
+    if session is None:
+        session = manual_session(character, fps)
+    if setup is not None:
+        setup(session)
+    cam = camera
+    if isinstance(camera, str):
+        from olga.render.camera import Camera
+
+        cam = Camera.preset(camera, session.character, session.tick(0.0), width / height)
+    soundtrack = Soundtrack()
+    speak(session, utterance, tracks, soundtrack, start=0.0)
+    duration = None
+    if tail:
+        duration = max(utterance.duration, motion_end(session)) + float(tail)
+    info = render_session(session, path, soundtrack=soundtrack, duration=duration, fps=fps,
+                          width=width, height=height, camera=cam, progress=progress)
+    info.extra.update(utterance=utterance, tracks=tracks, camera=cam)
+    return info
