@@ -121,6 +121,33 @@ def _shared_display():
     return egl, display
 
 
+def release_current() -> None:
+    """Make no EGL context current on this thread (libglvnd lets a thread have a GLX or an EGL
+    context current, not both: the Tk view calls this before making its GLX context current)."""
+    if _egl is not None and _egl.eglGetCurrentContext():
+        _egl.eglMakeCurrent(_display, None, None, None)
+
+
+_glx = None
+
+
+def _release_glx_current() -> None:
+    """Make no GLX context current on this thread (see :func:`release_current`)."""
+    global _glx
+    if _glx is None:
+        try:
+            lib = ctypes.CDLL(ctypes.util.find_library("GLX") or "libGLX.so.0")
+        except OSError:
+            _glx = False
+            return
+        lib.glXGetCurrentContext.restype = ctypes.c_void_p
+        lib.glXGetCurrentDisplay.restype = ctypes.c_void_p
+        lib.glXMakeCurrent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_void_p]
+        _glx = lib
+    if _glx and _glx.glXGetCurrentContext():
+        _glx.glXMakeCurrent(_glx.glXGetCurrentDisplay(), 0, None)
+
+
 def _attribs(*values) -> ctypes.Array:
     return (ctypes.c_int * (len(values) + 1))(*values, _EGL_NONE)
 
@@ -159,6 +186,9 @@ class EGLContext:
     def make_current(self) -> None:
         if self.handle is None:
             raise OlgaError("this offscreen context was released")
+        if self._egl.eglGetCurrentContext() == self.handle:
+            return
+        _release_glx_current()
         if not self._egl.eglMakeCurrent(self._display, None, None, self.handle):
             raise self._egl.error("eglMakeCurrent (surfaceless)")
 

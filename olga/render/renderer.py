@@ -119,6 +119,8 @@ class Renderer:
         self._markers = np.zeros((0, 8), dtype=np.float32)
         self._marker_capacity = 0
         self._overlay_on = False
+        self._pending_overlay = None  # (array or None,) waiting for the next draw
+        self._markers_dirty = False
         self._released = False
         self.vertices = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
         normals_of = getattr(character, "normals", None)
@@ -229,34 +231,43 @@ class Renderer:
 
     def set_overlay_colors(self, rgba) -> None:
         """Per-vertex overlay ``(n, 4)`` linear RGBA (alpha = how much it hides the material),
-        ``(n, 3)``, or ``(n,)`` weights shown as a heat map; ``None`` removes the overlay."""
+        ``(n, 3)``, or ``(n,)`` weights shown as a heat map; ``None`` removes the overlay.
+        Checked now, uploaded by the next :meth:`draw` (so it may be called with no context
+        current)."""
         self._check_alive()
-        GL.glBindVertexArray(self.vao)
-        if rgba is None:
-            GL.glDisableVertexAttribArray(3)
-            GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
-            self._overlay_on = False
-        else:
-            data = scene.overlay_array(rgba, self.n)
-            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.overlay_buffer)
-            GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
-            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
-            GL.glEnableVertexAttribArray(3)
-            self._overlay_on = True
-        GL.glBindVertexArray(0)
+        self._pending_overlay = (None if rgba is None else scene.overlay_array(rgba, self.n),)
 
     def set_markers(self, markers) -> None:
-        """Point markers ``[(xyz, rgba, size_px), ...]`` drawn over the mesh (``[]`` clears)."""
+        """Point markers ``[(xyz, rgba, size_px), ...]`` drawn over the mesh (``[]`` clears).
+        Checked now, uploaded by the next :meth:`draw`."""
         self._check_alive()
         self._markers = scene.marker_array(markers)
-        if len(self._markers) == 0:
-            return
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.marker_buffer)
-        if len(self._markers) > self._marker_capacity:
-            self._marker_capacity = max(16, 2 * len(self._markers))
-            GL.glBufferData(GL.GL_ARRAY_BUFFER, self._marker_capacity * 32, None, GL.GL_DYNAMIC_DRAW)
-        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self._markers.nbytes, self._markers)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        self._markers_dirty = True
+
+    def _upload_pending(self) -> None:
+        if self._pending_overlay is not None:
+            (data,) = self._pending_overlay
+            self._pending_overlay = None
+            GL.glBindVertexArray(self.vao)
+            if data is None:
+                GL.glDisableVertexAttribArray(3)
+                GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
+            else:
+                GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.overlay_buffer)
+                GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
+                GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+                GL.glEnableVertexAttribArray(3)
+            GL.glBindVertexArray(0)
+            self._overlay_on = data is not None
+        if self._markers_dirty and len(self._markers):
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.marker_buffer)
+            if len(self._markers) > self._marker_capacity:
+                self._marker_capacity = max(16, 2 * len(self._markers))
+                GL.glBufferData(GL.GL_ARRAY_BUFFER, self._marker_capacity * 32, None,
+                                GL.GL_DYNAMIC_DRAW)
+            GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self._markers.nbytes, self._markers)
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+        self._markers_dirty = False
 
     def _check_alive(self):
         if self._released:
@@ -269,6 +280,7 @@ class Renderer:
         viewport at the origin.  ``scale``: device pixels per logical pixel (outline width and
         marker sizes follow it)."""
         self._check_alive()
+        self._upload_pending()
         width, height = max(int(width), 1), max(int(height), 1)
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height)

@@ -1,0 +1,432 @@
+"""The OpenGL view in a Tk window: a pyopengltk ``OpenGLFrame`` that owns one Renderer.
+
+The frame's GLX context is made by pyopengltk when the widget is first mapped.  Every frame is
+drawn into an offscreen framebuffer of the window's own context (multisampled where that is
+affordable) and blitted to the window, so the window needs no depth buffer or multisampled
+visual of its own, and :meth:`TkView.render_image` renders any size offscreen in the *same*
+context (``olga::render -o file.png`` from the main window).  If the widget has no context
+(never mapped), :meth:`TkView.render_image` falls back to an EGL
+:class:`~olga.render.offscreen.OffscreenView` in the same process.
+
+Platform: PyOpenGL must use its GLX platform (the default when ``DISPLAY`` is set).  EGL
+offscreen views work alongside it, see :mod:`olga.render.offscreen`.
+
+Mouse: left-drag orbits, right- or middle-drag (or shift + left-drag) pans, the wheel zooms
+(``<MouseWheel>``, and ``<Button-4>`` / ``<Button-5>`` on X11).
+
+Conventions: vertices and normals ``(n, 3) float32`` in millimetres; images
+``(h, w, 3) uint8``, top row first.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import sys
+
+import numpy as np
+
+from olga.errors import MissingDependency, OlgaError
+
+#: degrees of orbit per pixel dragged
+ORBIT_PER_PIXEL = 0.4
+#: zoom factor per wheel step
+ZOOM_STEP = 1.12
+#: after this many milliseconds without a change, redraw once with full multisampling
+REFINE_AFTER_MS = 200
+
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software")
+
+
+def _frame_class():
+    try:
+        import OpenGL.platform
+
+        if type(OpenGL.platform.PLATFORM).__name__ == "EGLPlatform":
+            raise OlgaError(
+                "the Tk OpenGL view needs PyOpenGL's GLX platform, but PYOPENGL_PLATFORM=egl is "
+                "in effect (set when OpenGL was first imported without a DISPLAY); start the "
+                "program with DISPLAY set and without PYOPENGL_PLATFORM=egl"
+            )
+        from pyopengltk import OpenGLFrame
+    except ImportError as exc:
+        raise MissingDependency("pyopengltk (the OpenGL Tk frame)", "pip install pyopengltk") from exc
+    return OpenGLFrame
+
+
+def _make_class():
+    OpenGLFrame = _frame_class()
+
+    class TkView(OpenGLFrame):
+        """An OpenGL Tk frame showing one character.
+
+        Parameters
+        ----------
+        master
+            The parent widget.
+        character
+            The character to draw (may be set later with :meth:`set_character`).
+        camera
+            The :class:`~olga.render.camera.Camera` (default: the "face" preset).
+        samples
+            Multisampling of the animation frames: a count, or ``"auto"`` (4 on hardware, none
+            on software rasterisers such as llvmpipe, where 4x costs more than the frame
+            budget); a still frame is always redrawn with ``still_samples`` once nothing has
+            changed for 200 ms.
+        renderer_options
+            Passed to :class:`~olga.render.renderer.Renderer` (``outline``, ``background``...).
+        """
+
+        def __init__(self, master=None, character=None, *, camera=None, samples="auto",
+                     still_samples: int = 4, renderer_options=None, **kw):
+            kw.setdefault("width", 640)
+            kw.setdefault("height", 480)
+            super().__init__(master, **kw)
+            self.character = character
+            self.camera = camera
+            self.samples = samples
+            self.still_samples = int(still_samples)
+            self.renderer_options = dict(renderer_options or {})
+            self.renderer = None
+            self.on_camera_change = None  #: called with the camera after a mouse move
+            self._pending_vertices = None
+            self._state: dict = {"wireframe": False, "visible": {}, "overlay": None,
+                                 "markers": []}
+            self._fast = None  # Framebuffer of the animation frames
+            self._still = None  # Framebuffer of the refined still frame
+            self._last = None  # the framebuffer holding the frame on screen
+            self._scheduled = None
+            self._refine_job = None
+            self._drag = None
+            self.frames_drawn = 0
+            self._bind_mouse()
+
+        # ------------------------------------------------------------ pyopengltk hooks
+
+        def tkCreateContext(self):
+            with contextlib.redirect_stdout(io.StringIO()):  # pyopengltk prints GLX details
+                super().tkCreateContext()
+
+        def tkMakeCurrent(self):
+            offscreen = sys.modules.get("olga.render.offscreen")
+            if offscreen is not None:  # an EGL context current on this thread blocks GLX
+                offscreen.release_current()
+            super().tkMakeCurrent()
+
+        def initgl(self):
+            """Called by pyopengltk when the context is made and after every resize."""
+            if self.renderer is None and self.character is not None and self._make_current():
+                self._make_renderer()
+
+        def redraw(self):
+            """Called by pyopengltk with the context current; the buffer swap follows."""
+            self._draw_frame(fine=False)
+
+        # ------------------------------------------------------------ owner API
+
+        def set_character(self, character, camera=None) -> None:
+            """Show another character (the renderer is rebuilt in this view's context)."""
+            if self.renderer is not None and self._make_current():
+                self.renderer.release()
+            self.renderer = None
+            self.character = character
+            self._pending_vertices = None
+            self._state["visible"] = {}
+            self._state["overlay"] = None
+            self.camera = camera
+            if self.context_created and self._make_current():
+                self._make_renderer()
+            self.request_redraw()
+
+        def update_vertices(self, vertices: np.ndarray, normals: np.ndarray) -> None:
+            """New deformed ``vertices (n, 3)`` and ``normals (n, 3)``: uploaded and drawn at
+            the next redraw, which is scheduled (not immediate)."""
+            if self.character is None:
+                raise OlgaError("the view has no character to update")
+            from olga.render.scene import checked_vertices
+
+            n = len(self.character.rest_vertices)
+            self._pending_vertices = (checked_vertices(vertices, n),
+                                      checked_vertices(normals, n, "normals"))
+            self.request_redraw()
+
+        def set_wireframe(self, on: bool) -> None:
+            self._state["wireframe"] = bool(on)
+            self._apply_state()
+
+        def set_part_visible(self, name: str, visible: bool) -> None:
+            if self.character is not None and name not in {p.name for p in self.character.parts}:
+                names = ", ".join(p.name for p in self.character.parts)
+                raise OlgaError(f"no part {name!r} to show or hide: the parts are {names}")
+            self._state["visible"][name] = bool(visible)
+            self._apply_state()
+
+        def set_overlay_colors(self, rgba) -> None:
+            """See :meth:`Renderer.set_overlay_colors`."""
+            self._state["overlay"] = rgba
+            self._apply_state(overlay=True)
+
+        def set_markers(self, markers) -> None:
+            """See :meth:`Renderer.set_markers`."""
+            self._state["markers"] = list(markers or [])
+            self._apply_state(markers=True)
+
+        def set_camera(self, camera) -> None:
+            self.camera = camera
+            self.request_redraw()
+
+        def camera_preset(self, name: str) -> None:
+            """Switch to the camera preset ``name`` ("face" or "body")."""
+            from olga.render.camera import Camera
+
+            if self.character is None:
+                raise OlgaError("the view has no character to frame")
+            self.camera = Camera.preset(name, self.character, self._current_vertices(),
+                                        aspect=self._aspect())
+            self.request_redraw()
+
+        def ray(self, x: float, y: float):
+            """The picking ray through widget pixel ``(x, y)``: ``(origin (3,), direction (3,))``."""
+            return self.camera.ray(x, y, *self._size())
+
+        def request_redraw(self) -> None:
+            """Schedule one redraw on Tk's idle queue (several requests make one frame)."""
+            if self._scheduled is None:
+                self._scheduled = self.after_idle(self._scheduled_redraw)
+
+        def redraw_now(self) -> None:
+            """Draw and swap at once (tests, screenshots)."""
+            if self._scheduled is not None:
+                self.after_cancel(self._scheduled)
+                self._scheduled = None
+            if self.context_created and self.winfo_ismapped():
+                self._display()
+
+        def grab(self) -> np.ndarray:
+            """The frame on screen as ``(h, w, 3) uint8`` (read back from the view's own
+            framebuffer, so it works under Xvfb and with other windows on top)."""
+            if not (self.context_created and self.winfo_ismapped()):
+                raise OlgaError("the view is not on screen yet: nothing to grab")
+            if self._last is None or self._pending_vertices is not None or self._scheduled:
+                self.redraw_now()
+            self._make_current()
+            return self._last.read()
+
+        def render_image(self, width: int | None = None, height: int | None = None,
+                         camera=None, samples: int = 4) -> np.ndarray:
+            """Render ``width x height`` (default: the view's size) offscreen and return
+            ``(h, w, 3) uint8``; in this view's context if it has one, else in an EGL view."""
+            if self.character is None:
+                raise OlgaError("the view has no character to render")
+            w, h = self._size()
+            width, height = int(width or w), int(height or h)
+            if camera is None and self.camera is not None:
+                camera = self.camera
+            if camera is None:
+                from olga.render.camera import Camera
+
+                camera = Camera.preset("face", self.character, aspect=width / height)
+            if self.renderer is None or not self._make_current():
+                return self._render_elsewhere(width, height, camera, samples)
+            from olga.render.renderer import Framebuffer, render_image
+
+            self._flush_vertices()
+            target = Framebuffer(width, height, samples)
+            try:
+                return render_image(self.renderer, camera, target)
+            finally:
+                target.release()
+
+        def save_png(self, path, width: int | None = None, height: int | None = None,
+                     camera=None, samples: int = 4) -> None:
+            from olga.render.scene import save_png
+
+            save_png(self.render_image(width, height, camera, samples), path)
+
+        def destroy(self):
+            self.release()
+            super().destroy()
+
+        def release(self) -> None:
+            """Delete the renderer and framebuffers (in this view's context)."""
+            for job in (self._scheduled, self._refine_job):
+                if job is not None:
+                    with contextlib.suppress(Exception):
+                        self.after_cancel(job)
+            self._scheduled = self._refine_job = None
+            if self.context_created and self._make_current():
+                for fb in (self._fast, self._still):
+                    if fb is not None:
+                        fb.release()
+                if self.renderer is not None:
+                    self.renderer.release()
+            self._fast = self._still = self._last = None
+            self.renderer = None
+
+        # ------------------------------------------------------------ internals
+
+        def _make_current(self) -> bool:
+            if not (self.context_created and self.winfo_ismapped()):
+                return False
+            self.tkMakeCurrent()
+            return True
+
+        def _size(self) -> tuple[int, int]:
+            return max(self.winfo_width(), 1), max(self.winfo_height(), 1)
+
+        def _aspect(self) -> float:
+            w, h = self._size()
+            return w / h if h > 1 else 4.0 / 3.0
+
+        def _current_vertices(self):
+            if self._pending_vertices is not None:
+                return self._pending_vertices[0]
+            if self.renderer is not None:
+                return self.renderer.vertices
+            return self.character.rest_vertices
+
+        def _make_renderer(self):
+            from olga.render.camera import Camera
+            from olga.render.renderer import Renderer
+
+            self.renderer = Renderer(self.character, **self.renderer_options)
+            if self.camera is None:
+                self.camera = Camera.preset("face", self.character, aspect=self._aspect())
+            self._apply_state(overlay=True, markers=True)
+
+        def _apply_state(self, overlay: bool = False, markers: bool = False) -> None:
+            r = self.renderer
+            if r is not None:
+                r.set_wireframe(self._state["wireframe"])
+                for name, visible in self._state["visible"].items():
+                    r.set_part_visible(name, visible)
+                if overlay:
+                    r.set_overlay_colors(self._state["overlay"])
+                if markers:
+                    r.set_markers(self._state["markers"])
+            self.request_redraw()
+
+        def _flush_vertices(self):
+            if self._pending_vertices is not None and self.renderer is not None:
+                vertices, normals = self._pending_vertices
+                self._pending_vertices = None
+                self.renderer.update(vertices, normals)
+
+        def _fast_samples(self) -> int:
+            if self.samples != "auto":
+                return int(self.samples)
+            from olga.render.renderer import gl_info
+
+            name = gl_info()["renderer"].lower()
+            return 0 if any(s in name for s in SOFTWARE_RENDERERS) else 4
+
+        def _framebuffer(self, which: str, samples: int):
+            from olga.render.renderer import Framebuffer
+
+            w, h = self._size()
+            fb = getattr(self, which)
+            if fb is None or (fb.width, fb.height) != (w, h):
+                if fb is not None:
+                    fb.release()
+                fb = Framebuffer(w, h, samples)
+                setattr(self, which, fb)
+            return fb
+
+        def _scheduled_redraw(self):
+            self._scheduled = None
+            if self.context_created and self.winfo_ismapped():
+                self._display()
+
+        def _draw_frame(self, fine: bool):
+            if self.renderer is None:
+                if self.character is None:
+                    from OpenGL import GL
+
+                    GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+                    GL.glClearColor(0.5, 0.5, 0.55, 1.0)
+                    GL.glClear(GL.GL_COLOR_BUFFER_BIT)
+                    return
+                self._make_renderer()
+            self._flush_vertices()
+            if isinstance(self.samples, str):
+                self.samples = self._fast_samples() if self.samples == "auto" else int(self.samples)
+            if fine:
+                fb = self._framebuffer("_still", self.still_samples)
+            else:
+                fb = self._framebuffer("_fast", self.samples)
+            fb.bind()
+            self.renderer.draw(self.camera, fb.width, fb.height)
+            fb.resolve()
+            fb.blit_to(0)
+            self._last = fb
+            self.frames_drawn += 1
+            if not fine and self.samples < self.still_samples:
+                if self._refine_job is not None:
+                    self.after_cancel(self._refine_job)
+                self._refine_job = self.after(REFINE_AFTER_MS, self._refine)
+
+        def _refine(self):
+            self._refine_job = None
+            if self._scheduled is None and self._make_current():
+                self.update_idletasks()
+                self._draw_frame(fine=True)
+                self.tkSwapBuffers()
+
+        # ------------------------------------------------------------ mouse
+
+        def _bind_mouse(self):
+            self.bind("<ButtonPress-1>", lambda e: self._press(e, "orbit"))
+            self.bind("<Shift-ButtonPress-1>", lambda e: self._press(e, "pan"))
+            self.bind("<ButtonPress-2>", lambda e: self._press(e, "pan"))
+            self.bind("<ButtonPress-3>", lambda e: self._press(e, "pan"))
+            for button in (1, 2, 3):
+                self.bind(f"<B{button}-Motion>", self._motion)
+                self.bind(f"<ButtonRelease-{button}>", self._release)
+            self.bind("<MouseWheel>", lambda e: self._wheel(1 if e.delta > 0 else -1))
+            self.bind("<Button-4>", lambda e: self._wheel(1))
+            self.bind("<Button-5>", lambda e: self._wheel(-1))
+
+        def _press(self, event, mode):
+            self._drag = (mode, event.x, event.y)
+
+        def _motion(self, event):
+            if self._drag is None or self.camera is None:
+                return
+            mode, x, y = self._drag
+            dx, dy = event.x - x, event.y - y
+            self._drag = (mode, event.x, event.y)
+            if mode == "orbit":
+                self.camera.orbit(-dx * ORBIT_PER_PIXEL, dy * ORBIT_PER_PIXEL)
+            else:
+                self.camera.pan_pixels(dx, dy, self._size()[1])
+            self._camera_moved()
+
+        def _release(self, event):
+            self._drag = None
+
+        def _wheel(self, steps: int):
+            if self.camera is None:
+                return
+            self.camera.zoom(ZOOM_STEP ** steps)
+            self._camera_moved()
+
+        def _camera_moved(self):
+            if self.on_camera_change is not None:
+                self.on_camera_change(self.camera)
+            self.request_redraw()
+
+    return TkView
+
+
+_TkView = None
+
+
+def __getattr__(name):
+    """``TkView`` is built on first access, so importing this module loads neither Tk nor
+    OpenGL until the class is wanted."""
+    global _TkView
+    if name == "TkView":
+        if _TkView is None:
+            _TkView = _make_class()
+        return _TkView
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
