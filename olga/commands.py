@@ -317,15 +317,20 @@ def render(ctx, o: str, width: int = 800, height: int = 600) -> str:
     path = Path(o).expanduser()
     if path.suffix.lower() != ".png":
         raise OlgaError(f"{o}: olga::render writes PNG files (name ending in .png)")
-    render_png(ctx.session, path, width, height)
+    render_png(ctx.session, path, width, height, ctx.view)
     return str(path)
 
 
-def render_png(session, path: Path, width: int, height: int) -> Path:
-    """Render the session's character with its camera offscreen and save a PNG."""
+def render_png(session, path: Path, width: int, height: int, view=None) -> Path:
+    """Render the session's character with its camera and save a PNG: through ``view`` (the
+    main window, which renders in its own GL context) if given, else offscreen (EGL)."""
     from PIL import Image
 
-    image = render_image(session, width, height)
+    if view is not None and hasattr(view, "render_image"):
+        session.require_character()
+        image = view.render_image(width, height)
+    else:
+        image = render_image(session, width, height)
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(image).save(path)
     return path

@@ -201,7 +201,11 @@ class PlaceholderView:
 
 
 class GLView:
-    """``olga.render.tkview.TkView``, the OpenGL canvas, behind the same small interface."""
+    """``olga.render.tkview.TkView``, the OpenGL canvas, behind the same small interface.
+
+    The view and the session share one camera object: the view's mouse handling (orbit, pan,
+    zoom) moves the camera that ``olga::camera`` reports, and a camera set by ``olga::camera``
+    is handed to the view at the next frame."""
 
     kind = "opengl"
 
@@ -209,9 +213,10 @@ class GLView:
         from olga.render.tkview import TkView
 
         self.session = session
-        self.view = TkView(parent, session.character, width=width, height=height)
+        self.view = TkView(parent, session.character, camera=session.camera,
+                           width=width, height=height)
         self.widget = self.view
-        self.view.camera_source = lambda: session.camera
+        self._shown = None
 
     @property
     def aspect(self) -> float:
@@ -219,7 +224,22 @@ class GLView:
         return w / h if w > 1 and h > 1 else 4 / 3
 
     def show(self, vertices) -> None:
-        self.view.show(vertices, self.session.camera)
+        if self.session.camera is not None and self.view.camera is not self.session.camera:
+            self.view.set_camera(self.session.camera)
+        if vertices is not None and vertices is not self._shown:
+            self.view.update_vertices(vertices, self.session.character.normals(vertices))
+            self._shown = vertices
+
+    def set_character(self, character) -> None:
+        self._shown = None
+        self.view.set_character(character, self.session.camera)
+
+    def render_image(self, width: int, height: int):
+        """An image of the view's scene at another size, in the view's own GL context."""
+        vertices = self.session.vertices
+        if vertices is not None and vertices is not self._shown:
+            self.show(vertices)
+        return self.view.render_image(width, height, camera=self.session.camera)
 
 
 def make_view(parent, session, prefer: str = "opengl"):
@@ -357,7 +377,7 @@ class MainWindow:
         self.status = tk.Label(root, anchor="w", text="", relief="sunken", borderwidth=1,
                                font=("TkDefaultFont", 9))
         self.status.pack(fill="x", side="bottom")
-        if hasattr(self.view, "widget"):
+        if self.view.kind != "opengl":  # the GL view handles the mouse itself
             self._bind_mouse(self.view.widget)
 
         if self.session.camera is None and session.character is not None:
@@ -379,6 +399,15 @@ class MainWindow:
         """Width / height of the 3D view (camera presets frame for it)."""
         w, h = self.view_frame.winfo_width(), self.view_frame.winfo_height()
         return w / h if w > 1 and h > 1 else 4 / 3
+
+    def render_image(self, width: int, height: int):
+        """``(h, w, 3) uint8`` of the scene now, for ``olga::render`` (in the GL view's own
+        context when there is one, else offscreen)."""
+        if hasattr(self.view, "render_image"):
+            return self.view.render_image(width, height)
+        from olga import commands
+
+        return commands.render_image(self.session, width, height)
 
     @property
     def view_kind(self) -> str:
@@ -524,12 +553,15 @@ class MainWindow:
     def _character_changed(self) -> None:
         self.root.title(self._title())
         self.panel.rebuild()
-        parent = self.view_frame
-        self.view.widget.destroy()
-        self.view = make_view(parent, self.session, prefer=self.view.kind)
-        self.view.widget.pack(fill="both", expand=True)
-        self._bind_mouse(self.view.widget)
         self.interp.evaluate("olga::camera preset face")
+        if hasattr(self.view, "set_character"):
+            self.view.set_character(self.session.character)
+            return
+        self.view.widget.destroy()
+        self.view = make_view(self.view_frame, self.session, prefer=self.view.kind)
+        self.view.widget.pack(fill="both", expand=True)
+        if self.view.kind != "opengl":
+            self._bind_mouse(self.view.widget)
 
 
 def open_root(class_name: str = "Olga"):
