@@ -460,7 +460,7 @@ def speak(session, utterance, tracks, soundtrack: Soundtrack | None = None,
     return channels
 
 
-def export_mp4(text: str | None, path, *, fps: float = DEFAULT_FPS, width: int = DEFAULT_SIZE[0],
+def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS, width: int = DEFAULT_SIZE[0],
                height: int = DEFAULT_SIZE[1], character=None, voice: str = "en", rate: int = 175,
                pitch: int = 50, model: str = "rules", ssml: bool = False, utterance=None,
                tracks=None, camera: str | object = "face", progress: bool | None = None,
@@ -477,6 +477,8 @@ def export_mp4(text: str | None, path, *, fps: float = DEFAULT_FPS, width: int =
     """
     from olga import speech
 
+    if path is None:
+        raise OlgaError("export_mp4 needs the path of the MP4 to write")
     path = check_output(path)
     fps = check_fps(fps)
     width, height = check_size(width, height)
@@ -495,7 +497,8 @@ def export_mp4(text: str | None, path, *, fps: float = DEFAULT_FPS, width: int =
         from olga.render.camera import Camera
 
         cam = Camera.preset(camera, session.character, session.tick(0.0), width / height)
-    soundtrack = Soundtrack()
+    soundtrack = getattr(session, "soundtrack", None) or Soundtrack()
+    session.soundtrack = soundtrack
     speak(session, utterance, tracks, soundtrack, start=0.0)
     duration = None
     if tail:
@@ -504,3 +507,58 @@ def export_mp4(text: str | None, path, *, fps: float = DEFAULT_FPS, width: int =
                           width=width, height=height, camera=cam, progress=progress)
     info.extra.update(utterance=utterance, tracks=tracks, camera=cam)
     return info
+
+
+# ---------------------------------------------------------------------------- Tcl scripts
+
+
+def render_script(script, path, *, character=None, fps: float = DEFAULT_FPS,
+                  width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1],
+                  duration: float | None = None, argv=(), progress: bool | None = None,
+                  limit: float = DEFAULT_LIMIT) -> VideoInfo | int:
+    """Run a Tcl script headless on a manual clock and film it into an MP4 at ``path``.
+
+    The script is sourced at ``t = 0``; then frame ``k`` is ``session.tick(k / fps)`` (Tcl's
+    event queue is pumped before each frame) until the session is idle and its soundtrack has
+    ended (or for ``duration`` seconds).  Speech said by the script is heard in the video when
+    the speech commands put their audio on ``session.soundtrack`` (a :class:`Soundtrack`; see
+    docs/video.md).  Returns a :class:`VideoInfo`, or the exit status (an int) when the script
+    failed or called ``exit`` (nothing is written then).
+    """
+    from olga.render import offscreen
+
+    offscreen.prepare_platform()
+    from olga.app.runner import Headless, character_path
+
+    path = check_output(path)
+    fps = check_fps(fps)
+    check_size(width, height)
+    script = Path(script) if script is not None else None
+    if script is not None and not script.is_file():
+        raise OlgaError(f"{script}: no such script")
+    h = Headless(character_path(str(character) if character is not None else None), fps=fps,
+                 argv=argv)
+    h.session.soundtrack = Soundtrack()
+    if script is not None:
+        h.set_argv(script, argv)
+        status = h.source(script)
+        if status is not None:
+            return status
+
+    def pump(session, k):
+        h.process_tcl_events()
+        if h.interp.exit_code is not None:
+            raise _ScriptExit(h.interp.exit_code)
+
+    try:
+        return render_session(h.session, path, soundtrack=h.session.soundtrack, duration=duration,
+                              fps=fps, width=width, height=height, progress=progress,
+                              limit=limit, before_frame=pump)
+    except _ScriptExit as stop:
+        return stop.code
+
+
+class _ScriptExit(Exception):
+    def __init__(self, code: int):
+        super().__init__(code)
+        self.code = int(code)
