@@ -50,7 +50,7 @@ VOICELESS_STOPS = frozenset({"p", "t", "k"})
 
 
 def acoustic_closures(samples, sample_rate, segments, names=("p", "b", "m"), search=0.06,
-                      voiced_drop_db=14.0, voiceless_drop_db=30.0):
+                      voiced_drop_db=14.0, voiceless_drop_db=30.0, window=0.008):
     """For each segment whose phoneme is in ``names``: the low-energy stretch of its closure.
 
     The event list only says where to look (from ``search`` s before the segment, but not
@@ -65,8 +65,8 @@ def acoustic_closures(samples, sample_rate, segments, names=("p", "b", "m"), sea
 
     Returns ``[(segment_index, onset_s, release_s)]``.
     """
-    plain = energy_db(samples, sample_rate)
-    emph = energy_db(samples, sample_rate, pre_emphasis=0.97)
+    plain = energy_db(samples, sample_rate, window=window)
+    emph = energy_db(samples, sample_rate, window=window, pre_emphasis=0.97)
     out = []
     for i, seg in enumerate(segments):
         if seg.phoneme not in names:
@@ -98,5 +98,7 @@ def acoustic_closures(samples, sample_rate, segments, names=("p", "b", "m"), sea
         b = k
         while b + 1 < quiet.size and quiet[b + 1]:
             b += 1
-        out.append((i, float(times[a]), float(times[b])))
+        # a frame is silent only if its whole window is: the silence spans the windows' edges
+        edge = 0.5 * window if voiceless else 0.0
+        out.append((i, float(times[a]) - edge, float(times[b]) + edge))
     return out

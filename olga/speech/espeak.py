@@ -139,7 +139,8 @@ class _Collector:
             self._emit(len(self.events), self.n_samples)
 
 
-def _build(col: _Collector, part: tuple, text: str, voice: str, offset_samples: int) -> Utterance:
+def _build(col: _Collector, part: tuple, text: str, voice: str, offset_samples: int,
+           info: dict) -> Utterance:
     """An Utterance from events ``[e0, e1)`` and audio ``[a, b)`` of a collector."""
     e0, e1, a, b = part
     text_end = col.events[e1][2] if e1 < len(col.events) else len(text) + 1
@@ -188,7 +189,7 @@ def _build(col: _Collector, part: tuple, text: str, voice: str, offset_samples: 
         samples=samples, sample_rate=sr, segments=tuple(segments), words=tuple(word_bounds),
         sentences=tuple(sent_bounds), marks=tuple(marks),
         text=" ".join(b.text for b in sent_bounds) if col.on_part else text,
-        voice=voice, offset=offset_samples / sr,
+        voice=voice, offset=offset_samples / sr, info=dict(info),
     )
 
 
@@ -295,7 +296,8 @@ class EspeakBackend:
             self._configure(voice, rate, pitch)
             col = _Collector(self._sample_rate)
             self._run(col, text, ssml)
-            return _build(col, (0, len(col.events), 0, col.n_samples), text, voice, 0)
+            info = {"rate": rate, "pitch": pitch, "backend": self.name}
+            return _build(col, (0, len(col.events), 0, col.n_samples), text, voice, 0, info)
 
     def stream(self, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
                ssml: bool = False) -> Iterator[Utterance]:
@@ -303,6 +305,7 @@ class EspeakBackend:
         with _LOCK:  # fail early (bad voice or rate) in the caller's thread
             self._load()
             self._configure(voice, rate, pitch)
+        info = {"rate": rate, "pitch": pitch, "backend": self.name}
         out: queue.Queue = queue.Queue()
         done = object()
         holder: dict = {}
@@ -310,7 +313,7 @@ class EspeakBackend:
         def on_part(part):
             col = holder["col"]
             if part[3] > part[2]:
-                out.put(_build(col, part, text, voice, part[2]))
+                out.put(_build(col, part, text, voice, part[2], info))
 
         def work():
             try:

@@ -82,8 +82,15 @@ def _class_of(seg, long_pause: float) -> tuple[str, ...]:
     return ph.classes
 
 
+def _at_rate(value, al: dict, rate: float) -> float:
+    """A scalar, or a list with one value per ``al["rates"]`` interpolated at ``rate``."""
+    if isinstance(value, (int, float)):
+        return float(value)
+    return float(np.interp(rate, al["rates"], value))
+
+
 def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dict,
-                     word_initial: np.ndarray | None = None) -> np.ndarray:
+                     word_initial: np.ndarray | None = None, rate: float = 175.0) -> np.ndarray:
     """Move segment boundaries ``b (n+1,)`` from the acoustic events to the visual gestures.
 
     ``names``/``kinds`` per segment.  Rules (``cfg["alignment"]``): a voiceless stop's closure
@@ -92,7 +99,8 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
     gesture); voiced stops and nasals start ``onset_ms`` from their event and release
     ``release_before_next_ms`` before a following vowel's event (keeping ``min_share`` of
     their duration); a rule's ``onset_word_initial_ms``, if given, replaces ``onset_ms`` for
-    segments that begin a word (``word_initial (n,) bool``).  When two rules move one boundary the earlier position wins.
+    segments that begin a word (``word_initial (n,) bool``).  Values given per speaking rate
+    are interpolated at ``rate`` (words per minute).  When two rules move one boundary the earlier position wins.
     """
     al = cfg["alignment"]
     n = len(names)
@@ -107,7 +115,7 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
     i = np.flatnonzero(np.isin(name_arr, vl["phonemes"]))
     i = i[i > 0]
     if i.size:
-        lead = b[i] + vl["onset_ms"] / 1000.0
+        lead = b[i] + _at_rate(vl["onset_ms"], al, rate) / 1000.0
         floor = b[i - 1] + (1.0 - vl["max_share_of_previous"]) * dur[i - 1]
         np.minimum.at(out, i, np.maximum(lead, floor))
         np.minimum.at(out, i + 1, b[i])  # released at the burst (the event)
@@ -116,12 +124,13 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
         i = np.flatnonzero(np.isin(name_arr, rule["phonemes"]))
         if not i.size:
             continue
-        onset = np.full(i.size, rule["onset_ms"] / 1000.0)
+        onset = np.full(i.size, _at_rate(rule["onset_ms"], al, rate) / 1000.0)
         if word_initial is not None and "onset_word_initial_ms" in rule:
-            onset[word_initial[i]] = rule["onset_word_initial_ms"] / 1000.0
+            onset[word_initial[i]] = _at_rate(rule["onset_word_initial_ms"], al, rate) / 1000.0
         np.minimum.at(out, i, b[i] + onset)
         j = i[vowel_next[i]]
-        rel = np.maximum(b[j + 1] - rule["release_before_next_ms"] / 1000.0,
+        release = _at_rate(rule["release_before_next_ms"], al, rate) / 1000.0
+        rel = np.maximum(b[j + 1] - release,
                          b[j] + rule["min_share"] * dur[j])
         np.minimum.at(out, j + 1, rel)
     out[0] = b[0]
@@ -144,7 +153,8 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
     kinds = [lookup(s.phoneme).kind for s in segs]
     words = np.array([s.word for s in segs])
     word_initial = np.concatenate([[True], words[1:] != words[:-1]]) & (words >= 0)
-    b = align_boundaries(b, names, kinds, cfg, word_initial)
+    rate = float(utterance.info.get("rate", 175.0))
+    b = align_boundaries(b, names, kinds, cfg, word_initial, rate)
     classes = [_class_of(s, long_pause) for s in segs]
     # split diphthongs into sub-segments
     counts = np.array([len(c) for c in classes])
@@ -192,18 +202,14 @@ def sample_steps(times: np.ndarray, starts: np.ndarray, values: np.ndarray) -> n
 
 
 def interval_mask(times: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """``(k,) bool``: samples covering any interval ``[lo, hi]``: every sample within half a
-    sample period of it, and both samples around an interval too short to hold one."""
+    """``(k,) bool``: the samples that bracket any interval ``[lo, hi]`` (from the last sample
+    at or before ``lo`` to the first at or after ``hi``), so that linear interpolation between
+    marked samples covers every instant of the interval, however short."""
     k = times.size
     h = times[1] - times[0] if k > 1 else 1.0
     t0 = times[0]
-    a = np.ceil((lo - t0) / h - 0.5).astype(np.int64)
-    b = np.floor((hi - t0) / h + 0.5).astype(np.int64)
-    short = b < a
-    c = (0.5 * (lo + hi) - t0) / h
-    a = np.where(short, np.floor(c).astype(np.int64), a)
-    b = np.where(short, np.ceil(c).astype(np.int64), b)
-    a, b = np.clip(a, 0, k - 1), np.clip(b, 0, k - 1)
+    a = np.clip(np.floor((lo - t0) / h + 1e-9).astype(np.int64), 0, k - 1)
+    b = np.clip(np.ceil((hi - t0) / h - 1e-9).astype(np.int64), 0, k - 1)
     diff = np.zeros(k + 1, np.int64)
     np.add.at(diff, a, 1)
     np.add.at(diff, b + 1, -1)

@@ -42,8 +42,10 @@ def _export_mp4(utterance, tracks, path: Path, args) -> None:
     if importlib.util.find_spec("olga.video") is None:
         raise OlgaError("mp4 export needs olga.video")
     video = importlib.import_module("olga.video")
-    video.export_mp4(utterance=utterance, tracks=tracks, path=path, fps=args.fps,
-                     width=args.width, height=args.height, character=args.character)
+    video.export_mp4(text=args.text, path=path, utterance=utterance, tracks=tracks, fps=args.fps,
+                     width=args.width, height=args.height, character=args.character,
+                     voice=args.voice, rate=args.rate, pitch=args.pitch, model=args.model,
+                     ssml=args.ssml)
 
 
 def main(args) -> int:

@@ -87,7 +87,7 @@ class Utterance:
     text: str = ""
     voice: str = ""
     offset: float = 0.0  # start within a longer text (streaming), seconds
-    info: dict = field(default_factory=dict, compare=False)
+    info: dict = field(default_factory=dict, compare=False)  # e.g. {"rate": 175, "pitch": 50}
 
     @property
     def duration(self) -> float:
@@ -127,7 +127,7 @@ def concatenate(parts: list[Utterance]) -> Utterance:
         t0 += p.duration
     return Utterance(
         np.concatenate(chunks), sr, tuple(segs), tuple(words), tuple(sents), tuple(marks),
-        " ".join(p.text for p in parts), parts[0].voice, parts[0].offset,
+        " ".join(p.text for p in parts), parts[0].voice, parts[0].offset, dict(parts[0].info),
     )
 
 
