@@ -106,9 +106,9 @@ class Camera:
             cam.distance = fit_distance(radius, cam.fov, aspect, margin=1.0)
             cam.pitch = 3.0
         else:
-            centre, radius = _face_frame(character, v, lo, hi)
+            centre, radius, depth = _face_frame(character, v, lo, hi)
             cam.target = centre
-            cam.distance = fit_distance(radius, cam.fov, aspect, margin=1.05)
+            cam.distance = fit_distance(radius, cam.fov, aspect, margin=1.05) + depth
         cam.min_distance = max(1.0, cam.distance / 50.0)
         cam.max_distance = cam.distance * 50.0
         return cam
@@ -200,7 +200,8 @@ class Camera:
 
 
 def _face_frame(character, v: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-    """Centre ``(3,)`` and radius of the face of a character with vertices ``v (n, 3)``."""
+    """Centre ``(3,)``, radius and the depth of the centre behind the face (mm) of the face of
+    a character with vertices ``v (n, 3)``."""
     landmarks = getattr(character, "landmarks", {}) or {}
     eyes = next(((a, b) for a, b in EYE_LANDMARKS if a in landmarks and b in landmarks), None)
     height = float(hi[1] - lo[1])
@@ -211,13 +212,15 @@ def _face_frame(character, v: np.ndarray, lo: np.ndarray, hi: np.ndarray):
         if "nose_tip" in landmarks:
             nose = v[landmarks["nose_tip"]]
             centre = eye_mid + 0.6 * (nose - eye_mid)
-            centre[2] = eye_mid[2]
         else:
             centre = eye_mid - np.array([0.0, 0.3 * eye_span, 0.0])
-        return centre, 1.6 * eye_span
+        # orbit about the middle of the head, not its front: the eyes are about 1.2 eye
+        # spans in front of it (a human head is about three eye spans deep)
+        centre[2] = max(eye_mid[2] - 1.2 * eye_span, lo[2])
+        return centre, 1.6 * eye_span, eye_mid[2] - centre[2]
     # no eye landmarks: the head is the whole mesh if it is head-sized, else its top eighth
     if height < 400.0:
-        return (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0 * 0.8
+        return (lo + hi) / 2.0, float(np.linalg.norm(hi - lo)) / 2.0 * 0.8, 0.0
     head = v[v[:, 1] > hi[1] - height / 8.0]
     hlo, hhi = head.min(axis=0), head.max(axis=0)
-    return (hlo + hhi) / 2.0, float(np.linalg.norm(hhi - hlo)) / 2.0
+    return (hlo + hhi) / 2.0, float(np.linalg.norm(hhi - hlo)) / 2.0, 0.0

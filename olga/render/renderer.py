@@ -34,7 +34,7 @@ from olga.render import scene
 from olga.render.camera import Camera
 
 #: key light, eye space, towards the light: from the upper left, in front
-KEY_LIGHT = np.array([-0.45, 0.55, 0.70], dtype=np.float32) / np.linalg.norm([-0.45, 0.55, 0.70])
+KEY_LIGHT = np.array([-0.60, 0.55, 0.58], dtype=np.float32) / np.linalg.norm([-0.60, 0.55, 0.58])
 
 
 def specular_shape(roughness: float) -> tuple[float, float, float]:

@@ -22,10 +22,10 @@ void main() {
     vec3 base = v_base;
 
     float wrap = dot(n, u_light) * 0.5 + 0.5;                 // half-Lambert, 0..1
-    float band = smoothstep(0.40, 0.60, wrap);                // soft terminator
-    float light = mix(wrap * wrap, band, 0.5);
+    float band = smoothstep(0.49, 0.57, wrap);                // a cel-like terminator
+    float light = mix(wrap, band, 0.7);
     vec3 shadow = base * (0.62 + 0.38 * base) * SHADOW_TINT;  // darker and more saturated
-    vec3 c = mix(shadow, base * KEY_TINT, light);
+    vec3 c = mix(shadow, base * KEY_TINT, light) * (0.9 + 0.1 * n.y);  // sky above
 
     float rim = 1.0 - clamp(dot(n, v), 0.0, 1.0);
     c += RIM * (rim * rim * rim) * (0.4 + 0.6 * band);
