@@ -3,7 +3,8 @@
 Each frame moves every parameter of the character (a sine per parameter, spread over its
 range), then times the four stages of the loop: deformation (``Character.evaluate``), normals
 (``Character.normals``), upload (``Renderer.update``) and drawing (``Renderer.draw`` plus
-``glFinish``, so the GPU work is counted).  800 x 600, 4x multisampling, an Olga-sized mesh:
+``glFinish``, so the GPU work is counted).  800 x 600, multisampling as the Tk view animates
+(none on llvmpipe, 4x on hardware; a 4x figure is reported as well), an Olga-sized mesh:
 ``characters/olga.glb`` if it exists, else a synthetic character of about 20,000 triangles
 with many parameters, built with the core API.  Times in milliseconds.
 """
@@ -97,22 +98,30 @@ def moving_values(character, t: float) -> dict:
 
 
 def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-            samples: int = 4, warmup: int = 10, view=None, **renderer_options) -> dict:
+            samples: int | str = "auto", warmup: int = 10, view=None,
+            **renderer_options) -> dict:
     """Run the animation loop offscreen; median milliseconds per stage and frames per second.
-    ``view``: an existing :class:`~olga.render.offscreen.OffscreenView` to draw in (resized to
-    ``width x height``; its sample count is kept), else one is made and released."""
+
+    ``samples``: multisampling, or ``"auto"`` for what the Tk view uses for animation frames
+    on this GL renderer (:func:`olga.render.scene.animation_samples`).  ``view``: an existing
+    :class:`~olga.render.offscreen.OffscreenView` to draw in (resized to ``width x height``),
+    else one is made and released."""
     from olga.render.offscreen import OffscreenView
 
     own_view = view is None
     if own_view:
-        view = OffscreenView(width, height, samples)
-    else:
-        view.make_current()
-        view.resize(width, height)
+        view = OffscreenView(width, height, 4)
+    view.make_current()
     from OpenGL import GL
 
     from olga.render.camera import Camera
     from olga.render.renderer import Renderer, gl_info
+    from olga.render.scene import animation_samples
+
+    info = gl_info()
+    if samples == "auto":
+        samples = animation_samples(info["renderer"])
+    view.resize(width, height, int(samples))
 
     renderer = Renderer(character, **renderer_options)
     camera = Camera.preset("face", character, aspect=width / height)
@@ -133,7 +142,6 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
         t4 = clock()
         if frame >= 0:
             stages[frame] = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
-    info = gl_info()
     samples_used = view.samples
     renderer.release()
     if own_view:
@@ -159,16 +167,27 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
 
 
 def run(as_json: bool = False, frames: int = 120) -> dict:
-    """Measure, print the figures (a table, or JSON with ``as_json``) and return them."""
+    """Measure, print the figures (a table, or JSON with ``as_json``) and return them.
+
+    The main figures are the animation loop as the Tk view runs it (multisampling "auto");
+    ``msaa4_fps`` and ``msaa4_draw_ms`` repeat the measurement with 4x multisampling, as used
+    for still frames and exported images."""
+    from olga.render.offscreen import OffscreenView
+
     character, source = load_character()
-    result = measure(character, frames=frames)
+    with OffscreenView(WIDTH, HEIGHT, 4) as view:
+        result = measure(character, frames=frames, view=view)
+        if result["samples"] < 4:
+            msaa = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
+            result["msaa4_fps"], result["msaa4_draw_ms"] = msaa["fps"], msaa["draw_ms"]
     result["character"] = source
     if as_json:
         print(json.dumps(result, indent=2))
         return result
     total = result["frame_ms"]
-    print(f"render benchmark: {result['width']} x {result['height']}, {result['samples']}x MSAA, "
-          f"{result['renderer']}")
+    msaa = f"{result['samples']}x MSAA" if result["samples"] else "no MSAA"
+    print(f"render benchmark: {result['width']} x {result['height']}, {msaa} (as the window "
+          f"animates on this renderer), {result['renderer']}")
     print(f"character: {source}: {result['vertices']} vertices, {result['triangles']} triangles, "
           f"{result['parameters']} parameters, all moving")
     for key, label in (("deform_ms", "deformation"), ("normals_ms", "normals"),
@@ -178,6 +197,9 @@ def run(as_json: bool = False, frames: int = 120) -> dict:
     verdict = "meets" if result["fps"] >= TARGET_FPS else "misses"
     print(f"  {'frame':<12} {total:8.2f} ms  -> {result['fps']:.1f} fps ({verdict} the "
           f"{TARGET_FPS:.0f} fps target)")
+    if "msaa4_fps" in result:
+        print(f"  with 4x MSAA (still frames, video): drawing {result['msaa4_draw_ms']:.2f} ms "
+              f"-> {result['msaa4_fps']:.1f} fps")
     return result
 
 

@@ -239,14 +239,17 @@ class OffscreenView:
     def make_current(self) -> None:
         self.context.make_current()
 
-    def resize(self, width: int, height: int) -> None:
-        if (width, height) == (self.width, self.height):
+    def resize(self, width: int, height: int, samples: int | None = None) -> None:
+        """New size (and, if given, multisampling) of the framebuffer."""
+        samples = self.samples_requested if samples is None else int(samples)
+        if (width, height, samples) == (self.width, self.height, self.samples_requested):
             return
         from olga.render.renderer import Framebuffer
 
         self.make_current()
         self.framebuffer.release()
-        self.framebuffer = Framebuffer(int(width), int(height), self.samples_requested)
+        self.samples_requested = samples
+        self.framebuffer = Framebuffer(int(width), int(height), samples)
 
     def render(self, renderer, camera) -> np.ndarray:
         """Draw ``renderer`` from ``camera`` and return the image ``(h, w, 3) uint8``."""

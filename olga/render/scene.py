@@ -26,6 +26,17 @@ class DrawRange:
     outline: bool
 
 
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software", "swiftshader")
+
+
+def animation_samples(gl_renderer: str) -> int:
+    """Multisampling for animation frames on the GL renderer named ``gl_renderer``: 4 on
+    hardware, none on software rasterisers (llvmpipe), where 4x costs about as much as the
+    rest of the frame.  Still frames and exported images always use 4x."""
+    name = gl_renderer.lower()
+    return 0 if any(s in name for s in SOFTWARE_RENDERERS) else 4
+
+
 def draw_ranges(character) -> list[DrawRange]:
     """The parts of ``character`` as draw ranges, checked against its triangle count.
 

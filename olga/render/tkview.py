@@ -35,8 +35,6 @@ ZOOM_STEP = 1.12
 #: after this many milliseconds without a change, redraw once with full multisampling
 REFINE_AFTER_MS = 200
 
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software")
-
 
 def _frame_class():
     try:
@@ -316,9 +314,9 @@ def _make_class():
             if self.samples != "auto":
                 return int(self.samples)
             from olga.render.renderer import gl_info
+            from olga.render.scene import animation_samples
 
-            name = gl_info()["renderer"].lower()
-            return 0 if any(s in name for s in SOFTWARE_RENDERERS) else 4
+            return animation_samples(gl_info()["renderer"])
 
         def _framebuffer(self, which: str, samples: int):
             from olga.render.renderer import Framebuffer
