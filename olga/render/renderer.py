@@ -372,8 +372,11 @@ class Renderer:
         GL.glCullFace(GL.GL_BACK)
 
     def _draw_wireframe(self, visible, view, projection, width, height):
-        color = (*_srgb_rgba((0.01, 0.015, 0.03))[:3], 1.0)
+        color = (*_srgb_rgba((0.0, 0.01, 0.04))[:3], 0.45)  # see-through, the shading shows
         self._line_uniforms(view, projection, width, height, 0.0, color)
+        GL.glEnable(GL.GL_BLEND)
+        GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
+        GL.glDepthMask(GL.GL_FALSE)
         GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_LINE)
         for r in visible:
             if r.two_sided:
@@ -382,6 +385,8 @@ class Renderer:
                 GL.glEnable(GL.GL_CULL_FACE)
             self._elements(r)
         GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glDisable(GL.GL_BLEND)
 
     def _draw_markers(self, view, projection, scale):
         p = self.marker_program
