@@ -383,7 +383,7 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                 bar.total = max(bar.total, frames)
                 bar.update(k)
             if k >= frames:
-                if fixed or not session.busy((k - 1) / fps) or k / fps >= limit:
+                if fixed or not session.busy(k / fps) or k / fps >= limit:
                     break
                 frames = k + 1  # a callback started new motion: keep going until idle
         if bar is not None:
