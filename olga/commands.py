@@ -388,3 +388,9 @@ def make_interp(session, root=None, view=None, package: bool = True) -> Interp:
     if package:
         interp.load_package()
     return interp
+
+
+# ---------------------------------------------------------------------------- other subsystems
+
+# Their command modules add rows to TABLE when imported (they import TABLE from here).
+from olga.anim import commands as _anim_commands  # noqa: E402,F401
