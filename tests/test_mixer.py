@@ -61,7 +61,8 @@ def test_smooth_passes_keys_without_overshoot():
     t = np.linspace(0, 1.2, 2001)
     v = s.at(t)
     # monotone between keys: never outside the two neighbouring keys
-    for (t0, v0), (t1, v1) in zip(zip(keys_t, keys_v), zip(keys_t[1:], keys_v[1:])):
+    for i in range(len(keys_t) - 1):
+        t0, v0, t1, v1 = keys_t[i], keys_v[i], keys_t[i + 1], keys_v[i + 1]
         seg = v[(t >= t0) & (t <= t1)]
         assert seg.min() >= min(v0, v1) - 1e-9 and seg.max() <= max(v0, v1) + 1e-9
     # eases in and out: zero velocity at both ends
@@ -225,7 +226,7 @@ def test_no_parameter_ever_leaves_its_range(steps):
         if kind == "traj":
             _, name, pairs, interp, mode, layer, priority = op
             times = np.cumsum([p[0] for p in pairs])
-            keys = [x for tt, (_, v) in zip(times, pairs) for x in (tt, v)]
+            keys = [x for tt, (_, v) in zip(times, pairs, strict=True) for x in (tt, v)]
             m.trajectory(name, keys, t, interp=interp, mode=mode, layer=layer, priority=priority)
         elif kind == "tracks":
             _, name, values, mode = op

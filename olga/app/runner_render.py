@@ -17,7 +17,8 @@ from olga.errors import OlgaError
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", nargs="?", help="Tcl script to run first (optional)")
-    parser.add_argument("-o", "--output", required=True, metavar="OUT.png", help="PNG to write (or OUT.mp4: a video of the whole script)")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
+                        help="PNG to write (or OUT.mp4: a video of the whole script)")
     parser.add_argument("--character", metavar="FILE", default=None,
                         help="character file (default: the default character)")
     parser.add_argument("--width", type=int, default=800, help="image width (default %(default)s)")
