@@ -1,0 +1,68 @@
+"""``olga edit FILE``: the graphical deformation editor.
+
+FILE is a character file (.glb) or any mesh trimesh reads (OBJ, PLY, STL, OFF, glTF ...),
+imported through ``olga.importer``; an imported mesh is saved with Save As to a new .glb.
+
+A recovery file left by a crash (``FILE.olga-recovery``) is offered at start in the window;
+``--recover`` restores it without asking, ``--no-recover`` ignores it (the next autosave
+overwrites it).  ``--script FILE.tcl`` runs editor commands after opening (in the window, or
+``--headless`` without one: then the command ends after the script, status 1 on a Tcl error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", help="a character file (.glb) or a mesh to import")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--recover", dest="recover", action="store_true", default=None,
+                       help="restore the recovery file of an earlier crash without asking")
+    group.add_argument("--no-recover", dest="recover", action="store_false",
+                       help="ignore a recovery file (the next autosave overwrites it)")
+    parser.add_argument("--script", metavar="FILE.tcl", help="editor commands to run after opening")
+    parser.add_argument("--headless", action="store_true",
+                        help="no window: run --script and end (for scripts and tests)")
+    parser.add_argument("--autosave-delay", type=float, default=None, metavar="SECONDS",
+                        help="write the recovery file this long after the last edit (default 2)")
+    parser.add_argument("--size", default="1280x800", metavar="WxH", help="window size")
+
+
+def main(args) -> int:
+    from editor.model import EditorSession
+    from olga.errors import OlgaError
+
+    path = Path(args.file).expanduser()
+    headless = args.headless or not os.environ.get("DISPLAY")
+    if headless:
+        if not args.script:
+            raise OlgaError("no display to open the editor on: give --script FILE.tcl to run "
+                            "headless (or run under xvfb-run)")
+        editor = EditorSession.open(path, recover=bool(args.recover))
+        for line in editor.messages:
+            print(line, file=sys.stderr)
+        return run_script(editor, Path(args.script))
+    from editor import window
+
+    return window.run(path, recover=args.recover, script=Path(args.script) if args.script else None,
+                      autosave_delay=args.autosave_delay, size=args.size)
+
+
+def run_script(editor, script: Path) -> int:
+    from editor.commands import make_interp
+    from olga.tclbridge import quote
+
+    interp = make_interp(editor)
+    r = interp.evaluate(f"source {quote(str(script))}")
+    if interp.exit_code is not None:
+        return interp.exit_code
+    if r.code == 1:
+        sys.stderr.write(r.errorinfo.rstrip() + "\n")
+        return 1
+    if interp.context.editor is not None and interp.context.editor.dirty:
+        interp.context.editor.write_recovery()
+    return 0
