@@ -34,7 +34,7 @@ def gl(_gl_view):
     from OpenGL import GL
 
     _gl_view.make_current()
-    _gl_view.resize(*GL_SIZE)
+    _gl_view.resize(*GL_SIZE, samples=4)
     before = GL.glGetError()
     assert before == GL.GL_NO_ERROR, f"GL error 0x{before:04x} pending before the test"
     yield _gl_view

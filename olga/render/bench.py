@@ -112,6 +112,7 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
     if own_view:
         view = OffscreenView(width, height, 4)
     view.make_current()
+    restore = (view.width, view.height, view.samples_requested)
     from OpenGL import GL
 
     from olga.render.camera import Camera
@@ -146,6 +147,8 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
     renderer.release()
     if own_view:
         view.release()
+    else:
+        view.resize(*restore)
     ms = np.median(stages, axis=0) * 1000.0  # robust to the odd scheduler hiccup
     total = float(ms.sum())
     return {
