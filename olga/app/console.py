@@ -118,7 +118,7 @@ class ConsoleView:
         self.model = model
         self.frame = tk.Frame(parent)
         self.text = tk.Text(self.frame, height=height, wrap="char", undo=False,
-                            font=("TkFixedFont", 10), background="#fbfbf8",
+                            font="TkFixedFont", background="#fbfbf8",
                             highlightthickness=0, borderwidth=1, relief="sunken")
         scroll = tk.Scrollbar(self.frame, command=self.text.yview)
         self.text.configure(yscrollcommand=scroll.set)
