@@ -192,8 +192,9 @@ class Mp4Writer:
 class Progress:
     """A one-line progress bar on stderr: ``[#####-----]  48%  130/270 frames  95 fps  1.5 s``."""
 
-    def __init__(self, total: int, label: str = "rendering", stream=None, width: int = 30):
-        self.total, self.label, self.width = max(int(total), 1), label, width
+    def __init__(self, total: int, label: str = "rendering", stream=None, width: int = 30,
+                 unit: str = "frames"):
+        self.total, self.label, self.width, self.unit = max(int(total), 1), label, width, unit
         self.stream = stream or sys.stderr
         self.t0 = time.perf_counter()
         self._last = -1.0
@@ -209,7 +210,7 @@ class Progress:
         eta = (self.total - done) / rate if rate > 0 else 0.0
         bar = "#" * int(round(frac * self.width))
         self.stream.write(f"\r{self.label} [{bar:<{self.width}}] {frac:4.0%} "
-                          f"{done}/{self.total} frames  {rate:5.0f} fps  ETA {eta:4.1f} s ")
+                          f"{done}/{self.total} {self.unit}  {rate:5.0f}/s  ETA {eta:4.1f} s ")
         self.stream.flush()
 
     def close(self) -> None:
@@ -562,3 +563,53 @@ class _ScriptExit(Exception):
     def __init__(self, code: int):
         super().__init__(code)
         self.code = int(code)
+
+
+# ---------------------------------------------------------------------------- a still picture
+
+
+def render_still(path, image: np.ndarray, duration: float, *, soundtrack: Soundtrack | None = None,
+                 fps: float = DEFAULT_FPS, progress: bool | None = None) -> VideoInfo:
+    """An MP4 showing ``image (h, w, 3) uint8`` for ``frame_count(duration, fps)`` frames, with
+    ``soundtrack`` (padded to the video's length).  No GL is needed; same timing contract and
+    atomic writing as :func:`render_session`."""
+    path = check_output(path)
+    fps = check_fps(fps)
+    image = np.ascontiguousarray(image, dtype=np.uint8)
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise OlgaError(f"a still must be an (h, w, 3) uint8 image, got shape {image.shape}")
+    height, width = check_size(image.shape[1], image.shape[0])[::-1]
+    duration = float(duration)
+    if not (math.isfinite(duration) and duration > 0):
+        raise OlgaError(f"video duration must be a positive number of seconds, got {duration!r}")
+    frames = frame_count(duration, fps)
+    sample_rate = soundtrack.sample_rate if soundtrack is not None and soundtrack.clips else None
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".mp4", dir=folder)
+    os.close(fd)
+    started = time.perf_counter()
+    writer = None
+    try:
+        writer = Mp4Writer(tmp, width, height, fps, sample_rate)
+        for _ in range(frames):
+            writer.write(image)
+        audio_duration = 0.0
+        if sample_rate:
+            mixed = soundtrack.mix(frames / fps)
+            writer.write_audio(mixed)
+            audio_duration = len(mixed) / sample_rate
+        writer.close()
+        writer = None
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return VideoInfo(path, frames, fps, width, height, frames / fps, audio_duration,
+                     soundtrack.end if sample_rate else 0.0, sample_rate,
+                     time.perf_counter() - started, path.stat().st_size)
