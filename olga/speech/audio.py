@@ -16,6 +16,7 @@ utterance, or None when nothing plays); ``player.stop()``; ``player.done``.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 import warnings
@@ -157,3 +158,54 @@ class Player:
             outdata[n:] = 0
             self._anchor = (self._pos, float(time_info.outputBufferDacTime))
             self._pos += n
+
+
+class AudioClock:
+    """A session clock (``now() -> float``) that follows the sound card while speech plays.
+
+    Between utterances it runs on ``base`` (a wall clock); ``follow(player, t0)`` makes
+    ``now() = t0 + player.time()`` for as long as the player plays, so everything on the
+    animation time line (the face, gestures, scheduled scripts) runs on the audio stream's
+    clock; when the sound ends (or ``release()``), it continues from there on ``base``.  It
+    never goes backwards: it waits while the first buffer is still on its way to the DAC.
+    """
+
+    def __init__(self, base=None):
+        if base is None:
+            from olga.anim.clock import RealClock
+
+            base = RealClock()
+        self.base = base
+        self._offset = 0.0
+        self._player: Player | None = None
+        self._t0 = 0.0
+        self._last = -math.inf
+
+    @property
+    def following(self) -> bool:
+        return self._player is not None
+
+    def follow(self, player: Player, t0: float) -> None:
+        self._player, self._t0 = player, float(t0)
+
+    def release(self) -> None:
+        t = self.now()
+        self._player = None
+        self._offset = t - self.base.now()
+
+    def now(self) -> float:
+        p = self._player
+        a = p.time() if p is not None else None
+        if a is not None:
+            t = self._t0 + a
+            if a >= p.duration:  # the sound has ended: continue on the wall clock
+                self._player = None
+                self._offset = t - self.base.now()
+        else:
+            if p is not None:  # stopped from outside
+                self._player = None
+                self._offset = max(self._last, 0.0) - self.base.now()
+            t = self.base.now() + self._offset
+        t = max(t, self._last)
+        self._last = t
+        return t

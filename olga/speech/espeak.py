@@ -29,6 +29,7 @@ EV_PHONEME, EV_SAMPLERATE = 7, 8
 AUDIO_OUTPUT_SYNCHRONOUS = 2
 INITIALIZE_PHONEME_EVENTS = 0x0001
 CHARS_UTF8, SSML = 0x01, 0x10
+PHONEMES = 0x100  # accept eSpeak phoneme mnemonics in [[ ]] (the VCV stimuli of olga avtest)
 POS_CHARACTER = 1
 P_RATE, P_VOLUME, P_PITCH = 1, 2, 3
 RATE_RANGE = (80, 450)
@@ -275,7 +276,7 @@ class EspeakBackend:
 
     def _run(self, col: _Collector, text: str, ssml: bool) -> None:
         data = text.encode("utf-8")
-        flags = CHARS_UTF8 | (SSML if ssml else 0)
+        flags = CHARS_UTF8 | PHONEMES | (SSML if ssml else 0)
         self._collector = col
         try:
             err = self._lib.espeak_Synth(data, len(data) + 1, 0, POS_CHARACTER, 0, flags, None, None)
@@ -286,6 +287,12 @@ class EspeakBackend:
             raise col.error
         if err != 0 and not col.cancel:
             raise OlgaError(f"eSpeak NG could not synthesise {text[:40]!r} (error {err})")
+
+    def check(self, voice: str = "en", rate: int = 175, pitch: int = 50) -> None:
+        """Raise the error :meth:`synthesize` would raise for these settings, without speaking."""
+        with _LOCK:
+            self._load()
+            self._configure(voice, rate, pitch)
 
     # -- synthesis -----------------------------------------------------------------------------
     def synthesize(self, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,

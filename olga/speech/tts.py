@@ -9,6 +9,7 @@ A backend is an object with
 
 - ``name: str``
 - ``voices() -> list[Voice]``
+- ``check(voice, rate, pitch)``: raise the error a synthesis with these settings would raise
 - ``synthesize(text, voice="en", rate=175, pitch=50, ssml=False) -> Utterance``
 - ``stream(text, voice="en", rate=175, pitch=50, ssml=False) -> Iterator[Utterance]``: one
   Utterance per sentence, each with its own time base starting at 0 and ``offset`` = its start
@@ -142,6 +143,8 @@ class Backend(Protocol):
     name: str
 
     def voices(self) -> list[Voice]: ...
+
+    def check(self, voice: str = "en", rate: int = 175, pitch: int = 50) -> None: ...
 
     def synthesize(self, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
                    ssml: bool = False) -> Utterance: ...

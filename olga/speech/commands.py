@@ -1,0 +1,242 @@
+"""Tcl commands of speech: ``olga::say`` and the speech side of ``olga::stop``.
+
+Importing this module adds its rows to the one command table (``olga.commands.TABLE``, through
+:func:`register`); an interpreter made afterwards (``olga.commands.make_interp``) has them.
+
+``olga::say text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-command script?
+?-mark script? ?-ssml? ?-interrupt?`` returns at once (an id).  The text is synthesised
+sentence by sentence: the first sentence's tracks go on the session's ``speech`` layer at once
+and its sound starts; each next sentence is fetched (already synthesised by eSpeak's worker
+thread) shortly before the previous one ends and joins seamlessly.  ``-command`` runs when the
+last sentence has ended; a second ``say`` waits for the first; ``-interrupt`` (or
+``olga::stop``) cuts in.  With ``-ssml`` (or a text starting with ``<speak``), ``-mark script``
+is called as ``script NAME`` at the time of each ``<mark name="NAME"/>``.
+
+Sound: on a session with a ``soundtrack`` (offline rendering: ``olga.video``) the audio is put
+on it at the speech's start time; on a manual clock without one it is not played; otherwise an
+:class:`olga.speech.audio.Player` plays it and the session's clock becomes an
+:class:`~olga.speech.audio.AudioClock` following the sound card, so the face follows the audio.
+"""
+
+from __future__ import annotations
+
+import itertools
+import weakref
+from collections import deque
+from dataclasses import dataclass
+
+from olga.commands import TABLE
+from olga.errors import OlgaError
+from olga.tclbridge import quote
+
+#: fetch the next sentence this long before the current one ends (seconds)
+LOOKAHEAD = 0.25
+
+_ids = itertools.count(1)
+
+
+@dataclass
+class Request:
+    id: int
+    text: str
+    voice: str = "en"
+    rate: int = 175
+    pitch: int = 50
+    model: str = "rules"
+    command: str | None = None
+    mark: str | None = None
+    ssml: bool = False
+
+
+class Speaker:
+    """The speech of one session: what is said now, what waits, the player."""
+
+    def __init__(self, ctx):
+        from olga.anim.clock import ManualClock
+
+        self.ctx = ctx
+        self.session = ctx.session
+        self.queue: deque[Request] = deque()
+        self.current: Request | None = None
+        self._stream = None
+        self._scheduled: list[int] = []
+        self._next_start = 0.0  # session time at which the next sentence starts
+        self.player = None
+        self.clock = None
+        if getattr(self.session, "soundtrack", None) is None and not isinstance(
+                self.session.clock, ManualClock):
+            from olga.speech.audio import AudioClock, Player
+
+            self.player = Player()
+            clock = self.session.clock
+            if not isinstance(clock, AudioClock):
+                clock = AudioClock(clock)
+                self.session.clock = clock
+            self.clock = clock
+
+    # -- requests ------------------------------------------------------------------------------
+    def say(self, req: Request, interrupt: bool = False) -> int:
+        from olga.speech import tts
+        from olga.speech.models import get_model
+
+        get_model(req.model)  # bad names fail now, not when the request's turn comes
+        tts.get_backend().check(req.voice, req.rate, req.pitch)
+        if not req.text.strip():
+            raise OlgaError("nothing to say: the text is empty")
+        if interrupt:
+            self.stop()
+        if self.current is None:
+            self._begin(req)
+        else:
+            self.queue.append(req)
+        return req.id
+
+    def stop(self) -> int:
+        """Cut the speech: the current utterance fades out, the queue is emptied."""
+        n = len(self.queue) + (self.current is not None)
+        for ident in self._scheduled:
+            self.session.cancel_at(ident)
+        self._scheduled = []
+        self.queue.clear()
+        if self._stream is not None:
+            self._stream.close()
+            self._stream = None
+        if self.current is not None and self.session.mixer is not None:
+            self.session.mixer.stop("speech", self.session.now())
+            self.session.changed()
+        self.current = None
+        if self.player is not None:
+            self.player.stop()
+            if self.clock is not None and self.clock.following:
+                self.clock.release()
+        return n
+
+    @property
+    def busy(self) -> bool:
+        return self.current is not None
+
+    # -- the time line -------------------------------------------------------------------------
+    def _at(self, t: float, fn) -> None:
+        self._scheduled.append(self.session.at(max(0.0, t - self.session.now()), fn))
+
+    def _begin(self, req: Request) -> None:
+        from olga.speech import tts
+
+        self.current = req
+        ssml = req.ssml or req.text.lstrip().startswith("<speak")
+        self._stream = tts.stream(req.text, voice=req.voice, rate=req.rate, pitch=req.pitch,
+                                  ssml=ssml)
+        self._next_start = self.session.now()
+        self._scheduled = []
+        self._play_next(first=True)
+
+    def _play_next(self, first: bool = False) -> None:
+        from olga.speech.models import get_model
+
+        req = self.current
+        if req is None or self._stream is None:
+            return
+        try:
+            part = next(self._stream)
+        except StopIteration:
+            self._stream = None
+            self._at(self._next_start, self._finish)
+            return
+        start = self._next_start
+        tracks = get_model(req.model).tracks(part)
+        mixer = self.session.mixer
+        if mixer is not None:
+            known = set(mixer.parameters)
+            mixer.add_tracks({k: v for k, v in tracks.items() if k in known}, start,
+                             layer="speech")
+            self.session.changed()
+        soundtrack = getattr(self.session, "soundtrack", None)
+        if soundtrack is not None:
+            soundtrack.add_utterance(part, start)
+        elif self.player is not None:
+            if first:
+                self.player.start(part)
+                self.clock.follow(self.player, start)
+            else:
+                self.player.enqueue(part)
+        if req.mark:
+            for m in part.marks:
+                script = f"{req.mark} {quote(m.name)}"
+                self._at(start + m.time, lambda s=script: self.ctx.run_script(s))
+        self._next_start = start + part.duration
+        self._at(max(start, self._next_start - LOOKAHEAD), self._play_next)
+
+    def _finish(self) -> None:
+        req = self.current
+        self.current = None
+        self._scheduled = []
+        if req is not None and req.command:
+            self.ctx.run_script(req.command)
+        if self.current is None and self.queue:
+            self._begin(self.queue.popleft())
+
+
+_speakers: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def speaker(ctx) -> Speaker:
+    """The :class:`Speaker` of the context's session (made on first use)."""
+    session = ctx.session
+    if session is None:
+        raise OlgaError("no session: this interpreter only documents the commands")
+    sp = _speakers.get(session)
+    if sp is None:
+        sp = _speakers[session] = Speaker(ctx)
+    sp.ctx = ctx
+    return sp
+
+
+def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
+        model: str = "rules", command: str | None = None, mark: str | None = None,
+        ssml: bool = False, interrupt: bool = False) -> int:
+    """Say `text`: returns at once (an id); the sound plays and the face follows.
+
+    `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), `-rate` words per
+    minute (80-450), `-pitch` 0-100, `-model` the co-articulation model.  `-command` runs when
+    the speech has ended.  A second `olga::say` waits for the first; `-interrupt` cuts in
+    (as does `olga::stop`).  With `-ssml` (or text starting with `<speak`), `-mark script` is
+    called as `script NAME` at each `<mark name="NAME"/>`.
+    """
+    ctx.require()
+    req = Request(next(_ids), text, voice, rate, pitch, model, command, mark, ssml)
+    return speaker(ctx).say(req, interrupt=interrupt)
+
+
+def saying(ctx) -> bool:
+    """Whether speech is playing or waiting."""
+    sp = _speakers.get(ctx.session) if ctx.session is not None else None
+    return bool(sp is not None and (sp.busy or sp.queue))
+
+
+SAY_SPEC = ("text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
+            "?-command script? ?-mark script? ?-ssml? ?-interrupt?")
+
+
+def register(table) -> None:
+    """Add ``olga::say`` and ``olga::saying`` to ``table`` and make its ``olga::stop`` also cut
+    the speech (idempotent)."""
+    table.add("olga::say", SAY_SPEC, say)
+    table.add("olga::saying", "", saying)
+    row = table.get("olga::stop")
+    if getattr(row.func, "speech_aware", False):
+        return
+    layer_stop = row.func
+
+    def stop(ctx, layer: str | None = None) -> int:
+        n = 0
+        if layer in (None, "speech") and ctx.session is not None and ctx.session in _speakers:
+            n = _speakers[ctx.session].stop()
+        return layer_stop(ctx, layer) + n
+
+    stop.speech_aware = True
+    table.add("olga::stop", row.spec, stop,
+              row.help + "\n\nWithout a layer, or with `speech`, it also cuts the speech "
+              "(`olga::say`): the sound stops and waiting utterances are dropped.")
+
+
+register(TABLE)

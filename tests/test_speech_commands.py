@@ -1,0 +1,157 @@
+"""olga::say and the speech side of olga::stop, on a manual clock (no audio device needed)."""
+
+from __future__ import annotations
+
+import pytest
+
+from olga import commands, paths
+from olga.anim.clock import ManualClock
+from olga.session import Session
+
+_TABLE = commands.TABLE.copy()  # speech rows go into a copy: the standard table stays as it is
+
+
+@pytest.fixture(autouse=True)
+def speech_table(monkeypatch):
+    monkeypatch.setattr(commands, "TABLE", _TABLE)
+    from olga.speech import commands as speech_commands
+
+    speech_commands.register(_TABLE)
+    return _TABLE
+
+
+@pytest.fixture(scope="module")
+def character():
+    s = Session(clock=ManualClock(fps=50))
+    s.load(paths.default_character())
+    return s.character
+
+
+def _interp(character, soundtrack=False):
+    s = Session(character, clock=ManualClock(fps=100))
+    if soundtrack:
+        from olga.video import Soundtrack
+
+        s.soundtrack = Soundtrack()
+    interp = commands.make_interp(s)
+    out = []
+    interp.write = lambda chan, text: out.append(text)
+    interp.out, interp.session = out, s
+    return interp
+
+
+def run(interp, seconds):
+    s = interp.session
+    for _ in range(int(round(seconds * s.clock.fps))):
+        s.clock.advance()
+        s.tick()
+
+
+def test_say_moves_the_face_and_runs_command(character):
+    tcl = _interp(character, soundtrack=True)
+    ident = int(tcl.eval('olga::say "a papa, a baba, a mama" -command {set ::done 1}'))
+    assert ident > 0
+    assert tcl.eval("olga::saying") == "1"
+    s = tcl.session
+    seen = []
+    for _ in range(250):
+        s.clock.advance()
+        s.tick()
+        seen.append(s.values.get("bilabial_occlusion", 0.0))
+    assert max(seen) >= 95 and min(seen) < 30
+    assert s.soundtrack.end > 1.5
+    assert tcl.eval("info exists ::done") == "1"
+    assert tcl.eval("olga::saying") == "0"
+
+
+def test_second_say_queues(character):
+    tcl = _interp(character, soundtrack=True)
+    tcl.eval("set ::log {}")
+    tcl.eval('olga::say "one two" -command {lappend ::log first}')
+    tcl.eval('olga::say "three" -command {lappend ::log second}')
+    run(tcl, 0.3)
+    assert tcl.eval("set ::log") == ""
+    run(tcl, 3.0)
+    assert tcl.eval("set ::log") == "first second"
+    clips = sorted(t for t, _ in tcl.session.soundtrack.clips)
+    assert len(clips) == 2 and clips[1] > 0.4  # the second started after the first ended
+
+
+def test_long_text_sentence_by_sentence(character):
+    tcl = _interp(character, soundtrack=True)
+    tcl.eval('olga::say "First sentence here. Then a second one. And a third."')
+    s = tcl.session
+    assert len(s.soundtrack.clips) == 1  # only the first sentence so far
+    run(tcl, 6.0)
+    starts = [t for t, _ in s.soundtrack.clips]
+    assert len(starts) == 3
+    for (t0, x0), (t1, _) in zip(s.soundtrack.clips, s.soundtrack.clips[1:], strict=False):
+        assert t1 == pytest.approx(t0 + x0.size / s.soundtrack.sample_rate, abs=1e-6)
+
+
+def test_interrupt_and_stop(character):
+    tcl = _interp(character, soundtrack=True)
+    tcl.eval("set ::log {}")
+    tcl.eval('olga::say "this is a rather long sentence to cut" -command {lappend ::log a}')
+    tcl.eval('olga::say "never said" -command {lappend ::log b}')
+    run(tcl, 0.3)
+    tcl.eval('olga::say "cut in" -interrupt -command {lappend ::log c}')
+    run(tcl, 2.0)
+    assert tcl.eval("set ::log") == "c"
+    tcl.eval('olga::say "and now stop" -command {lappend ::log d}')
+    run(tcl, 0.2)
+    assert int(tcl.eval("olga::stop")) >= 1
+    run(tcl, 2.0)
+    assert tcl.eval("set ::log") == "c"
+    assert tcl.eval("olga::saying") == "0"
+
+
+def test_marks_call_the_script(character):
+    tcl = _interp(character, soundtrack=True)
+    tcl.eval("set ::marks {}")
+    tcl.eval("proc onmark {name} {lappend ::marks [list $name [olga::time]]}")
+    tcl.eval('olga::say {<speak>hello <mark name="wave"/> world <mark name="nod"/> again</speak>}'
+             ' -mark onmark')
+    run(tcl, 2.5)
+    marks = [tcl.tk.splitlist(m) for m in tcl.tk.splitlist(tcl.eval("set ::marks"))]
+    assert [m[0] for m in marks] == ["wave", "nod"]
+    assert 0.2 < float(marks[0][1]) < float(marks[1][1]) < 2.0
+
+
+def test_errors_read_like_tcl(character):
+    tcl = _interp(character)
+    r = tcl.evaluate("olga::say hello -voice xx-nowhere")
+    assert r.code == 1 and "xx-nowhere" in r.result and "available voices" in r.result
+    r = tcl.evaluate("olga::say hello -model nope")
+    assert r.code == 1 and "nope" in r.result
+    r = tcl.evaluate("olga::say")
+    assert r.code == 1 and "wrong # args" in r.result
+    r = tcl.evaluate("olga::say hello -rate 9999")
+    assert r.code == 1 and "rate" in r.result
+
+
+def test_audio_clock_follows_the_player():
+    from olga.anim.clock import ManualClock as Base
+    from olga.speech.audio import AudioClock
+
+    class FakePlayer:
+        duration = 1.0
+        t = 0.0
+
+        def time(self):
+            return self.t
+
+    base = Base()
+    clock = AudioClock(base)
+    base.set(5.0)
+    assert clock.now() == 5.0
+    p = FakePlayer()
+    clock.follow(p, 5.0)
+    base.set(5.2)  # the wall clock runs ahead, the sound is late: the clock waits for it
+    p.t = 0.1
+    assert clock.now() == pytest.approx(5.1)
+    p.t = 1.0  # ended
+    assert clock.now() == pytest.approx(6.0)
+    base.set(6.5)
+    assert clock.now() == pytest.approx(6.0 + (6.5 - 5.2))
+    assert not clock.following
