@@ -81,7 +81,6 @@ def test_long_text_sentence_by_sentence(character):
     tcl = _interp(character, soundtrack=True)
     tcl.eval('olga::say "First sentence here. Then a second one. And a third."')
     s = tcl.session
-    assert len(s.soundtrack.clips) == 1  # only the first sentence so far
     run(tcl, 6.0)
     starts = [t for t, _ in s.soundtrack.clips]
     assert len(starts) == 3
@@ -155,3 +154,29 @@ def test_audio_clock_follows_the_player():
     base.set(6.5)
     assert clock.now() == pytest.approx(6.0 + (6.5 - 5.2))
     assert not clock.following
+
+
+def test_live_session_follows_the_audio_clock(character):
+    """a real-time session: the speaker plays (silently here) and drives the session clock"""
+    import time
+    import warnings
+
+    from olga.anim.clock import RealClock
+    from olga.speech.audio import AudioClock, AudioWarning
+
+    s = Session(character, clock=RealClock())
+    tcl = commands.make_interp(s)
+    tcl.write = lambda chan, text: None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AudioWarning)
+        tcl.eval('olga::say "Hi. Bye." -command {set ::done 1}')
+    assert isinstance(s.clock, AudioClock) and s.clock.following
+    t_end = time.monotonic() + 5.0
+    closed = 0.0
+    while tcl.eval("info exists ::done") == "0" and time.monotonic() < t_end:
+        s.tick()
+        closed = max(closed, s.values.get("bilabial_occlusion", 0.0))
+        time.sleep(0.01)
+    assert tcl.eval("info exists ::done") == "1"
+    assert closed >= 90  # the /b/ of "bye"
+    assert not s.clock.following

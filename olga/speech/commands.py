@@ -13,7 +13,8 @@ last sentence has ended; a second ``say`` waits for the first; ``-interrupt`` (o
 is called as ``script NAME`` at the time of each ``<mark name="NAME"/>``.
 
 Sound: on a session with a ``soundtrack`` (offline rendering: ``olga.video``) the audio is put
-on it at the speech's start time; on a manual clock without one it is not played; otherwise an
+on it at the speech's start time; on a manual clock without one it is not played (offline, all
+sentences are put on the time line at once); otherwise an
 :class:`olga.speech.audio.Player` plays it and the session's clock becomes an
 :class:`~olga.speech.audio.AudioClock` following the sound card, so the face follows the audio.
 """
@@ -164,7 +165,10 @@ class Speaker:
                 script = f"{req.mark} {quote(m.name)}"
                 self._at(start + m.time, lambda s=script: self.ctx.run_script(s))
         self._next_start = start + part.duration
-        self._at(max(start, self._next_start - LOOKAHEAD), self._play_next)
+        if self.player is None:  # offline: the whole text goes on the time line at once
+            self._play_next()
+        else:
+            self._at(max(start, self._next_start - LOOKAHEAD), self._play_next)
 
     def _finish(self) -> None:
         req = self.current
