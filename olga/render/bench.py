@@ -11,7 +11,6 @@ with many parameters, built with the core API.  Times in milliseconds.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
@@ -170,7 +169,7 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
 
 
 def run(as_json: bool = False, frames: int = 120) -> dict:
-    """Measure, print the figures (a table, or JSON with ``as_json``) and return them.
+    """Measure and return the figures; print them as a table unless ``as_json``.
 
     The main figures are the animation loop as the Tk view runs it (multisampling "auto");
     ``msaa4_fps`` and ``msaa4_draw_ms`` repeat the measurement with 4x multisampling, as used
@@ -184,8 +183,7 @@ def run(as_json: bool = False, frames: int = 120) -> dict:
             msaa = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
             result["msaa4_fps"], result["msaa4_draw_ms"] = msaa["fps"], msaa["draw_ms"]
     result["character"] = source
-    if as_json:
-        print(json.dumps(result, indent=2))
+    if as_json:  # the caller (olga bench --json) prints the figures as JSON
         return result
     total = result["frame_ms"]
     msaa = f"{result['samples']}x MSAA" if result["samples"] else "no MSAA"
