@@ -172,7 +172,7 @@ def target(ctx, name: str | None = None, xyz: list[float] | None = None):
 
 
 @command("olga::armpose", "left|right|auto target ?-extend fraction?")
-def armpose(ctx, choice: str, target: list[str], extend: float = 0.93) -> dict:
+def armpose(ctx, choice: str, target: list[str], extend: float = 0.97) -> dict:
     """The arm pose that points at a target: a dict `param value ...` of the arm's shoulder,
     elbow and wrist parameters (computed by inverse kinematics on the character).
 
@@ -232,3 +232,14 @@ def idle(ctx, state: str | None = None, seed: int | None = None) -> bool:
     elif state == "off":
         ctl.off()
     return ctl.enabled
+
+
+@command("olga::held", "name")
+def held(ctx, name: str) -> float:
+    """The value a parameter is set to now, without the offsets added on top (idle life,
+    additive gestures and expressions): where a gesture should bring it back to."""
+    ctx.require()
+    mixer = ctx.session.mixer
+    p = mixer.param(name)
+    s, _ = mixer._resolve(name, ctx.session.now())  # (set value, offsets)
+    return p.clamp(s)

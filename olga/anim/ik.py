@@ -48,6 +48,10 @@ DIRECTIONS = {
     "back": (0.0, 0.0, -1.0),
 }
 SIDES = ("left", "right")
+#: residual weights of the pointing pose: mm of hand-tip error per unit of hand misalignment
+#: (about mm per radian), and per joint range away from the relaxed pose
+HAND_WEIGHT = 3.0
+REST_WEIGHT = 8.0
 
 
 class IKError(OlgaError, ValueError):
@@ -338,7 +342,7 @@ class Arm:
             q[i] = np.clip(bend, self.kin.lo[i], self.kin.hi[i])
         return q
 
-    def pose(self, target_direction, *, reach: float | None = None, extend: float = 0.9,
+    def pose(self, target_direction, *, reach: float | None = None, extend: float = 0.97,
              base: Mapping[str, float] | None = None) -> dict[str, float]:
         """Joint values ``{param: value}`` of the arm's chain pointing along ``target_direction
         (3,)`` from the shoulder, the hand tip at ``reach`` mm (default ``extend`` times the
@@ -358,30 +362,30 @@ class Arm:
             parts = [tip - goal]
             if self.has_wrist:
                 hand = unit(tip - pts[:, 1])
-                parts.append(40.0 * (hand - d))
-            parts.append(8.0 * (q - q_ref) / span)
+                parts.append(HAND_WEIGHT * (hand - d))
+            parts.append(REST_WEIGHT * (q - q_ref) / span)
             return np.concatenate(parts, axis=1)
 
         best, best_cost = None, math.inf
-        starts = [np.where(self.free, q_ref, base_q), np.where(self.free, base_q, base_q)]
-        starts.append(np.where(self.free, self._coarse(d, dist, base_q), base_q))
+        starts = [np.where(self.free, q_ref, base_q), self._coarse(residuals, base_q)]
         for q0 in starts:
-            q = solve(residuals, q0, self.kin.lo, self.kin.hi, self.free)
+            q = solve(residuals, q0, self.kin.lo, self.kin.hi, self.free, iterations=40,
+                      tol=1e-3)
             r = residuals(q[None])[0]
             cost = float(r @ r)
             if cost < best_cost:
                 best, best_cost = q, cost
         return {n: float(best[self.kin.index(n)]) for n in self.chain}
 
-    def _coarse(self, d, dist, base_q) -> np.ndarray:
-        """The best of a coarse random batch of poses (a start for the solver)."""
+    def _coarse(self, residuals, base_q, n: int = 512) -> np.ndarray:
+        """The best of a random batch of poses (a second start for the solver; fixed seed,
+        so a pose is always the same for the same target)."""
         rng = np.random.default_rng(0)
-        q = np.repeat(base_q[None], 256, axis=0)
+        q = np.repeat(base_q[None], n, axis=0)
         free = np.nonzero(self.free)[0]
-        q[:, free] = rng.uniform(self.kin.lo[free], self.kin.hi[free], (256, free.size))
-        tips = self.kin.points(q)[:, 0]
-        err = np.linalg.norm(tips - (self.shoulder + d * dist), axis=1)
-        return q[int(np.argmin(err))]
+        q[:, free] = rng.uniform(self.kin.lo[free], self.kin.hi[free], (n, free.size))
+        r = residuals(q)
+        return q[int(np.argmin(np.einsum("ij,ij->i", r, r)))]
 
 
 def _pivot_of(character, name: str) -> tuple[float, float, float]:
