@@ -29,6 +29,39 @@ TEXT = (
 )
 
 
+SENTENCE_20 = ("Good morning, my name is Olga, and I can tell you almost everything about "
+               "microwave ovens and how to use them.")
+
+
+def _say_ms(character) -> float | None:
+    """``olga::say`` of a 20-word sentence up to the first frame drawn (a session tick that
+    deforms the character), on a manual clock (the compute path; no audio device needed)."""
+    if character is None:
+        return None
+    try:
+        from olga import commands
+        from olga.anim.clock import ManualClock
+        from olga.session import Session
+        from olga.speech import commands as speech_commands
+
+        table = commands.TABLE.copy()
+        speech_commands.register(table)
+        session = Session(character, clock=ManualClock(fps=100))
+        from olga.tclbridge import Interp
+
+        interp = Interp(table, commands.Context(session))
+    except Exception:  # noqa: BLE001 - no Tcl here: the figure is left out
+        return None
+
+    def once():
+        interp.call("olga::say", SENTENCE_20, "-interrupt")
+        session.clock.advance(0.02)
+        session.tick()
+
+    once()
+    return _median_s(once, 10) * 1000.0
+
+
 def _median_s(fn, n: int) -> float:
     times = []
     for _ in range(n):
@@ -75,6 +108,7 @@ def run(as_json: bool = False) -> dict:
 
     first = first_frame()
     first_s = _median_s(first_frame, 10)
+    say_ms = _say_ms(character)
     audio_s = utt.duration
     result = {
         "words": words,
@@ -87,6 +121,7 @@ def run(as_json: bool = False) -> dict:
         "cohen_massaro_realtime_factor": round(audio_s / cm_s, 1),
         "first_sentence_audio_s": round(first.duration, 4),
         "first_frame_ms": round(first_s * 1000.0, 3),
+        "say_20_words_first_frame_ms": None if say_ms is None else round(say_ms, 3),
         "character": getattr(character, "name", None),
         "targets": {"rules_realtime_factor_min": 1000, "first_frame_ms_max": 50},
     }
@@ -99,4 +134,7 @@ def run(as_json: bool = False) -> dict:
         who = f"+ one evaluation of {character.name}" if character is not None else "(no character)"
         print(f"  first moving frame      {first_s * 1000:9.2f} ms   first sentence {first.duration:.2f} s "
               f"{who}   (target < 50 ms)")
+        if say_ms is not None:
+            print(f"  olga::say, 20 words     {say_ms:9.2f} ms   to the first frame drawn"
+                  "   (target <= 50 ms)")
     return result

@@ -101,6 +101,7 @@ def _lookup(name: str) -> Phoneme:
     return Phoneme(name, (kind,), kind, {}, listed=False)
 
 
+@lru_cache(maxsize=8192)
 def lookup(mnemonic: str) -> Phoneme:
     """The inventory entry for an eSpeak mnemonic (with stress marks or ``/`` variant)."""
     return _lookup(clean(mnemonic))

@@ -62,6 +62,14 @@ def target_table() -> dict[str, np.ndarray]:
     return out
 
 
+@lru_cache(maxsize=1)
+def _target_matrix() -> tuple[dict[str, int], np.ndarray]:
+    """class -> row, and the ``(n_classes, 7)`` targets (the ``consonant`` row for unknown)."""
+    table = target_table()
+    names = list(table)
+    return {n: i for i, n in enumerate(names)}, np.stack([table[n] for n in names])
+
+
 @dataclass(frozen=True)
 class VisualSegments:
     """``starts, ends (n,) float64`` s; ``classes`` n class names; ``targets (n, 7)`` (NaN =
@@ -75,8 +83,7 @@ class VisualSegments:
     source: np.ndarray
 
 
-def _class_of(seg, long_pause: float) -> tuple[str, ...]:
-    ph = lookup(seg.phoneme)
+def _class_of(seg, ph, long_pause: float) -> tuple[str, ...]:
     if ph.kind == "pause":
         return ("rest",) if seg.duration >= long_pause else ("pause",)
     return ph.classes
@@ -149,13 +156,14 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
         return VisualSegments(np.array([-edge]), np.array([d + edge]), ("rest",),
                               table["rest"][None, :].copy(), np.array([-1]))
     b = np.array([s.start for s in segs] + [segs[-1].end])
-    names = [lookup(s.phoneme).name for s in segs]
-    kinds = [lookup(s.phoneme).kind for s in segs]
+    phs = [lookup(s.phoneme) for s in segs]
+    names = [p.name for p in phs]
+    kinds = [p.kind for p in phs]
     words = np.array([s.word for s in segs])
     word_initial = np.concatenate([[True], words[1:] != words[:-1]]) & (words >= 0)
     rate = float(utterance.info.get("rate", 175.0))
     b = align_boundaries(b, names, kinds, cfg, word_initial, rate)
-    classes = [_class_of(s, long_pause) for s in segs]
+    classes = [_class_of(s, p, long_pause) for s, p in zip(segs, phs, strict=True)]
     # split diphthongs into sub-segments
     counts = np.array([len(c) for c in classes])
     src = np.repeat(np.arange(len(segs)), counts)
@@ -169,7 +177,9 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
     s0, s1 = b[:-1][src], b[1:][src]
     starts = s0 + frac_lo * (s1 - s0)
     ends = s0 + frac_hi * (s1 - s0)
-    targets = np.stack([table.get(c, table["consonant"]) for c in flat])
+    index, matrix = _target_matrix()
+    fallback = index["consonant"]
+    targets = matrix[np.array([index.get(c, fallback) for c in flat], dtype=np.intp)]
     # rest before and after the utterance
     starts = np.concatenate([[min(starts[0], 0.0) - edge], starts, [ends[-1]]])
     ends = np.concatenate([[starts[1]], ends, [ends[-1] + edge]])
