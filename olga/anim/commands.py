@@ -215,7 +215,12 @@ def gazepose(ctx, target: list[str], head: float = 0.6) -> dict:
 
 @command("olga::idle", "?state? ?-seed n?")
 def idle(ctx, state: str | None = None, seed: int | None = None) -> bool:
-    """Switch idle life `on` or `off` (on by default); returns 1 if it is on.
+    """Switch idle life `on` or `off`; returns 1 if it is on.
+
+    `auto` (what the olga package does at start): on in a live session (the window, `olga run`
+    in real time), off on an offline clock (`olga render`, video export, `olga run --fps`), so
+    that offline pictures show exactly what the script does; a script that wants idle life in
+    its video says `olga::idle on`.
 
     Idle life: blinks at irregular intervals (2 to 6 s apart), small head and eye movements,
     breathing.  It mixes below everything else (layer `idle`) and is not scheduled work:
@@ -224,9 +229,13 @@ def idle(ctx, state: str | None = None, seed: int | None = None) -> bool:
     session = ctx.session
     if session is None:
         raise OlgaError("no session: this interpreter only documents the commands")
-    if state is not None and state not in ("on", "off"):
-        raise OlgaError(f'bad state "{state}": must be on or off')
+    if state is not None and state not in ("on", "off", "auto"):
+        raise OlgaError(f'bad state "{state}": must be on, off, or auto')
     ctl = idle_.attach(session, enabled=False)
+    if state == "auto":
+        from olga.anim.clock import ManualClock
+
+        state = "off" if isinstance(session.clock, ManualClock) else "on"
     if state == "on" or (state is None and seed is not None):
         ctl.on(seed)
     elif state == "off":

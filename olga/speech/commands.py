@@ -7,7 +7,8 @@ Importing this module adds its rows to the one command table (``olga.commands.TA
 ?-mark script? ?-ssml? ?-interrupt?`` returns at once (an id).  The text is synthesised
 sentence by sentence: the first sentence's tracks go on the session's ``speech`` layer at once
 and its sound starts; each next sentence is fetched (already synthesised by eSpeak's worker
-thread) shortly before the previous one ends and joins seamlessly.  ``-command`` runs when the
+thread) shortly before the previous one ends and joins seamlessly.  (Live, the parts are
+clauses rather than sentences: a long first sentence does not delay the first frame.)  ``-command`` runs when the
 last sentence has ended; a second ``say`` waits for the first; ``-interrupt`` (or
 ``olga::stop``) cuts in.  With ``-ssml`` (or a text starting with ``<speak``), ``-mark script``
 is called as ``script NAME`` at the time of each ``<mark name="NAME"/>``.
@@ -47,6 +48,7 @@ class Request:
     command: str | None = None
     mark: str | None = None
     ssml: bool = False
+    marks: dict[str, str] | None = None  # mark name -> script (-marks)
 
 
 class Speaker:
@@ -125,8 +127,9 @@ class Speaker:
 
         self.current = req
         ssml = req.ssml or req.text.lstrip().startswith("<speak")
+        unit = "clause" if self.player is not None else "sentence"  # live: start sooner
         self._stream = tts.stream(req.text, voice=req.voice, rate=req.rate, pitch=req.pitch,
-                                  ssml=ssml)
+                                  ssml=ssml, unit=unit)
         self._next_start = self.session.now()
         self._scheduled = []
         self._play_next(first=True)
@@ -160,8 +163,10 @@ class Speaker:
                 self.clock.follow(self.player, start)
             else:
                 self.player.enqueue(part)
-        if req.mark:
-            for m in part.marks:
+        for m in part.marks:
+            if req.marks and m.name in req.marks:  # -marks: the mark's own script
+                self._at(start + m.time, lambda s=req.marks[m.name]: self.ctx.run_script(s))
+            if req.mark:
                 script = f"{req.mark} {quote(m.name)}"
                 self._at(start + m.time, lambda s=script: self.ctx.run_script(s))
         self._next_start = start + part.duration
@@ -197,7 +202,7 @@ def speaker(ctx) -> Speaker:
 
 def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
         model: str = "rules", command: str | None = None, mark: str | None = None,
-        ssml: bool = False, interrupt: bool = False) -> int:
+        marks: list | None = None, ssml: bool = False, interrupt: bool = False) -> int:
     """Say `text`: returns at once (an id); the sound plays and the face follows.
 
     `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), `-rate` words per
@@ -205,9 +210,18 @@ def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
     the speech has ended.  A second `olga::say` waits for the first; `-interrupt` cuts in
     (as does `olga::stop`).  With `-ssml` (or text starting with `<speak`), `-mark script` is
     called as `script NAME` at each `<mark name="NAME"/>`.
+
+    `-marks {NAME script ...}` runs each mark's own script when its word is spoken (and implies
+    `-ssml`): `olga::say "Look at <mark name='m1'/>this oven" -marks {m1 {point right}}`.
     """
     ctx.require()
-    req = Request(next(_ids), text, voice, rate, pitch, model, command, mark, ssml)
+    table = None
+    if marks is not None:
+        if len(marks) % 2:
+            raise OlgaError(f"-marks is a list of mark-name and script pairs, got {len(marks)} words")
+        table = {str(marks[i]): str(marks[i + 1]) for i in range(0, len(marks), 2)}
+        ssml = True
+    req = Request(next(_ids), text, voice, rate, pitch, model, command, mark, ssml, table)
     return speaker(ctx).say(req, interrupt=interrupt)
 
 
@@ -218,7 +232,7 @@ def saying(ctx) -> bool:
 
 
 SAY_SPEC = ("text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
-            "?-command script? ?-mark script? ?-ssml? ?-interrupt?")
+            "?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt?")
 
 
 def register(table) -> None:
