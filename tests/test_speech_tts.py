@@ -90,6 +90,19 @@ def test_stream_sentence_by_sentence():
     assert [w.text for w in joined.words] == [w.text for w in whole.words]
 
 
+def test_stream_by_clause():
+    text = "Good morning, my name is Olga. I can tell you, if you like, everything."
+    whole = tts.synthesize(text)
+    parts = list(tts.stream(text, unit="clause"))
+    assert len(parts) == 5
+    joined = tts.concatenate(parts)
+    assert joined.duration == pytest.approx(whole.duration, rel=0.02)
+    assert [s.phoneme for s in joined.segments if not s.is_pause] == \
+        [s.phoneme for s in whole.segments if not s.is_pause]
+    with pytest.raises(OlgaError, match="unit"):
+        next(tts.stream(text, unit="word"))
+
+
 def test_stream_can_be_abandoned():
     gen = tts.stream("One. Two. Three. Four. Five. Six.")
     first = next(gen)

@@ -77,17 +77,19 @@ _LOCK = threading.RLock()
 class _Collector:
     """Receives one message's chunks and events (in the synthesising thread).
 
-    With ``on_part`` set, the message is cut at each sentence start and every finished sentence
-    is handed over as soon as its audio is complete.
+    With ``on_part`` set, the message is cut at each sentence start (``unit="sentence"``) or
+    after each clause end (``unit="clause"``: eSpeak's END events, at commas too) and every
+    finished part is handed over as soon as its audio is complete.
     """
 
-    def __init__(self, sample_rate: int, on_part=None):
+    def __init__(self, sample_rate: int, on_part=None, unit: str = "sentence"):
         self.sample_rate = sample_rate
         self.chunks: list[np.ndarray] = []
         self.n_samples = 0
         self.events: list[tuple] = []  # (type, sample, text_position, length, payload)
-        self.cuts: list[int] = []  # indices into events of sentence starts (parts after the 1st)
+        self.cuts: list[tuple[int, int]] = []  # (first event, first sample) of the parts after the 1st
         self.on_part = on_part
+        self.unit = unit
         self.part_start_event = 0
         self.part_start_sample = 0
         self.cancel = False
@@ -108,15 +110,17 @@ class _Collector:
                     payload = (e.id.name or b"").decode("utf-8", "replace")
                 else:
                     payload = e.id.number
-                if kind == EV_SENTENCE and self.on_part is not None and e.sample > 0:
-                    self.cuts.append(len(self.events))
                 self.events.append((kind, int(e.sample), int(e.text_position), int(e.length),
                                     payload))
+                if self.on_part is not None and e.sample > 0:
+                    if kind == EV_SENTENCE and self.unit == "sentence":
+                        self.cuts.append((len(self.events) - 1, int(e.sample)))
+                    elif kind == EV_END and self.unit == "clause":
+                        self.cuts.append((len(self.events), int(e.sample)))
                 i += 1
             if self.on_part is not None:
-                while self.cuts and self.n_samples >= self.events[self.cuts[0]][1]:
-                    cut = self.cuts.pop(0)
-                    self._emit(cut, self.events[cut][1])
+                while self.cuts and self.n_samples >= self.cuts[0][1]:
+                    self._emit(*self.cuts.pop(0))
         except BaseException as exc:  # noqa: BLE001 - reported by the caller, never swallowed
             self.error = exc
             return 1
@@ -135,7 +139,7 @@ class _Collector:
     def finish(self) -> None:
         if self.on_part is not None:
             for cut in self.cuts:
-                self._emit(cut, self.events[cut][1])
+                self._emit(*cut)
             self.cuts = []
             self._emit(len(self.events), self.n_samples)
 
@@ -307,8 +311,11 @@ class EspeakBackend:
             return _build(col, (0, len(col.events), 0, col.n_samples), text, voice, 0, info)
 
     def stream(self, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
-               ssml: bool = False) -> Iterator[Utterance]:
+               ssml: bool = False, unit: str = "sentence") -> Iterator[Utterance]:
+        """Per-sentence (or, with ``unit="clause"``, per-clause) Utterances as they are ready."""
         _check_text(text)
+        if unit not in ("sentence", "clause"):
+            raise OlgaError(f"stream unit must be 'sentence' or 'clause', got {unit!r}")
         with _LOCK:  # fail early (bad voice or rate) in the caller's thread
             self._load()
             self._configure(voice, rate, pitch)
@@ -326,7 +333,7 @@ class EspeakBackend:
             try:
                 with _LOCK:
                     self._configure(voice, rate, pitch)
-                    col = holder["col"] = _Collector(self._sample_rate, on_part)
+                    col = holder["col"] = _Collector(self._sample_rate, on_part, unit)
                     self._run(col, text, ssml)
                     if not col.cancel:
                         col.finish()

@@ -13,7 +13,8 @@ A backend is an object with
 - ``synthesize(text, voice="en", rate=175, pitch=50, ssml=False) -> Utterance``
 - ``stream(text, voice="en", rate=175, pitch=50, ssml=False) -> Iterator[Utterance]``: one
   Utterance per sentence, each with its own time base starting at 0 and ``offset`` = its start
-  within the whole text, so playback can start as soon as the first sentence is ready.
+  within the whole text, so playback can start as soon as the first sentence is ready
+  (``unit="clause"``: one per clause).
 
 Adding a backend is adding a module that calls :func:`register` (lazily: the registry stores a
 module path and a factory name, so ``import olga.speech`` loads no TTS engine).
@@ -150,7 +151,7 @@ class Backend(Protocol):
                    ssml: bool = False) -> Utterance: ...
 
     def stream(self, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
-               ssml: bool = False) -> Iterator[Utterance]: ...
+               ssml: bool = False, unit: str = "sentence") -> Iterator[Utterance]: ...
 
 
 #: backend name -> (module, factory); the factory returns the (shared) backend instance.
@@ -186,6 +187,9 @@ def synthesize(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
 
 
 def stream(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
-           ssml: bool = False, backend: str = DEFAULT_BACKEND) -> Iterator[Utterance]:
-    """Per-sentence Utterances as they are ready (see the module docstring)."""
-    return get_backend(backend).stream(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml)
+           ssml: bool = False, backend: str = DEFAULT_BACKEND,
+           unit: str = "sentence") -> Iterator[Utterance]:
+    """Per-sentence Utterances as they are ready (see the module docstring); ``unit="clause"``
+    cuts at every clause end (commas too), for a shorter wait before the first part."""
+    return get_backend(backend).stream(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml,
+                                       unit=unit)
