@@ -181,6 +181,12 @@ class AudioClock:
         self._t0 = 0.0
         self._last = -math.inf
 
+    def __getattr__(self, name):
+        # pause(), resume(), speed ... of the wall clock underneath
+        if name == "base":
+            raise AttributeError(name)
+        return getattr(self.base, name)
+
     @property
     def following(self) -> bool:
         return self._player is not None
