@@ -178,7 +178,8 @@ class Kinematics:
             weights.append(w)
         self.params: list[str] = params
         self._rotations = rotations
-        self._weights = np.array(weights, dtype=np.float64).reshape(len(rotations), -1)
+        self._weights = (np.array(weights, dtype=np.float64) if weights
+                         else np.zeros((0, len(all_probes))))
         by_name = {p.name: p for p in character.parameters}
         self.lo = np.array([by_name[n].min for n in params], dtype=np.float64)
         self.hi = np.array([by_name[n].max for n in params], dtype=np.float64)
