@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import struct
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +23,8 @@ import numpy as np
 from olga import deform
 from olga.character import GROUPS, UNITS, Character, Joint, Parameter, Part
 from olga.deform import Deformator, PointRef
-from olga.errors import CharacterFileError
+from olga.errors import CharacterFileError, OlgaError
+from olga.fileio import atomic_write
 
 FORMAT = "olga-character"
 VERSION = 1
@@ -218,33 +217,6 @@ def to_bytes(character: Character) -> bytes:
     )
 
 
-def atomic_write(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that a crash at any point leaves either the old file or the
-    new one, never a mixture: temporary file in the same folder, flush, fsync, rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:  # make the rename itself durable
-        dfd = os.open(path.parent or ".", os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
-
-
 def save(character: Character, path) -> None:
     """Save ``character`` to ``path`` (.glb), atomically."""
     path = Path(path)
@@ -252,8 +224,9 @@ def save(character: Character, path) -> None:
         raise CharacterFileError(path, "", "a character file is glTF binary: use the .glb suffix")
     try:
         atomic_write(path, to_bytes(character))
-    except OSError as exc:
-        raise CharacterFileError(path, "", f"cannot write: {exc.strerror or exc}") from None
+    except (OSError, OlgaError) as exc:
+        reason = getattr(exc, "strerror", None) or exc
+        raise CharacterFileError(path, "", f"cannot write: {reason}") from None
 
 
 # =========================================================================== loading

@@ -61,7 +61,7 @@ def make_set(out, *, consonants=S.CONSONANTS, vowels=tuple(S.VOWELS),
 
     ``video=False`` writes the audio and the manifest only (for checking levels quickly).
     """
-    from olga.speech.export import atomic_write
+    from olga.fileio import atomic_write
 
     out = Path(out).expanduser()
     if out.exists() and not out.is_dir():

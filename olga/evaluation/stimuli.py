@@ -282,7 +282,7 @@ def presentation_order(rows: list[Stimulus], subject: str, seed: int = DEFAULT_S
 def write_wav(path: Path, samples: np.ndarray, sample_rate: int) -> None:
     import wave
 
-    from olga.speech.export import atomic_write
+    from olga.fileio import atomic_write
 
     buf = io.BytesIO()
     with wave.open(buf, "wb") as w:

@@ -14,40 +14,14 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 import wave
 from pathlib import Path
 
 import numpy as np
 
 from olga.errors import OlgaError
+from olga.fileio import atomic_write  # noqa: F401  (re-exported: the evaluation tool uses it)
 from olga.speech.tts import Utterance
-
-
-def atomic_write(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder (fsync, rename)."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise OlgaError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
 
 
 def wav_bytes(utterance: Utterance) -> bytes:

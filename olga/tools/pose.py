@@ -34,7 +34,7 @@ def main(args) -> int:
     import numpy as np
 
     from olga import charfile
-    from olga.charfile import atomic_write
+    from olga.fileio import atomic_write
 
     character = charfile.load(args.file)
     values = parse_values(args.values)
