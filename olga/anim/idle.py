@@ -12,7 +12,7 @@ own animation has.  A window that wants to show idle life redraws while :func:`a
 
 Curves (all deterministic for a given ``seed``; generated lazily as time goes on):
 
-- **blinks**: the start times form groups whose spacing is log-normal (median 3.4 s) limited to
+- **blinks**: the start times form groups whose spacing is log-normal (median 3.4 s) truncated to
   [``blink_min``, ``blink_max``] = [2, 6] s; one group in eight is a double blink (a second blink
   0.35 s after the first).  A blink closes the lids in 0.08 s, keeps them closed 0.04 s and opens
   them in 0.16 s.  Parameter ``eyelid_closure`` (or ``eyelid_closure_left`` and ``_right``).
@@ -86,10 +86,18 @@ class Blinks:
 
     def _extend(self, until: float) -> None:
         while self._groups[-1] <= until:
-            gap = float(np.clip(self.rng.lognormal(math.log(self.median), 0.35),
-                                self.blink_min, self.blink_max))
+            gap = self._gap()
             self._groups.append(self._groups[-1] + gap)
             self._doubles.append(bool(self.rng.random() < self.double))
+
+    def _gap(self) -> float:
+        """A log-normal spacing truncated to [blink_min, blink_max] (drawn again when outside,
+        so no spacing piles up on the limits)."""
+        for _ in range(100):
+            gap = float(self.rng.lognormal(math.log(self.median), 0.35))
+            if self.blink_min <= gap <= self.blink_max:
+                return gap
+        return float(self.rng.uniform(self.blink_min, self.blink_max))
 
     def group_starts(self, until: float) -> np.ndarray:
         """Start times of the blink groups up to ``until``: spaced within
