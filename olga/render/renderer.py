@@ -5,8 +5,10 @@ The renderer never creates a context; the views (:mod:`olga.render.offscreen`,
 OpenGL 3.3 (core or compatibility profile).
 
 Buffers: positions and normals live in two ``GL_DYNAMIC_DRAW`` vertex buffers allocated once and
-refreshed with ``glBufferSubData`` by :meth:`Renderer.update`; vertex colours and the triangle
-index buffer (every part's triangles, contiguous, drawn as one range per part) are uploaded once.
+refreshed with ``glBufferSubData`` by :meth:`Renderer.update`.  Materials (part colour x vertex
+colour, highlight shape) are baked into static per-vertex attributes, and the index buffer,
+uploaded once, holds the one-sided parts then the two-sided ones, so each pass is one draw call
+per group (per run of visible parts when some are hidden), not one per part.
 
 Look: cartoon shading in linear light, written out sRGB-encoded (part colours are glTF
 ``baseColorFactor``, linear); an inverted-hull outline; back faces culled except on two-sided
@@ -35,16 +37,9 @@ from olga.render.camera import Camera
 
 #: key light, eye space, towards the light: from the upper left, in front
 KEY_LIGHT = np.array([-0.60, 0.55, 0.58], dtype=np.float32) / np.linalg.norm([-0.60, 0.55, 0.58])
-
-
-def specular_shape(roughness: float) -> tuple[float, float, float]:
-    """The highlight of a part: ``(strength, edge0, edge1)`` of a smoothstep on N.H; glossy
-    parts (small roughness) get a small, bright, crisp highlight, matte parts a faint wide one."""
-    gloss = 1.0 - min(max(float(roughness), 0.0), 1.0)
-    t = min(max((gloss - 0.5) / 0.4, 0.0), 1.0)
-    strength = 0.45 * t * t * (3.0 - 2.0 * t)  # parts of roughness >= 0.5 have none
-    start = 0.93 + 0.06 * gloss
-    return strength, start, start + 0.006 + 0.02 * (1.0 - gloss)
+#: Blinn half vector of the key light and a viewer straight ahead (the highlight and rim take
+#: the view direction as eye-space +Z: cheaper, and the same within the 15 degrees of the fov)
+HALF_VECTOR = (KEY_LIGHT + np.float32([0, 0, 1])) / np.linalg.norm(KEY_LIGHT + np.float32([0, 0, 1]))
 
 
 def _shader_source(name: str) -> str:
@@ -97,7 +92,7 @@ class Renderer:
     ----------
     character
         Anything with ``rest_vertices (n, 3)``, ``triangles (m, 3)``, ``parts`` (``name, first,
-        count, color, two_sided``), optionally ``vertex_colors (n, 4)``.
+        count, color, two_sided``, optionally ``roughness``), optionally ``vertex_colors (n, 4)``.
     outline
         Draw the inverted-hull outline (``outline_width`` pixels at a 600-pixel-high view,
         scaled with the view height).
@@ -110,12 +105,14 @@ class Renderer:
                  background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58))):
         self.character = character
         self.n = len(character.rest_vertices)
-        self.ranges = scene.draw_ranges(character)
+        self.layout = scene.mesh_layout(character)
+        self.ranges = self.layout.parts
         self.outline = outline
         self.outline_width = float(outline_width)
         self.background = background
         self.wireframe = False
         self._visible = {r.name: True for r in self.ranges}
+        self._spans: tuple | None = None  # (one-sided, two-sided) spans of the visible parts
         self._markers = np.zeros((0, 8), dtype=np.float32)
         self._marker_capacity = 0
         self._overlay_on = False
@@ -133,13 +130,13 @@ class Renderer:
     # ------------------------------------------------------------------ GL setup
 
     def _create_gl(self):
+        layout = self.layout
         self.mesh_program = _Program(
-            "mesh.vert", "mesh.frag",
-            ("u_view", "u_projection", "u_color", "u_specular", "u_light"),
+            "mesh.vert", "mesh.frag", ("u_view", "u_projection", "u_light", "u_half"),
         )
         self.line_program = _Program(
             "line.vert", "line.frag",
-            ("u_view", "u_projection", "u_viewport", "u_width", "u_color"),
+            ("u_view", "u_projection", "u_viewport", "u_width", "u_color", "u_shade"),
         )
         self.marker_program = _Program(
             "marker.vert", "marker.frag", ("u_view", "u_projection", "u_scale"),
@@ -149,18 +146,19 @@ class Renderer:
         )
         self.vao = GL.glGenVertexArrays(1)
         GL.glBindVertexArray(self.vao)
-        self.position_buffer = self._vertex_buffer(0, 3, self.vertices, GL.GL_DYNAMIC_DRAW)
-        self.normal_buffer = self._vertex_buffer(1, 3, self.normals, GL.GL_DYNAMIC_DRAW)
-        self.color_buffer = self._vertex_buffer(
-            2, 4, scene.vertex_color_array(self.character), GL.GL_STATIC_DRAW
-        )
+        self.position_buffer = self._vertex_buffer(
+            0, 3, layout.gather(self.vertices), GL.GL_DYNAMIC_DRAW)
+        self.normal_buffer = self._vertex_buffer(
+            1, 3, layout.gather(self.normals), GL.GL_DYNAMIC_DRAW)
+        self.color_buffer = self._vertex_buffer(2, 4, layout.colors, GL.GL_STATIC_DRAW)
         self.overlay_buffer = self._vertex_buffer(
-            3, 4, np.zeros((self.n, 4), dtype=np.float32), GL.GL_DYNAMIC_DRAW
+            3, 4, np.zeros((layout.n_gpu, 4), dtype=np.float32), GL.GL_DYNAMIC_DRAW
         )
         GL.glDisableVertexAttribArray(3)
         GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
-        indices = np.ascontiguousarray(self.character.triangles, dtype=np.uint32)
-        if indices.size and int(indices.max()) >= self.n:
+        self.material_buffer = self._vertex_buffer(4, 4, layout.materials, GL.GL_STATIC_DRAW)
+        indices = layout.triangles
+        if indices.size and int(indices.max()) >= layout.n_gpu:
             raise OlgaError(
                 f"the triangles index vertex {int(indices.max())} but the mesh has {self.n} vertices"
             )
@@ -194,8 +192,10 @@ class Renderer:
         if self._released:
             return
         self._released = True
-        GL.glDeleteBuffers(6, [self.position_buffer, self.normal_buffer, self.color_buffer,
-                               self.overlay_buffer, self.index_buffer, self.marker_buffer])
+        buffers = [self.position_buffer, self.normal_buffer, self.color_buffer,
+                   self.overlay_buffer, self.material_buffer, self.index_buffer,
+                   self.marker_buffer]
+        GL.glDeleteBuffers(len(buffers), buffers)
         GL.glDeleteVertexArrays(3, [self.vao, self.marker_vao, self.empty_vao])
         for program in (self.mesh_program, self.line_program, self.marker_program,
                         self.background_program):
@@ -209,10 +209,12 @@ class Renderer:
         self._check_alive()
         self.vertices = scene.checked_vertices(vertices, self.n)
         self.normals = scene.checked_vertices(normals, self.n, "normals")
+        positions = self.layout.gather(self.vertices)
+        directions = self.layout.gather(self.normals)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
-        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self.vertices.nbytes, self.vertices)
+        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.normal_buffer)
-        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, self.normals.nbytes, self.normals)
+        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, directions.nbytes, directions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
 
     def set_wireframe(self, on: bool) -> None:
@@ -225,6 +227,7 @@ class Renderer:
                 f"no part {name!r} to show or hide: the parts are {', '.join(self._visible)}"
             )
         self._visible[name] = bool(visible)
+        self._spans = None
 
     def part_visible(self, name: str) -> bool:
         return self._visible[name]
@@ -253,6 +256,7 @@ class Renderer:
                 GL.glDisableVertexAttribArray(3)
                 GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
             else:
+                data = self.layout.gather(data)
                 GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.overlay_buffer)
                 GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
                 GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
@@ -293,14 +297,17 @@ class Renderer:
         GL.glFrontFace(GL.GL_CCW)
         GL.glCullFace(GL.GL_BACK)
         GL.glDisable(GL.GL_BLEND)
-        visible = [r for r in self.ranges if self._visible[r.name] and r.count]
+        if self._spans is None:
+            self._spans = (scene.draw_spans(self.ranges, self._visible, False),
+                           scene.draw_spans(self.ranges, self._visible, True))
+        one_sided, two_sided = self._spans
 
         GL.glBindVertexArray(self.vao)
-        self._draw_lit(visible, view, projection)
-        if self.outline:
-            self._draw_outline(visible, view, projection, width, height, scale)
+        self._draw_lit(one_sided, two_sided, view, projection)
+        if self.outline and one_sided:
+            self._draw_outline(one_sided, view, projection, width, height, scale)
         if self.wireframe:
-            self._draw_wireframe(visible, view, projection, width, height)
+            self._draw_wireframe(one_sided, two_sided, view, projection, width, height)
         GL.glBindVertexArray(0)
         if len(self._markers):
             self._draw_markers(view, projection, scale)
@@ -325,29 +332,35 @@ class Renderer:
         _draw_arrays(GL.GL_TRIANGLES, 0, 3)
         GL.glDepthMask(GL.GL_TRUE)
 
-    def _elements(self, r: scene.DrawRange):
-        _draw_elements(GL.GL_TRIANGLES, 3 * r.count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(12 * r.first))
+    @staticmethod
+    def _elements(spans):
+        for first, count in spans:
+            _draw_elements(GL.GL_TRIANGLES, 3 * count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(12 * first))
 
-    def _draw_lit(self, visible, view, projection):
+    def _draw_groups(self, one_sided, two_sided):
+        """One-sided parts with back faces culled, then two-sided parts with none culled."""
+        if one_sided:
+            GL.glEnable(GL.GL_CULL_FACE)
+            self._elements(one_sided)
+        if two_sided:
+            GL.glDisable(GL.GL_CULL_FACE)
+            self._elements(two_sided)
+            GL.glEnable(GL.GL_CULL_FACE)
+
+    def _draw_lit(self, one_sided, two_sided, view, projection):
         p = self.mesh_program
         GL.glUseProgram(p.id)
         GL.glUniformMatrix4fv(p.loc["u_view"], 1, GL.GL_TRUE, view)
         GL.glUniformMatrix4fv(p.loc["u_projection"], 1, GL.GL_TRUE, projection)
         GL.glUniform3f(p.loc["u_light"], *KEY_LIGHT)
+        GL.glUniform3f(p.loc["u_half"], *HALF_VECTOR)
         if self.wireframe:
             GL.glEnable(GL.GL_POLYGON_OFFSET_FILL)
             GL.glPolygonOffset(1.0, 1.0)
-        for r in visible:
-            if r.two_sided:
-                GL.glDisable(GL.GL_CULL_FACE)
-            else:
-                GL.glEnable(GL.GL_CULL_FACE)
-            GL.glUniform4f(p.loc["u_color"], *r.color)
-            GL.glUniform3f(p.loc["u_specular"], *specular_shape(r.roughness))
-            self._elements(r)
+        self._draw_groups(one_sided, two_sided)
         GL.glDisable(GL.GL_POLYGON_OFFSET_FILL)
 
-    def _line_uniforms(self, view, projection, width, height, line_width, color):
+    def _line_uniforms(self, view, projection, width, height, line_width, color, shade):
         p = self.line_program
         GL.glUseProgram(p.id)
         GL.glUniformMatrix4fv(p.loc["u_view"], 1, GL.GL_TRUE, view)
@@ -355,35 +368,25 @@ class Renderer:
         GL.glUniform2f(p.loc["u_viewport"], float(width), float(height))
         GL.glUniform1f(p.loc["u_width"], float(line_width))
         GL.glUniform4f(p.loc["u_color"], *color)
+        GL.glUniform1f(p.loc["u_shade"], float(shade))
 
-    def _draw_outline(self, visible, view, projection, width, height, scale):
-        ranges = [r for r in visible if r.outline]
-        if not ranges:
-            return
+    def _draw_outline(self, one_sided, view, projection, width, height, scale):
         line_width = self.outline_width * max(height / 600.0, 0.75 * scale)
-        self._line_uniforms(view, projection, width, height, line_width, (0, 0, 0, 1))
+        # a dark shade (12 %) of each part's own colour
+        self._line_uniforms(view, projection, width, height, line_width, (0, 0, 0, 1), 0.12)
         GL.glEnable(GL.GL_CULL_FACE)
         GL.glCullFace(GL.GL_FRONT)  # the hull's back faces show around the silhouette
-        loc = self.line_program.loc["u_color"]
-        for r in ranges:
-            dark = np.asarray(r.color[:3]) * 0.12
-            GL.glUniform4f(loc, *_srgb_rgba(dark)[:3], 1.0)
-            self._elements(r)
+        self._elements(one_sided)
         GL.glCullFace(GL.GL_BACK)
 
-    def _draw_wireframe(self, visible, view, projection, width, height):
+    def _draw_wireframe(self, one_sided, two_sided, view, projection, width, height):
         color = (*_srgb_rgba((0.0, 0.01, 0.04))[:3], 0.45)  # see-through, the shading shows
-        self._line_uniforms(view, projection, width, height, 0.0, color)
+        self._line_uniforms(view, projection, width, height, 0.0, color, 0.0)
         GL.glEnable(GL.GL_BLEND)
         GL.glBlendFunc(GL.GL_SRC_ALPHA, GL.GL_ONE_MINUS_SRC_ALPHA)
         GL.glDepthMask(GL.GL_FALSE)
         GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_LINE)
-        for r in visible:
-            if r.two_sided:
-                GL.glDisable(GL.GL_CULL_FACE)
-            else:
-                GL.glEnable(GL.GL_CULL_FACE)
-            self._elements(r)
+        self._draw_groups(one_sided, two_sided)
         GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
         GL.glDepthMask(GL.GL_TRUE)
         GL.glDisable(GL.GL_BLEND)

@@ -67,6 +67,98 @@ def draw_ranges(character) -> list[DrawRange]:
     return out
 
 
+def specular_shape(roughness: float) -> tuple[float, float, float]:
+    """The highlight of a part: ``(strength, edge0, edge1)`` of a smoothstep on N.H; glossy
+    parts (small roughness) get a small, bright, crisp highlight; parts of roughness >= 0.5
+    none (a faint wide highlight reads as a stain on matte skin)."""
+    gloss = 1.0 - min(max(float(roughness), 0.0), 1.0)
+    t = min(max((gloss - 0.5) / 0.4, 0.0), 1.0)
+    strength = 0.45 * t * t * (3.0 - 2.0 * t)
+    start = 0.93 + 0.06 * gloss
+    return strength, start, start + 0.006 + 0.02 * (1.0 - gloss)
+
+
+@dataclass
+class MeshLayout:
+    """How the character's mesh is laid out in GPU buffers, built once.
+
+    Materials are baked into per-vertex attributes, so that a whole group of parts is one draw
+    call: triangles are reordered, one-sided parts first (they get the outline), then two-sided
+    ones; ``parts`` give each part's new triangle range.  A GPU vertex is the character's
+    vertex of the same index, unless some vertex is shared by two parts: then every part gets
+    its own copies and ``remap (n_gpu,) int64`` names the character vertex of each GPU vertex.
+    """
+
+    n_gpu: int
+    remap: np.ndarray | None
+    triangles: np.ndarray  # (m, 3) uint32, GPU vertex numbers, grouped as described
+    colors: np.ndarray  # (n_gpu, 4) float32 linear: part colour x vertex colour
+    materials: np.ndarray  # (n_gpu, 4) float32: highlight strength, edge0, edge1, 0
+    parts: list[DrawRange]  # first/count in the reordered triangles
+    n_one_sided: int  # triangles of the one-sided group (the first ones)
+
+    def gather(self, per_vertex: np.ndarray) -> np.ndarray:
+        """A per-character-vertex array ``(n, k)`` as per-GPU-vertex ``(n_gpu, k)``."""
+        return per_vertex if self.remap is None else np.ascontiguousarray(per_vertex[self.remap])
+
+
+def mesh_layout(character) -> MeshLayout:
+    """The :class:`MeshLayout` of ``character`` (see there)."""
+    ranges = draw_ranges(character)
+    triangles = np.asarray(character.triangles, dtype=np.int64).reshape(-1, 3)
+    n = len(character.rest_vertices)
+    used = [np.unique(triangles[r.first:r.first + r.count]) for r in ranges]
+    all_used = np.concatenate(used) if used else np.zeros(0, dtype=np.int64)
+    shared = len(np.unique(all_used)) < len(all_used)
+    base_colors = vertex_color_array(character)
+    order = [i for i, r in enumerate(ranges) if not r.two_sided]
+    order += [i for i, r in enumerate(ranges) if r.two_sided]
+    if shared:
+        remap = all_used
+        starts = np.cumsum([0] + [len(u) for u in used])
+        n_gpu = len(remap)
+        colors = base_colors[remap].copy()
+    else:
+        remap = None
+        n_gpu = n
+        colors = base_colors.copy()
+    materials = np.zeros((n_gpu, 4), dtype=np.float32)
+    out_triangles, out_parts, first = [], [], 0
+    for i in order:
+        r = ranges[i]
+        tri = triangles[r.first:r.first + r.count]
+        if shared:
+            gpu_ids = starts[i] + np.arange(len(used[i]))
+            tri = starts[i] + np.searchsorted(used[i], tri)
+        else:
+            gpu_ids = used[i]
+        colors[gpu_ids] *= np.asarray(r.color, dtype=np.float32)
+        materials[gpu_ids, :3] = specular_shape(r.roughness)
+        out_triangles.append(tri)
+        out_parts.append(DrawRange(r.name, first, r.count, r.color, r.two_sided, r.roughness,
+                                   r.outline))
+        first += r.count
+    n_one_sided = sum(r.count for r in out_parts if not r.two_sided)
+    tris = (np.concatenate(out_triangles) if out_triangles else np.zeros((0, 3))).astype(np.uint32)
+    return MeshLayout(n_gpu, remap, np.ascontiguousarray(tris), np.ascontiguousarray(colors),
+                      materials, out_parts, n_one_sided)
+
+
+def draw_spans(parts: list[DrawRange], visible: dict[str, bool], two_sided: bool
+               ) -> list[tuple[int, int]]:
+    """``(first, count)`` triangle spans covering the visible parts of one group, consecutive
+    parts merged: one span per group when every part is shown."""
+    spans: list[list[int]] = []
+    for r in parts:
+        if r.two_sided != two_sided or not r.count or not visible.get(r.name, True):
+            continue
+        if spans and spans[-1][0] + spans[-1][1] == r.first:
+            spans[-1][1] += r.count
+        else:
+            spans.append([r.first, r.count])
+    return [(a, b) for a, b in spans]
+
+
 def vertex_color_array(character) -> np.ndarray:
     """Per-vertex linear colours ``(n, 4) float32`` (white where the character has none)."""
     n = len(character.rest_vertices)

@@ -1,6 +1,6 @@
 #version 330 core
-uniform vec4 u_color;  // sRGB-encoded already
+flat in vec4 v_color;  // sRGB-encoded already
 out vec4 frag_color;
 void main() {
-    frag_color = u_color;
+    frag_color = v_color;
 }
