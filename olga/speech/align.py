@@ -1,18 +1,20 @@
 """Acoustic landmarks found in the waveform, and the alignment of visual segments with them.
 
 eSpeak's phoneme events mark where each phoneme's *synthesis* starts, which is not always where
-its visible articulation starts.  Measured on voice ``en`` (docs/speech.md, "Alignment"):
+its visible articulation starts.  Measured on voice ``en`` at 175 words per minute
+(docs/speech.md, "Alignment"; the offsets shrink at faster rates):
 
-- voiceless stops (p t k) after a sounding segment: the closure silence begins ~35-45 ms before
+- voiceless stops (p t k) after a sounding segment: the closure silence begins ~35-47 ms before
   the stop's event, inside the preceding segment; the event is the burst (the lips open there);
-- voiced stops (b d g): the closure starts at the event and is released ~20 ms before the next
-  phoneme's event;
-- nasals (m n): the closure starts a few ms before the event and is released shortly before the
-  next event.
+- voiced stops (b d g): the closure starts ~3 ms before the event and is released ~25 ms before
+  the next phoneme's event;
+- nasals (m n): the closure starts ~3 ms (word-initial ~18 ms) before the event and is released
+  ~27 ms before the next (vowel) event.
 
-:func:`visual_segments` shifts the segment boundaries accordingly (the offsets are data, in
-``tables/rules.json`` under ``"alignment"``); :func:`acoustic_closures` finds closures from the
-waveform energy alone and is what the measurements and the synchrony test use.
+``olga.speech.rules.align_boundaries`` shifts the segment boundaries accordingly (the offsets
+are data, per speaking rate, in ``tables/rules.json`` under ``"alignment"``);
+:func:`acoustic_closures` finds closures from the waveform energy and is what the measurements
+and the synchrony tests use.
 
 Units: seconds; energies in dB re full scale.
 """

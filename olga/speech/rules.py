@@ -12,15 +12,16 @@ Three steps per articulation parameter (Beskow 1995, as in the paper):
 Closures survive smoothing: before smoothing each closure step (target >= 95 % on an occlusion)
 is widened by ``tau * ln 10`` into its neighbours (so the smoothed curve crosses 95 % at the
 segment's edges), and after smoothing the curve is raised to the closure target on every sample
-that covers the segment, however short it is.
+that brackets the segment (the last sample at or before its start to the first at or after its
+end), so that ``track.at(t)`` reaches the target for every t inside it, however short it is.
 
 Visual segments are not eSpeak's events: see :mod:`olga.speech.align` and ``"alignment"`` in
 ``tables/rules.json``.  Diphthongs are split into sub-segments (``"diphthong_split"``).
 
 Units: seconds; ``jaw_rotation`` in degrees, every other parameter in percent.  Output:
 ``{name: Track}`` sampled at ``rate`` Hz (default 200) over ``[0, utterance.duration]``.
-All work is array maths over segments and samples; the only Python loop is over the seven
-parameters.
+All work is array maths over segments and samples; the only Python loops are over the seven
+parameters and the class look-up of each segment.
 """
 
 from __future__ import annotations
