@@ -67,3 +67,15 @@ def test_naive_event_timing_would_be_late(tmp_path):
     p_events = [s.start for s in segs if s.phoneme == "p"]
     for (ph, a_on, _a_off, _v_on, _v_off), ev in zip(rows[:2], p_events, strict=True):
         assert ph == "p" and ev - a_on > 0.030
+
+
+def test_measured_offsets_match_the_table():
+    """re-measuring gives what rules.json holds (within the tolerance of the synchrony test)"""
+    from olga.speech.rules import _at_rate, config
+
+    al = config()["alignment"]
+    for row in align.measure(rates=(130, 175, 250)):
+        rate = row["rate"]
+        assert abs(row["p_lead_ms"] + _at_rate(al["voiceless_stop"]["onset_ms"], al, rate)) <= 6
+        table_b = _at_rate(al["voiced_stop"]["release_before_next_ms"], al, rate)
+        assert abs(row["b_release_before_next_ms"] - table_b) <= 8

@@ -104,3 +104,53 @@ def acoustic_closures(samples, sample_rate, segments, names=("p", "b", "m"), sea
         edge = 0.5 * window if voiceless else 0.0
         out.append((i, float(times[a]) - edge, float(times[b]) + edge))
     return out
+
+
+# -- re-measuring the alignment tables ----------------------------------------------------------
+
+MEASURE_TEXTS = (
+    "a papa, a baba, a mama",
+    "happy people eat apples by the sea",
+    "the baby bought a lamb, maybe",
+)
+MEASURE_RATES = (80, 100, 130, 150, 175, 200, 250, 300, 350, 450)
+
+
+def measure(voice: str = "en", rates=MEASURE_RATES, texts=MEASURE_TEXTS) -> list[dict]:
+    """Median acoustic offsets (ms) per speaking rate, from the waveform: the lead of the /p/
+    closure silence before its event, and the release of /b/ and /m/ before the next event
+    (only where the neighbours are sounding).  What ``rules.json`` ``"alignment"`` holds."""
+    from olga.speech import tts
+
+    rows = []
+    for rate in rates:
+        lead, b_rel, m_rel = [], [], []
+        for text in texts:
+            u = tts.synthesize(text, voice=voice, rate=rate)
+            segs = u.segments
+            for i, onset, release in acoustic_closures(u.samples, u.sample_rate, segs):
+                s = segs[i]
+                if i == 0 or segs[i - 1].is_pause:
+                    continue
+                nxt = segs[i + 1] if i + 1 < len(segs) else None
+                if s.phoneme == "p":
+                    lead.append((s.start - onset) * 1000.0)
+                elif nxt is not None and not nxt.is_pause and nxt.phoneme not in ("p", "b", "m"):
+                    (b_rel if s.phoneme == "b" else m_rel).append((s.end - release) * 1000.0)
+        rows.append({
+            "rate": rate,
+            "p_lead_ms": float(np.median(lead)) if lead else None,
+            "b_release_before_next_ms": float(np.median(b_rel)) if b_rel else None,
+            "m_release_before_next_ms": float(np.median(m_rel)) if m_rel else None,
+        })
+    return rows
+
+
+if __name__ == "__main__":  # python -m olga.speech.align [voice]
+    import sys
+
+    print("rate  p lead  b release  m release   (ms, medians)")
+    for r in measure(sys.argv[1] if len(sys.argv) > 1 else "en"):
+        cells = [r["p_lead_ms"], r["b_release_before_next_ms"], r["m_release_before_next_ms"]]
+        print(f"{r['rate']:4d}  " + "  ".join("    -    " if c is None else f"{c:7.1f}  "
+                                             for c in cells))
