@@ -1,0 +1,165 @@
+"""Contact sheets of a character's parameters, rendered with the offscreen renderer.
+
+One row per parameter: neutral, half and full (and, for a parameter that also goes below its
+neutral value, its minimum), each from a camera that frames the parameter's region: the face
+for speech and face parameters (the mouth close up for the articulation), the arm or hand for
+body joints, the whole character for the neck.  Also the front and three-quarter views.
+
+    python characters/contact_sheet.py characters/olga.glb docs/images/olga-parameters.png
+    python characters/contact_sheet.py characters/olga.glb --views docs/images/olga
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from olga import charfile
+from olga.render.camera import Camera
+from olga.render.offscreen import OffscreenView
+from olga.render.renderer import Renderer
+
+TILE = 220
+
+#: other parameters set while a parameter is shown, so that its effect can be seen (the tongue
+#: and the occlusions act inside an open mouth)
+BASE = {
+    "tongue_tip_elevation": {"jaw_rotation": 14.0},
+    "bilabial_occlusion": {"jaw_rotation": 14.0},
+    "labiodental_occlusion": {"jaw_rotation": 6.0},
+}
+LABEL = 190
+
+
+def _font(size):
+    from PIL import ImageFont
+
+    for name in ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"):
+        try:
+            return ImageFont.truetype(name, size)
+        except OSError:
+            continue
+    return ImageFont.load_default()
+
+
+def columns(p) -> list[tuple[str, float]]:
+    """(caption, value) for the tiles of parameter ``p``."""
+    hi = p.max if p.max > p.neutral else p.min
+    cols = [("neutral", p.neutral), ("half", p.neutral + 0.5 * (hi - p.neutral)), ("full", hi)]
+    if p.min < p.neutral and p.max > p.neutral:
+        cols.append(("min", p.min))
+    return cols
+
+
+def camera_for(character, p, aspect=1.0) -> Camera:
+    """A camera framing the region that ``p`` moves."""
+    v = character.rest_vertices.astype(np.float64)
+    lm = character.landmarks
+    face = Camera.preset("face", character, aspect=aspect)
+    if p.group in ("speech",) or p.name in ("smile",):
+        cam = face.copy()
+        mouth = (v[lm["mouth_corner_left"]] + v[lm["mouth_corner_right"]]) / 2
+        cam.target = mouth + (0, -4.0, 0)
+        cam.distance = face.distance * 0.42
+        cam.yaw = {"lip_protrusion": 70.0, "tongue_tip_elevation": 30.0,
+                   "labiodental_occlusion": 30.0}.get(p.name, 0.0)
+        cam.pitch = 4.0
+        return cam
+    if p.group == "face" or not p.name.startswith(("shoulder", "elbow", "wrist", "thumb",
+                                                    "index", "fingers")):
+        if p.name.startswith("neck"):
+            cam = face.copy()
+            cam.distance *= 1.6
+            cam.target = cam.target + (0, -40.0, 0)
+            cam.yaw = 20.0
+            return cam
+        cam = face.copy()
+        if p.name.startswith(("eyelid", "eyebrow", "gaze")):
+            eyes = (v[lm["eye_left"]] + v[lm["eye_right"]]) / 2
+            cam.target = eyes + (0, 10.0, 0)
+            cam.distance *= 0.7
+        return cam
+    side = "left" if "_left" in p.name else "right"
+    body = Camera.preset("body", character, aspect=aspect)
+    sx = 1.0 if side == "left" else -1.0
+    if p.name.startswith(("thumb", "index", "fingers", "wrist")):
+        tip = v[lm[f"hand_tip_{side}"]]
+        wrist = v[lm[f"wrist_{side}"]]
+        cam = body.copy()
+        cam.target = (tip + wrist) / 2 + (0, 10.0, 20.0)
+        cam.distance = body.distance * 0.22
+        cam.yaw = sx * 55.0
+        cam.pitch = 10.0
+        return cam
+    cam = body.copy()
+    cam.yaw = sx * 35.0
+    return cam
+
+
+def contact_sheet(character, path, names=None) -> None:
+    from PIL import Image, ImageDraw
+
+    params = [p for p in character.parameters if names is None or p.name in names]
+    ncols = 4
+    sheet = Image.new("RGB", (LABEL + ncols * TILE, len(params) * (TILE + 4) + 34), "white")
+    draw = ImageDraw.Draw(sheet)
+    font, small = _font(15), _font(12)
+    draw.text((8, 8), f"{character.name}: parameters at neutral, half and full (and minimum)",
+              fill="black", font=_font(18))
+    with OffscreenView(TILE * 2, TILE * 2) as view:
+        renderer = Renderer(character)
+        for row, p in enumerate(params):
+            y0 = 34 + row * (TILE + 4)
+            cam = camera_for(character, p)
+            draw.text((8, y0 + 8), p.name, fill="black", font=font)
+            draw.text((8, y0 + 30), f"{p.group}, {p.unit}", fill=(90, 90, 90), font=small)
+            draw.text((8, y0 + 46), f"range {p.min:g} .. {p.max:g}", fill=(90, 90, 90), font=small)
+            for col, (caption, value) in enumerate(columns(p)):
+                base = {k: x for k, x in BASE.get(p.name, {}).items() if character.has_param(k)}
+                verts = character.evaluate({**base, p.name: value})
+                renderer.update(verts, character.normals(verts))
+                img = Image.fromarray(view.render(renderer, cam)).resize((TILE, TILE),
+                                                                        Image.LANCZOS)
+                x0 = LABEL + col * TILE
+                sheet.paste(img, (x0, y0))
+                draw.text((x0 + 6, y0 + 4), f"{caption} {value:g}", fill="black", font=small)
+        renderer.release()
+    sheet.save(str(path))
+
+
+def views(character, stem, size=(900, 1000)) -> None:
+    """``<stem>-front.png`` and ``<stem>-three-quarter.png``: the whole character."""
+    from PIL import Image
+
+    with OffscreenView(size[0] * 2, size[1] * 2) as view:
+        renderer = Renderer(character)
+        for name, yaw in (("front", 0.0), ("three-quarter", 35.0)):
+            cam = Camera.preset("body", character, aspect=size[0] / size[1])
+            cam.yaw = yaw
+            cam.distance *= 0.92
+            img = Image.fromarray(view.render(renderer, cam)).resize(size, Image.LANCZOS)
+            img.save(f"{stem}-{name}.png")
+        renderer.release()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("character")
+    parser.add_argument("output", nargs="?", help="contact sheet PNG")
+    parser.add_argument("--views", help="also write <VIEWS>-front.png, <VIEWS>-three-quarter.png")
+    parser.add_argument("--only", nargs="*", help="only these parameters")
+    args = parser.parse_args(argv)
+    c = charfile.load(args.character)
+    if args.output:
+        contact_sheet(c, Path(args.output), args.only)
+        print(f"wrote {args.output}")
+    if args.views:
+        views(c, args.views)
+        print(f"wrote {args.views}-front.png, {args.views}-three-quarter.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
