@@ -180,3 +180,14 @@ def test_live_session_follows_the_audio_clock(character):
     assert tcl.eval("info exists ::done") == "1"
     assert closed >= 90  # the /b/ of "bye"
     assert not s.clock.following
+
+
+def test_marks_dict_runs_each_marks_script(character):
+    tcl = _interp(character, soundtrack=True)
+    tcl.eval("set ::log {}")
+    tcl.eval("olga::say {Look at <mark name='m1'/>this oven, <mark name='m2'/>now.} "
+             "-marks {m1 {lappend ::log one} m2 {lappend ::log two}}")
+    run(tcl, 3.0)
+    assert tcl.eval("set ::log") == "one two"
+    r = tcl.evaluate("olga::say hi -marks {m1}")
+    assert r.code == 1 and "pairs" in r.result
