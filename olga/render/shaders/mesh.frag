@@ -31,7 +31,8 @@ void main() {
 
     c += v_specular.x * smoothstep(v_specular.y, v_specular.z, dot(n, u_half)) * band;
 
-    // sRGB encoding, a close polynomial fit of the exact curve (within 0.004 above 0.02)
+    // sRGB encoding by a cheap fit of the exact curve: within 1/255 above 0.05, 2/255 above
+    // 0.02 (the exact pow costs 10 % more frame time on llvmpipe)
     vec3 s = sqrt(clamp(c, 0.0, 1.0));
     frag_color = vec4(s * (1.138 - 0.138 * s), 1.0);
 }
