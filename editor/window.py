@@ -1,0 +1,930 @@
+"""The editor window: a thin Tk layer over the ``olga::edit::`` commands.
+
+Every click, drag, menu item, button and slider runs a Tcl command of ``editor.commands`` in the
+window's interpreter (shown in the console when it is an edit), so whatever the mouse does can
+be typed or scripted.  The model (``editor.model.EditorSession``) knows nothing of Tk.
+
+Layout: tools and brush settings on the left; the 3D view (``olga.render.tkview.TkView``, the
+same renderer as the main window) in the middle; parameters (a slider each), the current
+parameter's properties, its deformators and their control points on the right; the Tcl console
+and a status line below.
+
+Mouse in the view: the left button uses the current tool (select: click picks the vertex
+under the cursor, drag selects a rectangle, Shift adds, Ctrl removes; brush: paint weights;
+pivot / prototype / target / landmark: click a vertex, Shift-click a surface point, pivot:
+plain click puts it half-way through the mesh); the middle button (or Alt + left) orbits, the
+right button pans, the wheel zooms.
+
+Nothing is lost: edits are autosaved to the recovery file a short time after they are made;
+closing with unsaved edits asks; at start a recovery file left by a crash is offered.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from olga.errors import OlgaError
+
+TOOLS = (("select", "Select", "S"), ("brush", "Brush", "B"), ("pivot", "Pivot", "P"),
+         ("prototype", "Prototype", "O"), ("target", "Target", "T"),
+         ("landmark", "Landmark", "L"))
+
+#: menu label -> items (label, Tcl command or window method name, accelerator); None separates
+MENUS = [
+    ("File", [("Open…", ":open", "Ctrl+O"), ("Save", ":save", "Ctrl+S"),
+              ("Save as…", ":save_as", "Ctrl+Shift+S"), None, ("Quit", ":quit", "Ctrl+Q")]),
+    ("Edit", [("Undo", "olga::edit::undo", "Ctrl+Z"), ("Redo", "olga::edit::redo", "Ctrl+Y"),
+              None, ("Select all", "olga::edit::select all", "Ctrl+A"),
+              ("Select none", "olga::edit::select none", "Escape"),
+              ("Invert selection", "olga::edit::select invert", "Ctrl+I"),
+              ("Grow selection", "olga::edit::select grow", "+"),
+              ("Shrink selection", "olga::edit::select shrink", "-"),
+              ("Select influence", "olga::edit::select influence", ""),
+              None, ("Weights of selection = 1", "olga::edit::weights set 1", ""),
+              ("Weights of selection = 0", "olga::edit::weights set 0", ""),
+              None, ("Mirror weights left → right", "olga::edit::mirror weights -source left", ""),
+              ("Mirror weights right → left", "olga::edit::mirror weights -source right", ""),
+              ("Add mirrored deformator", "olga::edit::mirror deformator", "")]),
+    ("View", [("Face", "olga::edit::view preset face", "F1"),
+              ("From the left side", "olga::edit::view preset face -yaw 90", "F2"),
+              ("Body", "olga::edit::view preset body", "F3"), None,
+              ("Wireframe", ":toggle_wireframe", "W"),
+              ("Show weights", "olga::edit::overlay weights", ""),
+              ("Show selection only", "olga::edit::overlay selection", ""),
+              ("No overlay", "olga::edit::overlay none", ""),
+              None, ("Reset pose", "olga::edit::values reset", "")]),
+    ("Help", [("Commands", "olga::help", "")]),
+]
+
+KEYS = {"<Control-o>": ":open", "<Control-s>": ":save", "<Control-S>": ":save_as",
+        "<Control-q>": ":quit", "<Control-z>": "olga::edit::undo", "<Control-y>": "olga::edit::redo",
+        "<Control-Z>": "olga::edit::redo", "<F1>": "olga::edit::view preset face",
+        "<F2>": "olga::edit::view preset face -yaw 90", "<F3>": "olga::edit::view preset body"}
+
+#: keys that only act when the console does not have the focus
+VIEW_KEYS = {"w": ":toggle_wireframe", "plus": "olga::edit::select grow",
+             "minus": "olga::edit::select shrink", "Escape": "olga::edit::select none",
+             "a": "olga::edit::select all", "s": "!select", "b": "!brush", "p": "!pivot",
+             "o": "!prototype", "t": "!target", "l": "!landmark"}
+
+#: how often the window checks whether the recovery file is due (ms)
+AUTOSAVE_POLL_MS = 250
+CLICK_PIXELS = 4
+
+BG = "#e9ebef"
+PANEL = "#f4f5f7"
+ACCENT = "#2f6fb5"
+
+
+class EditorWindow:
+    """The window over an :class:`~editor.model.EditorSession` and its interpreter."""
+
+    def __init__(self, root, interp, *, autosave_delay: float | None = None,
+                 size: tuple[int, int] = (1280, 800)):
+        import tkinter as tk
+        from tkinter import ttk
+
+        from editor.model import AUTOSAVE_DELAY
+        from olga.app.console import ConsoleModel, ConsoleView
+
+        self.root = root
+        self.interp = interp
+        self.ctx = interp.context
+        self.ctx.window = self
+        self.ctx.open_listeners.append(lambda e: self._opened())
+        self.autosave_delay = AUTOSAVE_DELAY if autosave_delay is None else float(autosave_delay)
+        self.ask = _ask_save  # replaced by tests
+        self.closed = False
+        self.frames_at_value: list[float] = []
+        root.geometry(f"{size[0]}x{size[1]}")
+        root.configure(background=BG)
+        root.protocol("WM_DELETE_WINDOW", self.quit)
+        style = ttk.Style(root)
+        if "clam" in style.theme_names():
+            style.theme_use("clam")
+        style.configure(".", background=PANEL, font=("DejaVu Sans", 9))
+        style.configure("Tool.TRadiobutton", padding=(6, 2))
+        style.configure("Head.TLabel", font=("DejaVu Sans", 10, "bold"), foreground="#223")
+        style.configure("TLabelframe.Label", font=("DejaVu Sans", 9, "bold"), foreground="#234")
+
+        self._make_menu()
+        outer = ttk.PanedWindow(root, orient="vertical")
+        outer.pack(fill="both", expand=True)
+        top = ttk.Frame(outer)
+        self.tools = ToolPanel(top, self)
+        self.tools.frame.pack(side="left", fill="y")
+        self.side = SidePanel(top, self)
+        self.side.frame.pack(side="right", fill="y")
+        self.view_frame = tk.Frame(top, width=700, height=540, background="#c8ced8")
+        self.view_frame.pack(side="left", fill="both", expand=True)
+        self.view = self._make_view()
+        self.console_model = ConsoleModel(interp)
+        self.console = ConsoleView(outer, self.console_model, height=6)
+        outer.add(top, weight=4)
+        outer.add(self.console.frame, weight=1)
+        self.status = tk.Label(root, anchor="w", text="", relief="flat", background="#dde1e8",
+                               font=("DejaVu Sans", 9), padx=6)
+        self.status.pack(fill="x", side="bottom")
+        self._rect = [tk.Frame(self.view_frame, background="#ffd21f") for _ in range(4)]
+        for key, what in KEYS.items():
+            root.bind_all(key, lambda ev, w=what: (self.do(w), "break")[1])
+        for key, what in VIEW_KEYS.items():
+            root.bind_all(f"<KeyPress-{key}>", lambda ev, w=what: self._view_key(ev, w))
+        interp.on_exit.append(lambda code: root.after_idle(lambda: self.quit(force=True)))
+        self._refresh_job = None
+        self._pending: set[str] = set()
+        self._structure = None
+        self._attach(self.ctx.editor)
+        self.console_model.sink("stdout", "Olga deformation editor — olga::help lists the "
+                                          "commands (olga::edit::...)\n")
+        for line in self.ctx.editor.messages:
+            self.console_model.sink("stdout", line + "\n")
+        self._autosave_job = self.root.after(AUTOSAVE_POLL_MS, self._autosave_tick)
+
+    # ------------------------------------------------------------------ building
+
+    def _make_menu(self):
+        import tkinter as tk
+
+        bar = tk.Menu(self.root)
+        for label, items in MENUS:
+            menu = tk.Menu(bar, tearoff=False)
+            for item in items:
+                if item is None:
+                    menu.add_separator()
+                    continue
+                text, what, accel = item
+                menu.add_command(label=text, accelerator=accel,
+                                 command=lambda w=what: self.do(w))
+            bar.add_cascade(label=label, menu=menu)
+        tools = tk.Menu(bar, tearoff=False)
+        for name, text, key in TOOLS:
+            tools.add_radiobutton(label=text, value=name, variable=self.tools_var(),
+                                  accelerator=key)
+        bar.add_cascade(label="Tools", menu=tools)
+        self.root.configure(menu=bar)
+        self.menubar = bar
+
+    def tools_var(self):
+        import tkinter as tk
+
+        if not hasattr(self, "_tool"):
+            self._tool = tk.StringVar(self.root, value="select")
+        return self._tool
+
+    @property
+    def tool(self) -> str:
+        return self._tool.get()
+
+    def _make_view(self):
+        from olga.render.tkview import TkView
+
+        e = self.ctx.editor
+        view = TkView(self.view_frame, e.character, width=700, height=540,
+                      renderer_options={"outline": True})
+        view.pack(fill="both", expand=True)
+        self._bind_view(view)
+        return view
+
+    def _attach(self, e) -> None:
+        """Show editor session ``e`` (at start and after olga::edit::open)."""
+        e.listeners.append(self._changed)
+        self.view.update_idletasks()
+        w, h = self.view.winfo_width(), self.view.winfo_height()
+        if w > 1 and h > 1:
+            e.view_size = (w, h)
+        e.require_camera()
+        self.view.set_camera(e.camera)
+        self._pending = {"character", "view", "current"}
+        self._structure = None
+        self._schedule_refresh()
+        self._title()
+
+    def _opened(self) -> None:
+        e = self.ctx.editor
+        self.view.set_character(e.character, e.camera)
+        self._attach(e)
+
+    # ------------------------------------------------------------------ commands
+
+    def do(self, what: str):
+        """Run a menu or key action: a Tcl command, ``:method`` of the window, ``!tool``."""
+        if what.startswith(":"):
+            return getattr(self, what[1:])()
+        if what.startswith("!"):
+            self._tool.set(what[1:])
+            self.tools.update_hint()
+            return None
+        return self.command(what)
+
+    def command(self, script: str, echo: bool = True):
+        """Evaluate a Tcl command (echoed in the console); an error is shown there."""
+        if echo:
+            self.console_model.add_history(script)
+            self.echo(f"% {script}\n")
+        r = self.interp.evaluate(script)
+        if r.code == 1:
+            self.console.append("error", r.errorinfo.rstrip() + "\n")
+            self.status.configure(text=r.result.splitlines()[0] if r.result else "error",
+                                  foreground="#a00")
+            return None
+        if echo and r.result and len(r.result) < 400:
+            self.console.append("result", r.result + "\n")
+        return r.result
+
+    def echo(self, text: str) -> None:
+        """Show a command the window ran in the console, as if typed."""
+        self.console.text.insert("prompt_start", text, ("input",))
+        self.console.text.see("end")
+
+    def _view_key(self, event, what: str):
+        if event.widget is self.console.text or event.widget.winfo_class() in ("Entry", "TEntry",
+                                                                              "TCombobox", "Text"):
+            return None
+        self.do(what)
+        return "break"
+
+    # ------------------------------------------------------------------ mouse
+
+    def _bind_view(self, view) -> None:
+        view.bind("<ButtonPress-1>", lambda ev: self._press(ev, "tool"))
+        view.bind("<Shift-ButtonPress-1>", lambda ev: self._press(ev, "tool", "shift"))
+        view.bind("<Control-ButtonPress-1>", lambda ev: self._press(ev, "tool", "ctrl"))
+        view.bind("<Alt-ButtonPress-1>", lambda ev: self._press(ev, "orbit"))
+        view.bind("<ButtonPress-2>", lambda ev: self._press(ev, "orbit"))
+        view.bind("<ButtonPress-3>", lambda ev: self._press(ev, "pan"))
+        for button in (1, 2, 3):
+            view.bind(f"<B{button}-Motion>", self._motion)
+            view.bind(f"<ButtonRelease-{button}>", self._release)
+        view.bind("<Configure>", self._configured, add="+")
+        view.bind("<MouseWheel>", lambda ev: self._wheel(1 if ev.delta > 0 else -1))
+        view.bind("<Button-4>", lambda ev: self._wheel(1))
+        view.bind("<Button-5>", lambda ev: self._wheel(-1))
+
+    def _wheel(self, steps: int) -> None:
+        from olga.render.tkview import ZOOM_STEP
+
+        self.command(f"olga::edit::view zoom {ZOOM_STEP ** steps:.5f}", echo=False)
+
+    def _configured(self, event) -> None:
+        e = self.ctx.editor
+        if event.width > 1 and event.height > 1:
+            e.view_size = (event.width, event.height)
+
+    def _press(self, ev, kind: str, modifier: str = "") -> None:
+        self.view.focus_set()
+        self._drag = {"kind": kind, "x0": ev.x, "y0": ev.y, "x": ev.x, "y": ev.y,
+                      "modifier": modifier, "moved": False}
+        if kind == "tool" and self.tool == "brush":
+            if self.command("olga::edit::stroke begin") is not None:
+                self._drag["stroke"] = True
+                self.command(f"olga::edit::stroke pixel {ev.x} {ev.y}", echo=False)
+
+    def _motion(self, ev) -> None:
+        d = getattr(self, "_drag", None)
+        if d is None:
+            return
+        dx, dy = ev.x - d["x"], ev.y - d["y"]
+        d["x"], d["y"] = ev.x, ev.y
+        if abs(ev.x - d["x0"]) + abs(ev.y - d["y0"]) > CLICK_PIXELS:
+            d["moved"] = True
+        from olga.render.tkview import ORBIT_PER_PIXEL
+
+        if d["kind"] == "orbit":
+            self.command(f"olga::edit::view orbit {-dx * ORBIT_PER_PIXEL:.3f} "
+                         f"{dy * ORBIT_PER_PIXEL:.3f}", echo=False)
+        elif d["kind"] == "pan":
+            h = max(self.view.winfo_height(), 1)
+            self.command(f"olga::edit::view pan {-dx / h:.5f} {dy / h:.5f}", echo=False)
+        elif self.tool == "brush" and d.get("stroke"):
+            self.command(f"olga::edit::stroke pixel {ev.x} {ev.y}", echo=False)
+        elif self.tool == "select" and d["moved"]:
+            self._show_rect(d["x0"], d["y0"], ev.x, ev.y)
+
+    def _release(self, ev) -> None:
+        d = getattr(self, "_drag", None)
+        self._drag = None
+        if d is None or d["kind"] != "tool":
+            return
+        mode = {"shift": "add", "ctrl": "remove"}.get(d["modifier"], "replace")
+        tool = self.tool
+        if tool == "brush":
+            if d.get("stroke"):
+                self.command("olga::edit::stroke end", echo=False)
+                self.echo("% (brush stroke: olga::edit::stroke begin, pixel ..., end)\n")
+            return
+        if tool == "select":
+            self._hide_rect()
+            if d["moved"]:
+                self.command(f"olga::edit::select rect {d['x0']} {d['y0']} {ev.x} {ev.y} "
+                             f"-mode {mode}")
+            else:
+                self.command(f"olga::edit::select pick {ev.x} {ev.y} -mode {mode}")
+            return
+        if d["moved"]:
+            return
+        x, y = ev.x, ev.y
+        if tool == "landmark":
+            name = self.ask_name("Landmark", "Name of the landmark at this vertex:")
+            if name:
+                self.command(f"olga::edit::landmark pick {name} {x} {y}")
+            return
+        how = ""
+        if d["modifier"] == "shift":
+            how = " -surface"
+        elif tool == "pivot" and d["modifier"] != "ctrl":
+            how = " -inside"
+        self.command(f"olga::edit::{tool} pick {x} {y}{how}")
+
+    def _show_rect(self, x0, y0, x1, y1) -> None:
+        lx, hx = sorted((x0, x1))
+        ly, hy = sorted((y0, y1))
+        top, bottom, left, right = self._rect
+        top.place(x=lx, y=ly, width=hx - lx + 1, height=2)
+        bottom.place(x=lx, y=hy, width=hx - lx + 1, height=2)
+        left.place(x=lx, y=ly, width=2, height=hy - ly + 1)
+        right.place(x=hx, y=ly, width=2, height=hy - ly + 1)
+        for f in self._rect:
+            f.lift()
+
+    def _hide_rect(self) -> None:
+        for f in self._rect:
+            f.place_forget()
+
+    def ask_name(self, title: str, prompt: str) -> str | None:
+        from tkinter import simpledialog
+
+        return simpledialog.askstring(title, prompt, parent=self.root)
+
+    # ------------------------------------------------------------------ refreshing
+
+    def _changed(self, what: str) -> None:
+        self._pending.add(what)
+        self._schedule_refresh()
+
+    def _schedule_refresh(self) -> None:
+        if self._refresh_job is None and not self.closed:
+            self._refresh_job = self.root.after_idle(self.refresh)
+
+    def refresh(self) -> None:
+        """Bring the view and the panels up to date with the model (coalesced on idle)."""
+        self._refresh_job = None
+        if self.closed:
+            return
+        pending, self._pending = self._pending, set()
+        e = self.ctx.editor
+        view = self.view
+        shape = {"character", "weights", "values", "selection", "current"}
+        if pending & shape:
+            v = e.vertices()
+            view.update_vertices(v, e.character.normals(v))
+        if pending & {"character", "weights", "selection", "current", "view"}:
+            from editor.commands import markers, overlay_colors
+
+            view.set_overlay_colors(overlay_colors(e))
+            view.set_markers(markers(e))
+        elif "values" in pending:
+            from editor.commands import markers
+
+            view.set_markers(markers(e))
+        if "view" in pending or "character" in pending:
+            view.set_wireframe(e.wireframe)
+            for p in e.character.parts:
+                view.set_part_visible(p.name, p.name not in e.hidden)
+            if view.camera is not e.camera:
+                view.set_camera(e.camera)
+            view.request_redraw()
+        structure = (tuple((p.name, p.unit, p.min, p.max, p.neutral, len(p.deformators))
+                           for p in e.character.parameters), e.current_param, e.current_def)
+        if structure != self._structure:
+            self._structure = structure
+            self.side.rebuild()
+        elif pending & {"character", "weights", "current"}:
+            self.side.show_deformator()
+        if "values" in pending:
+            self.side.follow_values()
+        if "brush" in pending:
+            self.tools.show_brush()
+        self._title()
+
+    def _title(self) -> None:
+        e = self.ctx.editor
+        name = e.path.name if e.path else f"{e.source.name} (imported)"
+        self.root.title(f"{'• ' if e.dirty else ''}{name} — Olga editor")
+        info = e.info()
+        deformator = ""
+        if e.current_param is not None and e.current_def is not None:
+            d = e.deformator()
+            deformator = f"  ·  {e.current_param} [{e.current_def}] {d.kind}, {d.indices.size} vertices"
+        self.status.configure(
+            text=f"{info['vertices']} vertices  ·  {info['selected']} selected{deformator}  ·  "
+                 f"undo {info['undo']}  ·  {'unsaved' if e.dirty else 'saved'}",
+            foreground="#223")
+
+    # ------------------------------------------------------------------ files
+
+    def open(self) -> None:
+        from tkinter import filedialog
+
+        if not self._may_drop_edits():
+            return
+        path = filedialog.askopenfilename(parent=self.root, title="Open a character or a mesh",
+                                          filetypes=[("Characters and meshes",
+                                                      "*.glb *.gltf *.obj *.ply *.stl *.off"),
+                                                     ("All files", "*")])
+        if path:
+            self.command(f"olga::edit::open {_quote(path)}")
+
+    def save(self) -> bool:
+        e = self.ctx.editor
+        if e.path is None:
+            return self.save_as()
+        return self.command("olga::edit::save") is not None
+
+    def save_as(self) -> bool:
+        from tkinter import filedialog
+
+        e = self.ctx.editor
+        initial = (e.path or e.source).with_suffix(".glb")
+        path = filedialog.asksaveasfilename(parent=self.root, title="Save the character",
+                                            defaultextension=".glb", initialdir=str(initial.parent),
+                                            initialfile=initial.name,
+                                            filetypes=[("Olga character", "*.glb")])
+        if not path:
+            return False
+        return self.command(f"olga::edit::save {_quote(path)}") is not None
+
+    def _may_drop_edits(self) -> bool:
+        """Ask about unsaved edits: True when it is all right to drop the session."""
+        e = self.ctx.editor
+        if not e.dirty:
+            return True
+        answer = self.ask(self.root, e)
+        if answer is None:
+            return False
+        if answer:
+            return self.save()
+        return True
+
+    def quit(self, force: bool = False) -> None:
+        """Close the window; with unsaved edits ask first (unless ``force``)."""
+        if self.closed:
+            return
+        e = self.ctx.editor
+        if not force and not self._may_drop_edits():
+            return
+        e.discard_recovery()
+        self.closed = True
+        for job in (self._refresh_job, self._autosave_job):
+            if job is not None:
+                self.root.after_cancel(job)
+        self._refresh_job = self._autosave_job = None
+        if self.interp.exit_code is None:
+            self.interp.exit_code = 0
+        try:
+            self.view.release()
+        except Exception:  # the context may be gone with the display
+            pass
+        self.root.destroy()
+
+    def toggle_wireframe(self) -> None:
+        e = self.ctx.editor
+        self.command(f"olga::edit::wireframe {int(not e.wireframe)}")
+
+    def _autosave_tick(self) -> None:
+        if self.closed:
+            return
+        e = self.ctx.editor
+        try:
+            if e.autosave_due(delay=self.autosave_delay):
+                rec = e.write_recovery()
+                self.status.configure(text=f"unsaved edits kept in {rec.name}")
+        except OlgaError as exc:
+            self.console.append("error", f"autosave failed: {exc}\n")
+        self._autosave_job = self.root.after(AUTOSAVE_POLL_MS, self._autosave_tick)
+
+    # ------------------------------------------------------------------ pictures and timing
+
+    def screenshot(self, path: Path) -> Path:
+        """The whole window as a PNG (X server grab)."""
+        from PIL import ImageGrab
+
+        self.root.update()
+        self.view.redraw_now()
+        self.root.update_idletasks()
+        x, y = self.root.winfo_rootx(), self.root.winfo_rooty()
+        w, h = self.root.winfo_width(), self.root.winfo_height()
+        image = ImageGrab.grab(bbox=(x, y, x + w, y + h), xdisplay=None)
+        image.save(path)
+        return path
+
+    def measure_slider(self, name: str, frames: int = 120) -> float:
+        """Drag parameter ``name``'s slider through its range, one Tk event per step, drawing
+        every frame; returns the updates per second reached (deform + normals + upload + draw)."""
+        self.root.update()
+        slider = self.side.sliders[name]
+        p = self.ctx.editor.param(name)
+        start_frames = self.view.frames_drawn
+        t0 = time.perf_counter()
+        for k in range(frames):
+            value = p.min + (p.max - p.min) * (0.5 - 0.5 * __import__("math").cos(k / 9.0))
+            slider.set(value)
+            self.root.update()  # the slider's command, the refresh and the redraw
+        elapsed = time.perf_counter() - t0
+        drawn = self.view.frames_drawn - start_frames
+        return min(drawn, frames) / elapsed
+
+
+def _ask_save(root, e) -> bool | None:
+    from tkinter import messagebox
+
+    name = e.path.name if e.path else e.source.name
+    return messagebox.askyesnocancel("Unsaved edits", f"Save the edits of {name}?", parent=root)
+
+
+def _quote(s: str) -> str:
+    from olga.tclbridge import quote
+
+    return quote(str(s))
+
+
+# ---------------------------------------------------------------------------- left: tools
+
+
+class ToolPanel:
+    """Tool buttons and brush settings."""
+
+    def __init__(self, parent, window: EditorWindow):
+        import tkinter as tk
+        from tkinter import ttk
+
+        self.w = window
+        self.frame = ttk.Frame(parent, padding=(6, 6))
+        ttk.Label(self.frame, text="Tools", style="Head.TLabel").pack(anchor="w", pady=(0, 4))
+        for name, text, key in TOOLS:
+            ttk.Radiobutton(self.frame, text=f"{text}  ({key})", value=name,
+                            variable=window.tools_var(), style="Tool.TRadiobutton",
+                            command=self.update_hint).pack(fill="x")
+        self.hint = ttk.Label(self.frame, text="", wraplength=150, foreground="#456",
+                              justify="left")
+        self.hint.pack(fill="x", pady=(6, 8))
+        box = ttk.LabelFrame(self.frame, text="Brush", padding=(6, 4))
+        box.pack(fill="x")
+        e = window.ctx.editor
+        self.radius = tk.DoubleVar(self.frame, value=e.brush.radius)
+        self.strength = tk.DoubleVar(self.frame, value=e.brush.strength)
+        self.falloff = tk.StringVar(self.frame, value=e.brush.falloff)
+        self.mode = tk.StringVar(self.frame, value=e.brush.mode)
+        self.only = tk.BooleanVar(self.frame, value=e.brush.selection_only)
+        ttk.Label(box, text="radius (mm)").pack(anchor="w")
+        self.radius_scale = tk.Scale(box, from_=1, to=max(10.0, round(e._size() / 3)),
+                                     resolution=0.5, orient="horizontal", variable=self.radius,
+                                     length=140, highlightthickness=0, background=PANEL,
+                                     command=lambda v: self._brush("radius", v))
+        self.radius_scale.pack(fill="x")
+        ttk.Label(box, text="strength").pack(anchor="w")
+        tk.Scale(box, from_=0.05, to=1.0, resolution=0.05, orient="horizontal",
+                 variable=self.strength, length=140, highlightthickness=0, background=PANEL,
+                 command=lambda v: self._brush("strength", v)).pack(fill="x")
+        ttk.Label(box, text="falloff").pack(anchor="w")
+        ttk.Combobox(box, textvariable=self.falloff, state="readonly", width=10,
+                     values=("smooth", "linear", "constant", "sphere")).pack(fill="x")
+        self.falloff.trace_add("write", lambda *a: self._brush("falloff", self.falloff.get()))
+        modes = ttk.Frame(box)
+        modes.pack(fill="x", pady=(4, 0))
+        for m in ("add", "subtract", "smooth"):
+            ttk.Radiobutton(modes, text=m, value=m, variable=self.mode,
+                            command=lambda: self._brush("mode", self.mode.get())).pack(side="left")
+        self.only_button = ttk.Checkbutton(
+            box, text="selection only", variable=self.only,
+            command=lambda: self._brush("selection", int(self.only.get())))
+        self.only_button.pack(anchor="w")
+        box2 = ttk.LabelFrame(self.frame, text="Selection", padding=(6, 4))
+        box2.pack(fill="x", pady=(8, 0))
+        grid = ttk.Frame(box2)
+        grid.pack(fill="x")
+        self.buttons = {}
+        for i, (text, cmd) in enumerate((("grow", "olga::edit::select grow"),
+                                         ("shrink", "olga::edit::select shrink"),
+                                         ("all", "olga::edit::select all"),
+                                         ("none", "olga::edit::select none"),
+                                         ("weight 1", "olga::edit::weights set 1"),
+                                         ("weight 0", "olga::edit::weights set 0"))):
+            self.buttons[text] = ttk.Button(grid, text=text, width=8,
+                                            command=lambda c=cmd: window.command(c))
+            self.buttons[text].grid(row=i // 2, column=i % 2, padx=1, pady=1, sticky="ew")
+        parts = ttk.LabelFrame(self.frame, text="Parts", padding=(6, 4))
+        parts.pack(fill="x", pady=(8, 0))
+        self.part_vars = {}
+        for p in e.character.parts:
+            var = tk.BooleanVar(self.frame, value=True)
+            row = ttk.Frame(parts)
+            row.pack(fill="x")
+            ttk.Checkbutton(row, text=p.name[:16], variable=var,
+                            command=lambda n=p.name, v=var: window.command(
+                                f"olga::edit::part {'show' if v.get() else 'hide'} {n}")).pack(side="left")
+            ttk.Button(row, text="select", width=6, command=lambda n=p.name: window.command(
+                f"olga::edit::select part {n}")).pack(side="right")
+            self.part_vars[p.name] = var
+        self.update_hint()
+
+    HINTS = {"select": "Click: the vertex under the cursor. Drag: a rectangle. Shift adds, Ctrl removes.",
+             "brush": "Drag over the mesh to paint weights of the current deformator.",
+             "pivot": "Click: a point inside the mesh under the cursor. Shift: on the surface. "
+                      "Ctrl: the vertex.",
+             "prototype": "Click the vertex that is to reach the target.",
+             "target": "Click a vertex (Shift: a surface point) the prototype goes to.",
+             "landmark": "Click a vertex and name it."}
+
+    def update_hint(self) -> None:
+        self.hint.configure(text=self.HINTS.get(self.w.tool, ""))
+
+    def _brush(self, option: str, value) -> None:
+        if getattr(self, "_showing", False):
+            return
+        self.w.command(f"olga::edit::brush -{option} {value}", echo=False)
+
+    def show_brush(self) -> None:
+        b = self.w.ctx.editor.brush
+        self._showing = True
+        try:
+            self.radius.set(b.radius)
+            self.strength.set(b.strength)
+            self.falloff.set(b.falloff)
+            self.mode.set(b.mode)
+            self.only.set(b.selection_only)
+        finally:
+            self._showing = False
+
+
+# ---------------------------------------------------------------------------- right: parameters
+
+
+class SidePanel:
+    """Parameters (a slider each, the current one highlighted), the current parameter's
+    properties, its deformators and the current deformator's control points."""
+
+    def __init__(self, parent, window: EditorWindow):
+        from tkinter import ttk
+
+        self.w = window
+        self.frame = ttk.Frame(parent, padding=(6, 6), width=330)
+        self.sliders: dict[str, object] = {}
+        self.vars: dict[str, object] = {}
+        self._setting = False
+        head = ttk.Frame(self.frame)
+        head.pack(fill="x")
+        ttk.Label(head, text="Parameters", style="Head.TLabel").pack(side="left")
+        self.buttons = {}
+        for text, what in (("▼", "down"), ("▲", "up"), ("✕", "delete"), ("✎", "rename"),
+                           ("+", "new")):
+            self.buttons[what] = ttk.Button(head, text=text, width=2,
+                                            command=lambda a=what: self._param_action(a))
+            self.buttons[what].pack(side="right", padx=1)
+        self.list_frame = ttk.Frame(self.frame)
+        self.list_frame.pack(fill="x", pady=(4, 6))
+        self.props = ttk.LabelFrame(self.frame, text="Parameter", padding=(6, 4))
+        self.props.pack(fill="x")
+        self.defs = ttk.LabelFrame(self.frame, text="Deformators", padding=(6, 4))
+        self.defs.pack(fill="both", expand=True, pady=(6, 0))
+        self.rebuild()
+
+    @property
+    def e(self):
+        return self.w.ctx.editor
+
+    def rebuild(self) -> None:
+        import tkinter as tk
+        from tkinter import ttk
+
+        for box in (self.list_frame, self.props):
+            for child in box.winfo_children():
+                child.destroy()
+        self.sliders.clear()
+        self.vars.clear()
+        e = self.e
+        if not e.character.parameters:
+            ttk.Label(self.list_frame, text="No parameters yet: + creates one.",
+                      foreground="#667").pack(anchor="w")
+        for p in e.character.parameters:
+            current = p.name == e.current_param
+            row = tk.Frame(self.list_frame, background="#d9e6f5" if current else PANEL)
+            row.pack(fill="x", pady=1)
+            unit = "°" if p.unit == "deg" else p.unit
+            label = tk.Label(row, text=f"{p.name}", width=13, anchor="w",
+                             background=row["background"],
+                             font=("DejaVu Sans", 9, "bold" if current else "normal"),
+                             foreground=ACCENT if current else "#222", cursor="hand2")
+            label.pack(side="left")
+            label.bind("<Button-1>", lambda ev, n=p.name: self.w.command(f"olga::edit::param current {n}"))
+            var = tk.DoubleVar(row, value=e.value(p.name))
+            span = p.max - p.min
+            scale = tk.Scale(row, from_=p.min, to=p.max, orient="horizontal", variable=var,
+                             resolution=0.1 if span <= 50 else 0.5, length=150, showvalue=True,
+                             highlightthickness=0, background=row["background"], sliderlength=14,
+                             width=10, font=("DejaVu Sans", 7), borderwidth=0,
+                             command=lambda v, n=p.name: self._moved(n, v))
+            scale.pack(side="left", fill="x", expand=True)
+            tk.Label(row, text=unit, width=3, background=row["background"]).pack(side="left")
+            self.sliders[p.name] = scale
+            self.vars[p.name] = var
+        if e.current_param is not None:
+            self._build_props(e.param())
+        self.show_deformator()
+
+    def _build_props(self, p) -> None:
+        import tkinter as tk
+        from tkinter import ttk
+
+        self.props.configure(text=f"Parameter  {p.name}")
+        self.pvars = {}
+        fields = (("unit", p.unit, ("deg", "%", "mm")), ("group", p.group,
+                                                          ("speech", "face", "body", "other")),
+                  ("min", f"{p.min:g}", None), ("max", f"{p.max:g}", None),
+                  ("neutral", f"{p.neutral:g}", None))
+        for i, (name, value, choices) in enumerate(fields):
+            ttk.Label(self.props, text=name).grid(row=i // 2, column=2 * (i % 2), sticky="w", padx=(0, 3))
+            var = tk.StringVar(self.props, value=value)
+            if choices:
+                wdg = ttk.Combobox(self.props, textvariable=var, values=choices, width=7,
+                                   state="readonly")
+                wdg.bind("<<ComboboxSelected>>", lambda ev: self._apply_props())
+            else:
+                wdg = ttk.Entry(self.props, textvariable=var, width=8)
+                wdg.bind("<Return>", lambda ev: self._apply_props())
+            wdg.grid(row=i // 2, column=2 * (i % 2) + 1, sticky="ew", pady=1)
+            self.pvars[name] = var
+        ttk.Button(self.props, text="apply", command=self._apply_props).grid(
+            row=2, column=3, sticky="e")
+
+    def _apply_props(self) -> None:
+        v = self.pvars
+        p = self.e.param()
+        self.w.command(f"olga::edit::param configure {p.name} -unit {v['unit'].get()} "
+                       f"-group {v['group'].get()} -min {v['min'].get()} -max {v['max'].get()} "
+                       f"-neutral {v['neutral'].get()}")
+
+    def show_deformator(self) -> None:
+        """The deformator list of the current parameter and the current one's settings."""
+        import tkinter as tk
+        from tkinter import ttk
+
+        for child in self.defs.winfo_children():
+            child.destroy()
+        e = self.e
+        if e.current_param is None:
+            return
+        p = e.param()
+        bar = ttk.Frame(self.defs)
+        bar.pack(fill="x")
+        self.kind = tk.StringVar(self.defs, value="rotation")
+        ttk.Combobox(bar, textvariable=self.kind, width=10, state="readonly",
+                     values=("rotation", "scaling", "translation", "pull")).pack(side="left")
+        self.add_button = ttk.Button(bar, text="add", width=4, command=lambda: self.w.command(
+            f"olga::edit::deformator add {self.kind.get()}"))
+        self.add_button.pack(side="left", padx=2)
+        ttk.Button(bar, text="✕", width=2, command=lambda: self.w.command(
+            "olga::edit::deformator delete")).pack(side="right")
+        ttk.Button(bar, text="mirror", width=6, command=lambda: self.w.command(
+            "olga::edit::mirror deformator")).pack(side="right", padx=2)
+        for i, d in enumerate(p.deformators):
+            current = i == e.current_def
+            text = f"{i}  {d.kind:<11} {'target' if not d.direct else 'direct'}  {d.indices.size} v"
+            if d.name:
+                text += f"  {d.name}"
+            lab = tk.Label(self.defs, text=text, anchor="w", cursor="hand2",
+                           background="#d9e6f5" if current else PANEL,
+                           foreground=ACCENT if current else "#222",
+                           font=("DejaVu Sans Mono", 8, "bold" if current else "normal"))
+            lab.pack(fill="x")
+            lab.bind("<Button-1>", lambda ev, k=i: self.w.command(f"olga::edit::deformator current {k}"))
+        if e.current_def is None:
+            return
+        info = e.describe_deformator()
+        grid = ttk.Frame(self.defs)
+        grid.pack(fill="x", pady=(6, 0))
+        colors = {"pivot": "#c9a300", "prototype": "#1f6fe0", "target": "#d0007a"}
+        for r, role in enumerate(("pivot", "prototype", "target")):
+            tk.Label(grid, text="●", foreground=colors[role], background=PANEL).grid(row=r, column=0)
+            ttk.Label(grid, text=role, width=9).grid(row=r, column=1, sticky="w")
+            ttk.Label(grid, text=_ref_text(info[role]), width=20, foreground="#333").grid(
+                row=r, column=2, sticky="w")
+            ttk.Button(grid, text="pick", width=4,
+                       command=lambda ro=role: (self.w._tool.set(ro), self.w.tools.update_hint())).grid(
+                row=r, column=3)
+        self.dvars = {}
+        rows = (("axis", " ".join(f"{a:g}" for a in info["axis"]) if info["axis"] != "" else "none"),
+                ("amount", " ".join(f"{a:g}" for a in info["amount"]) if isinstance(info["amount"], list)
+                 else (f"{info['amount']:g}" if info["amount"] != "" else "")),
+                ("drive", " ".join(f"{a:g}" for a in info["drive"])))
+        for k, (name, value) in enumerate(rows):
+            ttk.Label(grid, text=name).grid(row=3 + k, column=1, sticky="w")
+            var = tk.StringVar(grid, value=value)
+            ent = ttk.Entry(grid, textvariable=var, width=20)
+            ent.grid(row=3 + k, column=2, columnspan=2, sticky="ew", pady=1)
+            ent.bind("<Return>", lambda ev, n=name: self._apply_def(n))
+            self.dvars[name] = var
+        ttk.Label(grid, text=f"mode: {info['mode']}" + ("  (target clear → direct)"
+                                                       if info["mode"] == "target" else ""),
+                  foreground="#556").grid(row=6, column=1, columnspan=3, sticky="w")
+
+    def _apply_def(self, name: str) -> None:
+        value = self.dvars[name].get().strip()
+        if name == "axis":
+            self.w.command(f"olga::edit::axis {value}")
+        elif name == "amount":
+            self.w.command(f"olga::edit::amount {value}")
+        else:
+            self.w.command(f"olga::edit::drive {value}")
+
+    def _param_action(self, action: str) -> None:
+        e = self.e
+        if action == "new":
+            name = self.w.ask_name("New parameter", "Name of the new parameter:")
+            if name:
+                self.w.command(f"olga::edit::param create {_quote(name)}")
+            return
+        if e.current_param is None:
+            return
+        name = e.current_param
+        if action == "rename":
+            new = self.w.ask_name("Rename parameter", f"New name of {name}:")
+            if new:
+                self.w.command(f"olga::edit::param rename {name} {_quote(new)}")
+        elif action == "delete":
+            self.w.command(f"olga::edit::param delete {name}")
+        else:
+            i = e.character.parameter_names.index(name)
+            j = max(0, i - 1) if action == "up" else min(len(e.character.parameters) - 1, i + 1)
+            self.w.command(f"olga::edit::param move {name} {j}")
+
+    def _moved(self, name: str, value) -> None:
+        if self._setting:
+            return
+        r = self.w.interp.evaluate(f"olga::edit::value {name} {value}")
+        if r.code == 1:
+            self.w.console.append("error", r.errorinfo + "\n")
+
+    def follow_values(self) -> None:
+        self._setting = True
+        try:
+            for name, var in self.vars.items():
+                v = self.e.value(name)
+                if abs(var.get() - v) > 1e-9:
+                    var.set(v)
+        finally:
+            self._setting = False
+
+
+def _ref_text(ref) -> str:
+    if ref == "" or ref is None:
+        return "—"
+    if "landmark" in ref:
+        return f"landmark {ref['landmark']}"
+    if "vertex" in ref:
+        return f"vertex {ref['vertex']}"
+    return "point " + " ".join(f"{c:.1f}" for c in ref["point"])
+
+
+# ---------------------------------------------------------------------------- running
+
+
+def run(path: Path, recover: bool | None = None, script: Path | None = None,
+        autosave_delay: float | None = None, size: str = "1280x800") -> int:
+    """Open the editor on ``path``; returns the exit status when the window closes."""
+    import tkinter
+
+    from editor.commands import make_interp
+    from editor.model import EditorSession, recovery_for
+    from olga.tclbridge import quote
+
+    try:
+        root = tkinter.Tk(className="OlgaEditor")
+    except tkinter.TclError as exc:
+        raise OlgaError(f"cannot open the editor window: {exc}") from None
+    if recover is None and recovery_for(path) is not None:
+        from tkinter import messagebox
+
+        root.withdraw()
+        recover = messagebox.askyesno(
+            "Restore unsaved edits?",
+            f"The editor was not closed properly the last time {Path(path).name} was edited.\n\n"
+            "Restore the unsaved edits from the recovery file?", parent=root)
+        root.deiconify()
+    editor = EditorSession.open(path, recover=bool(recover))
+    interp = make_interp(editor, root=root)
+    try:
+        w, h = (int(x) for x in size.lower().split("x"))
+    except ValueError:
+        raise OlgaError(f"--size {size!r}: expected WIDTHxHEIGHT, e.g. 1280x800") from None
+    window = EditorWindow(root, interp, autosave_delay=autosave_delay, size=(w, h))
+    if script is not None:
+        def run_script():
+            r = interp.evaluate(f"source {quote(str(script))}")
+            if r.code == 1 and interp.exit_code is None:
+                window.console.append("error", r.errorinfo.rstrip() + "\n")
+                print(r.errorinfo, file=__import__("sys").stderr)
+        root.after(200, run_script)
+    root.mainloop()
+    return interp.exit_code or 0

@@ -1,0 +1,376 @@
+"""The editor window under a real X display (Xvfb): real mouse and key events (xdotool when it
+is installed, else Tk event generation), the model checked after each gesture, the result saved,
+checked by ``olga check`` and evaluated."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_editor_model import face_blob, state_bytes
+
+pytestmark = pytest.mark.gui
+
+if not os.environ.get("DISPLAY"):
+    pytest.skip("no DISPLAY: the editor GUI tests run under xvfb-run", allow_module_level=True)
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def pump(root, seconds: float = 0.05) -> None:
+    """Let Tk handle what the X server sent (events, redraws) for a while."""
+    end = time.monotonic() + seconds
+    while True:
+        root.update()
+        if time.monotonic() >= end:
+            break
+        time.sleep(0.005)
+
+
+class Mouse:
+    """Real pointer and key events: xdotool moves the X pointer and presses buttons; without
+    it, Tk ``event generate`` sends the same events to the widget."""
+
+    def __init__(self, root):
+        self.root = root
+        self.xdotool = shutil.which("xdotool")
+
+    def _xdo(self, *args) -> None:
+        subprocess.run([self.xdotool, *map(str, args)], check=True, timeout=10)
+
+    def _abs(self, widget, x, y):
+        return int(widget.winfo_rootx() + x), int(widget.winfo_rooty() + y)
+
+    def click(self, widget, x, y, modifier: str | None = None, button: int = 1) -> None:
+        self.drag(widget, [(x, y)], modifier, button)
+
+    def drag(self, widget, points, modifier: str | None = None, button: int = 1) -> None:
+        """Press at the first point, move through the others, release at the last."""
+        pump(self.root, 0.02)
+        if self.xdotool:
+            x, y = self._abs(widget, *points[0])
+            self._xdo("mousemove", x, y)
+            pump(self.root, 0.02)
+            if modifier:
+                self._xdo("keydown", modifier)
+            self._xdo("mousedown", button)
+            pump(self.root, 0.03)
+            for px, py in points[1:]:
+                self._xdo("mousemove", *self._abs(widget, px, py))
+                pump(self.root, 0.02)
+            self._xdo("mouseup", button)
+            if modifier:
+                self._xdo("keyup", modifier)
+        else:
+            state = {"shift": 1, "ctrl": 4}.get(modifier or "", 0)
+            x, y = points[0]
+            widget.event_generate("<Motion>", x=x, y=y, warp=True)
+            widget.event_generate(f"<ButtonPress-{button}>", x=x, y=y, state=state)
+            for px, py in points[1:]:
+                widget.event_generate(f"<B{button}-Motion>", x=px, y=py, state=state | (128 << button))
+                pump(self.root, 0.01)
+            x, y = points[-1]
+            widget.event_generate(f"<ButtonRelease-{button}>", x=x, y=y, state=state)
+        pump(self.root, 0.1)
+
+    def key(self, widget, keysym: str) -> None:
+        if self.xdotool:
+            x, y = self._abs(widget, 5, 5)
+            self._xdo("mousemove", x, y)
+            self._xdo("key", keysym)
+        else:
+            widget.focus_force()
+            widget.event_generate(f"<KeyPress-{keysym.split('+')[-1]}>")
+        pump(self.root, 0.1)
+
+    def click_button(self, button) -> None:
+        w, h = button.winfo_width(), button.winfo_height()
+        self.click(button, w // 2, h // 2)
+
+
+@pytest.fixture
+def blob(tmp_path):
+    return face_blob(tmp_path / "blob.obj")
+
+
+@pytest.fixture
+def app(blob):
+    import tkinter
+
+    from editor.commands import make_interp
+    from editor.model import EditorSession
+    from editor.window import EditorWindow
+
+    root = tkinter.Tk(className="OlgaEditorTest")
+    root.geometry("+0+0")
+    editor = EditorSession.open(blob)
+    interp = make_interp(editor, root=root)
+    window = EditorWindow(root, interp, size=(1280, 860))
+    window.autosave_delay = 3600  # the recovery test runs apart
+    for _ in range(100):
+        pump(root, 0.02)
+        if window.view.context_created and window.view.renderer is not None:
+            break
+    pump(root, 0.3)
+    assert window.view.renderer is not None, "the OpenGL view did not start"
+    yield window
+    if not window.closed:
+        window.quit(force=True)
+
+
+def pixel(window, point) -> tuple[int, int]:
+    e = window.ctx.editor
+    assert e.view_size == (window.view.winfo_width(), window.view.winfo_height())
+    w, h = e.view_size
+    x, y = e.camera.project(np.asarray(point, dtype=np.float64), w, h)[0]
+    return int(round(x)), int(round(y))
+
+
+def front(e, x, y) -> int:
+    v = e.character.rest_vertices
+    near = np.nonzero((np.abs(v[:, 0] - x) < 6) & (np.abs(v[:, 1] - y) < 6))[0]
+    return int(near[np.argmax(v[near, 2])])
+
+
+def test_a_scripted_session_defines_jaw_and_lips_by_mouse(app, tmp_path):
+    w = app
+    e = w.ctx.editor
+    root, view = w.root, w.view
+    mouse = Mouse(root)
+    v = e.character.rest_vertices
+    names = ["jaw", "lip_close"]
+    w.ask_name = lambda *a: names.pop(0)
+    start = state_bytes(e)
+
+    # ---- the jaw: a rotation in degrees about an axis through a pivot inside the head
+    mouse.click_button(w.side.buttons["new"])
+    assert e.character.parameter_names == ["jaw"]
+    w.console.type_command("olga::edit::param configure jaw -unit deg -max 30 -group speech")
+    pump(root, 0.1)
+    jaw_region = np.nonzero((v[:, 1] < -52) & (np.abs(v[:, 0]) < 35) & (v[:, 2] > 40))[0]
+    px = np.array([pixel(w, v[i]) for i in jaw_region])
+    (x0, y0), (x1, y1) = px.min(axis=0) - 3, px.max(axis=0) + 3
+    mouse.key(view, "s")
+    mouse.drag(view, [(x0, y0), ((x0 + x1) // 2, (y0 + y1) // 2), (x1, y1)])
+    selected = set(e.selected().tolist())
+    assert set(jaw_region.tolist()) <= selected
+    sel = np.array(sorted(selected))
+    assert (v[sel, 1] < -40).all()  # nothing above the mouth
+    assert not ((np.abs(v[sel, 0]) < 25) & (v[sel, 1] > -46)).any()  # not the upper lip
+    mouse.click_button(w.side.add_button)
+    d = e.deformator()
+    assert d.kind == "rotation" and d.indices.size == len(selected)
+    mouse.key(view, "p")
+    mouse.click(view, *pixel(w, (0.0, -22.0, 95.0)))  # inside the head, behind that pixel
+    pivot = np.array(e.deformator().pivot.point)
+    assert abs(pivot[0]) < 3 and abs(pivot[1] + 25) < 12 and abs(pivot[2]) < 40
+    assert e.deformator().amount == 30.0 and e.deformator().drive == (0.0, 30.0)
+    after_jaw = state_bytes(e)
+
+    # ---- the lips: a translation whose prototype (upper lip) reaches the lower lip
+    mouse.click_button(w.side.buttons["new"])
+    assert e.current_param == "lip_close"
+    lip_region = np.nonzero((v[:, 1] > -46) & (v[:, 1] < -32) & (np.abs(v[:, 0]) < 34)
+                            & (v[:, 2] > 25))[0]
+    upper = int(lip_region[np.argmin(np.linalg.norm(v[lip_region] - (0, -43, 100), axis=1))])
+    below = np.nonzero(v[:, 1] < -50)[0]
+    lower = int(below[np.argmin(np.linalg.norm(v[below] - (0, -55, 100), axis=1))])
+    px = np.array([pixel(w, v[i]) for i in lip_region])
+    (x0, y0), (x1, y1) = px.min(axis=0) - 2, px.max(axis=0) + 2
+    mouse.key(view, "s")
+    mouse.drag(view, [(x0, y0), (x1, y1)])
+    assert upper in e.selection.nonzero()[0] and not e.selection[lower]
+    w.side.kind.set("translation")
+    mouse.click_button(w.side.add_button)
+    assert e.deformator().kind == "translation"
+    mouse.click_button(w.tools.buttons["weight 0"])  # start from nothing, then paint
+    assert e.deformator().indices.size == 0
+    w.console.type_command("olga::edit::brush -radius 14 -strength 0.5 -falloff smooth -mode add")
+    pump(root, 0.1)
+    mouse.click_button(w.tools.only_button)  # paint the selected vertices only
+    assert e.brush.selection_only
+    mouse.key(view, "b")
+    undo_before = len(e.undo_stack)
+    for y in (-42.0, -38.0, -42.0):
+        stroke = [pixel(w, (x, y, v[front(e, x, y), 2])) for x in np.linspace(-30, 30, 13)]
+        mouse.drag(view, stroke)
+    assert len(e.undo_stack) == undo_before + 3  # one step per stroke
+    weights = e.weights()
+    assert weights[upper] > 0.5 and weights[lower] == 0
+    assert set(np.nonzero(weights)[0]) <= set(e.selected().tolist())
+    mouse.key(view, "o")
+    mouse.click(view, *pixel(w, v[upper]))
+    mouse.key(view, "t")
+    mouse.click(view, *pixel(w, v[lower]))
+    d = e.deformator()
+    assert d.prototype.vertex == upper and d.target.vertex == lower and not d.direct
+    final = state_bytes(e)
+
+    # ---- undo / redo from the keyboard restore the exact model
+    steps = len(e.undo_stack)
+    for _ in range(steps):
+        mouse.key(view, "ctrl+z")
+    assert state_bytes(e) == start
+    for _ in range(steps):
+        mouse.key(view, "ctrl+y")
+    assert state_bytes(e) == final
+    while state_bytes(e) != after_jaw:
+        e.undo()
+    while state_bytes(e) != final:
+        e.redo()
+
+    # ---- the slider shows the effect at once, fast enough
+    rate = w.measure_slider("jaw", frames=90)
+    print(f"\njaw slider: {rate:.1f} updates/s ({e.n} vertices, view {e.view_size})")
+    # 30 updates/s is the requirement on this machine when it is not busy with other work
+    # (software GL shares the CPUs); under load only a floor is checked
+    assert rate >= (30 if os.getloadavg()[0] < 1.0 else 8)
+    w.command("olga::edit::value jaw 0")
+    pump(root, 0.1)
+    slider = w.side.sliders["jaw"]
+    knob, goal = slider.coords(0), slider.coords(20)
+    mouse.drag(slider, [knob, ((knob[0] + goal[0]) // 2, knob[1]), goal])
+    assert e.value("jaw") == pytest.approx(20, abs=1.0)
+    assert not np.array_equal(view.renderer.vertices, v)
+
+    # ---- save, olga check, and the parameters do what was defined
+    out = tmp_path / "face.glb"
+    w.console.type_command(f"olga::edit::save {out}")
+    pump(root, 0.1)
+    assert not e.dirty and out.exists()
+    check = subprocess.run([sys.executable, "-m", "olga.cli", "check", str(out)],
+                           capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert check.returncode == 0, check.stderr
+    assert "jaw" in check.stdout and "lip_close" in check.stdout
+    from olga import charfile
+
+    c = charfile.load(out)
+    chin = front(e, 0, -85)
+    for angle in (10.0, 25.0):
+        moved = c.evaluate({"jaw": angle})
+        a, b = (v[chin] - pivot)[1:], (moved[chin] - pivot)[1:]
+        turned = math.degrees(math.atan2(a[0] * b[1] - a[1] * b[0], a @ b))
+        assert turned == pytest.approx(angle, abs=0.01)
+        assert moved[chin][0] == pytest.approx(v[chin][0], abs=1e-4)
+    closed = c.evaluate({"lip_close": 100})
+    assert np.allclose(closed[upper], v[lower], atol=1e-3)
+    # the target is a point of the moving jaw: the lips still close with the jaw open
+    both = c.evaluate({"jaw": 15, "lip_close": 100})
+    assert np.allclose(both[upper], c.evaluate({"jaw": 15})[lower], atol=1e-3)
+    forehead = front(e, 0, 60)
+    assert np.array_equal(both[forehead], v[forehead])
+
+
+def test_view_tools_wireframe_parts_and_orbit(app):
+    w = app
+    e = w.ctx.editor
+    mouse = Mouse(w.root)
+    yaw = e.camera.yaw
+    mouse.drag(w.view, [(300, 300), (360, 300), (420, 310)], button=2)
+    assert e.camera.yaw != yaw
+    distance = e.camera.distance
+    target = e.camera.target.copy()
+    mouse.drag(w.view, [(300, 300), (330, 330)], button=3)
+    assert not np.allclose(e.camera.target, target)
+    mouse.click(w.view, 300, 300, button=4)  # the wheel
+    assert e.camera.distance < distance
+    mouse.key(w.view, "w")
+    assert e.wireframe and w.view.renderer.wireframe
+    part = e.character.parts[0].name
+    w.command(f"olga::edit::part hide {part}")
+    pump(w.root, 0.1)
+    assert not w.view.renderer.part_visible(part)
+    assert w.command("olga::edit::select pick 300 300") == ""  # hidden parts are not picked
+    w.command(f"olga::edit::part show {part}")
+    image = w.view.grab()
+    assert image.shape[2] == 3 and image.std() > 5
+
+
+def test_quitting_with_unsaved_edits_asks(app):
+    w = app
+    e = w.ctx.editor
+    asked = []
+    w.ask = lambda root, editor: asked.append(editor) or None  # Cancel
+    w.command("olga::edit::param create x")
+    w.quit()
+    assert asked and not w.closed
+    w.ask = lambda root, editor: False  # Don't save
+    e.write_recovery()
+    w.quit()
+    assert w.closed and not e.recovery_path().exists()
+
+
+EDITS = textwrap.dedent("""
+    olga::edit::param create jaw -unit deg -max 30
+    olga::edit::select vertices {10 11 12 13 14 15 16 17 18 19 20}
+    olga::edit::select grow 2
+    olga::edit::deformator add rotation -name jaw
+    olga::edit::pivot point 0 -20 -10
+    olga::edit::brush -radius 30 -strength 0.4
+    olga::edit::stroke begin
+    olga::edit::stroke dab 0 -80 90
+    olga::edit::stroke dab 10 -80 90
+    olga::edit::stroke end
+    olga::edit::param create smile
+    olga::edit::landmark set chin 12
+""")
+
+
+def test_a_session_killed_with_sigkill_is_restored(blob, tmp_path):
+    from editor.cli import run_script
+    from editor.model import EditorSession, recovery_for
+    from olga import charfile
+
+    marker = tmp_path / "done"
+    script = tmp_path / "edits.tcl"
+    script.write_text(f"after 300 {{\n{EDITS}\nclose [open {marker} w]\n}}\n")
+    proc = subprocess.Popen([sys.executable, "-m", "olga.cli", "edit", str(blob), "--no-recover",
+                             "--autosave-delay", "0.3", "--script", str(script)], cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 60
+        while not marker.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert marker.exists(), "the editor did not run the script"
+        time.sleep(1.5)  # the autosave delay and a poll or two
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    assert proc.returncode == -signal.SIGKILL
+    assert recovery_for(blob) is not None
+    expected = EditorSession.open(blob, recover=False)
+    plain = tmp_path / "plain.tcl"
+    plain.write_text(EDITS)
+    assert run_script(expected, plain) == 0
+    restored = EditorSession.open(blob, recover=True)
+    assert charfile.to_bytes(restored.character) == charfile.to_bytes(expected.character)
+    assert restored.dirty and restored.current_param == "smile"
+
+
+def test_the_window_offers_the_recovery_file_at_start(blob, tmp_path, monkeypatch):
+    from tkinter import messagebox
+
+    from editor import window
+    from editor.model import EditorSession
+
+    e = EditorSession.open(blob)
+    e.create_parameter("kept")
+    e.write_recovery()
+    asked = []
+    monkeypatch.setattr(messagebox, "askyesno", lambda *a, **k: asked.append(a) or True)
+    script = tmp_path / "q.tcl"
+    out = tmp_path / "kept.glb"
+    script.write_text(f"after 500 {{olga::edit::save {out}; olga::edit::quit}}\n")
+    assert window.run(blob, recover=None, script=script) == 0
+    assert asked
+    from olga import charfile
+
+    assert charfile.load(out).parameter_names == ["kept"]
