@@ -85,8 +85,10 @@ def rotate(points: np.ndarray, pivots: np.ndarray, axis: np.ndarray, theta: np.n
     ``theta (b, p)`` radians (Rodrigues, right-handed)."""
     x = points - pivots
     c, s = np.cos(theta)[..., None], np.sin(theta)[..., None]
-    kx = np.cross(axis, x)
-    kd = (x @ axis)[..., None] * axis
+    ax, ay, az = axis
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    kx = np.stack([ay * x2 - az * x1, az * x0 - ax * x2, ax * x1 - ay * x0], axis=-1)
+    kd = (x0 * ax + x1 * ay + x2 * az)[..., None] * axis
     return pivots + x * c + kx * s + kd * (1.0 - c)
 
 
@@ -368,25 +370,44 @@ class Arm:
             return np.concatenate(parts, axis=1)
 
         best, best_cost = None, math.inf
-        starts = [np.where(self.free, q_ref, base_q), self._coarse(residuals, base_q)]
+        starts = [np.where(self.free, q_ref, base_q)] + self._starts(residuals, q_ref, base_q)
         for q0 in starts:
-            q = solve(residuals, q0, self.kin.lo, self.kin.hi, self.free, iterations=40,
-                      tol=1e-3)
+            q = solve(residuals, q0, self.kin.lo, self.kin.hi, self.free, iterations=30,
+                      tol=1e-2)
             r = residuals(q[None])[0]
             cost = float(r @ r)
             if cost < best_cost:
                 best, best_cost = q, cost
         return {n: float(best[self.kin.index(n)]) for n in self.chain}
 
-    def _coarse(self, residuals, base_q, n: int = 512) -> np.ndarray:
-        """The best of a random batch of poses (a second start for the solver; fixed seed,
-        so a pose is always the same for the same target)."""
-        rng = np.random.default_rng(0)
-        q = np.repeat(base_q[None], n, axis=0)
+    def _starts(self, residuals, q_ref, base_q, n: int = 384, keep: int = 3) -> list[np.ndarray]:
+        """Starts for the solver: the best few of a grid over the shoulder's two raising axes
+        (the rest relaxed) and of random poses, far enough apart to lead to different minima.
+        Fixed seed: a pose is always the same for the same target."""
         free = np.nonzero(self.free)[0]
-        q[:, free] = rng.uniform(self.kin.lo[free], self.kin.hi[free], (n, free.size))
+        rng = np.random.default_rng(0)
+        q = np.repeat(np.where(self.free, q_ref, base_q)[None], n, axis=0)
+        q[: n // 2, free] = rng.uniform(self.kin.lo[free], self.kin.hi[free], (n // 2, free.size))
+        raising = [self.kin.index(c) for c in self.chain
+                   if c.endswith(("_pitch", "_roll")) and c.startswith("shoulder")]
+        if len(raising) == 2:
+            i, j = raising
+            k = int(math.sqrt(n - n // 2))
+            a, b = np.meshgrid(np.linspace(self.kin.lo[i], self.kin.hi[i], k),
+                               np.linspace(self.kin.lo[j], self.kin.hi[j], k), indexing="ij")
+            q[n // 2: n // 2 + k * k, i] = a.reshape(-1)
+            q[n // 2: n // 2 + k * k, j] = b.reshape(-1)
         r = residuals(q)
-        return q[int(np.argmin(np.einsum("ij,ij->i", r, r)))]
+        order = np.argsort(np.einsum("ij,ij->i", r, r))
+        span = np.maximum(self.kin.hi - self.kin.lo, 1e-6)
+        chosen: list[np.ndarray] = []
+        for idx in order:
+            cand = q[idx]
+            if all(np.max(np.abs(cand - c) / span) > 0.25 for c in chosen):
+                chosen.append(cand)
+            if len(chosen) == keep:
+                break
+        return chosen
 
 
 def _pivot_of(character, name: str) -> tuple[float, float, float]:
