@@ -74,19 +74,12 @@ def head_extras(b: CharacterBuilder, face: parts.Face) -> None:
     c, r = face.c, face.r
     # the hairdo: a shell slightly larger than the head, over the top and the back, its front
     # edge swept into a fringe
-    hr = r * (1.06, 1.06, 1.07)
-    hc = c + (0, 3.0, -2.0)
-
-    def hair_point(t, phi, k):
-        # the edge: high over the forehead (a scalloped fringe), low at the back
+    def edge(phi):
+        # high over the forehead (a scalloped fringe), low at the back
         back = ((1 - np.cos(phi)) / 2) ** 1.5
-        edge = 54.0 + 70.0 * back + 5.0 * np.abs(np.sin(4.5 * phi)) * (1 - back) ** 3
-        theta = np.radians(edge) * t
-        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.sin(phi), np.cos(theta),
-                                         np.sin(theta) * np.cos(phi)), -1)
-        return hc + d * hr * k
+        return 54.0 + 70.0 * back + 5.0 * np.abs(np.sin(4.5 * phi)) * (1 - back) ** 3
 
-    hv, hf = parts.shell(hair_point, 12, 52, thickness=0.05)
+    hv, hf = parts.hair_shell(c + (0, 3.0, -2.0), r * (1.06, 1.06, 1.07), edge)
     b.add_part("hair", hv, hf, color=HAIR, roughness=0.35)
     for side, sx in (("left", 1.0), ("right", -1.0)):
         ear = c + (sx * (r[0] - 4.0), -4.0, -6.0)

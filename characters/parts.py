@@ -236,6 +236,21 @@ def shell(point, rows, cols, thickness=0.06):
     return v, orient_closed(v, np.concatenate(f))
 
 
+def hair_shell(center, radii, edge_deg, rows=12, cols=52, thickness=0.05):
+    """A thick hair (or helmet) shell over the top of the head: an ellipsoid patch around +Y
+    whose edge lies ``edge_deg(phi)`` degrees from the top (``phi`` = 0 at the front, +Z)."""
+    center = np.asarray(center, float)
+    radii = np.asarray(radii, float)
+
+    def point(t, phi, k):
+        theta = np.radians(edge_deg(phi)) * t
+        d = np.stack(np.broadcast_arrays(np.sin(theta) * np.sin(phi), np.cos(theta),
+                                         np.sin(theta) * np.cos(phi)), -1)
+        return center + d * radii * k
+
+    return shell(point, rows, cols, thickness)
+
+
 def merge(*meshes):
     """Concatenate ``(v, f)`` pairs into one."""
     vs, fs, n = [], [], 0
@@ -287,7 +302,7 @@ class FaceSpec:
     brow_y: float = 46.0
     brow_length: float = 30.0
     brow_thickness: float = 3.2
-    nose: tuple = (9.0, 8.0, 9.0)   # radii of the nose bump
+    nose: tuple | None = (9.0, 8.0, 9.0)   # radii of the nose ball (None: the warp makes it)
     nose_y: float = -18.0
     colors: dict = field(default_factory=dict)
     lashes: bool = True
@@ -377,7 +392,14 @@ class Face:
         flat = []
         a, b = w0, e0
         steps = 0
-        while a < 58.0:
+        # stay on the front of the face: the flat rings end well inside the silhouette
+        rel_y = s.mouth_y - self.c[1]
+        half_width = self.r[0] * np.sqrt(max(1.0 - (rel_y / self.r[1]) ** 2, 0.1))
+        if s.narrow is not None:
+            half_width *= float(s.narrow(np.array([rel_y]))[0])
+        a_max = min(58.0, 0.66 * half_width)
+        b_down = 0.55 * (rel_y + self.r[1])
+        while a < a_max:
             flat.append((a, b))
             step = 1.0 + 0.09 * (a - w0) + 0.5 * steps ** 0.5
             a += step
@@ -389,7 +411,9 @@ class Face:
             cx = a * np.cos(phi)
             # rim: follow the lip line (its smile) and get rounder outwards
             lip_y = s.mouth_y + s.lip_smile * (np.clip(cx / s.mouth_half_width, -1, 1)) ** 2
-            cy = lip_y + b * np.sin(phi)
+            sn = np.sin(phi)
+            b_up = min(1.4 * b, 1.15 * (s.eye_y - s.mouth_y))
+            cy = lip_y + np.where(sn > 0, b_up, min(b, b_down)) * sn
             pts.append(self.front_point(cx, cy))
         last = pts[-1]
         # from the last flat ring, slerp the directions to the back pole
@@ -595,9 +619,11 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     b.add_part("palate", pv, pf, color=col["palate"], roughness=0.9)
     ut = b.add_part("upper_teeth", ut_v, ut_f, color=col["teeth"], roughness=0.3)
     ny = sp.nose_y
-    nose_base = face.front_point(0.0, ny)[0]
-    nv, nf = ellipsoid(sp.nose, nose_base + (0, 0, sp.nose[2] * 0.25), rows=12, cols=20)
-    nose = b.add_part("nose", nv, nf, color=col["nose"], roughness=0.45)
+    nose = None
+    if sp.nose is not None:  # a separate nose ball (else the nose is a warp of the skin)
+        nose_base = face.front_point(0.0, ny)[0]
+        nv, nf = ellipsoid(sp.nose, nose_base + (0, 0, sp.nose[2] * 0.25), rows=12, cols=20)
+        nose = b.add_part("nose", nv, nf, color=col["nose"], roughness=0.45)
 
     # ---------------------------------------------------------------- eyes
     eyes = {}
@@ -715,7 +741,12 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     lm("tongue_tip", tongue.start + int(np.argmax(tg[:, 2] - np.abs(tg[:, 0]))))
     inc = v[b.landmarks["upper_incisor_edge"]]
     lm("palate_target", b.nearest(inc + (0, 6.5, -8.0), "palate"))
-    lm("nose_tip", nose.start + int(np.argmax(v[nose.start:nose.stop, 2])))
+    if nose is not None:
+        lm("nose_tip", nose.start + int(np.argmax(v[nose.start:nose.stop, 2])))
+    else:
+        sk = v[skin.start:skin.stop]
+        near = (np.abs(sk[:, 0]) < 4.0) & (np.abs(sk[:, 1] - ny) < 12.0)
+        lm("nose_tip", skin.start + int(np.argmax(np.where(near, sk[:, 2], -1e9))))
     chin_p = face.front_point(0.0, ym - 38.0)[0]
     lm("chin", b.nearest(chin_p, "skin"))
     for side in ("left", "right"):
@@ -868,6 +899,12 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     low_idx = np.concatenate([lower.indices, skin.indices])
     low_w = np.concatenate([w_low, w_low_skin])
 
+    # the part of the jaw's opening a lip correction turns back (about the same hinge, with the
+    # same weights, so the lips keep the jaw's own profile)
+    bil_idx = np.concatenate([cavity.indices, upper.indices, lower.indices, skin.indices])
+    near = np.maximum(falloff(lip_dist(skin_v), 26.0), 0.0)
+    bil_w = np.concatenate([w_cav, w_upper_jaw, w_lower_jaw, w_skin_jaw * near])
+
     p = P("labiodental_occlusion", group="speech",
           description="lower lip tucked up against the upper incisors (f, v); 100 % = the lower "
                       "lip touches the upper incisor edge, whatever the jaw does")
@@ -877,15 +914,14 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     D(p, "translation", np.concatenate([upper.indices, skin.indices]),
       np.concatenate([w_up, w_up_skin]), prototype="upper_lip_center",
       target=ulc + (0, 3.5, 1.0), name="upper lip up")
+    D(p, "rotation", bil_idx, bil_w, pivot=pivot, prototype="lower_lip_center",
+      target="upper_incisor_edge", axis=(1.0, 0.0, 0.0), name="turn the lower lip up")
     D(p, "translation", low_idx, low_w, prototype="lower_lip_center",
       target="upper_incisor_edge", name="lower lip to incisors")
 
     p = P("bilabial_occlusion", group="speech",
           description="lips closed together (p, b, m); 100 % = the lower lip meets the upper "
                       "lip all along the lip line, whatever the jaw, rounding, width and smile do")
-    bil_idx = np.concatenate([cavity.indices, upper.indices, lower.indices, skin.indices])
-    near = np.maximum(falloff(lip_dist(skin_v), 26.0), 0.0)
-    bil_w = np.concatenate([w_cav, w_upper_jaw, w_lower_jaw, w_skin_jaw * near])
     D(p, "rotation", bil_idx, bil_w, pivot=pivot, prototype="lower_lip_center",
       target="upper_lip_center", axis=(1.0, 0.0, 0.0), name="undo the jaw")
     D(p, "translation", low_idx, low_w, prototype="lower_lip_center", target="upper_lip_center",
