@@ -98,7 +98,8 @@ def camera_eye(ctx) -> np.ndarray:
     """Where the viewer is: the camera's eye, or in front of the character's eyes."""
     session = ctx.session
     if session.camera is not None:
-        return np.asarray(session.camera.eye(), dtype=np.float64)
+        eye = session.camera.eye
+        return np.asarray(eye() if callable(eye) else eye, dtype=np.float64)
     gaze = ik.cached(ctx.character, "gaze")
     return gaze.origin() + np.array([0.0, 0.0, DEFAULT_VIEWER_DISTANCE])
 
