@@ -25,36 +25,54 @@ KEYSYMS = {" ": "space", "_": "underscore", ".": "period", "-": "minus", "{": "b
 
 
 def pump(root, seconds: float = 0.05):
+    """Run Tk's event loop for ``seconds`` (one event at a time: ``update`` would not return
+    while the animation loop always has a frame due)."""
+    import _tkinter
+
     end = time.monotonic() + seconds
     while time.monotonic() < end:
-        root.update()
-        time.sleep(0.005)
+        if not root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
+            time.sleep(0.002)
 
 
 def type_keys(widget, text: str):
     """Type ``text`` into ``widget`` key by key with Tk's ``event generate``, then Return."""
     widget.focus_force()
     widget.delete("input", "end-1c")  # whatever was left on the input line
-    widget.update()
+    pump(widget, 0.02)
     for ch in text:
         widget.event_generate("<KeyPress>", keysym=KEYSYMS.get(ch, ch), when="tail")
     widget.event_generate("<KeyPress>", keysym="Return", when="tail")
-    widget.update()
+    pump(widget, 0.05)
 
 
 def screenshot(root):
     from PIL import ImageGrab
 
-    root.update()
+    pump(root, 0.1)
     x, y = root.winfo_rootx(), root.winfo_rooty()
     w, h = root.winfo_width(), root.winfo_height()
     image = ImageGrab.grab(bbox=(x, y, x + w, y + h), xdisplay=os.environ["DISPLAY"])
     return np.asarray(image.convert("RGB"))
 
 
-def skin(image):
-    r, b = image[..., 0].astype(int), image[..., 2].astype(int)
-    return r > b + 25
+def character_mask(image):
+    """Pixels that are not the background (a vertical gradient: each row's left-edge colour)."""
+    background = image[:, 2:3, :].astype(int)
+    return np.abs(image.astype(int) - background).sum(axis=2) > 30
+
+
+def central(mask):
+    """The share of the middle ninth of ``mask`` that is set."""
+    h, w = mask.shape
+    return float(mask[h // 3:2 * h // 3, w // 3:2 * w // 3].mean())
+
+
+def view_part(app, image):
+    """The 3D view's part of a screenshot of the window."""
+    x = app.view_frame.winfo_rootx() - app.root.winfo_rootx()
+    y = app.view_frame.winfo_rooty() - app.root.winfo_rooty()
+    return image[y:y + app.view_frame.winfo_height(), x:x + app.view_frame.winfo_width()]
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +88,8 @@ def app():
     interp = commands.make_interp(session, root=root)
     window = MainWindow(root, session, interp, size=(1100, 760))
     interp.context.view = window
+    if "olga::idle" in interp.table:  # still pictures: idle life is tested on its own
+        interp.eval("olga::idle off")
     root.geometry("+0+0")
     deadline = time.monotonic() + 15
     while time.monotonic() < deadline:
@@ -88,14 +108,15 @@ def app():
 def test_window_shows_view_sliders_console(app):
     assert app.view_kind in ("opengl", "offscreen-image")
     assert set(app.panel.sliders) == {p.name for p in app.session.character.parameters}
+    from olga.app.window import group_parameters
+
     groups = [w.cget("text") for w in app.panel.inner.winfo_children()]
-    assert groups == ["speech", "face"]
-    image = screenshot(app.root)
-    vx, vy = app.view_frame.winfo_rootx() - app.root.winfo_rootx(), app.view_frame.winfo_rooty() - app.root.winfo_rooty()
-    vw, vh = app.view_frame.winfo_width(), app.view_frame.winfo_height()
-    view = skin(image[vy:vy + vh, vx:vx + vw])
-    assert view[vh // 2, vw // 2], "no face in the middle of the 3D view"
-    assert 0.1 < view.mean() < 0.7
+    assert groups == list(group_parameters(app.session.character.parameters))
+    assert groups[:2] == ["speech", "face"]
+    view = character_mask(view_part(app, screenshot(app.root)))
+    assert central(view) > 0.6, "no face in the middle of the 3D view"
+    assert not view[:8, -8:].any(), "the character covers the corner of the face view"
+    assert 0.1 < view.mean() < 0.9
     assert "olga::help" in app.console.text.get("1.0", "end")
 
 
@@ -107,10 +128,8 @@ def test_console_typing_moves_character_and_slider(app):
     assert app.panel.vars["jaw_rotation"].get() == pytest.approx(20)
     after = screenshot(app.root)
     changed = np.abs(after.astype(int) - before.astype(int)).sum(axis=2) > 40
-    vx = app.view_frame.winfo_rootx() - app.root.winfo_rootx()
-    vy = app.view_frame.winfo_rooty() - app.root.winfo_rooty()
-    vw, vh = app.view_frame.winfo_width(), app.view_frame.winfo_height()
-    in_view = changed[vy:vy + vh, vx:vx + vw]
+    in_view = view_part(app, changed[..., None])[..., 0]
+    vh = in_view.shape[0]
     ys, _ = np.nonzero(in_view)
     assert in_view.sum() > 200, "the mouth did not open on screen"
     assert ys.mean() > vh * 0.5  # the change is in the lower half of the face
@@ -131,14 +150,17 @@ def test_console_shows_results_errors_and_puts(app):
     assert '(procedure "f" line 2)' in content  # errorInfo shown
     text.focus_force()
     text.event_generate("<KeyPress>", keysym="Up", when="tail")
-    text.update()
+    pump(text, 0.05)
     assert app.console.line == "f"
 
 
 def test_dragging_a_slider_moves_the_character(app):
     scale = app.panel.sliders["eyelid_closure"]
-    app.panel.canvas.yview_moveto(1.0)
-    pump(app.root, 0.1)
+    inner = app.panel.inner
+    top = scale.winfo_rooty() - inner.winfo_rooty()
+    app.panel.canvas.yview_moveto(max(0.0, (top - 40) / max(1, inner.winfo_height())))
+    pump(app.root, 0.2)
+    assert scale.winfo_viewable()
     x0, y0 = scale.coords()
     x1, _ = scale.coords(60.0)
     scale.event_generate("<ButtonPress-1>", x=int(x0), y=int(y0), when="tail")
@@ -150,13 +172,23 @@ def test_dragging_a_slider_moves_the_character(app):
     assert app.session.value("eyelid_closure") == pytest.approx(60, abs=2)
 
 
+def test_idle_life_keeps_the_loop_running(app):
+    type_keys(app.console.text, "olga::idle on")
+    pump(app.root, 0.3)
+    frames = app.animator.frames
+    pump(app.root, 0.5)
+    assert app.animator.running and app.animator.frames > frames + 5
+
+
 def test_trajectory_animates_sliders_then_loop_idles(app):
-    type_keys(app.console.text, "olga::traj mouth_width {0.4 80} -interp smooth")
-    pump(app.root, 0.15)
+    type_keys(app.console.text, "olga::idle off")
+    pump(app.root, 0.4)
+    type_keys(app.console.text, "olga::traj mouth_width {1.0 80} -interp smooth")
+    pump(app.root, 0.3)
     assert app.animator.running, app.console.text.get("end-8l", "end")
     mid = app.panel.vars["mouth_width"].get()
     assert 0 < mid < 80
-    pump(app.root, 0.6)
+    pump(app.root, 1.0)
     assert app.panel.vars["mouth_width"].get() == pytest.approx(80)
     assert not app.animator.running  # idle when nothing moves
     frames = app.animator.frames
@@ -181,7 +213,19 @@ def test_render_from_the_window(app, tmp_path):
     from PIL import Image
 
     image = np.asarray(Image.open(out))
-    assert image.shape == (150, 200, 3) and skin(image)[75, 100]
+    assert image.shape == (150, 200, 3) and central(character_mask(image)) > 0.6
+
+
+def test_loading_a_character_rebuilds_sliders_and_view(app):
+    from olga import paths
+
+    type_keys(app.console.text, "olga::param jaw_rotation 15")
+    type_keys(app.console.text, f"olga::character load {paths.default_character()}")
+    pump(app.root, 0.3)
+    assert app.session.value("jaw_rotation") == 0  # a fresh character, at neutral
+    assert app.panel.vars["jaw_rotation"].get() == 0
+    assert set(app.panel.sliders) == {p.name for p in app.session.character.parameters}
+    assert character_mask(view_part(app, screenshot(app.root))).mean() > 0.1
 
 
 def test_exit_closes_the_window(app):
@@ -192,3 +236,33 @@ def test_exit_closes_the_window(app):
 
     with pytest.raises(tkinter.TclError, match="destroyed"):
         app.root.winfo_exists()
+
+
+def test_olga_without_arguments_opens_the_main_window():
+    """``olga`` opens the window with the default character; Ctrl+Q (typed with xdotool) quits."""
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("xdotool") is None:
+        pytest.skip("xdotool is not installed (apt-get install xdotool)")
+    proc = subprocess.Popen([sys.executable, "-m", "olga.cli"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        wid = ""
+        deadline = time.monotonic() + 20
+        while not wid and time.monotonic() < deadline:
+            time.sleep(0.2)
+            found = subprocess.run(["xdotool", "search", "--name", "^Olga"],
+                                   capture_output=True, text=True)
+            wid = found.stdout.split()[0] if found.stdout.split() else ""
+        assert wid, "no main window appeared"
+        name = subprocess.run(["xdotool", "getwindowname", wid], capture_output=True, text=True)
+        assert name.stdout.strip() == "Olga — testhead" or name.stdout.startswith("Olga — ")
+        time.sleep(1.0)
+        subprocess.run(["xdotool", "windowfocus", "--sync", wid], capture_output=True)
+        subprocess.run(["xdotool", "key", "--clearmodifiers", "ctrl+q"], check=True)
+        assert proc.wait(timeout=15) == 0, proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()

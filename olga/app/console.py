@@ -31,6 +31,8 @@ class ConsoleModel:
         self.pending: list[str] = []  # lines of an incomplete command
         self._pos: int | None = None  # position in history while walking it
         self._draft = ""
+        #: called after each command evaluated (the window wakes its animation loop)
+        self.after_eval: list[Callable[[], object]] = []
         if capture:
             interp.write = self.write
 
@@ -64,6 +66,8 @@ class ConsoleModel:
     def evaluate(self, script: str):
         """Evaluate a whole command and send its result or error to the sink."""
         r = self.interp.evaluate(script)
+        for hook in list(self.after_eval):
+            hook()
         if r.code == 1:
             if self.interp.exit_code is None:
                 self.sink("error", r.errorinfo.rstrip() + "\n")

@@ -9,7 +9,9 @@ in widget-free classes tested without a display: :class:`Animator` (the animatio
 The animation loop runs on Tk's event loop: each frame ticks the session against its clock,
 draws the vertices and moves the sliders to the values shown; it schedules the next frame at the
 display rate while something moves, sleeps until the next scheduled script when only those are
-pending, and stops when nothing is left (it wakes up on the next change).
+pending, and stops when nothing is left (it wakes up on the next change).  Idle life
+(``olga::idle``, on by default in the window) is not scheduled work but moves: while it plays the
+loop keeps drawing.
 
 The 3D view is ``olga.render.tkview.TkView`` (OpenGL in a Tk frame, pyopengltk).  Where no
 OpenGL context can be made on the display, :class:`ImageView` shows the same renderer's
@@ -100,8 +102,10 @@ class Animator:
     """
 
     def __init__(self, session, draw: Callable, schedule: Callable, unschedule: Callable,
-                 rate: float = FRAME_RATE):
+                 rate: float = FRAME_RATE, keep_alive: Callable[[], bool] | None = None):
         self.session = session
+        #: something that moves without being scheduled work (idle life): keep drawing
+        self.keep_alive = keep_alive or (lambda: False)
         self.draw = draw
         self.schedule = schedule
         self.unschedule = unschedule
@@ -131,8 +135,11 @@ class Animator:
         t = self.session.time  # decide on the time drawn, not on after drawing
         nxt = self.session.next_event(t)
         if nxt is None:
-            return  # idle until the next change
-        wait = max(self.interval - (time.perf_counter() - start), nxt - self.session.now(), 0.0)
+            if not self.keep_alive():
+                return  # idle until the next change
+            nxt = t
+        # at least a few ms, so that Tk's event loop (and `update`) gets its turn between frames
+        wait = max(self.interval - (time.perf_counter() - start), nxt - self.session.now(), 0.005)
         self.token = self.schedule(int(round(wait * 1000)), self.frame)
 
     def stop(self) -> None:
@@ -382,7 +389,9 @@ class MainWindow:
 
         if self.session.camera is None and session.character is not None:
             self.interp.evaluate("olga::camera preset face")
-        self.animator = Animator(session, self._draw, root.after, root.after_cancel)
+        self.animator = Animator(session, self._draw, root.after, root.after_cancel,
+                                 keep_alive=self._idle_life_on)
+        self.console_model.after_eval.append(self.animator.wake)  # a command may start motion
         session.character_listeners.append(self._character_changed)
         interp.on_exit.append(lambda code: root.after_idle(self.quit))
         for key, event in KEYS.items():
@@ -480,11 +489,20 @@ class MainWindow:
             self.console_model.sink("input", script + "\n")
             self.console.text.insert("prompt_start", script + "\n", ("input",))
         r = self.interp.evaluate(script)
+        self.animator.wake()
         if r.code == 1:
             self._report(r.errorinfo)
         elif echo and r.result:
             self.console_model.sink("result", r.result + "\n")
         return r
+
+    def _idle_life_on(self) -> bool:
+        """Whether idle life (blinks, breathing: ``olga::idle``) plays, so frames must go on."""
+        try:
+            from olga.anim import idle
+        except ImportError:
+            return False
+        return idle.active(self.session)
 
     def _report(self, text: str) -> None:
         self.console_model.sink("error", text.rstrip() + "\n")
@@ -546,7 +564,7 @@ class MainWindow:
 
     def _status_text(self) -> str:
         s = self.session
-        moving = "moving" if s.busy() else "idle"
+        moving = "moving" if s.busy() else "idle life" if self._idle_life_on() else "still"
         return (f"t = {s.now():7.2f} s   {moving}   frame {self.animator.mean_frame_ms():5.1f} ms"
                 f"   view: {self.view.kind}")
 
