@@ -166,8 +166,11 @@ def audio_available() -> str | None:
 # ---------------------------------------------------------------------------- the window
 
 
-def run_window(study: Study, *, silent: bool = False, pause: float = 0.6) -> int:
-    """Present the remaining trials of ``study`` in a Tk window.  Returns an exit status."""
+def run_window(study: Study, *, silent: bool = False, pause: float = 0.6, hook=None) -> int:
+    """Present the remaining trials of ``study`` in a Tk window.  Returns an exit status.
+
+    ``hook(root, buttons)``, if given, is called once the window is built (tests drive the
+    window through it: ``buttons`` maps each consonant to its ``tk.Button``)."""
     import os
     import tkinter as tk
 
@@ -262,6 +265,8 @@ def run_window(study: Study, *, silent: bool = False, pause: float = 0.6) -> int
         b.grid(row=i // 9, column=i % 9, padx=3, pady=3)
         buttons[c] = b
     root.protocol("WM_DELETE_WINDOW", root.destroy)
+    if hook is not None:
+        hook(root, buttons)
     root.after(500, start_trial)
     root.mainloop()
     player.stop()
