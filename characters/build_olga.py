@@ -79,7 +79,7 @@ def head_extras(b: CharacterBuilder, face: parts.Face) -> None:
         back = ((1 - np.cos(phi)) / 2) ** 1.5
         return 54.0 + 70.0 * back + 5.0 * np.abs(np.sin(4.5 * phi)) * (1 - back) ** 3
 
-    hv, hf = parts.hair_shell(c + (0, 3.0, -2.0), r * (1.06, 1.06, 1.07), edge)
+    hv, hf = parts.hair_shell(c + (0, 3.0, -2.0), r * (1.06, 1.06, 1.07), edge, rows=10, cols=48)
     b.add_part("hair", hv, hf, color=HAIR, roughness=0.35)
     for side, sx in (("left", 1.0), ("right", -1.0)):
         ear = c + (sx * (r[0] - 4.0), -4.0, -6.0)

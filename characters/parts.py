@@ -683,7 +683,11 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         lash = b.add_part(f"lashes_{side}", lash_v, lash_f, color=col["lash"], roughness=0.5)
         e["lid"] = (lid.start, lash.stop)
         e["lid_front"] = b.nearest(ec + rl * edge_front, f"eyelid_{side}")
-        # lower lid: a static shell around -Y tilted forward
+    # lower lids: static shells around -Y tilted forward (after both upper lids, so that one
+    # rotation can close both upper lids: their axes are the same line)
+    for side in ("left", "right"):
+        e = eyes[side]
+        ec, r = e["center"], e["radius"]
         laxis = rot((1, 0, 0), 20.0) @ np.array([0, -1.0, 0])
         lfront = np.array([0, np.sin(np.radians(sp.lower_lid_deg)),
                            np.cos(np.radians(sp.lower_lid_deg))])
@@ -823,7 +827,12 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
 
     # ---------------------------------------------------------------- articulation
     P = b.parameter
-    D = b.deformator
+
+    def D(parameter, kind, indices, weights=None, **kw):
+        """A deformator; weights below 1 % are dropped (smaller influences evaluate faster)."""
+        if weights is not None:
+            weights = np.where(np.asarray(weights) < 0.01, 0.0, weights)
+        return b.deformator(parameter, kind, indices, weights, **kw)
     corner_l = v[b.landmarks["mouth_corner_left"]]
     ulc = v[b.landmarks["upper_lip_center"]]
     mouth_pivot = (0.0, ym, zl)
@@ -928,21 +937,26 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
       name="lower lip to upper lip")
 
     # ---------------------------------------------------------------- eyelids, brows, gaze
-    lids = {}
+    # the eyes' centres share y and z, so one rotation about X closes both upper lids
+    assert np.allclose(eyes["left"]["center"][1:], eyes["right"]["center"][1:])
+    low_dir = np.array([0, np.sin(np.radians(sp.lower_lid_deg + 4.0)),
+                        np.cos(np.radians(sp.lower_lid_deg + 4.0))])
+    p = P("eyelid_closure", group="face",
+          description="both upper eyelids closed (a blink); 100 % = both edges on the lower lids")
+    e = eyes["left"]
+    D(p, "rotation", np.arange(e["lid"][0], eyes["right"]["lid"][1]), None,
+      pivot=tuple(e["center"]), prototype="eyelid_left",
+      target=tuple(e["center"] + (e["radius"] + 1.4) * low_dir), axis=(1.0, 0.0, 0.0),
+      name="lids down")
     for side in ("left", "right"):
         e = eyes[side]
         ec, r = e["center"], e["radius"]
         p = P(f"eyelid_closure_{side}", group="face",
-              description=f"{side} upper eyelid closed; 100 % = its edge on the lower lid")
-        low_dir = np.array([0, np.sin(np.radians(sp.lower_lid_deg + 4.0)),
-                            np.cos(np.radians(sp.lower_lid_deg + 4.0))])
-        d = D(p, "rotation", np.arange(*e["lid"]), None, pivot=tuple(ec),
-              prototype=f"eyelid_{side}", target=tuple(ec + (r + 1.4) * low_dir),
-              axis=(1.0, 0.0, 0.0), name=f"{side} lid down")
-        lids[side] = d
-    p = P("eyelid_closure", group="face",
-          description="both upper eyelids closed (a blink); 100 % = both edges on the lower lids")
-    p.deformators.extend([lids["left"], lids["right"]])
+              description=f"{side} upper eyelid closed; 100 % = its edge on the lower lid "
+                          "(evaluated after eyelid_closure: it closes what is still open)")
+        D(p, "rotation", np.arange(*e["lid"]), None, pivot=tuple(ec),
+          prototype=f"eyelid_{side}", target=tuple(ec + (r + 1.4) * low_dir),
+          axis=(1.0, 0.0, 0.0), name=f"{side} lid down")
 
     p = P("eyebrow_raise", min=-50.0, max=100.0, group="face",
           description="both brows up; 100 % = 13 mm up, -50 % = 6 mm down")
@@ -977,6 +991,11 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     ):
         p = P(name, unit="deg", min=lo, max=hi, group="face",
               description=f"eyes turned; {what}")
+        if name == "gaze_pitch":  # both eyes turn about the same line
+            e = eyes["left"]
+            D(p, "rotation", np.arange(e["start"], eyes["right"]["stop"]), None,
+              pivot=tuple(e["center"]), axis=axis, amount=1.0, drive=(0.0, 1.0), name="eyes")
+            continue
         for side in ("left", "right"):
             e = eyes[side]
             D(p, "rotation", np.arange(e["start"], e["stop"]), None, pivot=tuple(e["center"]),
