@@ -55,10 +55,12 @@ def test_character_info_and_save(tcl, tmp_path):
 def test_params_lists_units_ranges_values(tcl):
     tcl.eval("olga::param jaw_rotation 7.5")
     rows = tcl.eval("olga::params -group speech")
-    first = tcl.eval("lindex [olga::params -group speech] 0")
-    assert tcl.eval(f"dict get {{{first}}} name") == "jaw_rotation"
-    assert tcl.eval(f"dict get {{{first}}} unit") == "deg"
-    assert float(tcl.eval(f"dict get {{{first}}} value")) == 7.5
+    tcl.eval("foreach p [olga::params -group speech] "
+             "{if {[dict get $p name] eq {jaw_rotation}} {set jaw $p}}")
+    assert tcl.eval("dict get $jaw unit") == "deg"
+    assert float(tcl.eval("dict get $jaw value")) == 7.5
+    p = tcl.session.character.param("jaw_rotation")
+    assert float(tcl.eval("dict get $jaw max")) == p.max
     assert "eyelid_closure" not in rows
     assert tcl.evaluate("olga::params -group hands").result.startswith('bad group "hands"')
 
@@ -143,8 +145,8 @@ def test_camera(tcl):
 def test_tcl_package_helpers(tcl):
     tcl.eval("olga::showparams jaw*")
     assert any("jaw_rotation" in line and "deg" in line for line in tcl.out)
-    assert tcl.eval("olga::range jaw_rotation") == tcl.eval(
-        "list [dict get [lindex [olga::params] 0] min] [dict get [lindex [olga::params] 0] max]")
+    p = tcl.session.character.param("jaw_rotation")
+    assert [float(x) for x in tcl.eval("olga::range jaw_rotation").split()] == [p.min, p.max]
     tcl.eval("olga::moveto eyelid_closure 100 -duration 0.2")
     run_frames(tcl, 0.25)
     assert float(tcl.eval("olga::param eyelid_closure")) == pytest.approx(100)
@@ -164,8 +166,10 @@ def test_render_writes_png(tcl, tmp_path, gl):
     assert tcl.eval(f"olga::render -o {out} -width 160 -height 120") == str(out)
     image = np.asarray(Image.open(out))
     assert image.shape == (120, 160, 3)
-    r, b = image[..., 0].astype(int), image[..., 2].astype(int)
-    assert (r > b + 15)[60, 80], "no skin in the middle of the face view"
+    background = image[:, 1:2].astype(int)  # the background is a vertical gradient
+    character = np.abs(image.astype(int) - background).sum(axis=2) > 12
+    assert character[40:80, 55:105].mean() > 0.6, "no character in the middle of the face view"
+    assert not character[:5, -5:].any()
     assert tcl.evaluate(f"olga::render -o {tmp_path / 'x.jpg'}").code == 1
     commands.release_offscreen()
 
@@ -221,7 +225,7 @@ def test_olga_render(tmp_path):
     from PIL import Image
 
     script = tmp_path / "s.tcl"
-    script.write_text("olga::traj jaw_rotation {0.5 20}\nolga::camera preset body\n")
+    script.write_text("olga::traj jaw_rotation {0.5 20}\nolga::camera preset face\n")
     out = tmp_path / "out.png"
     p = olga("render", str(script), "-o", str(out), "--width", "200", "--height", "150")
     assert p.returncode == 0, p.stderr
@@ -230,7 +234,7 @@ def test_olga_render(tmp_path):
     p = olga("render", "-o", str(tmp_path / "rest.png"), "--width", "200", "--height", "150",
              "--time", "0")
     assert p.returncode == 0, p.stderr
-    script.write_text("olga::camera preset body\n")
+    script.write_text("olga::camera preset face\n")
     p = olga("render", str(script), "-o", str(tmp_path / "rest.png"), "--width", "200",
              "--height", "150")
     rest = np.asarray(Image.open(tmp_path / "rest.png"))

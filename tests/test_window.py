@@ -59,7 +59,7 @@ def screenshot(root):
 def character_mask(image):
     """Pixels that are not the background (a vertical gradient: each row's left-edge colour)."""
     background = image[:, 2:3, :].astype(int)
-    return np.abs(image.astype(int) - background).sum(axis=2) > 30
+    return np.abs(image.astype(int) - background).sum(axis=2) > 16
 
 
 def central(mask):
