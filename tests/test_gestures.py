@@ -303,8 +303,8 @@ def test_blink_closes_and_opens(stage):
 def test_smile_reaches_intensity_stays_and_neutral_removes_it(stage):
     stage.start("smile -intensity 0.8")
     t, v = stage.play(1.0, ["smile", "mouth_width"])
-    assert v["smile"][np.searchsorted(t, 0.3)] == pytest.approx(60.0, abs=0.5)
-    assert v["smile"][-1] == pytest.approx(60.0)
+    assert v["smile"][np.searchsorted(t, 0.3)] == pytest.approx(76.0, abs=0.5)
+    assert v["smile"][-1] == pytest.approx(76.0)
     assert not stage.session.busy()  # a held expression is not scheduled work
     stage.start("neutral")
     stage.play(0.5)
@@ -337,7 +337,7 @@ def test_expression_adds_to_speech_and_the_closure_still_closes(stage):
     stage.start("smile -onset 0.2")
     stage.play(0.5)
     v = stage.session.values
-    assert v["mouth_width"] == pytest.approx(50.0)  # speech 20 + the smile's 30
+    assert v["mouth_width"] == pytest.approx(60.0)  # speech 20 + the smile's 40
     assert v["bilabial_occlusion"] == pytest.approx(100.0)
 
 

@@ -9,7 +9,7 @@
 
 namespace eval ::olga {
     variable Expressions [dict create \
-        smile    {smile 75 mouth_width 30 eyelid_closure 12 eyebrow_raise 12} \
+        smile    {smile 95 mouth_width 40 eyelid_closure 12 eyebrow_raise 12} \
         surprise {eyebrow_raise 95 eyebrow_shape 20 jaw_rotation 9 lip_rounding 30 neck_pitch 3} \
         frown    {eyebrow_shape -85 eyebrow_raise -35 eyelid_closure 18 lip_protrusion 25 neck_pitch -3} \
         sad      {eyebrow_shape 90 eyebrow_raise 10 eyelid_closure 30 lip_protrusion 15 neck_pitch -7 gaze_pitch -8} \

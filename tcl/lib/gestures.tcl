@@ -314,11 +314,11 @@ proc ::olga::think args {
         try {
             set chin [olga::locate [expr {[olga::landmark? chin] ? "chin" : "nose_tip"}]]
             lassign $chin x y z
-            set pose [olga::armpose $arm -extend 1.0 -- [list $x [expr {$y - 25}] [expr {$z + 15}]]]
+            set pose [olga::armpose $arm -extend 1.0 -- [list $x [expr {$y + 6}] [expr {$z + 20}]]]
             foreach {name value} $pose {
                 olga::stroke $name $value -rise $onset -hold $hold -back $onset
             }
-            olga::HandShape $arm $onset $hold $onset 40 75 60
+            olga::HandShape $arm $onset $hold $onset 20 75 60
         } trap {OLGA IKError} {msg} {}
     }
     return [expr {2 * $onset + $hold}]
