@@ -81,3 +81,14 @@ def test_cancel_drops_an_incomplete_command(console):
 def test_commands_move_the_character(console):
     console.submit("olga::param jaw_rotation 12")
     assert console.interp.context.session.value("jaw_rotation") == 12
+
+
+def test_tab_completes_command_names(console):
+    assert console.complete_word("olga::par") == ("olga::param", ["olga::param", "olga::params"])
+    line, names = console.complete_word("olga::showp")
+    assert line == "olga::showparams " and names == ["olga::showparams"]
+    line, names = console.complete_word("puts [showpa")  # without the namespace
+    assert line == "puts [olga::showparams "
+    console.submit("set my_variable 1")
+    assert console.complete_word("puts $my_v")[0] == "puts $my_variable "
+    assert console.complete_word("nothing_like_this") == ("nothing_like_this", [])

@@ -152,6 +152,22 @@ def test_console_shows_results_errors_and_puts(app):
     text.event_generate("<KeyPress>", keysym="Up", when="tail")
     pump(text, 0.05)
     assert app.console.line == "f"
+    app.console.set_line("olga::showp")
+    text.event_generate("<KeyPress>", keysym="Tab", when="tail")
+    pump(text, 0.05)
+    assert app.console.line == "olga::showparams "
+
+
+def test_wheel_scrolls_the_slider_panel(app):
+    canvas = app.panel.canvas
+    canvas.yview_moveto(0.0)
+    pump(app.root, 0.05)
+    scale = app.panel.sliders[app.session.character.parameters[0].name]
+    for _ in range(5):
+        scale.event_generate("<Button-5>", when="tail")
+    pump(app.root, 0.1)
+    assert canvas.yview()[0] > 0.0
+    canvas.yview_moveto(0.0)
 
 
 def test_dragging_a_slider_moves_the_character(app):

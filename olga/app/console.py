@@ -6,10 +6,11 @@ level in the toolkit's interpreter; ``puts`` to stdout/stderr, results and error
 ``errorInfo``) go to a *sink*, a callable ``sink(kind, text)`` with ``kind`` one of
 ``"input"``, ``"stdout"``, ``"stderr"``, ``"result"``, ``"error"``.  History: every command
 evaluated is added (also to Tcl's ``history``); ``previous``/``next`` walk it, keeping what was
-being typed.
+being typed.  ``complete_word`` completes command and variable names (Tab).
 
 :class:`ConsoleView` shows a model in a ``tk.Text``: prompt, coloured output, Return to submit
-(a Return inside an incomplete command continues it), Up/Down for history, Ctrl-L to clear.
+(a Return inside an incomplete command continues it), Up/Down for history, Tab to complete,
+Ctrl-L to clear, Ctrl-C to drop an incomplete command.
 """
 
 from __future__ import annotations
@@ -79,6 +80,39 @@ class ConsoleModel:
         """Drop an incomplete command (Ctrl-C)."""
         self.pending = []
 
+    # ------------------------------------------------------------------ completion
+
+    def complete_word(self, line: str) -> tuple[str, list[str]]:
+        """Tab: complete the command name being typed at the end of ``line``.
+
+        Returns the new line and the candidates (several: the line gets their common prefix).
+        Names of commands (``info commands``, also inside ``olga::``), then of variables after
+        ``$``."""
+        import os
+
+        start = max(line.rfind(c) for c in " \t[{;") + 1
+        word = line[start:]
+        if not word:
+            return line, []
+        tk = self.interp.tk
+        if word.startswith("$"):
+            names = [f"${n}" for n in tk.splitlist(tk.call("info", "vars", word[1:] + "*"))]
+        else:
+            patterns = [word] if "::" in word else [f"::{word}", f"::olga::{word}"]
+            found = set()
+            for pattern in patterns:  # olga::pa<Tab> and pa<Tab> both find olga::param
+                for n in tk.splitlist(tk.call("info", "commands", pattern + "*")):
+                    found.add(str(n) if word.startswith("::") else str(n).lstrip(":"))
+            names = [n for n in found if not n.split("::")[-1][:1].isupper()
+                     and not n.split("::")[-1].startswith("_")]
+        names = sorted(set(names))
+        if not names:
+            return line, []
+        common = os.path.commonprefix(names)
+        if len(names) == 1:
+            common += " "
+        return (line[:start] + common if len(common) >= len(word) else line), names
+
     # ------------------------------------------------------------------ history
 
     def add_history(self, script: str) -> None:
@@ -134,6 +168,7 @@ class ConsoleView:
         model.sink = self.append
         self.text.bind("<Return>", self._on_return)
         self.text.bind("<KP_Enter>", self._on_return)
+        self.text.bind("<Tab>", self._on_tab)
         self.text.bind("<Up>", self._on_up)
         self.text.bind("<Down>", self._on_down)
         self.text.bind("<Control-l>", self._on_clear)
@@ -195,6 +230,13 @@ class ConsoleView:
         self.text.mark_gravity("prompt_start", "right")
         self.model.submit(line)
         self._show_prompt()
+        return "break"
+
+    def _on_tab(self, event=None):
+        line, names = self.model.complete_word(self.line)
+        if len(names) > 1 and line == self.line:
+            self.append("result", "  ".join(names) + "\n")
+        self.set_line(line)
         return "break"
 
     def _on_up(self, event=None):

@@ -324,6 +324,18 @@ class ParameterPanel:
                 scale.bind("<ButtonRelease-1>", lambda e, n=p.name: self.dragging.discard(n))
                 self.sliders[p.name] = scale
                 self.vars[p.name] = var
+        self._bind_wheel(self.canvas)
+        self._bind_wheel(self.inner)
+
+    def _bind_wheel(self, widget) -> None:
+        """The mouse wheel scrolls the panel, wherever the pointer is over it."""
+        for w in [widget, *widget.winfo_children()]:
+            w.bind("<Button-4>", lambda e: self.canvas.yview_scroll(-2, "units"), add="+")
+            w.bind("<Button-5>", lambda e: self.canvas.yview_scroll(2, "units"), add="+")
+            w.bind("<MouseWheel>", lambda e: self.canvas.yview_scroll(
+                -2 if e.delta > 0 else 2, "units"), add="+")
+            if w is not widget:
+                self._bind_wheel(w)
 
     def _moved(self, name: str, value: str) -> None:
         if self._setting:
