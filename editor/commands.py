@@ -705,6 +705,15 @@ def edit_screenshot(ctx, path: str) -> str:
     return str(ctx.window.screenshot(Path(path)))
 
 
+@command("olga::edit::bench slider", "name ?frames?")
+def bench_slider(ctx, name: str, frames: int = 120) -> float:
+    """Move parameter `name`'s slider `frames` times, each drawn at once (deform, normals,
+    upload, draw, swap); returns the updates per second (needs the window)."""
+    if ctx.window is None:
+        raise OlgaError("olga::edit::bench slider needs the editor window")
+    return round(ctx.window.measure_slider(name, frames), 1)
+
+
 @command("olga::edit::render", "path ?-width px? ?-height px?")
 def edit_render(ctx, path: str, width: int = 800, height: int = 600) -> str:
     """Render the shown pose offscreen (EGL) to a PNG, with the view's camera and overlays."""
@@ -766,3 +775,17 @@ def markers(e) -> list:
         rgb, size = MARKER_STYLE[role]
         out.append((pos, rgb, size))
     return out
+
+
+def markdown_table() -> str:
+    """The command list of ``docs/editor.md`` (a test checks that the doc has every command)."""
+    lines = ["| command | what it does |", "|---|---|"]
+    for r in TABLE:
+        if r.source == "python" and r.name.startswith("olga::edit"):
+            usage = r.usage.replace("|", "\\|")
+            lines.append(f"| `{usage}` | {r.summary.replace('|', chr(92) + '|')} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(markdown_table(), end="")

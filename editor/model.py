@@ -1061,13 +1061,13 @@ class EditorSession:
                 return {"landmark": r.landmark, "vertex": r.vertex}
             if r.vertex is not None:
                 return {"vertex": r.vertex}
-            return {"point": list(r.point)}
+            return {"point": [round(float(c), 4) for c in r.point]}
 
         amount = d.amount if d.amount is None or np.ndim(d.amount) == 0 else list(d.amount)
         return {"name": d.name, "type": d.kind, "mode": "direct" if d.direct else "target",
                 "influence": int(d.indices.size), "pivot": ref(d.pivot),
                 "prototype": ref(d.prototype), "target": ref(d.target),
-                "axis": list(d.axis) if d.axis is not None else "",
+                "axis": [round(float(a), 6) for a in d.axis] if d.axis is not None else "",
                 "axes": [int(a) for a in d.axes], "amount": "" if amount is None else amount,
                 "drive": list(d.drive)}
 

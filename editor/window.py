@@ -109,6 +109,9 @@ class EditorWindow:
         style.configure("TLabelframe.Label", font=("DejaVu Sans", 9, "bold"), foreground="#234")
 
         self._make_menu()
+        self.status = tk.Label(root, anchor="w", text="", relief="flat", background="#dde1e8",
+                               font=("DejaVu Sans", 9), padx=6)
+        self.status.pack(fill="x", side="bottom")
         outer = ttk.PanedWindow(root, orient="vertical")
         outer.pack(fill="both", expand=True)
         top = ttk.Frame(outer)
@@ -123,9 +126,6 @@ class EditorWindow:
         self.console = ConsoleView(outer, self.console_model, height=6)
         outer.add(top, weight=4)
         outer.add(self.console.frame, weight=1)
-        self.status = tk.Label(root, anchor="w", text="", relief="flat", background="#dde1e8",
-                               font=("DejaVu Sans", 9), padx=6)
-        self.status.pack(fill="x", side="bottom")
         self._rect = [tk.Frame(self.view_frame, background="#ffd21f") for _ in range(4)]
         for key, what in KEYS.items():
             root.bind_all(key, lambda ev, w=what: (self.do(w), "break")[1])
@@ -148,8 +148,10 @@ class EditorWindow:
         import tkinter as tk
 
         bar = tk.Menu(self.root)
+        self.menus = {}
         for label, items in MENUS:
             menu = tk.Menu(bar, tearoff=False)
+            self.menus[label] = menu
             for item in items:
                 if item is None:
                     menu.add_separator()
@@ -158,6 +160,19 @@ class EditorWindow:
                 menu.add_command(label=text, accelerator=accel,
                                  command=lambda w=what: self.do(w))
             bar.add_cascade(label=label, menu=menu)
+        e = self.ctx.editor
+        self.part_vars = {}
+        shown = tk.Menu(bar, tearoff=False)
+        pick = tk.Menu(bar, tearoff=False)
+        for p in e.character.parts:
+            var = tk.BooleanVar(self.root, value=p.name not in e.hidden)
+            shown.add_checkbutton(label=p.name, variable=var, command=lambda n=p.name, v=var:
+                                  self.command(f"olga::edit::part {'show' if v.get() else 'hide'} {n}"))
+            pick.add_command(label=p.name, command=lambda n=p.name: self.command(
+                f"olga::edit::select part {n}"))
+            self.part_vars[p.name] = var
+        self.menus["View"].add_cascade(label="Parts shown", menu=shown)
+        self.menus["Edit"].add_cascade(label="Select part", menu=pick)
         tools = tk.Menu(bar, tearoff=False)
         for name, text, key in TOOLS:
             tools.add_radiobutton(label=text, value=name, variable=self.tools_var(),
@@ -614,19 +629,6 @@ class ToolPanel:
             self.buttons[text] = ttk.Button(grid, text=text, width=8,
                                             command=lambda c=cmd: window.command(c))
             self.buttons[text].grid(row=i // 2, column=i % 2, padx=1, pady=1, sticky="ew")
-        parts = ttk.LabelFrame(self.frame, text="Parts", padding=(6, 4))
-        parts.pack(fill="x", pady=(8, 0))
-        self.part_vars = {}
-        for p in e.character.parts:
-            var = tk.BooleanVar(self.frame, value=True)
-            row = ttk.Frame(parts)
-            row.pack(fill="x")
-            ttk.Checkbutton(row, text=p.name[:16], variable=var,
-                            command=lambda n=p.name, v=var: window.command(
-                                f"olga::edit::part {'show' if v.get() else 'hide'} {n}")).pack(side="left")
-            ttk.Button(row, text="select", width=6, command=lambda n=p.name: window.command(
-                f"olga::edit::select part {n}")).pack(side="right")
-            self.part_vars[p.name] = var
         self.update_hint()
 
     HINTS = {"select": "Click: the vertex under the cursor. Drag: a rectangle. Shift adds, Ctrl removes.",
@@ -712,7 +714,7 @@ class SidePanel:
             row = tk.Frame(self.list_frame, background="#d9e6f5" if current else PANEL)
             row.pack(fill="x", pady=1)
             unit = "°" if p.unit == "deg" else p.unit
-            label = tk.Label(row, text=f"{p.name}", width=13, anchor="w",
+            label = tk.Label(row, text=f"{p.name}", width=19, anchor="w",
                              background=row["background"],
                              font=("DejaVu Sans", 9, "bold" if current else "normal"),
                              foreground=ACCENT if current else "#222", cursor="hand2")
@@ -721,7 +723,7 @@ class SidePanel:
             var = tk.DoubleVar(row, value=e.value(p.name))
             span = p.max - p.min
             scale = tk.Scale(row, from_=p.min, to=p.max, orient="horizontal", variable=var,
-                             resolution=0.1 if span <= 50 else 0.5, length=150, showvalue=True,
+                             resolution=0.1 if span <= 50 else 0.5, length=120, showvalue=True,
                              highlightthickness=0, background=row["background"], sliderlength=14,
                              width=10, font=("DejaVu Sans", 7), borderwidth=0,
                              command=lambda v, n=p.name: self._moved(n, v))
@@ -808,7 +810,7 @@ class SidePanel:
         for r, role in enumerate(("pivot", "prototype", "target")):
             tk.Label(grid, text="●", foreground=colors[role], background=PANEL).grid(row=r, column=0)
             ttk.Label(grid, text=role, width=9).grid(row=r, column=1, sticky="w")
-            ttk.Label(grid, text=_ref_text(info[role]), width=20, foreground="#333").grid(
+            ttk.Label(grid, text=_ref_text(info[role]), width=22, foreground="#333").grid(
                 row=r, column=2, sticky="w")
             ttk.Button(grid, text="pick", width=4,
                        command=lambda ro=role: (self.w._tool.set(ro), self.w.tools.update_hint())).grid(
@@ -881,7 +883,7 @@ def _ref_text(ref) -> str:
     if ref == "" or ref is None:
         return "—"
     if "landmark" in ref:
-        return f"landmark {ref['landmark']}"
+        return f"⚑ {ref['landmark']}"
     if "vertex" in ref:
         return f"vertex {ref['vertex']}"
     return "point " + " ".join(f"{c:.1f}" for c in ref["point"])

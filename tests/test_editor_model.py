@@ -500,3 +500,10 @@ def test_importing_the_model_loads_neither_tk_nor_gl():
             "print(any(m in sys.modules for m in ('tkinter', 'OpenGL', 'pyopengltk')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "False", out.stderr
+
+
+def test_docs_list_every_editor_command():
+    from editor.commands import markdown_table
+
+    doc = (Path(__file__).parent.parent / "docs" / "editor.md").read_text(encoding="utf-8")
+    assert markdown_table() in doc, "docs/editor.md: paste `python -m editor.commands` at its end"
