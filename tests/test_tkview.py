@@ -149,6 +149,30 @@ def test_offscreen_egl_view_alongside_the_window(view, toy_character):
     assert character_mask(view.grab())[view.winfo_height() // 2, view.winfo_width() // 2]
 
 
+def test_new_view_while_an_egl_context_is_current(window, gl, toy_character):
+    """A GLX make-current with an EGL context current is a fatal X error (BadAccess); the
+    view releases the EGL context first, also when pyopengltk makes its context."""
+    import tkinter as tk
+
+    from olga.render.tkview import TkView
+
+    root, _ = window
+    gl.make_current()  # the EGL offscreen context is current on this thread
+    top = tk.Toplevel(root)
+    second = TkView(top, toy_character, width=120, height=90)
+    second.pack()
+    deadline = time.monotonic() + 10
+    while second.frames_drawn == 0 and time.monotonic() < deadline:
+        pump(root)
+    try:
+        assert second.frames_drawn > 0
+        assert character_mask(second.grab())[45, 60]
+    finally:
+        second.destroy()
+        top.destroy()
+    gl.make_current()
+
+
 def test_overlay_and_markers_through_the_view(view, toy_character):
     before = view.grab().copy()
     view.set_overlay_colors(np.ones(len(toy_character.rest_vertices), dtype=np.float32))

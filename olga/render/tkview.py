@@ -36,6 +36,14 @@ ZOOM_STEP = 1.12
 REFINE_AFTER_MS = 200
 
 
+def _release_egl() -> None:
+    """Make no EGL context current on this thread: libglvnd refuses a GLX make-current while
+    an EGL context is current (X error BadAccess on X_GLXMakeContextCurrent, fatal in Xlib)."""
+    offscreen = sys.modules.get("olga.render.offscreen")
+    if offscreen is not None:
+        offscreen.release_current()
+
+
 def _frame_class():
     try:
         import OpenGL.platform
@@ -102,13 +110,12 @@ def _make_class():
         # ------------------------------------------------------------ pyopengltk hooks
 
         def tkCreateContext(self):
+            _release_egl()  # pyopengltk makes the new GLX context current
             with contextlib.redirect_stdout(io.StringIO()):  # pyopengltk prints GLX details
                 super().tkCreateContext()
 
         def tkMakeCurrent(self):
-            offscreen = sys.modules.get("olga.render.offscreen")
-            if offscreen is not None:  # an EGL context current on this thread blocks GLX
-                offscreen.release_current()
+            _release_egl()
             super().tkMakeCurrent()
 
         def initgl(self):
