@@ -1,7 +1,7 @@
 """olga.video: the exported MP4 decoded with PyAV.
 
-One video of "a papa, a mama, a baba." (25 fps, 320 x 240, the default character) is made per
-module.  Checked: streams and codecs, frame count and timestamps (frame k at k / fps), audio
+One video of "a papa, a mama, a baba." (25 fps, 320 x 240, the small test head, whose geometry
+the pixel thresholds below were measured on) is made per module.  Checked: streams and codecs, frame count and timestamps (frame k at k / fps), audio
 length and alignment with the speech samples, the mouth region changing with the speech, and
 synchrony (frames inside the acoustic closure of /p/ and /m/ show closed lips, an open vowel
 shows open lips), the frame-exactness of the picture (frame k equals a fresh render of the
@@ -24,6 +24,15 @@ FPS = 25.0
 SIZE = (320, 240)
 
 
+def _character():
+    from olga import paths
+
+    path = paths.CHARACTERS / "testhead.glb"
+    if not path.exists():
+        pytest.skip(f"{path} is missing (python characters/build_testhead.py)")
+    return path
+
+
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     from olga import video
@@ -32,7 +41,7 @@ def exported(tmp_path_factory):
     path = tmp_path_factory.mktemp("video") / "papa.mp4"
     try:
         info = video.export_mp4(TEXT, path, fps=FPS, width=SIZE[0], height=SIZE[1],
-                                progress=False)
+                                character=_character(), progress=False)
     except (OlgaError, OSError, ImportError) as exc:
         pytest.skip(f"cannot export video here: {exc}")
     return info
@@ -125,7 +134,7 @@ def _session_at(exported, t):
     """A fresh session saying the same utterance, at time ``t``: vertices and character."""
     from olga import video
 
-    session = video.manual_session(None, FPS)
+    session = video.manual_session(_character(), FPS)
     video.speak(session, exported.extra["utterance"], exported.extra["tracks"], start=0.0)
     session.clock.set(t)
     return session.tick(t), session.character
@@ -149,9 +158,9 @@ def _gap_pixels(column) -> int:
 
 
 def _mouth_box(exported):
-    from olga import charfile, paths
+    from olga import charfile
 
-    character = charfile.load(paths.default_character())
+    character = charfile.load(_character())
     lm = character.landmark_positions(character.rest_vertices)
     pts = exported.extra["camera"].project(
         [lm[k] for k in ("upper_lip_center", "mouth_corner_left", "mouth_corner_right")], *SIZE)
@@ -305,3 +314,36 @@ def test_render_script_films_a_tcl_script(tmp_path):
     bad.write_text("exit 4\n")
     assert video.render_script(bad, tmp_path / "bad.mp4", width=96, height=72) == 4
     assert not (tmp_path / "bad.mp4").exists()
+
+
+def test_default_character_speaks_in_the_video(tmp_path):
+    """With the default character (Olga once she exists): lips closed (landmark gap) at the
+    acoustic closure of /m/, and the mouth area of the picture changes from /m/ to the vowel."""
+    from olga import paths, video
+    from olga.speech.align import acoustic_closures
+
+    out = tmp_path / "olga.mp4"
+    info = video.export_mp4("a mama", out, fps=FPS, width=SIZE[0], height=SIZE[1],
+                            character=paths.default_character(), progress=False)
+    utt, cam = info.extra["utterance"], info.extra["camera"]
+    with av.open(str(out)) as c:
+        frames = [f.to_ndarray(format="rgb24") for f in c.decode(video=0)]
+    closures = acoustic_closures(utt.samples, utt.sample_rate, utt.segments, ("m",))
+    assert closures
+    session = video.manual_session(paths.default_character(), FPS)
+    video.speak(session, utt, info.extra["tracks"], start=0.0)
+    _, a, b = closures[0]
+    k_m = int(round((a + b) / 2 * FPS))
+    jaw = info.extra["tracks"]["jaw_rotation"]
+    k_open = int(round(jaw.times[np.argmax(jaw.values)] * FPS))
+    session.clock.set(k_m / FPS)
+    lm = session.character.landmark_positions(session.tick(k_m / FPS))
+    gap = np.linalg.norm(np.subtract(lm["upper_lip_center"], lm["lower_lip_center"]))
+    assert gap < 1.5, f"lips {gap:.2f} mm apart in the /m/ closure frame"
+    px = cam.project([lm["upper_lip_center"], lm["mouth_corner_left"], lm["mouth_corner_right"]],
+                     *SIZE)
+    x0, x1 = int(px[:, 0].min()) - 3, int(px[:, 0].max()) + 3
+    y0 = int(px[0, 1]) - 6
+    box = (slice(y0, y0 + 20), slice(x0, x1))
+    diff = np.abs(frames[k_m][box].astype(int) - frames[k_open][box]).mean()
+    assert diff > 8.0, f"mouth area changes by only {diff:.1f} between /m/ and the vowel"
