@@ -35,9 +35,9 @@ IRIS = (0.10, 0.62, 0.70, 1.0)
 
 SPEC = parts.FaceSpec(
     head_center=(0.0, 0.0, 0.0),
-    head_radii=(94.0, 104.0, 96.0),
+    head_radii=(96.0, 100.0, 96.0),
     narrow=lambda ry: 1.0 - 0.16 * parts.smoothstep(-10.0, -100.0, ry),
-    mouth_y=-50.0,
+    mouth_y=-47.0,
     mouth_half_width=23.0,
     upper_lip_height=4.5,
     lower_lip_height=5.2,
@@ -45,18 +45,18 @@ SPEC = parts.FaceSpec(
     lip_smile=1.8,
     hinge=(0.0, -16.0, -8.0),
     eye_x=35.0,
-    eye_y=14.0,
+    eye_y=9.0,
     eye_radius=22.0,
     eye_depth=11.0,
     iris_deg=31.0,
     pupil_deg=16.0,
     lid_open_deg=24.0,
     lower_lid_deg=-36.0,
-    brow_y=50.0,
+    brow_y=44.0,
     brow_length=32.0,
     brow_thickness=3.3,
     nose=(8.0, 7.0, 8.0),
-    nose_y=-16.0,
+    nose_y=-19.0,
     iris_color=IRIS,
     colors={"skin": SHELL, "nose": SHELL, "lower_lid": SHELL,
             "lid": (0.64, 0.50, 0.86, 1.0), "brow": HAIR, "lip": (0.86, 0.12, 0.30, 1.0)},
@@ -64,8 +64,8 @@ SPEC = parts.FaceSpec(
 
 ARMS = parts.ArmSpec(shoulder=(86.0, -166.0, -6.0), color=SHELL, joint_color=METAL,
                      hand_color=(0.95, 0.94, 0.98, 1.0), upper_radius=13.0, fore_radius=11.0,
-                     joint_radius=14.0, palm=(11.0, 24.0, 22.0), finger_radius=5.6,
-                     finger_lengths=(18.0, 15.0), thumb_lengths=(15.0, 13.0))
+                     joint_radius=14.0, palm=(12.0, 25.0, 24.0), finger_radius=6.4,
+                     finger_lengths=(19.0, 16.0), thumb_lengths=(16.0, 13.0))
 
 
 def head_extras(b: CharacterBuilder, face: parts.Face) -> None:
@@ -77,7 +77,7 @@ def head_extras(b: CharacterBuilder, face: parts.Face) -> None:
     def edge(phi):
         # high over the forehead (a scalloped fringe), low at the back
         back = ((1 - np.cos(phi)) / 2) ** 1.5
-        return 54.0 + 70.0 * back + 5.0 * np.abs(np.sin(4.5 * phi)) * (1 - back) ** 3
+        return 43.0 + 81.0 * back + 5.0 * np.abs(np.sin(4.5 * phi)) * (1 - back) ** 3
 
     hv, hf = parts.hair_shell(c + (0, 3.0, -2.0), r * (1.06, 1.06, 1.07), edge, rows=10, cols=48)
     b.add_part("hair", hv, hf, color=HAIR, roughness=0.35)

@@ -78,8 +78,8 @@ def camera_for(character, p, aspect=1.0) -> Camera:
         cam = face.copy()
         if p.name.startswith(("eyelid", "eyebrow", "gaze")):
             eyes = (v[lm["eye_left"]] + v[lm["eye_right"]]) / 2
-            cam.target = eyes + (0, 10.0, 0)
-            cam.distance *= 0.7
+            cam.target = eyes + (0, 12.0 if p.name.startswith("eyebrow") else 2.0, 0)
+            cam.distance *= 0.5
         return cam
     side = "left" if "_left" in p.name else "right"
     body = Camera.preset("body", character, aspect=aspect)
@@ -88,10 +88,10 @@ def camera_for(character, p, aspect=1.0) -> Camera:
         tip = v[lm[f"hand_tip_{side}"]]
         wrist = v[lm[f"wrist_{side}"]]
         cam = body.copy()
-        cam.target = (tip + wrist) / 2 + (0, 10.0, 20.0)
-        cam.distance = body.distance * 0.22
-        cam.yaw = sx * 55.0
-        cam.pitch = 10.0
+        cam.target = (tip + wrist) / 2 + (0, 5.0, 10.0)
+        cam.distance = body.distance * 0.17
+        cam.yaw = sx * 25.0
+        cam.pitch = 8.0
         return cam
     cam = body.copy()
     cam.yaw = sx * 35.0
@@ -129,12 +129,23 @@ def contact_sheet(character, path, names=None) -> None:
     sheet.save(str(path))
 
 
+#: a friendly, relaxed pose for the overall views (only the parameters the character has)
+POSE = {"smile": 35.0, "eyebrow_raise": 10.0, "elbow_left": 18.0, "elbow_right": 18.0,
+        "fingers_left_curl": 25.0, "fingers_right_curl": 25.0, "index_left_curl": 15.0,
+        "index_right_curl": 15.0, "thumb_left_curl": 20.0, "thumb_right_curl": 20.0,
+        "shoulder_left_roll": 6.0, "shoulder_right_roll": 6.0, "neck_roll": 4.0}
+
+
 def views(character, stem, size=(900, 1000)) -> None:
-    """``<stem>-front.png`` and ``<stem>-three-quarter.png``: the whole character."""
+    """``<stem>-front.png`` and ``<stem>-three-quarter.png``: the whole character in a relaxed
+    pose (:data:`POSE`)."""
     from PIL import Image
 
     with OffscreenView(size[0] * 2, size[1] * 2) as view:
         renderer = Renderer(character)
+        pose = {k: v for k, v in POSE.items() if character.has_param(k)}
+        verts = character.evaluate(pose)
+        renderer.update(verts, character.normals(verts))
         for name, yaw in (("front", 0.0), ("three-quarter", 35.0)):
             cam = Camera.preset("body", character, aspect=size[0] / size[1])
             cam.yaw = yaw

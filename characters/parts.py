@@ -605,6 +605,10 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     pal_c = np.array([0.0, y_inc + 9.0, z_inc - 18.0])
     pv, pf = ellipsoid((W * 0.62, 5.0, 15.0), pal_c, rows=8, cols=18)
 
+    # keep the teeth well behind the skin (a receding chin would show the lower row)
+    for tv in (ut_v, lt_v):
+        surf = face.front_point(tv[:, 0], tv[:, 1])[:, 2]
+        tv[:, 2] = np.minimum(tv[:, 2], surf - 4.0)
     lt = b.add_part("lower_teeth", lt_v, lt_f, color=col["teeth"], roughness=0.3)
     tongue = b.add_part("tongue", tg_v, tg_f, color=col["tongue"], roughness=0.5)
     cavity = b.add_part("mouth", cv, cf, color=col["mouth"], two_sided=True, roughness=1.0)
@@ -640,7 +644,7 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         pv_, pf_ = sphere_cap(r + 0.2, ec, (0, 0, 1), sp.pupil_deg, rows=3, cols=20)
         pupil = b.add_part(f"pupil_{side}", pv_, pf_, color=col["pupil"], roughness=0.2)
         hl_axis = rot((1, 0, 0), -13) @ rot((0, 1, 0), 11 * sx * 0 - 11) @ np.array([0, 0, 1.0])
-        hv, hf = sphere_cap(r + 0.3, ec, hl_axis, 5.5, rows=2, cols=14)
+        hv, hf = sphere_cap(r + 0.3, ec, hl_axis, 7.0, rows=2, cols=14)
         hl = b.add_part(f"highlight_{side}", hv, hf, color=col["highlight"], roughness=0.1)
         eyes[side] = dict(center=ec, radius=r, start=eb.start, stop=hl.stop,
                           pupil=pupil.stop - 1)
@@ -839,10 +843,10 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
 
     p = P("mouth_width", group="speech",
           description="lip corners spread sideways; 100 % = the corners at the widest target "
-                      "(22 % wider than at rest)")
+                      "(32 % wider than at rest)")
     idx, w = lips_and_skin(24.0)
     D(p, "scaling", idx, w, pivot=mouth_pivot, prototype="mouth_corner_left",
-      target=(corner_l[0] * 1.22, corner_l[1], corner_l[2]), axes=(True, False, False),
+      target=(corner_l[0] * 1.32, corner_l[1], corner_l[2]), axes=(True, False, False),
       name="spread")
 
     p = P("lip_rounding", group="speech",
@@ -870,7 +874,7 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
 
     p = P("smile", group="face",
           description="mouth corners up and out; 100 % = corners at the smile target "
-                      "(4 mm out, 5 mm up)")
+                      "(5 mm out, 7 mm up)")
     for side, sgn in (("left", 1.0), ("right", -1.0)):
         c = v[b.landmarks[f"mouth_corner_{side}"]]
         allv = np.concatenate([lips_v, skin_v])
@@ -879,7 +883,7 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         wl[len(lips_v):] *= front
         idx = np.concatenate([lips_idx, np.arange(skin.start, skin.stop)])
         D(p, "translation", idx, wl, prototype=f"mouth_corner_{side}",
-          target=c + (sgn * 4.0, 5.0, -0.5), name=f"{side} corner up")
+          target=c + (sgn * 5.0, 7.0, -0.5), name=f"{side} corner up")
 
     p = P("jaw_rotation", unit="deg", min=0.0, max=25.0, group="speech",
           description="opening angle of the jaw about its hinge; 0 = teeth closed")
@@ -959,12 +963,12 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
           axis=(1.0, 0.0, 0.0), name=f"{side} lid down")
 
     p = P("eyebrow_raise", min=-50.0, max=100.0, group="face",
-          description="both brows up; 100 % = 13 mm up, -50 % = 6 mm down")
+          description="both brows up; 100 % = 11 mm up, -50 % = 5 mm down")
     both = np.arange(brows["left"]["block"].start, brows["right"]["block"].stop)
     c = v[brows["left"]["centre"]]
-    D(p, "translation", both, None, prototype="brow_left", target=tuple(c + (0, 13.0, 0.5)),
+    D(p, "translation", both, None, prototype="brow_left", target=tuple(c + (0, 11.0, 0.5)),
       name="brows up")
-    D(p, "translation", both, None, prototype="brow_left", target=tuple(c + (0, -6.0, 0.5)),
+    D(p, "translation", both, None, prototype="brow_left", target=tuple(c + (0, -5.0, 0.5)),
       drive=(0.0, -50.0), name="brows down")
     p = P("eyebrow_shape", min=-100.0, max=100.0, group="face",
           description="brow shape: 100 % = inner ends raised (worry), -100 % = inner ends "
@@ -974,15 +978,15 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         inner = v[brows[side]["inner"]]
         nrm = brows[side]["normal"]
         D(p, "rotation", blk.indices, None, pivot=tuple(brows[side]["outer"]),
-          prototype=f"brow_inner_{side}", target=tuple(inner + (0, 11.0, 0)),
+          prototype=f"brow_inner_{side}", target=tuple(inner + (0, 14.0, 0)),
           axis=tuple(nrm), name=f"{side} inner up")
         bw = smoothstep(sp.eye_x + sp.brow_length * 0.4, sp.eye_x - sp.brow_length * 0.5,
                         sx * v[blk.start:blk.stop, 0])
         D(p, "rotation", blk.indices, None, pivot=tuple(brows[side]["outer"]),
-          prototype=f"brow_inner_{side}", target=tuple(inner + (0, -8.0, 0)),
+          prototype=f"brow_inner_{side}", target=tuple(inner + (0, -10.0, 0)),
           axis=tuple(nrm), drive=(0.0, -100.0), name=f"{side} inner down")
         D(p, "translation", blk.indices, bw, prototype=f"brow_inner_{side}",
-          target=tuple(inner + (-sx * 5.0, -2.0, 1.5)), drive=(0.0, -100.0),
+          target=tuple(inner + (-sx * 7.0, -2.0, 1.5)), drive=(0.0, -100.0),
           name=f"{side} inner together")
 
     for name, axis, lo, hi, what in (
