@@ -11,7 +11,7 @@ namespace eval ::olga {
     variable Expressions [dict create \
         smile    {smile 95 mouth_width 40 eyelid_closure 12 eyebrow_raise 12} \
         surprise {eyebrow_raise 95 eyebrow_shape 20 jaw_rotation 9 lip_rounding 30 neck_pitch 3} \
-        frown    {eyebrow_shape -85 eyebrow_raise -35 eyelid_closure 18 lip_protrusion 25 neck_pitch -3} \
+        frown    {eyebrow_shape -100 eyebrow_raise -45 eyelid_closure 22 lip_protrusion 30 neck_pitch -4} \
         sad      {eyebrow_shape 90 eyebrow_raise 10 eyelid_closure 30 lip_protrusion 15 neck_pitch -7 gaze_pitch -8} \
         neutral  {}]
 }
