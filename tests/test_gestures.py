@@ -458,3 +458,26 @@ def test_no_parameter_leaves_its_range(body, steps, seed):
     values = np.stack([v[n] for n in names], axis=1)
     assert np.all(values >= lo - 1e-9) and np.all(values <= hi + 1e-9)
     assert np.all(np.isfinite(stage.session.vertices))
+
+
+def test_say_marks_must_be_pairs(body):
+    stage = Stage(body)
+    r = stage.tcl.evaluate("olga::say \"a <mark name='m'/>b\" -marks {m}")
+    assert r.code == 1 and "pairs" in r.result
+
+
+@pytest.mark.parametrize("character", ["olga.glb", "testhead.glb"])
+def test_showcase_runs_headless_without_errors(character):
+    pytest.importorskip("espeakng_loader")
+    from olga.app.runner import Headless
+
+    path = paths.CHARACTERS / character
+    if not path.exists():
+        pytest.skip(f"no {character}")
+    h = Headless(path, fps=25)
+    out = []
+    h.interp.write = lambda chan, text: out.append((chan, text))
+    assert h.source(paths.TCL / "examples" / "showcase.tcl") is None
+    assert h.animate(limit=60) == 0
+    assert not [text for chan, text in out if chan == "stderr"], out
+    assert 12.0 < h.session.now() < 40.0
