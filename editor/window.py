@@ -45,7 +45,10 @@ MENUS = [
               ("Weights of selection = 0", "olga::edit::weights set 0", ""),
               None, ("Mirror weights left → right", "olga::edit::mirror weights -source left", ""),
               ("Mirror weights right → left", "olga::edit::mirror weights -source right", ""),
-              ("Add mirrored deformator", "olga::edit::mirror deformator", "")]),
+              ("Add mirrored deformator", "olga::edit::mirror deformator", ""),
+              ("Mirror parameter as…", ":mirror_parameter", ""),
+              None, ("Weights: falloff from the pivot (brush radius)", ":falloff_from_pivot", ""),
+              ("Name a landmark at the selected vertex…", ":landmark_at_selection", "")]),
     ("View", [("Face", "olga::edit::view preset face", "F1"),
               ("From the left side", "olga::edit::view preset face -yaw 90", "F2"),
               ("Body", "olga::edit::view preset body", "F3"), None,
@@ -218,6 +221,7 @@ class EditorWindow:
 
     def _opened(self) -> None:
         e = self.ctx.editor
+        self._make_menu()  # the parts are the new character's
         self.view.set_character(e.character, e.camera)
         self._attach(e)
 
@@ -502,6 +506,36 @@ class EditorWindow:
         except Exception:  # the context may be gone with the display
             pass
         self.root.destroy()
+
+    def mirror_parameter(self) -> None:
+        e = self.ctx.editor
+        if e.current_param is None:
+            return
+        name = self.ask_name("Mirror parameter", f"Name of the mirror image of {e.current_param}:")
+        if name:
+            self.command(f"olga::edit::mirror parameter {_quote(name)}")
+
+    def falloff_from_pivot(self) -> None:
+        """Weights of the selection (or of all vertices) from their distance to the pivot, over
+        the brush radius with the brush falloff."""
+        e = self.ctx.editor
+        centre = e.control_points().get("pivot") or e.control_points().get("prototype")
+        if centre is None:
+            self.console.append("error", "the current deformator has no pivot or prototype\n")
+            return
+        x, y, z = centre
+        self.command(f"olga::edit::weights falloff {x:.3f} {y:.3f} {z:.3f} "
+                     f"-radius {e.brush.radius:g} -falloff {e.brush.falloff}")
+
+    def landmark_at_selection(self) -> None:
+        e = self.ctx.editor
+        sel = e.selected()
+        if len(sel) != 1:
+            self.console.append("error", "select exactly one vertex to name it\n")
+            return
+        name = self.ask_name("Landmark", f"Name of vertex {sel[0]}:")
+        if name:
+            self.command(f"olga::edit::landmark set {_quote(name)} {sel[0]}")
 
     def toggle_wireframe(self) -> None:
         e = self.ctx.editor
@@ -788,6 +822,13 @@ class SidePanel:
         self.add_button.pack(side="left", padx=2)
         ttk.Button(bar, text="✕", width=2, command=lambda: self.w.command(
             "olga::edit::deformator delete")).pack(side="right")
+        k = e.current_def
+        n = len(p.deformators)
+        if k is not None and n > 1:
+            ttk.Button(bar, text="▼", width=2, command=lambda: self.w.command(
+                f"olga::edit::deformator move {k} {min(k + 1, n - 1)}")).pack(side="right")
+            ttk.Button(bar, text="▲", width=2, command=lambda: self.w.command(
+                f"olga::edit::deformator move {k} {max(k - 1, 0)}")).pack(side="right")
         ttk.Button(bar, text="mirror", width=6, command=lambda: self.w.command(
             "olga::edit::mirror deformator")).pack(side="right", padx=2)
         for i, d in enumerate(p.deformators):
@@ -807,11 +848,15 @@ class SidePanel:
         grid = ttk.Frame(self.defs)
         grid.pack(fill="x", pady=(6, 0))
         colors = {"pivot": "#c9a300", "prototype": "#1f6fe0", "target": "#d0007a"}
+        self.point_entries = {}
         for r, role in enumerate(("pivot", "prototype", "target")):
             tk.Label(grid, text="●", foreground=colors[role], background=PANEL).grid(row=r, column=0)
             ttk.Label(grid, text=role, width=9).grid(row=r, column=1, sticky="w")
-            ttk.Label(grid, text=_ref_text(info[role]), width=22, foreground="#333").grid(
-                row=r, column=2, sticky="w")
+            var = tk.StringVar(grid, value=_ref_text(info[role]))
+            ent = ttk.Entry(grid, textvariable=var, width=22)
+            self.point_entries[role] = (ent, var)
+            ent.grid(row=r, column=2, sticky="ew", pady=1)
+            ent.bind("<Return>", lambda ev, ro=role, v=var: self._apply_point(ro, v.get()))
             ttk.Button(grid, text="pick", width=4,
                        command=lambda ro=role: (self.w._tool.set(ro), self.w.tools.update_hint())).grid(
                 row=r, column=3)
@@ -830,6 +875,21 @@ class SidePanel:
         ttk.Label(grid, text=f"mode: {info['mode']}" + ("  (target clear → direct)"
                                                        if info["mode"] == "target" else ""),
                   foreground="#556").grid(row=6, column=1, columnspan=3, sticky="w")
+
+    def _apply_point(self, role: str, text: str) -> None:
+        """A control point typed: ``x y z`` (mm), ``vertex N``, ``⚑ name`` / ``landmark name``,
+        or nothing (clear)."""
+        words = text.replace("⚑", "landmark").replace("point", "").split()
+        if not words or words == ["—"]:
+            self.w.command(f"olga::edit::{role} clear")
+        elif len(words) == 3:
+            self.w.command(f"olga::edit::{role} point {' '.join(words)}")
+        elif len(words) == 2 and words[0] in ("vertex", "landmark"):
+            self.w.command(f"olga::edit::{role} {words[0]} {_quote(words[1])}")
+        elif len(words) == 1 and words[0].isdigit():
+            self.w.command(f"olga::edit::{role} vertex {words[0]}")
+        else:
+            self.w.command(f"olga::edit::{role} landmark {_quote(' '.join(words))}")
 
     def _apply_def(self, name: str) -> None:
         value = self.dvars[name].get().strip()
@@ -886,7 +946,7 @@ def _ref_text(ref) -> str:
         return f"⚑ {ref['landmark']}"
     if "vertex" in ref:
         return f"vertex {ref['vertex']}"
-    return "point " + " ".join(f"{c:.1f}" for c in ref["point"])
+    return "point " + " ".join(f"{c:g}" for c in ref["point"])
 
 
 # ---------------------------------------------------------------------------- running

@@ -295,6 +295,36 @@ def test_view_tools_wireframe_parts_and_orbit(app):
     assert image.shape[2] == 3 and image.std() > 5
 
 
+def test_control_points_typed_in_the_panel(app):
+    w = app
+    e = w.ctx.editor
+    w.command("olga::edit::param create p")
+    w.command("olga::edit::select vertices {1 2 3}")
+    w.command("olga::edit::deformator add rotation")
+    w.command("olga::edit::landmark set tip 7")
+    pump(w.root, 0.2)
+    for role, text, check in (("pivot", "1 2 3", lambda r: r.point == (1.0, 2.0, 3.0)),
+                              ("prototype", "vertex 5", lambda r: r.vertex == 5),
+                              ("target", "landmark tip", lambda r: r.landmark == "tip")):
+        entry, var = w.side.point_entries[role]
+        var.set(text)
+        entry.focus_force()
+        entry.event_generate("<Return>")
+        pump(w.root, 0.2)
+        assert check(getattr(e.deformator(), role)), role
+    # untouched text applied again changes nothing
+    before = state_bytes(e)
+    entry, var = w.side.point_entries["pivot"]
+    entry.event_generate("<Return>")
+    pump(w.root, 0.1)
+    assert state_bytes(e)[0] == before[0]
+    w.command("olga::edit::select none")
+    w.command("olga::edit::brush -radius 95")
+    w.falloff_from_pivot()
+    weights = e.weights()
+    assert 0 < (weights > 0).sum() < e.n and weights.max() < 1
+
+
 def test_quitting_with_unsaved_edits_asks(app):
     w = app
     e = w.ctx.editor
