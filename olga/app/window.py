@@ -379,6 +379,9 @@ class MainWindow:
         root.protocol("WM_DELETE_WINDOW", self.quit)
 
         self.menubar = self._make_menu()
+        self.status = tk.Label(root, anchor="w", text="", relief="sunken", borderwidth=1,
+                               font=("TkDefaultFont", 9))
+        self.status.pack(fill="x", side="bottom")  # packed first: never squeezed out
         outer = ttk.PanedWindow(root, orient="vertical")
         outer.pack(fill="both", expand=True)
         top = ttk.PanedWindow(outer, orient="horizontal")
@@ -393,9 +396,6 @@ class MainWindow:
         self.console = ConsoleView(outer, self.console_model, height=11)
         outer.add(top, weight=3)
         outer.add(self.console.frame, weight=1)
-        self.status = tk.Label(root, anchor="w", text="", relief="sunken", borderwidth=1,
-                               font=("TkDefaultFont", 9))
-        self.status.pack(fill="x", side="bottom")
         if self.view.kind != "opengl":  # the GL view handles the mouse itself
             self._bind_mouse(self.view.widget)
 
