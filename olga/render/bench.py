@@ -12,6 +12,7 @@ with many parameters, built with the core API.  Times in milliseconds.
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -150,8 +151,10 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
         view.resize(*restore)
     ms = np.median(stages, axis=0) * 1000.0  # robust to the odd scheduler hiccup
     total = float(ms.sum())
+    best = float(np.percentile(stages.sum(axis=1), 10)) * 1000.0
     return {
         "fps": round(1000.0 / total, 1),
+        "fps_p10": round(1000.0 / best, 1),  # the fastest tenth of the frames: less load noise
         "deform_ms": round(float(ms[0]), 3),
         "normals_ms": round(float(ms[1]), 3),
         "upload_ms": round(float(ms[2]), 3),
@@ -165,6 +168,7 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
         "triangles": int(len(character.triangles)),
         "parameters": len(character.parameters),
         "renderer": info["renderer"],
+        "load_average": round(os.getloadavg()[0], 2),  # other work on the machine meanwhile
     }
 
 
@@ -197,7 +201,9 @@ def run(as_json: bool = False, frames: int = 120) -> dict:
         print(f"  {label:<12} {result[key]:8.2f} ms  {share:5.1f} %")
     verdict = "meets" if result["fps"] >= TARGET_FPS else "misses"
     print(f"  {'frame':<12} {total:8.2f} ms  -> {result['fps']:.1f} fps ({verdict} the "
-          f"{TARGET_FPS:.0f} fps target)")
+          f"{TARGET_FPS:.0f} fps target); fastest tenth of the frames: {result['fps_p10']:.1f} fps")
+    print(f"  load average during the run: {result['load_average']:.2f} "
+          f"(on {os.cpu_count()} cores; figures are wall-clock)")
     if "msaa4_fps" in result:
         print(f"  with 4x MSAA (still frames, video): drawing {result['msaa4_draw_ms']:.2f} ms "
               f"-> {result['msaa4_fps']:.1f} fps")
