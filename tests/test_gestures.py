@@ -481,3 +481,18 @@ def test_showcase_runs_headless_without_errors(character):
     assert h.animate(limit=60) == 0
     assert not [text for chan, text in out if chan == "stderr"], out
     assert 12.0 < h.session.now() < 40.0
+
+
+def test_a_gesture_that_interrupts_another_ends_where_the_first_would(stage):
+    stage.start("point right -hold 1")
+    stage.play(0.4)  # rising
+    stage.start("point up -hold 0.3")
+    stage.play(0.3)
+    stage.start("lookat {30 0}")  # stays
+    stage.play(0.2)
+    length = stage.start("point forward -hold 0.2")
+    stage.play(length + 0.2)
+    v = stage.session.values
+    for name in ("shoulder_right_pitch", "shoulder_right_roll", "elbow_right", "index_right_curl"):
+        assert abs(v[name]) < 1e-6, name
+    assert v["neck_yaw"] > 5  # the lookat's goal, not where the head was when point started

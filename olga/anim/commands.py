@@ -246,10 +246,22 @@ def idle(ctx, state: str | None = None, seed: int | None = None) -> bool:
 
 @command("olga::held", "name")
 def held(ctx, name: str) -> float:
-    """The value a parameter is set to now, without the offsets added on top (idle life,
-    additive gestures and expressions): where a gesture should bring it back to."""
+    """The value a parameter comes to rest at: where its set trajectories end (the one that
+    wins the mix), else its held value; without the offsets added on top (idle life, additive
+    gestures, expressions).  Gestures bring joints back there, so a gesture that interrupts
+    another still ends where the first would have."""
     ctx.require()
-    mixer = ctx.session.mixer
+    return rest_value(ctx.session.mixer, name)
+
+
+def rest_value(mixer, name: str) -> float:
+    """See :func:`held`."""
+    from olga.anim.mixer import FADE, SET
+
     p = mixer.param(name)
-    s, _ = mixer._resolve(name, ctx.session.now())  # (set value, offsets)
-    return p.clamp(s)
+    playing = [c for c in mixer.channels(name) if c.mode == SET and c.kind == "trajectory"
+               and c.on_end != FADE]
+    if playing:
+        top = max(playing, key=lambda c: (c.layer.rank(name), c.id))
+        return p.clamp(top.value(top.t_end))
+    return p.clamp(mixer.base[name])
