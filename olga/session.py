@@ -167,10 +167,17 @@ class Session:
         return sorted((t, i) for t, i, _ in self._queue if i not in self._cancelled)
 
     def _fire_due(self, t: float) -> None:
+        # callbacks scheduled while firing wait for the next tick, even with a delay of 0, so
+        # a script that reschedules itself (``proc loop {} {olga::at 0 loop}``) cannot hang
+        limit = next(self._ids)
+        later = []
         while self._queue and self._queue[0][0] <= t:
             due, ident, callback = heapq.heappop(self._queue)
             if ident in self._cancelled:
                 self._cancelled.discard(ident)
+                continue
+            if ident > limit:
+                later.append((due, ident, callback))
                 continue
             self._firing_at = due
             try:
@@ -181,6 +188,8 @@ class Session:
                 self.error_handler(exc)
             finally:
                 self._firing_at = None
+        for item in later:
+            heapq.heappush(self._queue, item)
 
     # ------------------------------------------------------------------ the frame
 

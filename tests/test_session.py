@@ -115,3 +115,17 @@ def test_load(tmp_path):
     s = Session(clock=ManualClock())
     s.load(paths.default_character())
     assert s.character.name and s.path == paths.default_character()
+
+
+def test_a_callback_that_reschedules_itself_does_not_hang(session):
+    count = []
+
+    def again():
+        count.append(session.now())
+        session.at(0, again)
+
+    session.at(0.1, again)
+    session.tick(0.5)
+    session.tick(0.6)
+    assert len(count) == 2  # one per tick
+    assert session.busy()
