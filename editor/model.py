@@ -1009,6 +1009,20 @@ class EditorSession:
         now = time.monotonic() if now is None else now
         return self.last_edit is None or now - self.last_edit >= delay
 
+    def autosave(self, now: float | None = None, delay: float = AUTOSAVE_DELAY) -> Path | None:
+        """What the window's timer calls: write the recovery file when due (returns its path);
+        when the edits were undone back to the saved state, remove the stale one instead."""
+        if self._stroke is not None or self.recovered_doc_id == self.doc_id:
+            return None
+        now = time.monotonic() if now is None else now
+        if self.last_edit is not None and now - self.last_edit < delay:
+            return None
+        if not self.dirty:
+            self.discard_recovery()
+            self.recovered_doc_id = self.doc_id
+            return None
+        return self.write_recovery()
+
     def write_recovery(self) -> Path:
         """Write the unsaved state to the recovery file (atomically)."""
         from olga import charfile

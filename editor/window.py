@@ -546,8 +546,8 @@ class EditorWindow:
             return
         e = self.ctx.editor
         try:
-            if e.autosave_due(delay=self.autosave_delay):
-                rec = e.write_recovery()
+            rec = e.autosave(delay=self.autosave_delay)
+            if rec is not None:
                 self.status.configure(text=f"unsaved edits kept in {rec.name}")
         except OlgaError as exc:
             self.console.append("error", f"autosave failed: {exc}\n")

@@ -17,6 +17,7 @@ import pytest
 from editor import meshops
 from editor.model import EditorError, EditorSession, recovery_for, recovery_path
 from olga import charfile
+from olga.errors import OlgaError
 
 
 def face_blob(path: Path) -> Path:
@@ -360,6 +361,12 @@ def test_recovery_file_is_written_restored_and_removed(blob, tmp_path):
     assert EditorSession.open(blob, recover=None).messages[-1].startswith("a recovery file exists")
     out = again.save(tmp_path / "face.glb")
     assert recovery_for(blob) is None and recovery_for(out) is None
+    # edits undone back to the saved state: the stale recovery file goes
+    again.create_parameter("x")
+    later = time.monotonic() + 10
+    assert again.autosave(now=later) == recovery_path(out)
+    again.undo()
+    assert again.autosave(now=later) is None and recovery_for(out) is None
 
 
 # ---------------------------------------------------------------------------- saving is atomic
@@ -507,3 +514,93 @@ def test_docs_list_every_editor_command():
 
     doc = (Path(__file__).parent.parent / "docs" / "editor.md").read_text(encoding="utf-8")
     assert markdown_table() in doc, "docs/editor.md: paste `python -m editor.commands` at its end"
+
+
+# ---------------------------------------------------------------------------- property: undo
+
+
+_OPS = ("param", "deformator", "select", "grow", "weights", "dab", "point", "rename", "move",
+        "delete", "mirror", "landmark", "kind", "configure", "undo")
+
+
+def _random_edit(e: EditorSession, op: str, k: int) -> None:
+    rng = np.random.default_rng(k)
+    names = e.character.parameter_names
+    if op == "param":
+        e.create_parameter(f"p{k % 97}", unit=str(rng.choice(["%", "deg", "mm"])))
+    elif op == "deformator":
+        e.add_deformator(str(rng.choice(["rotation", "scaling", "translation", "pull"])))
+    elif op == "select":
+        e.select_vertices(rng.integers(0, e.n, size=int(rng.integers(1, 30))),
+                          mode=str(rng.choice(["replace", "add", "remove"])))
+    elif op == "grow":
+        e.grow_selection(int(rng.integers(1, 3)))
+    elif op == "weights":
+        e.set_weights(float(rng.uniform(0, 1)))
+    elif op == "dab":
+        e.configure_brush(mode=str(rng.choice(["add", "subtract", "smooth"])))
+        e.dab(e.character.rest_vertices[int(rng.integers(e.n))])
+    elif op == "point":
+        role = str(rng.choice(["pivot", "prototype", "target"]))
+        if rng.random() < 0.5:
+            e.set_point(role, vertex=int(rng.integers(e.n)))
+        else:
+            e.set_point(role, point=tuple(rng.uniform(-50, 50, 3)))
+    elif op == "rename" and names:
+        e.rename_parameter(str(rng.choice(names)), f"r{k % 89}")
+    elif op == "move" and names:
+        e.move_parameter(str(rng.choice(names)), int(rng.integers(len(names))))
+    elif op == "delete" and names:
+        e.delete_parameter(str(rng.choice(names)))
+    elif op == "mirror":
+        e.mirror_deformator()
+    elif op == "landmark":
+        e.set_landmark(f"l{k % 5}", int(rng.integers(e.n)))
+    elif op == "kind":
+        e.set_kind(str(rng.choice(["rotation", "scaling", "translation", "pull"])))
+    elif op == "configure" and names:
+        e.configure_parameter(str(rng.choice(names)), max=float(rng.uniform(1, 200)))
+    elif op == "undo":
+        e.undo()
+
+
+_BLOB: dict = {}
+
+
+def _blob_character(tmp_path_factory):
+    if "c" not in _BLOB:
+        from olga.importer import import_mesh
+
+        path = face_blob(tmp_path_factory.mktemp("blob") / "blob.obj")
+        _BLOB["c"] = import_mesh(path)[0]
+    return _BLOB["c"]
+
+
+def test_any_sequence_of_edits_undoes_and_redoes_exactly(tmp_path_factory):
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    character = _blob_character(tmp_path_factory)
+
+    @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(st.lists(st.tuples(st.sampled_from(_OPS), st.integers(0, 10**6)), max_size=20))
+    def run(ops):
+        e = EditorSession(character)
+        start = state_bytes(e)
+        for op, k in ops:
+            before = state_bytes(e)
+            try:
+                _random_edit(e, op, k)
+            except (EditorError, OlgaError, ValueError):
+                assert state_bytes(e) == before  # a failed edit changes nothing
+        end = state_bytes(e)
+        steps = len(e.undo_stack)
+        for _ in range(steps):
+            e.undo()
+        assert state_bytes(e) == start
+        for _ in range(steps):
+            e.redo()
+        assert state_bytes(e) == end
+        charfile.from_gltf("x.glb", *charfile.parse_glb("x.glb", charfile.to_bytes(e.character)))
+
+    run()
