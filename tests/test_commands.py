@@ -221,7 +221,7 @@ def test_olga_run_real_time_waits_for_the_animation(tmp_path):
 
 
 @pytest.mark.gl
-def test_olga_render(tmp_path):
+def test_olga_render(tmp_path, gl):  # gl: skipped where EGL cannot make a context
     from PIL import Image
 
     script = tmp_path / "s.tcl"
