@@ -383,10 +383,14 @@ def test_say_marks_start_gestures_on_their_word(body):
 # ---------------------------------------------------------------------------- degradation
 
 
-def test_testhead_runs_every_template():
+@pytest.mark.parametrize("name", ["testhead.glb", "human.glb"])
+def test_heads_run_every_template(name):
+    """The test head (jaw, lips, eyelids) and the human head (a face and a neck, no arms)."""
     from olga import charfile
 
-    stage = Stage(charfile.load(paths.CHARACTERS / "testhead.glb"))
+    if not (paths.CHARACTERS / name).exists():
+        pytest.skip(f"no {name}")
+    stage = Stage(charfile.load(paths.CHARACTERS / name))
     for name in TEMPLATES:
         script = f"{name} right" if name in ("point", "lookat") else name
         length = stage.start(script)
@@ -394,7 +398,10 @@ def test_testhead_runs_every_template():
     stage.start("neutral")
     stage.play(0.5)
     assert stage.eval("olga::hasparam elbow_right") == "0"
-    _all_back(stage)
+    values = stage.session.values
+    for n in values:
+        if not n.startswith(("gaze_", "neck_")):  # the last lookat stays
+            assert abs(values[n] - stage.neutral(n)) < 1e-6, n
 
 
 def test_armless_character_points_with_the_head():
@@ -466,7 +473,7 @@ def test_say_marks_must_be_pairs(body):
     assert r.code == 1 and "pairs" in r.result
 
 
-@pytest.mark.parametrize("character", ["olga.glb", "testhead.glb"])
+@pytest.mark.parametrize("character", ["olga.glb", "human.glb", "testhead.glb"])
 def test_showcase_runs_headless_without_errors(character):
     pytest.importorskip("espeakng_loader")
     from olga.app.runner import Headless
