@@ -245,3 +245,20 @@ def test_no_parameter_ever_leaves_its_range(steps):
     end = t + 10.0
     m.values(end)
     assert not m.busy(end)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.01, 1.0), st.floats(-100, 100)), min_size=1, max_size=6),
+       st.sampled_from(["linear", "smooth", "step"]), st.floats(-50, 50),
+       st.lists(st.floats(-0.5, 5.0), min_size=1, max_size=20))
+def test_scalar_and_array_evaluation_agree(pairs, interp, current, ts):
+    """The animation loop's one-time path gives what the vectorised path gives."""
+    times = np.cumsum([p[0] for p in pairs])
+    keys = [x for tt, (_, v) in zip(times, pairs, strict=True) for x in (tt, v)]
+    for first_at_zero in (False, True):
+        k = list(keys)
+        if first_at_zero:
+            k[0] = 0.0
+        tr = takeover(k, current, interp)
+        np.testing.assert_allclose([tr.at(float(t)) for t in ts], tr.at(np.array(ts)),
+                                   rtol=1e-9, atol=1e-9)

@@ -141,13 +141,13 @@ class Channel:
     def weight(self, t: float) -> float:
         w = 1.0
         if self.fade_in > 0 and t < self.t_full:
-            w = float(smoothstep((t - (self.t_full - self.fade_in)) / self.fade_in))
+            w = smoothstep((t - (self.t_full - self.fade_in)) / self.fade_in)
         elif t < self.t_full:
             w = 0.0
         if self.on_end == FADE and t > self.t_end:
             if self.fade_out <= 0:
                 return 0.0
-            w *= 1.0 - float(smoothstep((t - self.t_end) / self.fade_out))
+            w *= 1.0 - smoothstep((t - self.t_end) / self.fade_out)
         return w
 
     @property

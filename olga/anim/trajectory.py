@@ -24,6 +24,7 @@ value at 0 and moves to the first key; if the first key is at 0 (and the interpo
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Sequence
 
 import numpy as np
@@ -41,6 +42,9 @@ class TrajectoryError(OlgaError, ValueError):
 
 def smoothstep(x):
     """``3x² - 2x³`` on [0, 1], 0 below, 1 above (scalar or array)."""
+    if isinstance(x, float | int):
+        x = 0.0 if x < 0.0 else 1.0 if x > 1.0 else float(x)
+        return x * x * (3.0 - 2.0 * x)
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
 
@@ -104,6 +108,10 @@ class Trajectory:
             raise TrajectoryError("a trajectory needs as many times as values, at least one")
         self.interp = interp
         self._slopes = _pchip_slopes(self.times, self.values) if interp == "smooth" else None
+        # the same keys as Python lists: the animation loop evaluates one time at a time
+        self._t = self.times.tolist()
+        self._v = self.values.tolist()
+        self._m = self._slopes.tolist() if self._slopes is not None else None
         # takeover blend, set by takeover(): (value blended from, seconds)
         self.blend_from: float | None = None
         self.blend_time = 0.0
@@ -150,8 +158,32 @@ class Trajectory:
         m = self._slopes
         return h00 * values[i] + h10 * h * m[i] + h01 * values[i + 1] + h11 * h * m[i + 1]
 
+    def _scalar(self, t: float) -> float:
+        """``_curve`` for one time, without numpy (the same formulas)."""
+        ts, vs = self._t, self._v
+        if t <= ts[0] or len(ts) == 1:
+            return vs[0]
+        if t >= ts[-1]:
+            return vs[-1]
+        i = bisect.bisect_right(ts, t) - 1
+        if self.interp == "step":
+            return vs[i]
+        h = ts[i + 1] - ts[i]
+        s = (t - ts[i]) / h
+        if self.interp == "linear":
+            return vs[i] + s * (vs[i + 1] - vs[i])
+        s2, s3 = s * s, s * s * s
+        m = self._m
+        return ((2 * s3 - 3 * s2 + 1) * vs[i] + (s3 - 2 * s2 + s) * h * m[i]
+                + (-2 * s3 + 3 * s2) * vs[i + 1] + (s3 - s2) * h * m[i + 1])
+
     def at(self, t):
         """Value(s) at ``t`` seconds after the start: ``float`` or ``(len(t),) float64``."""
+        if isinstance(t, float | int):
+            v = self._scalar(float(t))
+            if self.blend_from is not None and self.blend_time > 0:
+                v = self.blend_from + (v - self.blend_from) * smoothstep(t / self.blend_time)
+            return float(v)
         ta = np.asarray(t, dtype=np.float64)
         out = self._curve(np.atleast_1d(ta))
         if self.blend_from is not None and self.blend_time > 0:
