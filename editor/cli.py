@@ -63,6 +63,6 @@ def run_script(editor, script: Path) -> int:
     if r.code == 1:
         sys.stderr.write(r.errorinfo.rstrip() + "\n")
         return 1
-    if interp.context.editor is not None and interp.context.editor.dirty:
-        interp.context.editor.write_recovery()
+    if interp.context.editor is not None:  # edits not saved by the script are kept
+        interp.context.editor.autosave(delay=0.0)
     return 0

@@ -465,7 +465,9 @@ class EditorWindow:
         from tkinter import filedialog
 
         e = self.ctx.editor
-        initial = (e.path or e.source).with_suffix(".glb")
+        initial = e.path or e.source.with_suffix(".glb")
+        if e.path is None and e.source.suffix.lower() == ".glb":  # do not offer the mesh itself
+            initial = e.source.with_name(e.source.stem + "_olga.glb")
         path = filedialog.asksaveasfilename(parent=self.root, title="Save the character",
                                             defaultextension=".glb", initialdir=str(initial.parent),
                                             initialfile=initial.name,
