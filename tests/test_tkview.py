@@ -134,6 +134,20 @@ def test_right_drag_pans(view):
     view.camera = Camera.preset("face", view.character, aspect=W / H)
 
 
+def test_resizing_the_window_resizes_the_frame(view):
+    root = view.master
+    root.geometry(f"{W + 80}x{H - 40}")
+    pump(root, 0.3)
+    try:
+        image = view.grab()
+        assert image.shape == (H - 40, W + 80, 3)
+        assert character_mask(image)[image.shape[0] // 2, image.shape[1] // 2]
+    finally:
+        root.geometry(f"{W}x{H}")
+        pump(root, 0.3)
+    assert view.grab().shape == (H, W, 3)
+
+
 def test_render_image_in_the_windows_context(view):
     image = view.render_image(200, 150)
     assert image.shape == (150, 200, 3)
@@ -182,8 +196,13 @@ def test_overlay_and_markers_through_the_view(view, toy_character):
     view.set_overlay_colors(None)
     view.set_markers([])
     pump(view.master, 0.1)
-    assert (np.abs(after.astype(int) - before.astype(int)).max(axis=2) > 8).mean() > 0.1
-    assert np.array_equal(view.grab(), before)
+    assert changed_share(after, before) > 0.1
+    # back to the plain picture (up to edge pixels: the still frame may be the 4x MSAA one)
+    assert changed_share(view.grab(), before) < 0.02
+
+
+def changed_share(a: np.ndarray, b: np.ndarray) -> float:
+    return float((np.abs(a.astype(int) - b.astype(int)).max(axis=2) > 8).mean())
 
 
 def read_xwd(data: bytes) -> np.ndarray:
