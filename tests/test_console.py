@@ -92,3 +92,6 @@ def test_tab_completes_command_names(console):
     console.submit("set my_variable 1")
     assert console.complete_word("puts $my_v")[0] == "puts $my_variable "
     assert console.complete_word("nothing_like_this") == ("nothing_like_this", [])
+    assert console.complete_word("olga::camera pre") == ("olga::camera preset ", ["preset"])
+    assert console.complete_word("camera p")[1] == ["pan", "preset"]
+    assert console.complete_word("set x [olga::character i")[0] == "set x [olga::character info "

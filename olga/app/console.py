@@ -86,15 +86,20 @@ class ConsoleModel:
         """Tab: complete the command name being typed at the end of ``line``.
 
         Returns the new line and the candidates (several: the line gets their common prefix).
-        Names of commands (``info commands``, also inside ``olga::``), then of variables after
-        ``$``."""
-        import os
+        Names of commands (``info commands``, also inside ``olga::``), subcommands of the
+        table's ensembles (``olga::camera pre`` -> ``preset``), variables after ``$``."""
 
         start = max(line.rfind(c) for c in " \t[{;") + 1
         word = line[start:]
         if not word:
             return line, []
         tk = self.interp.tk
+        words = line[max(line.rfind(c) for c in "[;") + 1:].split()
+        if len(words) == 2 and not word.startswith("$"):
+            subs = self._subcommands(words[0])
+            if subs:  # olga::camera pre<Tab> -> preset
+                names = [n for n in subs if n.startswith(word)]
+                return self._common(line, start, word, names)
         if word.startswith("$"):
             names = [f"${n}" for n in tk.splitlist(tk.call("info", "vars", word[1:] + "*"))]
         else:
@@ -105,6 +110,12 @@ class ConsoleModel:
                     found.add(str(n) if word.startswith("::") else str(n).lstrip(":"))
             names = [n for n in found if not n.split("::")[-1][:1].isupper()
                      and not n.split("::")[-1].startswith("_")]
+        return self._common(line, start, word, names)
+
+    @staticmethod
+    def _common(line: str, start: int, word: str, names) -> tuple[str, list[str]]:
+        import os
+
         names = sorted(set(names))
         if not names:
             return line, []
@@ -112,6 +123,13 @@ class ConsoleModel:
         if len(names) == 1:
             common += " "
         return (line[:start] + common if len(common) >= len(word) else line), names
+
+    def _subcommands(self, command: str) -> list[str]:
+        """Subcommand words of an ensemble of the command table (``olga::camera``)."""
+        table = getattr(self.interp, "table", None)
+        if table is None:
+            return []
+        return [r.sub for r in table.find(command) if r.sub is not None]
 
     # ------------------------------------------------------------------ history
 
