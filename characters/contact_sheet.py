@@ -29,6 +29,8 @@ BASE = {
     "tongue_tip_elevation": {"jaw_rotation": 14.0},
     "bilabial_occlusion": {"jaw_rotation": 14.0},
     "labiodental_occlusion": {"jaw_rotation": 6.0},
+    "shoulder_left_yaw": {"elbow_left": 90.0},
+    "shoulder_right_yaw": {"elbow_right": 90.0},
 }
 LABEL = 190
 

@@ -65,6 +65,7 @@ def test_human_no_interpenetration(human, data):
     assert cc.lip_overlap(human, v).max() <= cc.TOL
     v = human.evaluate(dict(values, jaw_rotation=0.0))
     assert cc.lip_overlap(human, v).max() <= cc.TOL
+    v = human.evaluate(dict(values, jaw_rotation=0.0, labiodental_occlusion=0.0))
     assert cc.teeth_in_front_of_lips(human, v) <= cc.TOL
 
 

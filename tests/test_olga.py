@@ -85,6 +85,9 @@ def test_no_interpenetration_over_random_combinations(olga, data):
     closed = dict(values, jaw_rotation=0.0)
     v = olga.evaluate(closed)
     assert cc.lip_overlap(olga, v).max() <= cc.TOL
+    # the mouth closed (without labiodental occlusion, whose lower lip is meant to touch the
+    # incisors): the teeth stay behind the lips
+    v = olga.evaluate(dict(closed, labiodental_occlusion=0.0))
     assert cc.teeth_in_front_of_lips(olga, v) <= cc.TOL
 
 
