@@ -325,6 +325,47 @@ def test_control_points_typed_in_the_panel(app):
     assert 0 < (weights > 0).sum() < e.n and weights.max() < 1
 
 
+def test_parameter_buttons_and_fields(app):
+    w = app
+    e = w.ctx.editor
+    mouse = Mouse(w.root)
+    names = ["a", "b", "bb"]
+    w.ask_name = lambda *a: names.pop(0)
+    mouse.click_button(w.side.buttons["new"])
+    mouse.click_button(w.side.buttons["new"])
+    assert e.character.parameter_names == ["a", "b"] and e.current_param == "b"
+    mouse.click_button(w.side.buttons["up"])
+    assert e.character.parameter_names == ["b", "a"]
+    mouse.click_button(w.side.buttons["rename"])
+    assert e.character.parameter_names == ["bb", "a"]
+    w.side.pvars["unit"].set("mm")
+    w.side.pvars["min"].set("-10")
+    w.side.pvars["max"].set("10")
+    w.side._apply_props()
+    pump(w.root, 0.1)
+    p = e.param("bb")
+    assert (p.unit, p.min, p.max) == ("mm", -10, 10)
+    w.command("olga::edit::select vertices {1 2 3}")
+    w.side.kind.set("translation")
+    mouse.click_button(w.side.add_button)
+    for name, text in (("amount", "1 2 3"), ("drive", "0 10"), ("axis", "0 1 0")):
+        w.side.dvars[name].set(text)
+        w.side._apply_def(name)
+        pump(w.root, 0.1)
+    d = e.deformator()
+    assert d.amount == (1.0, 2.0, 3.0) and d.drive == (0.0, 10.0) and d.axis == (0.0, 1.0, 0.0)
+    w.side.kind.set("scaling")
+    mouse.click_button(w.side.add_button)
+    assert len(e.param().deformators) == 2 and e.current_def == 1
+    w.side._param_action("delete")
+    pump(w.root, 0.1)
+    assert e.character.parameter_names == ["a"]
+    w.command("olga::edit::undo")
+    pump(w.root, 0.1)
+    assert e.character.parameter_names == ["bb", "a"]
+    assert "bb" in w.side.sliders and w.root.title().startswith("•")
+
+
 def test_quitting_with_unsaved_edits_asks(app):
     w = app
     e = w.ctx.editor
