@@ -380,7 +380,7 @@ class Arm:
                 best, best_cost = q, cost
         return {n: float(best[self.kin.index(n)]) for n in self.chain}
 
-    def _starts(self, residuals, q_ref, base_q, n: int = 384, keep: int = 3) -> list[np.ndarray]:
+    def _starts(self, residuals, q_ref, base_q, n: int = 384, keep: int = 2) -> list[np.ndarray]:
         """Starts for the solver: the best few of a grid over the shoulder's two raising axes
         (the rest relaxed) and of random poses, far enough apart to lead to different minima.
         Fixed seed: a pose is always the same for the same target."""
