@@ -55,7 +55,7 @@ class Context:
         ``errorInfo`` (as Tcl's ``bgerror`` would), not raised into the animation loop."""
         r = self.interp.evaluate(script)
         if r.code == 1 and self.interp.exit_code is None:
-            self.interp.write("stderr", f"error in scheduled script: {r.errorinfo}\n")
+            self.interp.background_error(r.errorinfo, "error in scheduled script")
 
 
 # ---------------------------------------------------------------------------- the character

@@ -487,7 +487,7 @@ proc ::olga::BgError {message options} {
     if {[lrange [dict get $options -errorcode] 0 1] eq {OLGA EXIT}} {
         return
     }
-    ::olga::_py::write stderr "background error: [dict get $options -errorinfo]\n"
+    ::olga::_py::bgerror [dict get $options -errorinfo]
 }
 interp bgerror {} ::olga::BgError
 proc ::olga::Eval {script} {
@@ -567,6 +567,9 @@ class Interp:
         self._installed: set[str] = set()
         self.tk.createcommand("::olga::_py::write", self._py_write)
         self.tk.createcommand("::olga::_py::exit", self._py_exit)
+        self.tk.createcommand("::olga::_py::bgerror", self.background_error)
+        #: errors of scripts run later (``after``, ``olga::at``, widget callbacks), reported
+        self.background_errors = 0
         self.tk.eval(BOOT)
         self.install()
 
@@ -629,6 +632,12 @@ class Interp:
 
     def _py_write(self, chan: str, text: str) -> str:
         self.write(chan, text)
+        return ""
+
+    def background_error(self, errorinfo: str, what: str = "background error") -> str:
+        """Report an error of a script run later (Tcl's ``bgerror``): on stderr, counted."""
+        self.background_errors += 1
+        self.write("stderr", f"{what}: {errorinfo.rstrip()}\n")
         return ""
 
     def _py_exit(self, code: str = "0") -> str:

@@ -207,6 +207,11 @@ def test_olga_run_exit_and_errors(tmp_path):
     assert "no parameter 'nope'" in p.stderr and '(procedure "f" line 1)' in p.stderr
     p = olga("run")
     assert p.returncode == 2 and "no display" in p.stderr
+    script.write_text("olga::at 0.1 {error boom}\nafter 50 {error bang}\n"
+                      "olga::at 0.2 {puts still-running}\n")
+    p = olga("run", str(script), "--fps", "50")
+    assert p.returncode == 1 and p.stdout == "still-running\n"
+    assert "error in scheduled script: boom" in p.stderr and "background error: bang" in p.stderr
 
 
 def test_olga_run_real_time_waits_for_the_animation(tmp_path):

@@ -4,7 +4,9 @@ Without a display (or with ``--headless``) the script runs in a Tcl interpreter 
 ``puts`` goes to stdout, and after the script the animation loop runs until the scheduled work
 (trajectories, ``olga::at`` scripts, Tcl ``after`` events, later speech) is done, then the
 command exits with status 0.  ``exit ?code?`` ends it at once with that status; an error in the
-script prints Tcl's ``errorInfo`` on stderr and exits with status 1.
+script prints Tcl's ``errorInfo`` on stderr and exits with status 1; an error in a script run
+later (``olga::at``, ``after``) is printed the same way, the animation goes on, and the status
+at the end is 1.
 
 With no script, ``olga`` opens the main window with the default character
 (``olga.paths.default_character()``).
@@ -149,7 +151,9 @@ class Headless:
                 self.clock.advance()
             else:
                 time.sleep(1.0 / HEADLESS_RATE)
-        return self.interp.exit_code or 0
+        if self.interp.exit_code is not None:
+            return self.interp.exit_code
+        return 1 if self.interp.background_errors else 0
 
 
 def run_headless(script: Path, character: Path | None, argv=(), fps: float | None = None,
