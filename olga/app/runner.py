@@ -36,9 +36,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", nargs="?", help="Tcl script to run (none: open the window)")
     parser.add_argument("script_args", nargs="*", metavar="ARG",
                         help="arguments for the script (Tcl's argv)")
-    parser.add_argument("--character", metavar="FILE",
-                        help="character file (default: %(default)s)",
-                        default=None)
+    parser.add_argument("--character", metavar="FILE", default=None,
+                        help="character file (default: Olga, or the test head before she exists)")
     parser.add_argument("--headless", action="store_true",
                         help="never open a window, even where a display exists")
     parser.add_argument("--fps", type=float, default=None, metavar="N",
