@@ -81,7 +81,7 @@ def main(argv=None) -> int:
             return info or 1
         print(f"wrote {info.path.resolve()}\n"
               f"  {info.duration:.2f} s, {info.frames} frames at {info.fps:g} fps, "
-              f"{info.width}x{info.height} H.264 + AAC ({info.speech_duration:.2f} s of speech)\n"
+              f"{info.width}x{info.height} H.264 + AAC (sound until {info.sound_end:.2f} s)\n"
               f"  {info.size_bytes / 1024:.0f} KiB, rendered in {info.render_s:.1f} s "
               f"({info.frames_per_second:.1f} frames/s)")
         if args.no_window:

@@ -158,19 +158,7 @@ class Mp4Writer:
     def write_audio(self, samples: np.ndarray) -> None:
         if self.audio is None:
             raise OlgaError("this MP4 was opened without an audio stream")
-        av = _av()
-        ctx = self.audio.codec_context
-        size = ctx.frame_size or 1024
-        x = np.asarray(samples, np.float32)
-        sr = self.audio.rate
-        for i in range(0, len(x), size):
-            chunk = x[i:i + size]
-            frame = av.AudioFrame.from_ndarray(chunk.reshape(1, -1), format="fltp", layout="mono")
-            frame.sample_rate = sr
-            frame.pts = i
-            frame.time_base = Fraction(1, sr)
-            for packet in self.audio.encode(frame):
-                self.container.mux(packet)
+        encode_audio(self.container, self.audio, samples)
 
     def close(self) -> None:
         for stream in (self.video, self.audio):
@@ -184,6 +172,23 @@ class Mp4Writer:
             self.container.close()
         except Exception:  # noqa: BLE001 - already failing; the temp file is removed anyway
             pass
+
+
+def encode_audio(container, stream, samples: np.ndarray) -> None:
+    """Encode ``samples (k,) float32`` mono into the audio ``stream`` of ``container``, sample 0
+    at pts 0, in frames of the codec's size (1024 for AAC); the encoder is not flushed."""
+    av = _av()
+    size = stream.codec_context.frame_size or 1024
+    x = np.asarray(samples, np.float32)
+    sr = stream.rate
+    for i in range(0, len(x), size):
+        chunk = x[i:i + size]
+        frame = av.AudioFrame.from_ndarray(chunk.reshape(1, -1), format="fltp", layout="mono")
+        frame.sample_rate = sr
+        frame.pts = i
+        frame.time_base = Fraction(1, sr)
+        for packet in stream.encode(frame):
+            container.mux(packet)
 
 
 # ---------------------------------------------------------------------------- progress
@@ -239,7 +244,7 @@ class VideoInfo:
     height: int
     duration: float  # frames / fps
     audio_duration: float  # the audio as written (padded to the video's length); 0 without
-    speech_duration: float  # the sound itself, before padding
+    sound_end: float  # when the last sound ends (s), before the padding with silence
     sample_rate: int | None
     render_s: float
     size_bytes: int = 0
@@ -251,7 +256,7 @@ class VideoInfo:
         return self.frames / self.render_s if self.render_s > 0 else float("inf")
 
     def summary(self) -> str:
-        audio = (f", audio {self.speech_duration:.2f} s AAC {self.sample_rate} Hz"
+        audio = (f", sound until {self.sound_end:.2f} s, AAC {self.sample_rate} Hz"
                  if self.sample_rate else ", no audio")
         return (f"{self.path}: {self.frames} frames at {self.fps:g} fps = {self.duration:.3f} s, "
                 f"{self.width}x{self.height} H.264{audio}; {self.size_bytes / 1024:.0f} KiB; "
@@ -384,9 +389,14 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                 bar.total = max(bar.total, frames)
                 bar.update(k)
             if k >= frames:
-                if fixed or not session.busy(k / fps) or k / fps >= limit:
+                if fixed or k / fps >= limit:
                     break
-                frames = k + 1  # a callback started new motion: keep going until idle
+                # a callback started new motion or sound: keep going until both have ended
+                sound_end = soundtrack.end if soundtrack is not None else 0.0
+                if session.busy(k / fps) or k < frame_count(sound_end, fps):
+                    frames = max(k + 1, frame_count(sound_end, fps))
+                    continue
+                break
         if bar is not None:
             bar.close()
         video_duration = frames / fps
@@ -395,10 +405,22 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
         if sample_rate:
             mixed = soundtrack.mix(video_duration)
             writer.write_audio(mixed)
-            speech = audio_end
+            speech = soundtrack.end
             audio_duration = len(mixed) / sample_rate
         writer.close()
         writer = None
+        if not sample_rate and soundtrack is not None and soundtrack.clips:
+            # the sound came during the rendering (a script's olga::say): mux it in now
+            sample_rate = soundtrack.sample_rate
+            mixed = soundtrack.mix(video_duration)
+            speech, audio_duration = soundtrack.end, len(mixed) / sample_rate
+            with_audio = tmp[:-4] + ".a.mp4"
+            try:
+                add_audio(tmp, with_audio, mixed, sample_rate)
+                os.replace(with_audio, tmp)
+            finally:
+                if os.path.exists(with_audio):
+                    os.unlink(with_audio)
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
@@ -417,6 +439,30 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
             view.release()
     return VideoInfo(path, frames, fps, width, height, video_duration, audio_duration, speech,
                      sample_rate, time.perf_counter() - started, path.stat().st_size)
+
+
+def add_audio(video_only, out, samples: np.ndarray, sample_rate: int) -> None:
+    """Copy the H.264 stream of the MP4 ``video_only`` into ``out`` (no re-encoding) and add
+    ``samples (k,) float32`` as its AAC audio, starting with the first frame."""
+    av = _av()
+    with av.open(str(video_only)) as src:
+        vin = src.streams.video[0]
+        dst = av.open(str(out), mode="w", format="mp4", options={"movflags": "+faststart"})
+        try:
+            vout = dst.add_stream_from_template(vin)
+            aout = dst.add_stream("aac", rate=int(sample_rate))
+            aout.layout = "mono"
+            aout.bit_rate = AUDIO_BITRATE
+            for packet in src.demux(vin):
+                if packet.dts is None:  # the demuxer's flush packet
+                    continue
+                packet.stream = vout
+                dst.mux(packet)
+            encode_audio(dst, aout, samples)
+            for packet in aout.encode(None):
+                dst.mux(packet)
+        finally:
+            dst.close()
 
 
 def _umask() -> int:

@@ -106,7 +106,7 @@ def test_audio_duration_matches_video(exported, decoded):
     assert abs(stream_s - video_s) <= 1.0 / FPS  # within one frame
     # the decoder hands out whole AAC frames: at most 1024 samples past the end
     assert video_s - 1.0 / FPS <= len(audio) / sr <= video_s + 1024 / sr
-    assert exported.speech_duration == pytest.approx(exported.extra["utterance"].duration)
+    assert exported.sound_end == pytest.approx(exported.extra["utterance"].duration)
 
 
 def test_audio_starts_with_the_first_frame(exported, decoded):
@@ -347,3 +347,28 @@ def test_default_character_speaks_in_the_video(tmp_path):
     box = (slice(y0, y0 + 20), slice(x0, x1))
     diff = np.abs(frames[k_m][box].astype(int) - frames[k_open][box]).mean()
     assert diff > 8.0, f"mouth area changes by only {diff:.1f} between /m/ and the vowel"
+
+
+def test_render_script_hears_olga_say(tmp_path):
+    """olga::say in a filmed script puts its sound on the session's soundtrack: the MP4 has the
+    speech, starting when the script said it (here 0.3 s in, through olga::at)."""
+    from olga import video
+
+    script = tmp_path / "say.tcl"
+    script.write_text("olga::at 0.3 {olga::say {a mama}}\n")
+    out = tmp_path / "say.mp4"
+    info = video.render_script(script, out, character=_character(), fps=FPS, width=96,
+                               height=72)
+    assert not isinstance(info, int)
+    from olga import speech
+
+    said = speech.synthesize("a mama").duration
+    assert info.sample_rate == 22050 and info.sound_end == pytest.approx(0.3 + said, abs=1e-3)
+    with av.open(str(out)) as c:
+        assert c.streams.audio[0].codec_context.name == "aac"
+        audio = np.concatenate([f.to_ndarray().reshape(-1) for f in c.decode(audio=0)])
+    sr = 22050
+    onset = np.flatnonzero(np.abs(audio) > 0.02)[0] / sr
+    assert 0.3 <= onset < 0.45
+    assert abs(audio[: int(0.29 * sr)]).max() < 1e-3
+    assert info.frames == video.frame_count(info.duration, FPS)
