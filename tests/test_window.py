@@ -282,3 +282,30 @@ def test_olga_without_arguments_opens_the_main_window():
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_offscreen_image_view_when_opengl_is_not_there():
+    """The fallback view (EGL images in a Tk photo) shows the character and follows commands."""
+    from olga import commands, paths
+    from olga.anim.clock import RealClock
+    from olga.app.window import MainWindow, open_root
+    from olga.session import Session
+
+    root = open_root()
+    session = Session(clock=RealClock())
+    session.load(paths.default_character())
+    interp = commands.make_interp(session, root=root)
+    window = MainWindow(root, session, interp, view="offscreen-image", size=(900, 700))
+    try:
+        interp.eval("olga::idle off")
+        root.geometry("+0+0")
+        pump(root, 1.0)
+        assert window.view_kind == "offscreen-image"
+        before = view_part(window, screenshot(root))
+        assert central(character_mask(before)) > 0.6
+        window.console.type_command("olga::param jaw_rotation 20")
+        pump(root, 0.5)
+        after = view_part(window, screenshot(root))
+        assert (np.abs(after.astype(int) - before.astype(int)).sum(axis=2) > 40).sum() > 200
+    finally:
+        window.quit()
