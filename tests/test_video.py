@@ -362,8 +362,8 @@ def test_render_script_hears_olga_say(tmp_path):
     assert not isinstance(info, int)
     from olga import speech
 
-    said = speech.synthesize("a mama").duration
-    assert info.sample_rate == 22050 and info.sound_end == pytest.approx(0.3 + said, abs=1e-3)
+    said = speech.synthesize("a mama").duration  # eSpeak varies by ~10 ms between calls
+    assert info.sample_rate == 22050 and info.sound_end == pytest.approx(0.3 + said, abs=0.03)
     with av.open(str(out)) as c:
         assert c.streams.audio[0].codec_context.name == "aac"
         audio = np.concatenate([f.to_ndarray().reshape(-1) for f in c.decode(audio=0)])
