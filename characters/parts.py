@@ -1196,7 +1196,7 @@ def arm_parameters(b: CharacterBuilder, arms: dict, stage: str) -> None:
             kp = np.cross(u, fwd)
             kr = np.cross(u, np.array([sx, 0.0, 0.0]))
             for name, axis, lo, hi, what in (
-                ("yaw", sx * u, -60.0, 90.0,
+                ("yaw", sx * u, -60.0, 70.0,
                  "upper arm twisted about its length; positive = inwards (a bent forearm "
                  "swings across the body)"),
                 ("roll", kr / np.linalg.norm(kr), -10.0, 170.0,
