@@ -369,20 +369,24 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
         view = offscreen.OffscreenView(width, height)
         renderer = Renderer(character)
         vertices = session.tick(0.0)
-        cam = camera or session.camera or Camera.preset("face", character, vertices, width / height)
+        fallback = Camera.preset("face", character, vertices, width / height)
         if _want_progress(progress, frames):
             bar = Progress(frames, f"{path.name}")
-        last_vertices, image = None, None
+        last_vertices, last_view, image = None, None, None
         k = 0
         while True:
             if before_frame is not None:
                 before_frame(session, k)
             t = clock.frame(k)
             vertices = session.tick(t)
-            if vertices is not last_vertices or image is None:
-                renderer.update(vertices, character.normals(vertices))
+            # the session's camera may be moved or replaced by the script (olga::camera)
+            cam = camera or session.camera or fallback
+            view_key = (id(cam), repr(cam.as_dict()))
+            if vertices is not last_vertices or view_key != last_view or image is None:
+                if vertices is not last_vertices:
+                    renderer.update(vertices, character.normals(vertices))
                 image = view.render(renderer, cam)
-                last_vertices = vertices
+                last_vertices, last_view = vertices, view_key
             writer.write(image)
             k += 1
             if bar is not None:

@@ -372,3 +372,19 @@ def test_render_script_hears_olga_say(tmp_path):
     assert 0.3 <= onset < 0.45
     assert abs(audio[: int(0.29 * sr)]).max() < 1e-3
     assert info.frames == video.frame_count(info.duration, FPS)
+
+
+def test_camera_moves_of_a_script_are_filmed(tmp_path):
+    """A camera orbit in a callback (no parameter moving then) still changes the picture."""
+    from olga import video
+
+    script = tmp_path / "orbit.tcl"
+    script.write_text("olga::camera preset face\nolga::at 0.2 {olga::camera orbit 30 0}\n")
+    out = tmp_path / "orbit.mp4"
+    info = video.render_script(script, out, character=_character(), fps=FPS, width=96,
+                               height=72, duration=0.4)
+    assert info.frames == 10
+    with av.open(str(out)) as c:
+        frames = [f.to_ndarray(format="rgb24").astype(int) for f in c.decode(video=0)]
+    assert np.abs(frames[1] - frames[0]).mean() < 1.0
+    assert np.abs(frames[8] - frames[0]).mean() > 3.0
