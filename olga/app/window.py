@@ -305,6 +305,7 @@ class ParameterPanel:
             child.destroy()
         self.sliders.clear()
         self.vars.clear()
+        self._steps = {}
         if self.session.character is None:
             return
         values = self.session.values
@@ -324,6 +325,7 @@ class ParameterPanel:
                 scale.bind("<ButtonRelease-1>", lambda e, n=p.name: self.dragging.discard(n))
                 self.sliders[p.name] = scale
                 self.vars[p.name] = var
+                self._steps[p.name] = slider_resolution(p)
         self._bind_wheel(self.canvas)
         self._bind_wheel(self.inner)
 
@@ -352,7 +354,8 @@ class ParameterPanel:
                 if name in self.dragging or name not in values:
                     continue
                 v = values[name]
-                if abs(var.get() - v) > 1e-6:
+                # a slider shows steps of its resolution: smaller changes would redraw nothing
+                if abs(var.get() - v) >= 0.5 * self._steps[name]:
                     var.set(v)
         finally:
             self._setting = False
