@@ -783,11 +783,23 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         w = falloff(lip_dist(skin_v), radius) * front
         return w
 
+    skin_ring = ring[:len(skin_v)]
+
+    def contiguous(lip_w, skin_w):
+        """Lips and skin weights as one contiguous influence: the lips block is followed by the
+        skin, whose rings run outwards from the mouth, so keeping every vertex of the inner rings
+        (with at least 1.1 %) and none of the outer ones makes the influence one slice of the
+        vertex array, which evaluates fastest.  Only for deformators that move both lips alike."""
+        lip_w = np.maximum(lip_w, 0.011)
+        live = skin_ring[skin_w >= 0.01]
+        k = int(live.max()) + 1 if live.size else 0
+        skin_w = np.where(skin_ring < k, np.maximum(skin_w, 0.011), 0.0)
+        return (np.concatenate([lips_idx, np.arange(skin.start, skin.stop)]),
+                np.concatenate([lip_w, skin_w]))
+
     def lips_and_skin(radius, lip_w=None):
         lw = np.ones(len(lips_idx)) if lip_w is None else lip_w
-        sw = skin_around(radius)
-        return (np.concatenate([lips_idx, np.arange(skin.start, skin.stop)]),
-                np.concatenate([lw, sw]))
+        return contiguous(lw, skin_around(radius))
 
     # jaw weights of the skin: 0 above the lip line, 1 below, continuous at the corners
     def jaw_core(p):
@@ -881,7 +893,7 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         dc = np.linalg.norm((allv - c) * (1.0, 1.0, 0.5), axis=1)
         wl = falloff(dc, 30.0)
         wl[len(lips_v):] *= front
-        idx = np.concatenate([lips_idx, np.arange(skin.start, skin.stop)])
+        idx, wl = contiguous(wl[:len(lips_v)], wl[len(lips_v):])
         D(p, "translation", idx, wl, prototype=f"mouth_corner_{side}",
           target=c + (sgn * 5.0, 7.0, -0.5), name=f"{side} corner up")
 
