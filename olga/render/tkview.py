@@ -105,6 +105,7 @@ def _make_class():
             self._refine_job = None
             self._drag = None
             self.frames_drawn = 0
+            self._in_display = False
             self._bind_mouse()
 
         # ------------------------------------------------------------ pyopengltk hooks
@@ -122,6 +123,17 @@ def _make_class():
             """Called by pyopengltk when the context is made and after every resize."""
             if self.renderer is None and self.character is not None and self._make_current():
                 self._make_renderer()
+
+        def _display(self):
+            # pyopengltk's _display runs update_idletasks(), which may run a scheduled redraw:
+            # never draw inside a draw
+            if self._in_display:
+                return
+            self._in_display = True
+            try:
+                super()._display()
+            finally:
+                self._in_display = False
 
         def redraw(self):
             """Called by pyopengltk with the context current; the buffer swap follows."""
@@ -372,10 +384,13 @@ def _make_class():
 
         def _refine(self):
             self._refine_job = None
-            if self._scheduled is None and self._make_current():
-                self.update_idletasks()
-                self._draw_frame(fine=True)
-                self.tkSwapBuffers()
+            if self._scheduled is None and not self._in_display and self._make_current():
+                self._in_display = True
+                try:
+                    self._draw_frame(fine=True)
+                    self.tkSwapBuffers()
+                finally:
+                    self._in_display = False
 
         # ------------------------------------------------------------ mouse
 
