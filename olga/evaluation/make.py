@@ -96,9 +96,11 @@ def make_set(out, *, consonants=S.CONSONANTS, vowels=tuple(S.VOWELS),
         r.speech_end = S.LEAD_IN + tok["utt"].duration
         if r.wav:
             r.measured_snr = round(tok["snr"], 4)
-            if not (out / r.wav).exists():
+            written = tok.setdefault("written", set())
+            if r.wav not in written:  # once per token (an interrupted make is overwritten)
                 S.write_wav(out / r.wav, tok["mix"] / 32768.0, tok["sr"])
                 S.write_wav(out / r.clean, tok["clean"] / 32768.0, tok["sr"])
+                written.add(r.wav)
     log(f"{len(tokens)} tokens synthesized, noise at {snr:g} dB SNR "
         f"(measured {min(t['snr'] for t in tokens.values()):.3f} .. "
         f"{max(t['snr'] for t in tokens.values()):.3f} dB)")
