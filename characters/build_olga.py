@@ -107,6 +107,30 @@ def head_extras(b: CharacterBuilder, face: parts.Face) -> None:
                    color=(0.97, 0.62, 0.72, 1.0), roughness=0.6)
 
 
+def heart_on_torso(ys, rx, rz, center_y, size, torso_z, n=48, thickness=2.2):
+    """A little heart-shaped light lying on the front of the torso (a closed slab)."""
+    t = np.linspace(0, 2 * np.pi, n + 1)[:-1]
+    hx = 16 * np.sin(t) ** 3
+    hy = 13 * np.cos(t) - 5 * np.cos(2 * t) - 2 * np.cos(3 * t) - np.cos(4 * t)
+    outline = np.stack([hx, hy + 2.0], -1) * size
+
+    def on_torso(xy, lift):
+        y = center_y + xy[:, 1]
+        ax, az = np.interp(-y, -ys, rx), np.interp(-y, -ys, rz)
+        z = torso_z + az * np.sqrt(np.clip(1 - (xy[:, 0] / ax) ** 2, 0, 1)) + lift
+        return np.stack([xy[:, 0], y, z], -1)
+
+    rings = [outline * k for k in (0.35, 0.7, 1.0)]
+    top = np.concatenate([on_torso(r, thickness) for r in rings])
+    bottom = on_torso(outline, -1.0)
+    centre_top = on_torso(np.zeros((1, 2)) + (0, 2.0 * size), thickness)
+    centre_bottom = on_torso(np.zeros((1, 2)) + (0, 2.0 * size), -1.0)
+    v = np.concatenate([top, bottom, centre_top, centre_bottom])
+    f = [parts.grid_faces(3, n), parts.grid_faces(2, n, offset=2 * n),
+         parts.fan(4 * n, np.arange(n)), parts.fan(4 * n + 1, 3 * n + np.arange(n), reverse=True)]
+    return v, parts.orient_closed(v, np.concatenate(f))
+
+
 def build() -> Character:
     b = CharacterBuilder("olga")
     b.metadata = {
@@ -129,23 +153,28 @@ def build() -> Character:
     ys = np.array([-128, -134, -142, -156, -180, -215, -255, -290, -320, -360, -400, -425, -432])
     rx = np.array([0, 34, 62, 80, 82, 74, 58, 54, 64, 86, 100, 102, 0])
     rz = np.array([0, 28, 44, 54, 58, 52, 42, 40, 48, 66, 80, 82, 0])
-    tv, tf = parts.revolve(ys, rx, rz, cols=40, center=(0, 0, -14.0), close=False)
+    # a smooth profile through those key heights: fine rows, then a few smoothing passes
+    fy = np.linspace(ys[0], ys[-1], 30)
+    frx, frz = np.interp(-fy, -ys, rx), np.interp(-fy, -ys, rz)
+    for _ in range(3):
+        frx[1:-1] = 0.25 * frx[:-2] + 0.5 * frx[1:-1] + 0.25 * frx[2:]
+        frz[1:-1] = 0.25 * frz[:-2] + 0.5 * frz[1:-1] + 0.25 * frz[2:]
+    frx[0] = frz[0] = frx[-1] = frz[-1] = 0.0
+    tv, tf = parts.revolve(fy, frx, frz, cols=36, center=(0, 0, -14.0), close=False)
     # close the ends (the profile starts and ends on the axis)
     b.add_part("torso", tv, tf, color=SHELL, roughness=0.45)
     b.add_part("collar", *parts.tube(
-        np.stack([34 * np.sin(np.linspace(0, 2 * np.pi, 33)), np.full(33, -134.0),
-                  -14 + 28 * np.cos(np.linspace(0, 2 * np.pi, 33))], -1)[:-1][
-                      np.r_[np.arange(32), 0]], 5.0, cols=8, caps=False), color=ACCENT,
+        np.stack([34 * np.sin(np.linspace(np.pi, 3 * np.pi, 33)), np.full(33, -134.0),
+                  -14 + 28 * np.cos(np.linspace(np.pi, 3 * np.pi, 33))], -1)[:-1][
+                      np.r_[np.arange(32), 0]], 5.0, cols=6, caps=False), color=ACCENT,
         roughness=0.3)
     b.add_part("belt", *parts.tube(
-        np.stack([56 * np.sin(np.linspace(0, 2 * np.pi, 33)), np.full(33, -292.0),
-                  -14 + 41 * np.cos(np.linspace(0, 2 * np.pi, 33))], -1)[
-                      np.r_[np.arange(32), 0]], 4.5, cols=8, caps=False), color=ACCENT,
+        np.stack([56 * np.sin(np.linspace(np.pi, 3 * np.pi, 33)), np.full(33, -292.0),
+                  -14 + 41 * np.cos(np.linspace(np.pi, 3 * np.pi, 33))], -1)[
+                      np.r_[np.arange(32), 0]], 4.5, cols=6, caps=False), color=ACCENT,
         roughness=0.3)
-    # a heart-shaped chest light
-    chest = np.array([0.0, -196.0, -14.0 + 58.0])
-    b.add_part("chest_light", *parts.sphere_cap(40.0, chest - (0, 0, 37.5), (0, 0, 1), 17.0,
-                                                rows=3, cols=24), color=ACCENT, roughness=0.2)
+    b.add_part("chest_light", *heart_on_torso(fy, frx, frz, center_y=-200.0, size=1.25,
+                                              torso_z=-14.0), color=ACCENT, roughness=0.2)
     arms = {side: parts.build_arm(b, side, ARMS) for side in ("left", "right")}
     for stage in ("fingers", "wrists", "elbows", "shoulders"):
         parts.arm_parameters(b, arms, stage)
