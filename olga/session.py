@@ -14,8 +14,9 @@ due time, so what it starts begins exactly on time), evaluates the mixer at ``t`
 character (only when a value changed) and returns the vertices ``(n, 3) float32``.
 
 Other subsystems add to it: speech adds track layers (``session.mixer.add_tracks``) and
-callbacks (``session.at``); gestures add trajectories.  Listeners (``on_change``,
-``on_character``) let a window know when to redraw or rebuild; they are plain callables.
+callbacks (``session.at``); gestures add trajectories.  Listeners
+(``change_listeners``, ``character_listeners``: plain callables) let a window know when to redraw
+or rebuild.
 """
 
 from __future__ import annotations
