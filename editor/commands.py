@@ -770,10 +770,21 @@ def overlay_colors(e):
 
 
 def markers(e) -> list:
+    """The control points of the current deformator, and the brush under the mouse (a
+    translucent disc as wide as the brush at that depth)."""
     out = []
     for role, pos in e.control_points().items():
         rgb, size = MARKER_STYLE[role]
         out.append((pos, rgb, size))
+    if e.brush_cursor is not None and e.camera is not None:
+        import math
+
+        import numpy as np
+
+        cam = e.camera
+        depth = float(np.linalg.norm(np.asarray(e.brush_cursor) - cam.eye))
+        per_mm = e.view_size[1] / (2.0 * depth * math.tan(math.radians(cam.fov) / 2.0))
+        out.append((e.brush_cursor, (1.0, 1.0, 1.0, 0.22), min(255.0, 2.0 * e.brush.radius * per_mm)))
     return out
 
 

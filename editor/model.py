@@ -126,6 +126,7 @@ class EditorSession:
         self.hidden: set[str] = set()
         self.wireframe = False
         self.overlay = "weights"
+        self.brush_cursor: tuple[float, float, float] | None = None  # where the brush is
         self.camera = None
         self.view_size = (800, 600)
         self.listeners: list[Callable[[str], object]] = []

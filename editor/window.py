@@ -233,6 +233,8 @@ class EditorWindow:
             return getattr(self, what[1:])()
         if what.startswith("!"):
             self._tool.set(what[1:])
+            if what != "!brush":
+                self._set_cursor(None)
             self.tools.update_hint()
             return None
         return self.command(what)
@@ -277,6 +279,8 @@ class EditorWindow:
             view.bind(f"<B{button}-Motion>", self._motion)
             view.bind(f"<ButtonRelease-{button}>", self._release)
         view.bind("<Configure>", self._configured, add="+")
+        view.bind("<Motion>", self._hover)
+        view.bind("<Leave>", lambda ev: self._set_cursor(None))
         view.bind("<MouseWheel>", lambda ev: self._wheel(1 if ev.delta > 0 else -1))
         view.bind("<Button-4>", lambda ev: self._wheel(1))
         view.bind("<Button-5>", lambda ev: self._wheel(-1))
@@ -285,6 +289,20 @@ class EditorWindow:
         from olga.render.tkview import ZOOM_STEP
 
         self.command(f"olga::edit::view zoom {ZOOM_STEP ** steps:.5f}", echo=False)
+
+    def _hover(self, ev) -> None:
+        """Show the brush where it would paint."""
+        if self.tool != "brush":
+            self._set_cursor(None)
+            return
+        hit = self.ctx.editor.pick(ev.x, ev.y)
+        self._set_cursor(None if hit is None else tuple(float(c) for c in hit[0]))
+
+    def _set_cursor(self, point) -> None:
+        e = self.ctx.editor
+        if point != e.brush_cursor:
+            e.brush_cursor = point
+            self._changed("cursor")
 
     def _configured(self, event) -> None:
         e = self.ctx.editor
@@ -318,6 +336,7 @@ class EditorWindow:
             self.command(f"olga::edit::view pan {-dx / h:.5f} {dy / h:.5f}", echo=False)
         elif self.tool == "brush" and d.get("stroke"):
             self.command(f"olga::edit::stroke pixel {ev.x} {ev.y}", echo=False)
+            self._hover(ev)
         elif self.tool == "select" and d["moved"]:
             self._show_rect(d["x0"], d["y0"], ev.x, ev.y)
 
@@ -403,7 +422,7 @@ class EditorWindow:
 
             view.set_overlay_colors(overlay_colors(e))
             view.set_markers(markers(e))
-        elif "values" in pending:
+        elif pending & {"values", "cursor", "brush"}:
             from editor.commands import markers
 
             view.set_markers(markers(e))

@@ -82,6 +82,14 @@ class Mouse:
             widget.event_generate(f"<ButtonRelease-{button}>", x=x, y=y, state=state)
         pump(self.root, 0.1)
 
+    def move(self, widget, x, y) -> None:
+        """Move the pointer over ``widget`` without a button."""
+        if self.xdotool:
+            self._xdo("mousemove", *self._abs(widget, x, y))
+        else:
+            widget.event_generate("<Motion>", x=x, y=y, warp=True)
+        pump(self.root, 0.1)
+
     def key(self, widget, keysym: str) -> None:
         if self.xdotool:
             x, y = self._abs(widget, 5, 5)
@@ -285,6 +293,14 @@ def test_view_tools_wireframe_parts_and_orbit(app):
     assert e.camera.distance < distance
     mouse.key(w.view, "w")
     assert e.wireframe and w.view.renderer.wireframe
+    mouse.key(w.view, "b")
+    cx, cy = w.view.winfo_width() // 2, w.view.winfo_height() // 2
+    mouse.move(w.view, cx, cy)
+    mouse.move(w.view, cx + 5, cy)
+    assert e.brush_cursor is not None
+    assert len(w.view.renderer._markers) == 1 and w.view.renderer._markers[0, 7] > 10
+    mouse.key(w.view, "s")
+    assert e.brush_cursor is None
     part = e.character.parts[0].name
     w.command(f"olga::edit::part hide {part}")
     pump(w.root, 0.1)
