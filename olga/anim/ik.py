@@ -378,6 +378,9 @@ class Arm:
             cost = float(r @ r)
             if cost < best_cost:
                 best, best_cost = q, cost
+        # polish the winner: the coarse tolerance above is enough to rank starts, not to finish
+        best = solve(residuals, best, self.kin.lo, self.kin.hi, self.free, iterations=40,
+                     tol=1e-4)
         return {n: float(best[self.kin.index(n)]) for n in self.chain}
 
     def _starts(self, residuals, q_ref, base_q, n: int = 384, keep: int = 2) -> list[np.ndarray]:
