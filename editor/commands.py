@@ -65,15 +65,23 @@ def make_interp(editor, root=None, window=None) -> Interp:
 # ---------------------------------------------------------------------------- files and undo
 
 
-@command("olga::edit::open", "path ?-recover?")
-def edit_open(ctx, path: str, recover: bool = False) -> str:
+@command("olga::edit::open", "path ?-recover? ?-force?")
+def edit_open(ctx, path: str, recover: bool = False, force: bool = False) -> str:
     """Open a character file or import a mesh (OBJ, PLY, STL, OFF, glTF ...) for editing.
 
-    The edits of the character open now are dropped (the window asks first).  With `-recover`,
-    a recovery file left by a crash is restored.  Returns the file name."""
+    With unsaved edits it refuses unless `-force` (the window asks first); `-force` keeps them
+    in the recovery file.  With `-recover`, a recovery file left by a crash is restored.
+    Returns the file name."""
     from editor.model import EditorSession
 
-    ctx.editor = EditorSession.open(Path(path), recover=recover)
+    old = ctx.editor
+    if old is not None and old.dirty and old.undo_stack and not force:
+        raise OlgaError("there are unsaved edits: olga::edit::save first, or olga::edit::open "
+                        "-force (they stay in the recovery file)")
+    new = EditorSession.open(Path(path), recover=recover)
+    if old is not None and old.dirty and old.undo_stack:
+        old.write_recovery()
+    ctx.editor = new
     for listener in list(ctx.open_listeners):
         listener(ctx.editor)
     return str(path)

@@ -472,7 +472,7 @@ class EditorWindow:
                                                       "*.glb *.gltf *.obj *.ply *.stl *.off"),
                                                      ("All files", "*")])
         if path:
-            self.command(f"olga::edit::open {_quote(path)}")
+            self.command(f"olga::edit::open {_quote(path)} -force")
 
     def save(self) -> bool:
         e = self.ctx.editor

@@ -382,6 +382,28 @@ def test_parameter_buttons_and_fields(app):
     assert "bb" in w.side.sliders and w.root.title().startswith("•")
 
 
+def test_open_another_character_in_the_window(app):
+    w = app
+    head = ROOT / "characters" / "testhead.glb"
+    if not head.exists():
+        pytest.skip("characters/testhead.glb is not built")
+    w.command("olga::edit::param create lost")
+    assert w.command(f"olga::edit::open {head}") is None  # refused: unsaved edits
+    assert w.ctx.editor.character.parameter_names == ["lost"]
+    old = w.ctx.editor
+    w.command(f"olga::edit::open {head} -force")
+    assert old.recovery_path().exists()  # the dropped edits are kept
+    pump(w.root, 0.5)
+    e = w.ctx.editor
+    assert e.path == head and not e.dirty
+    assert w.view.renderer is not None and w.view.renderer.n == e.n
+    assert set(w.side.sliders) == set(e.character.parameter_names)
+    assert "skin" in w.part_vars
+    w.command("olga::edit::value jaw_rotation 20")
+    pump(w.root, 0.3)
+    assert not np.array_equal(w.view.renderer.vertices, e.character.rest_vertices)
+
+
 def test_quitting_with_unsaved_edits_asks(app):
     w = app
     e = w.ctx.editor
