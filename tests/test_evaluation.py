@@ -338,3 +338,35 @@ def test_cli_score(tmp_path, capsys):
     assert doc["conditions"]["audio"]["percent"] == 100.0
     assert doc["gain"]["av_olga"] is None  # A = 100 %: no room for a gain
     assert main(["avtest", "score", str(tmp_path / "nope.csv")]) == 2
+
+
+@pytest.mark.gui
+@pytest.mark.slow
+def test_run_window_plays_and_records(tmp_path):
+    """The Tk window under Xvfb: each stimulus plays, the buttons come on, a click is saved."""
+    if not os.environ.get("DISPLAY"):
+        pytest.skip("needs a display (make test runs the tests under Xvfb)")
+    from olga.evaluation.make import make_set
+    from olga.evaluation.present import Study, run_window
+
+    out = tmp_path / "tiny"
+    make_set(out, consonants=("m",), vowels=("a",), subjects=1, fps=20, width=96, height=72,
+             log=lambda *a: None)
+    study = Study(out, "subject_01")
+    seen = []
+
+    def hook(root, buttons):
+        def poll():
+            if str(buttons["m"]["state"]) == "normal":
+                seen.append(study.done)
+                buttons["m" if study.done % 2 == 0 else "b"].invoke()
+            root.after(40, poll)
+
+        root.after(40, poll)
+
+    assert run_window(study, silent=True, pause=0.05, hook=hook) == 0
+    assert study.finished and seen == list(range(study.total))
+    with study.path.open(newline="") as f:
+        saved = list(csv.DictReader(f))
+    assert [r["response"] for r in saved] == ["m" if i % 2 == 0 else "b" for i in range(study.total)]
+    assert all(r["consonant"] == "m" for r in saved)
