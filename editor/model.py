@@ -575,7 +575,7 @@ class EditorSession:
             kw["amount"] = None  # target mode: the target gives the amount
             if d.prototype is None and d.kind != "pull":
                 kw["prototype"] = PointRef(vertex=self._central_vertex(d))
-        return self._change(f"{role}", **kw)
+        return self._change(f"set {role}", **kw)
 
     def clear_point(self, role: str) -> Deformator:
         """Remove a control point.  Removing the target goes to direct mode (the amount the
