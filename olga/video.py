@@ -138,6 +138,12 @@ class Mp4Writer:
         self.video.width, self.video.height = int(width), int(height)
         self.video.pix_fmt = "yuv420p"
         self.video.options = {"crf": str(CRF), "preset": "veryfast"}
+        # say how the pixels were made: swscale's default RGB -> YUV is the BT.601 matrix,
+        # limited range; the renderer's RGB is sRGB (BT.709 primaries, sRGB transfer).  Without
+        # the tags players guess BT.709 for HD sizes and shift the colours.
+        cc = self.video.codec_context
+        cc.colorspace, cc.color_range = 6, 1  # AVCOL_SPC_SMPTE170M, AVCOL_RANGE_MPEG
+        cc.color_primaries, cc.color_trc = 1, 13  # AVCOL_PRI_BT709, AVCOL_TRC_IEC61966_2_1
         self.audio = None
         if sample_rate:
             self.audio = self.container.add_stream("aac", rate=int(sample_rate))
