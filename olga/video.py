@@ -399,7 +399,11 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                 bar.total = max(bar.total, frames)
                 bar.update(k)
             if k >= frames:
-                if fixed or k / fps >= limit:
+                if fixed:
+                    break
+                if k / fps >= limit:
+                    sys.stderr.write(f"{path.name}: still busy after {limit:g} s of animation; "
+                                     "the video stops there\n")
                     break
                 # a callback started new motion or sound: keep going until both have ended
                 sound_end = soundtrack.end if soundtrack is not None else 0.0
