@@ -38,26 +38,10 @@ class EditContext:
         return self.editor
 
 
-class EditInterp(Interp):
-    """The toolkit's interpreter; it also creates the nested namespace ``olga::edit`` before
-    installing the commands (``Interp.install`` creates procs in existing namespaces only)."""
-
-    def install(self) -> None:
-        for tcl_name in self.table.tcl_commands():
-            namespace = _absolute_name(tcl_name).rsplit("::", 1)[0]
-            if namespace:
-                self.tk.eval(f"namespace eval {namespace} {{}}")
-        super().install()
-
-
-def _absolute_name(name: str) -> str:
-    return name if name.startswith("::") else "::" + name
-
-
 def make_interp(editor, root=None, window=None) -> Interp:
     """An interpreter with the editor's commands acting on ``editor``."""
     ctx = EditContext(editor, None, window)
-    interp = EditInterp(TABLE, ctx, root=root)
+    interp = Interp(TABLE, ctx, root=root)
     ctx.interp = interp
     return interp
 

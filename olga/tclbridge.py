@@ -576,8 +576,12 @@ class Interp:
     # ------------------------------------------------------------------ commands
 
     def install(self) -> None:
-        """Create (or refresh) a Tcl command for every Python row of the table."""
+        """Create (or refresh) a Tcl command for every Python row of the table, creating its
+        namespace first (nested ones such as ``olga::edit`` included)."""
         for tcl_name in self.table.tcl_commands():
+            namespace = _absolute(tcl_name).rsplit("::", 1)[0]
+            if namespace:
+                self.tk.eval(f"namespace eval {namespace} {{}}")
             key = tcl_name.replace("::", "_").strip("_")
             self.tk.createcommand(f"::olga::_py::{key}", self._dispatcher(tcl_name))
             if tcl_name not in self._installed:
