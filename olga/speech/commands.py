@@ -13,6 +13,12 @@ last sentence has ended; a second ``say`` waits for the first; ``-interrupt`` (o
 ``olga::stop``) cuts in.  With ``-ssml`` (or a text starting with ``<speak``), ``-mark script``
 is called as ``script NAME`` at the time of each ``<mark name="NAME"/>``.
 
+The last utterance.  Each request, once its turn comes, is recorded as a :class:`Spoken`: its
+start on the session's clock and the parts (audio, phonemes, tracks) as they go on the time
+line.  :func:`last_spoken` gives the latest; :func:`speech_listeners` is a per-session list of
+callables ``listener(spoken)`` called when a request begins, when each part joins it and when
+it ends (the window's timeline panel redraws on them).
+
 Sound: on a session with a ``soundtrack`` (offline rendering: ``olga.video``) the audio is put
 on it at the speech's start time; on a manual clock without one it is not played (offline, all
 sentences are put on the time line at once); otherwise an
@@ -25,7 +31,7 @@ from __future__ import annotations
 import itertools
 import weakref
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from olga.commands import TABLE
 from olga.errors import OlgaError
@@ -35,6 +41,80 @@ from olga.tclbridge import quote
 LOOKAHEAD = 0.25
 
 _ids = itertools.count(1)
+
+
+@dataclass
+class Spoken:
+    """A request as it went on the session's time line (the "last utterance").
+
+    ``start`` is the session time of its first sound; ``parts`` the ``(offset, utterance,
+    tracks)`` of each sentence (or clause) so far, ``offset`` in seconds from ``start``;
+    ``active`` is False once it has ended or was cut.  Parts join without gaps, so
+    :meth:`utterance` and :meth:`tracks` are their concatenation on one time base (0 =
+    ``start``)."""
+
+    id: int
+    text: str
+    start: float
+    parts: list = field(default_factory=list)
+    active: bool = True
+    _joined: tuple | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def duration(self) -> float:
+        """Seconds of sound so far (later parts may still come while it is active)."""
+        if not self.parts:
+            return 0.0
+        offset, part, _ = self.parts[-1]
+        return offset + part.duration
+
+    def add(self, offset: float, utterance, tracks: dict) -> None:
+        self.parts.append((float(offset), utterance, dict(tracks)))
+        self._joined = None
+
+    def _join(self) -> tuple:
+        if self._joined is None:
+            from olga.speech import tts
+
+            if not self.parts:
+                raise OlgaError(f"utterance {self.id} has no sound yet")
+            utterance = tts.concatenate([u for _, u, _ in self.parts])
+            self._joined = (utterance, join_tracks([(o, t) for o, _, t in self.parts]))
+        return self._joined
+
+    def utterance(self):
+        """The parts joined into one :class:`olga.speech.tts.Utterance`."""
+        return self._join()[0]
+
+    def tracks(self) -> dict:
+        """``{param: Track}`` of the parts joined, times from ``start``."""
+        return self._join()[1]
+
+
+def join_tracks(parts) -> dict:
+    """``[(offset, {param: Track}), ...]`` -> ``{param: Track}`` with each part's times shifted
+    by its offset (samples at or before the previous part's last time are dropped)."""
+    import numpy as np
+
+    from olga.anim.track import Track
+
+    times: dict[str, list] = {}
+    values: dict[str, list] = {}
+    for offset, tracks in parts:
+        for name, tr in tracks.items():
+            t = tr.times + offset
+            ts, vs = times.setdefault(name, []), values.setdefault(name, [])
+            if ts:
+                keep = t > ts[-1][-1]
+                t = t[keep]
+                v = tr.values[keep]
+            else:
+                v = tr.values
+            if t.size:
+                ts.append(t)
+                vs.append(v)
+    return {name: Track(np.concatenate(times[name]), np.concatenate(values[name]))
+            for name in times}
 
 
 @dataclass
@@ -66,6 +146,8 @@ class Speaker:
         self._next_start = 0.0  # session time at which the next sentence starts
         self.player = None
         self.clock = None
+        #: the request playing now or the one played last (:class:`Spoken`), None before any
+        self.last: Spoken | None = None
         if getattr(self.session, "soundtrack", None) is None and not isinstance(
                 self.session.clock, ManualClock):
             from olga.speech.audio import AudioClock, Player
@@ -108,6 +190,7 @@ class Speaker:
             self.session.mixer.stop("speech", self.session.now())
             self.session.changed()
         self.current = None
+        self._ended()
         if self.player is not None:
             self.player.stop()
             if self.clock is not None and self.clock.following:
@@ -132,6 +215,9 @@ class Speaker:
                                   ssml=ssml, unit=unit)
         self._next_start = self.session.now()
         self._scheduled = []
+        self._ended()
+        self.last = Spoken(req.id, req.text, self._next_start)
+        self._notify()
         self._play_next(first=True)
 
     def _play_next(self, first: bool = False) -> None:
@@ -163,6 +249,9 @@ class Speaker:
                 self.clock.follow(self.player, start)
             else:
                 self.player.enqueue(part)
+        if self.last is not None and self.last.id == req.id:
+            self.last.add(start - self.last.start, part, tracks)
+            self._notify()
         for m in part.marks:
             if req.marks and m.name in req.marks:  # -marks: the mark's own script
                 self._at(start + m.time, lambda s=req.marks[m.name]: self.ctx.run_script(s))
@@ -179,13 +268,41 @@ class Speaker:
         req = self.current
         self.current = None
         self._scheduled = []
+        self._ended()
         if req is not None and req.command:
             self.ctx.run_script(req.command)
         if self.current is None and self.queue:
             self._begin(self.queue.popleft())
 
 
+    def _ended(self) -> None:
+        if self.last is not None and self.last.active:
+            self.last.active = False
+            self._notify()
+
+    def _notify(self) -> None:
+        for listener in list(speech_listeners(self.session)):
+            listener(self.last)
+
+
 _speakers: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_listeners: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def speech_listeners(session) -> list:
+    """The session's list of ``listener(spoken)`` callables (see the module docstring); add to
+    it before or after the first ``olga::say``."""
+    try:
+        return _listeners[session]
+    except KeyError:
+        return _listeners.setdefault(session, [])
+
+
+def last_spoken(session) -> Spoken | None:
+    """The session's last utterance: the one playing now, else the one played last (None
+    before the first ``olga::say``)."""
+    sp = _speakers.get(session) if session is not None else None
+    return sp.last if sp is not None else None
 
 
 def speaker(ctx) -> Speaker:

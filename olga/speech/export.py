@@ -15,6 +15,7 @@ from __future__ import annotations
 import io
 import json
 import wave
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -90,37 +91,131 @@ def _nice_step(span: float, target: int = 10) -> float:
     return float(10 * mag)
 
 
-def plot_image(utterance: Utterance, tracks: dict, width: int = 1600, title: str | None = None):
-    """A PIL image: waveform, phoneme labels on a time axis, the parameter curves below."""
+@dataclass(frozen=True)
+class PlotLayout:
+    """Where things go in the plot of an utterance of ``duration`` seconds: pixel rows of the
+    title, waveform, phoneme strip, one row per parameter and the time axis; the time axis runs
+    from ``x0`` (t = 0) to ``x1`` (t = duration).  Pure arithmetic: the window's timeline panel
+    maps clicks and its playhead with the same object that placed the drawing."""
+
+    width: int
+    height: int
+    duration: float
+    n_rows: int
+    top: int = 40
+    wave_h: int = 150
+    lab_h: int = 34
+    row_h: int = 90
+    axis_h: int = 40
+    left: int = 190
+    right: int = 20
+
+    @classmethod
+    def fit(cls, width: int, height: int | None, n_rows: int, duration: float) -> PlotLayout:
+        """The layout for ``width`` x ``height`` pixels; ``height`` None: the natural height
+        (150 px of waveform, 90 px per parameter).  A lower image shrinks the bands in
+        proportion (the phoneme strip to no less than 20 px)."""
+        n = max(int(n_rows), 1)
+        duration = max(float(duration), 1e-3)
+        natural = cls(int(width), 0, duration, n)
+        if height is None:
+            return cls(int(width), natural._natural_height(), duration, n)
+        height = int(height)
+        scale = (height - natural.top - natural.axis_h) / (natural.wave_h + natural.lab_h
+                                                           + natural.row_h * n)
+        if scale >= 0.75:
+            top, axis_h = natural.top, natural.axis_h
+        else:
+            top, axis_h = 26, 34
+        band = max(height - top - axis_h, 3 * n + 40)
+        scale = band / (natural.wave_h + natural.lab_h + natural.row_h * n)
+        lab_h = max(20, round(natural.lab_h * scale))
+        wave_h = max(16, round(natural.wave_h * scale))
+        row_h = max(3, (band - wave_h - lab_h) // n)
+        return cls(int(width), height, duration, n, top, wave_h, lab_h, row_h, axis_h)
+
+    def _natural_height(self) -> int:
+        return self.top + self.wave_h + self.lab_h + self.row_h * self.n_rows + self.axis_h
+
+    @property
+    def x0(self) -> int:
+        return self.left
+
+    @property
+    def x1(self) -> int:
+        return self.width - self.right
+
+    @property
+    def y_labels(self) -> int:
+        """Top of the phoneme strip (the waveform is above it, from ``top``)."""
+        return self.top + self.wave_h
+
+    def row_top(self, r: int) -> int:
+        return self.y_labels + self.lab_h + r * self.row_h
+
+    @property
+    def bottom(self) -> int:
+        """Bottom of the last parameter row (the time axis is below)."""
+        return self.row_top(self.n_rows)
+
+    def x(self, t):
+        """Pixel column of time(s) ``t`` (seconds; scalar or array)."""
+        return self.x0 + np.asarray(t, dtype=np.float64) / self.duration * (self.x1 - self.x0)
+
+    def t(self, x):
+        """Time (seconds) of pixel column(s) ``x``, clipped to ``[0, duration]``."""
+        frac = (np.asarray(x, dtype=np.float64) - self.x0) / max(self.x1 - self.x0, 1)
+        return np.clip(frac, 0.0, 1.0) * self.duration
+
+
+def plot_names(tracks: dict) -> list[str]:
+    """The parameter rows of a plot, in order: the standard seven first, then any others."""
+    from olga.speech.rules import PARAMETERS
+
+    return [p for p in PARAMETERS if p in tracks] + [p for p in tracks if p not in PARAMETERS]
+
+
+def plot_layout(utterance: Utterance, tracks: dict, width: int = 1600,
+                height: int | None = None) -> PlotLayout:
+    """The :class:`PlotLayout` of :func:`plot_image` with the same arguments."""
+    return PlotLayout.fit(width, height, len(plot_names(tracks)), utterance.duration)
+
+
+def plot_image(utterance: Utterance, tracks: dict, width: int = 1600, height: int | None = None,
+               title: str | None = None):
+    """A PIL image: waveform, phoneme labels on a time axis, the parameter curves below.
+
+    ``width`` x ``height`` pixels (``height`` None: as high as the rows need, 90 px each); the
+    layout is :func:`plot_layout`'s."""
     from PIL import Image, ImageDraw
 
-    from olga.speech.rules import PARAMETERS, UNITS
+    from olga.speech.rules import UNITS
 
-    names = [p for p in PARAMETERS if p in tracks] + [p for p in tracks if p not in PARAMETERS]
-    left, right, top = 190, 20, 40
-    wave_h, lab_h, row_h, axis_h = 150, 34, 90, 40
-    height = top + wave_h + lab_h + row_h * len(names) + axis_h
+    names = plot_names(tracks)
+    lay = plot_layout(utterance, tracks, width, height)
+    width, height, top = lay.width, lay.height, lay.top
+    wave_h, lab_h, row_h = lay.wave_h, lay.lab_h, lay.row_h
     img = Image.new("RGB", (width, height), "white")
     d = ImageDraw.Draw(img)
-    f_small, f_mid = _font(13), _font(15)
-    dur = max(utterance.duration, 1e-3)
-    x0, x1 = left, width - right
+    compact = row_h < 44
+    f_small, f_mid = _font(12 if compact else 13), _font(15)
+    dur = lay.duration
+    x0, x1 = lay.x0, lay.x1
     pw = x1 - x0
+    X = lay.x
 
-    def X(t):
-        return x0 + np.asarray(t) / dur * pw
-
-    d.text((x0, 10), title or f"{utterance.text[:120]!s}  ({utterance.voice}, "
-                             f"{utterance.sample_rate} Hz, {dur:.2f} s)", fill="black", font=f_mid)
+    d.text((x0, 10 if top >= 40 else 5), title or f"{utterance.text[:120]!s}  ({utterance.voice}, "
+           f"{utterance.sample_rate} Hz, {dur:.2f} s)", fill="black", font=f_mid)
     # time grid
-    step = _nice_step(dur, 12)
+    step = _nice_step(dur, max(2, min(12, pw // 90)))
     ticks = np.arange(0, dur + 1e-9, step)
-    y_bottom = height - axis_h
+    y_bottom = lay.bottom
     for t in ticks:
         x = float(X(t))
         d.line([(x, top), (x, y_bottom)], fill=(230, 230, 230))
         d.text((x - 12, y_bottom + 6), f"{t:.2f}", fill="black", font=f_small)
-    d.text((x0 + pw // 2 - 30, y_bottom + 22), "time (s)", fill="black", font=f_small)
+    d.text((x0 + pw // 2 - 30, y_bottom + (22 if lay.axis_h >= 40 else 18)), "time (s)",
+           fill="black", font=f_small)
     # waveform: min/max per pixel column
     x = utterance.float_samples()
     if x.size:
@@ -141,9 +236,9 @@ def plot_image(utterance: Utterance, tracks: dict, width: int = 1600, title: str
     d.rectangle([x0, top, x1, top + wave_h], outline="black")
     d.text((10, top + wave_h / 2 - 8), "waveform", fill="black", font=f_mid)
     # phoneme labels and boundaries
-    y_lab = top + wave_h
+    y_lab = lay.y_labels
     d.rectangle([x0, y_lab, x1, y_lab + lab_h], outline="black")
-    d.text((10, y_lab + 8), "phonemes", fill="black", font=f_mid)
+    d.text((10, y_lab + (lab_h - 17) / 2), "phonemes", fill="black", font=f_mid)
     for s in utterance.segments:
         xa, xb = float(X(s.start)), float(X(s.end))
         for y0, y1 in ((top, y_lab + lab_h), (y_lab + lab_h, y_bottom)):
@@ -151,32 +246,37 @@ def plot_image(utterance: Utterance, tracks: dict, width: int = 1600, title: str
         if not s.is_pause:
             label = s.phoneme
             tw = d.textlength(label, font=f_small)
-            d.text(((xa + xb - tw) / 2, y_lab + 9), label, fill=(0, 0, 160), font=f_small)
+            d.text(((xa + xb - tw) / 2, y_lab + (lab_h - 16) / 2), label, fill=(0, 0, 160),
+                   font=f_small)
     # parameter curves
+    y_text = max(2.0, min(10.0, (row_h - 32) / 2))
+    gap = 18 if row_h >= 50 else 14
     for r, name in enumerate(names):
         tr = tracks[name]
-        ya = y_lab + lab_h + r * row_h
+        ya = lay.row_top(r)
         yb = ya + row_h
         d.rectangle([x0, ya, x1, yb], outline="black")
         unit = UNITS.get(name, "")
-        d.text((10, ya + 10), name.replace("_", " "), fill="black", font=f_small)
+        d.text((10, ya + y_text), name.replace("_", " "), fill="black", font=f_small)
         vmax = 100.0 if unit == "%" else max(10.0, float(np.ceil(np.max(tr.values))))
-        d.text((10, ya + 28), f"0-{vmax:g} {unit}", fill=(90, 90, 90), font=f_small)
+        d.text((10, ya + y_text + gap), f"0-{vmax:g} {unit}", fill=(90, 90, 90), font=f_small)
         ts = np.linspace(0, dur, pw)
         v = np.clip(tr.at(ts) / vmax, 0.0, 1.0)
-        pts = list(zip((x0 + np.arange(pw)).tolist(), (yb - 4 - v * (row_h - 8)).tolist(),
+        pad = 4 if row_h >= 30 else 1
+        pts = list(zip((x0 + np.arange(pw)).tolist(), (yb - pad - v * (row_h - 2 * pad)).tolist(),
                        strict=True))
         d.line(pts, fill=_COLOURS[r % len(_COLOURS)], width=2)
         if name.endswith("occlusion"):
-            y95 = yb - 4 - 0.95 * (row_h - 8)
+            y95 = yb - pad - 0.95 * (row_h - 2 * pad)
             for xs in range(x0, x1, 12):
-                d.line([(xs, y95), (xs + 5, y95)], fill=(200, 80, 80))
+                d.line([(xs, y95), (min(xs + 5, x1), y95)], fill=(200, 80, 80))
     return img
 
 
-def plot(utterance: Utterance, tracks: dict, path, width: int = 1600) -> Path:
-    """Write the plot as PNG (atomically)."""
-    img = plot_image(utterance, tracks, width=width)
+def plot(utterance: Utterance, tracks: dict, path, width: int = 1600,
+         height: int | None = None) -> Path:
+    """Write the plot (:func:`plot_image`) as PNG (atomically)."""
+    img = plot_image(utterance, tracks, width=width, height=height)
     buf = io.BytesIO()
     img.save(buf, format="PNG")
     return atomic_write(path, buf.getvalue())
