@@ -864,19 +864,17 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     p = P("lip_rounding", group="speech",
           description="lips small, round and pushed forward; 100 % = corners at 60 % of the "
                       "rest width, lips 35 % taller and 5 mm forward")
-    # one scaling: X narrows the corners, Y makes the lips taller (about the lip line); the
-    # prototype is a point of the upper lip's top edge half-way to the corner
+    # one scaling about a point 60 mm behind the lip line: X narrows the corners, Y makes the
+    # lips taller (about the lip line), Z pushes them forward; the prototype is a point of the
+    # upper lip's top edge half-way to the corner
     uvv = v[upper.start:upper.stop]
     half = upper.start + int(np.argmax(uvv[:, 1] - 3.0 * np.abs(uvv[:, 0] - 0.6 * W)))
     lm("upper_lip_round", half)
     hp = v[half]
     idx, w = lips_and_skin(24.0)
-    D(p, "scaling", idx, w, pivot=mouth_pivot, prototype="upper_lip_round",
-      target=(hp[0] * 0.6, ym + (hp[1] - ym) * 1.35, hp[2]), axes=(True, True, False),
-      name="narrow and taller")
-    idx, w = lips_and_skin(20.0)
-    D(p, "translation", idx, w, prototype="upper_lip_center", target=ulc + (0, 0, 5.0),
-      name="forward")
+    D(p, "scaling", idx, w, pivot=(0.0, ym, zl - 60.0), prototype="upper_lip_round",
+      target=(hp[0] * 0.6, ym + (hp[1] - ym) * 1.35, hp[2] + 5.0), axes=(True, True, True),
+      name="narrow, taller, forward")
 
     p = P("lip_protrusion", group="speech",
           description="lips pushed forward; 100 % = the lip centre 8 mm in front of rest")
@@ -887,15 +885,18 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     p = P("smile", group="face",
           description="mouth corners up and out; 100 % = corners at the smile target "
                       "(5 mm out, 7 mm up)")
-    for side, sgn in (("left", 1.0), ("right", -1.0)):
-        c = v[b.landmarks[f"mouth_corner_{side}"]]
-        allv = np.concatenate([lips_v, skin_v])
-        dc = np.linalg.norm((allv - c) * (1.0, 1.0, 0.5), axis=1)
-        wl = falloff(dc, 30.0)
-        wl[len(lips_v):] *= front
-        idx, wl = contiguous(wl[:len(lips_v)], wl[len(lips_v):])
-        D(p, "translation", idx, wl, prototype=f"mouth_corner_{side}",
-          target=c + (sgn * 5.0, 7.0, -0.5), name=f"{side} corner up")
+    # one scaling for both corners (symmetric weights): X about the middle spreads them, Y about
+    # a point 90 mm below the mouth lifts them (and the cheeks a little)
+    # weights: growing with x squared along the mouth (a U-shaped smile, not a V), the same on
+    # both lips and on the skin next to them, fading with the distance from the lips
+    def q(x):
+        return 0.15 + 0.85 * np.clip(np.abs(x) / W, 0.0, 1.0) ** 2
+
+    w_skin = q(skin_v[:, 0]) * smoothstep(30.0, 6.0, lip_dist(skin_v)) * front
+    idx, wl = contiguous(q(lips_v[:, 0]), w_skin)
+    c = v[b.landmarks["mouth_corner_left"]]
+    D(p, "scaling", idx, wl, pivot=(0.0, ym - 90.0, zl), prototype="mouth_corner_left",
+      target=tuple(c + (5.0, 7.0, 0.0)), axes=(True, True, False), name="corners up and out")
 
     p = P("jaw_rotation", unit="deg", min=0.0, max=25.0, group="speech",
           description="opening angle of the jaw about its hinge; 0 = teeth closed")
@@ -930,6 +931,14 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     near = np.maximum(falloff(lip_dist(skin_v), 26.0), 0.0)
     bil_w = np.concatenate([w_cav, w_upper_jaw, w_lower_jaw, w_skin_jaw * near])
 
+    p = P("bilabial_occlusion", group="speech",
+          description="lips closed together (p, b, m); 100 % = the lower lip meets the upper "
+                      "lip all along the lip line, whatever the jaw, rounding, width and smile do")
+    D(p, "rotation", bil_idx, bil_w, pivot=pivot, prototype="lower_lip_center",
+      target="upper_lip_center", axis=(1.0, 0.0, 0.0), name="undo the jaw")
+    D(p, "translation", low_idx, low_w, prototype="lower_lip_center", target="upper_lip_center",
+      name="lower lip to upper lip")
+
     p = P("labiodental_occlusion", group="speech",
           description="lower lip tucked up against the upper incisors (f, v); 100 % = the lower "
                       "lip touches the upper incisor edge, whatever the jaw does")
@@ -943,14 +952,6 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
       target="upper_incisor_edge", axis=(1.0, 0.0, 0.0), name="turn the lower lip up")
     D(p, "translation", low_idx, low_w, prototype="lower_lip_center",
       target="upper_incisor_edge", name="lower lip to incisors")
-
-    p = P("bilabial_occlusion", group="speech",
-          description="lips closed together (p, b, m); 100 % = the lower lip meets the upper "
-                      "lip all along the lip line, whatever the jaw, rounding, width and smile do")
-    D(p, "rotation", bil_idx, bil_w, pivot=pivot, prototype="lower_lip_center",
-      target="upper_lip_center", axis=(1.0, 0.0, 0.0), name="undo the jaw")
-    D(p, "translation", low_idx, low_w, prototype="lower_lip_center", target="upper_lip_center",
-      name="lower lip to upper lip")
 
     # ---------------------------------------------------------------- eyelids, brows, gaze
     # the eyes' centres share y and z, so one rotation about X closes both upper lids
@@ -985,21 +986,18 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     p = P("eyebrow_shape", min=-100.0, max=100.0, group="face",
           description="brow shape: 100 % = inner ends raised (worry), -100 % = inner ends "
                       "down and together (frown)")
-    for side, sx in (("left", 1.0), ("right", -1.0)):
-        blk = brows[side]["block"]
-        inner = v[brows[side]["inner"]]
-        nrm = brows[side]["normal"]
-        D(p, "rotation", blk.indices, None, pivot=tuple(brows[side]["outer"]),
-          prototype=f"brow_inner_{side}", target=tuple(inner + (0, 14.0, 0)),
-          axis=tuple(nrm), name=f"{side} inner up")
-        bw = smoothstep(sp.eye_x + sp.brow_length * 0.4, sp.eye_x - sp.brow_length * 0.5,
-                        sx * v[blk.start:blk.stop, 0])
-        D(p, "rotation", blk.indices, None, pivot=tuple(brows[side]["outer"]),
-          prototype=f"brow_inner_{side}", target=tuple(inner + (0, -10.0, 0)),
-          axis=tuple(nrm), drive=(0.0, -100.0), name=f"{side} inner down")
-        D(p, "translation", blk.indices, bw, prototype=f"brow_inner_{side}",
-          target=tuple(inner + (-sx * 7.0, -2.0, 1.5)), drive=(0.0, -100.0),
-          name=f"{side} inner together")
+    # both brows in one deformator each way, weighted from the inner end (1) to the outer (0):
+    # a translation lifts the inner ends, a scaling about a point above the brows brings them
+    # down and together
+    both = np.arange(brows["left"]["block"].start, brows["right"]["block"].stop)
+    bx = np.abs(v[both, 0])
+    inner_w = smoothstep(sp.eye_x + 0.5 * sp.brow_length, sp.eye_x - 0.5 * sp.brow_length, bx)
+    inner = v[brows["left"]["inner"]]
+    D(p, "translation", both, inner_w, prototype="brow_inner_left",
+      target=tuple(inner + (0, 14.0, 0)), name="inner ends up")
+    D(p, "scaling", both, inner_w, pivot=(0.0, sp.brow_y + 20.0, inner[2]),
+      prototype="brow_inner_left", target=tuple(inner + (-7.0, -10.0, 0.0)),
+      axes=(True, True, False), drive=(0.0, -100.0), name="inner ends down and together")
 
     for name, axis, lo, hi, what in (
         ("gaze_yaw", (0.0, 1.0, 0.0), -35.0, 35.0, "positive = looking to the character's left"),
