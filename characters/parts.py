@@ -936,8 +936,8 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
                       "lip all along the lip line, whatever the jaw, rounding, width and smile do")
     D(p, "rotation", bil_idx, bil_w, pivot=pivot, prototype="lower_lip_center",
       target="upper_lip_center", axis=(1.0, 0.0, 0.0), name="undo the jaw")
-    D(p, "translation", low_idx, low_w, prototype="lower_lip_center", target="upper_lip_center",
-      name="lower lip to upper lip")
+    # (exact on its own: the lip shapes are the same on both lips and come before the jaw, so
+    # turning back about the hinge with the jaw's weights leaves only the shapes)
 
     p = P("labiodental_occlusion", group="speech",
           description="lower lip tucked up against the upper incisors (f, v); 100 % = the lower "
