@@ -126,7 +126,10 @@ def contact_sheet(character, path, names=None) -> None:
                                                                         Image.LANCZOS)
                 x0 = LABEL + col * TILE
                 sheet.paste(img, (x0, y0))
-                draw.text((x0 + 6, y0 + 4), f"{caption} {value:g}", fill="black", font=small)
+                text = f"{caption} {value:g}"
+                box = draw.textbbox((x0 + 6, y0 + 4), text, font=small)
+                draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill="white")
+                draw.text((x0 + 6, y0 + 4), text, fill="black", font=small)
         renderer.release()
     sheet.save(str(path))
 
