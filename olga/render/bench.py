@@ -98,7 +98,7 @@ def moving_values(character, t: float) -> dict:
 
 
 def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-            samples: int | str = "auto", warmup: int = 10, view=None,
+            samples: int | str = "auto", warmup: int = 30, view=None,
             **renderer_options) -> dict:
     """Run the animation loop offscreen; median milliseconds per stage and frames per second.
 
