@@ -394,4 +394,5 @@ def make_interp(session, root=None, view=None, package: bool = True) -> Interp:
 
 # Their command modules add rows to TABLE when imported (they import TABLE from here).
 from olga.anim import commands as _anim_commands  # noqa: E402,F401
+from olga.app import timeline as _timeline  # noqa: E402,F401
 from olga.speech import commands as _speech_commands  # noqa: E402,F401

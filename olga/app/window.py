@@ -48,6 +48,8 @@ MENUS: list[tuple[str, list[tuple[str, str, str] | None]]] = [
     ("Animation", [
         ("Reset pose", "<<reset-pose>>", ""),
         ("Stop all movement", "<<stop-all>>", "Escape"),
+        None,
+        ("Timeline", "<<timeline>>", "F3"),
     ]),
     ("Help", [
         ("Commands", "<<help-commands>>", ""),
@@ -60,11 +62,13 @@ EVENT_COMMANDS = {
     "<<camera-body>>": "olga::camera preset body",
     "<<reset-pose>>": "olga::reset",
     "<<stop-all>>": "olga::stop",
+    "<<timeline>>": "olga::timeline toggle",
     "<<help-commands>>": "olga::help",
 }
 
 KEYS = {"<Control-o>": "<<open-character>>", "<Control-r>": "<<run-script>>",
-        "<Control-q>": "<<quit>>", "<F1>": "<<camera-face>>", "<F2>": "<<camera-body>>"}
+        "<Control-q>": "<<quit>>", "<F1>": "<<camera-face>>", "<F2>": "<<camera-body>>",
+        "<F3>": "<<timeline>>"}
 
 
 class NoDisplay(OlgaError):
@@ -385,7 +389,7 @@ class MainWindow:
         self.status = tk.Label(root, anchor="w", text="", relief="sunken", borderwidth=1,
                                font=("TkDefaultFont", 9))
         self.status.pack(fill="x", side="bottom")  # packed first: never squeezed out
-        outer = ttk.PanedWindow(root, orient="vertical")
+        outer = self.outer = ttk.PanedWindow(root, orient="vertical")
         outer.pack(fill="both", expand=True)
         top = ttk.PanedWindow(outer, orient="horizontal")
         self.view_frame = tk.Frame(top, width=820, height=560, background="#c8ced8")
@@ -397,6 +401,7 @@ class MainWindow:
         top.add(self.view_frame, weight=3)
         top.add(self.panel.frame, weight=1)
         self.console = ConsoleView(outer, self.console_model, height=11)
+        self.timeline = None  # olga.app.timeline.TimelinePanel, made when first shown
         outer.add(top, weight=3)
         outer.add(self.console.frame, weight=1)
         if self.view.kind != "opengl":  # the GL view handles the mouse itself
@@ -432,6 +437,27 @@ class MainWindow:
         from olga import commands
 
         return commands.render_image(self.session, width, height)
+
+    @property
+    def timeline_shown(self) -> bool:
+        return self.timeline is not None and str(self.timeline.frame) in self.outer.panes()
+
+    def show_timeline(self, show: bool | None = None) -> bool:
+        """Show (True), hide (False) or toggle (None) the timeline panel between the 3D view
+        and the console (``olga::timeline show|hide|toggle``); returns whether it is shown."""
+        if show is None:
+            show = not self.timeline_shown
+        if show and not self.timeline_shown:
+            if self.timeline is None:
+                from olga.app.timeline import TimelinePanel
+
+                self.timeline = TimelinePanel(self.outer, self.session,
+                                              lambda script: self.command(script, echo=False))
+            self.outer.insert(1, self.timeline.frame, weight=0)
+            self.timeline.redraw()
+        elif not show and self.timeline_shown:
+            self.outer.forget(self.timeline.frame)
+        return self.timeline_shown
 
     @property
     def view_kind(self) -> str:
@@ -575,6 +601,8 @@ class MainWindow:
     def _draw(self, vertices, values) -> None:
         self.view.show(vertices)
         self.panel.follow(values)
+        if self.timeline_shown:
+            self.timeline.follow(self.session.time)
         self.status.configure(text=self._status_text())
 
     def _status_text(self) -> str:
