@@ -127,3 +127,17 @@ def test_uv_sphere_is_closed_and_faces_outwards():
     normal = np.cross(b - a, c - a)
     outward = ((a + b + c) / 3 - (1, 2, 3))
     assert np.all(np.einsum("ij,ij->i", normal, outward) > 0)
+
+
+def test_importing_the_render_package_loads_neither_gl_nor_tk():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, olga.render, olga.render.camera, olga.render.scene, olga.render.offscreen, "
+        "olga.render.tkview, olga.render.bench; "
+        "print(sorted(m for m in ('OpenGL', 'tkinter', 'pyopengltk') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
