@@ -30,9 +30,9 @@ def spoken():
     return u, get_model("rules").tracks(u)
 
 
-def closure_time(utterance, tracks) -> float:
-    """When the lips are most closed during the first /p/."""
-    p = next(s for s in utterance.segments if s.phoneme == "p")
+def closure_time(utterance, tracks, phoneme: str = "p") -> float:
+    """When the lips are most closed during the first /p/ (or other bilabial)."""
+    p = next(s for s in utterance.segments if s.phoneme == phoneme)
     ts = np.linspace(p.start, p.end, 50)
     return float(ts[np.argmax(tracks["bilabial_occlusion"].at(ts))])
 
@@ -250,7 +250,7 @@ def test_timeline_panel_in_the_main_window(tmp_path):
     session = Session(clock=RealClock())
     session.load(paths.default_character())
     interp = commands.make_interp(session, root=root)
-    window = MainWindow(root, session, interp, size=(1180, 980))
+    window = MainWindow(root, session, interp)  # the default size: the window grows for it
     interp.context.view = window
     try:
         interp.eval("olga::idle off")
@@ -283,17 +283,24 @@ def test_timeline_panel_in_the_main_window(tmp_path):
         _pump(root, 0.3)
         assert session.value("bilabial_occlusion") >= 95
         assert panel.canvas.coords(panel.playhead)[0] == pytest.approx(x, abs=2)
-        window.console.type_command('olga::say "a papa" -rate 120')
-        deadline = time.monotonic() + 1.0
-        while time.monotonic() < deadline and (panel.model.playhead() or 0) < 0.45:
-            _pump(root, 0.02)
-        _pump(root, 0.1)
+        # the screenshot: live speech comes clause by clause; once all three are on the
+        # timeline, catch the lips closed for the first /m/ of "mama"
+        window.console.type_command('olga::say "a papa, a baba, a mama"')
+        sp, t_m = panel.model.spoken, None
+        deadline = time.monotonic() + 4.0
+        while time.monotonic() < deadline and (t_m is None or panel.model.playhead() < t_m):
+            _pump(root, 0.01)
+            if t_m is None and len(sp.parts) == 3:
+                t_m = closure_time(sp.utterance(), sp.tracks(), "m")
+        assert sp.text == "a papa, a baba, a mama" and t_m is not None
+        _pump(root, 0.03)
         image = _grab(root)
         image.save(tmp_path / "timeline.png")
         if os.environ.get("OLGA_DOC_IMAGES") == "1":
             image.save(paths.DOCS / "images" / "timeline.png")
+        height = root.winfo_height()
         window.command("olga::timeline hide", echo=False)
-        _pump(root, 0.1)
-        assert not window.timeline_shown
+        _pump(root, 0.2)
+        assert not window.timeline_shown and root.winfo_height() < height
     finally:
         window.quit()

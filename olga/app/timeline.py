@@ -36,7 +36,7 @@ from olga.speech import commands as speech_commands
 LAYER = "timeline"
 LAYER_PRIORITY = 45.0
 #: height of the panel in the main window (pixels)
-PANEL_HEIGHT = 380
+PANEL_HEIGHT = 360
 
 
 class _Constant:
@@ -221,6 +221,7 @@ class TimelinePanel:
         self.session = session
         self.model = model(session)
         self.command = command
+        self.height = height
         self.frame = tk.Frame(parent, height=height, background="white")
         self.canvas = tk.Canvas(self.frame, height=height, background="white",
                                 highlightthickness=0, cursor="sb_h_double_arrow")

@@ -454,10 +454,26 @@ class MainWindow:
                 self.timeline = TimelinePanel(self.outer, self.session,
                                               lambda script: self.command(script, echo=False))
             self.outer.insert(1, self.timeline.frame, weight=0)
+            self._grow(self.timeline.height)
             self.timeline.redraw()
         elif not show and self.timeline_shown:
             self.outer.forget(self.timeline.frame)
+            self._grow(-self._grown)
         return self.timeline_shown
+
+    _grown = 0
+
+    def _grow(self, dy: int) -> None:
+        """Make the window ``dy`` pixels higher, as far as the screen allows (the timeline gets
+        room of its own instead of squeezing the 3D view)."""
+        self.root.update_idletasks()
+        w, h = self.root.winfo_width(), self.root.winfo_height()
+        if dy > 0:
+            room = self.root.winfo_screenheight() - 60 - self.root.winfo_rooty() - h
+            dy = max(0, min(dy, room))
+        if dy:
+            self.root.geometry(f"{w}x{h + dy}")
+            self._grown += dy
 
     @property
     def view_kind(self) -> str:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import itertools
 import weakref
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from olga.commands import TABLE
 from olga.errors import OlgaError
@@ -78,7 +78,8 @@ class Spoken:
 
             if not self.parts:
                 raise OlgaError(f"utterance {self.id} has no sound yet")
-            utterance = tts.concatenate([u for _, u, _ in self.parts])
+            # the request's text: clause parts may each carry their whole sentence
+            utterance = replace(tts.concatenate([u for _, u, _ in self.parts]), text=self.text)
             self._joined = (utterance, join_tracks([(o, t) for o, _, t in self.parts]))
         return self._joined
 
