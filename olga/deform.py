@@ -94,6 +94,7 @@ class Deformator:
     _w1: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _w4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _rigid: bool = field(default=False, init=False, repr=False, compare=False)
+    _direct_xp: object = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.indices = np.asarray(self.indices, dtype=np.int64).reshape(-1)
@@ -118,6 +119,11 @@ class Deformator:
         self._w4 = np.zeros((idx.size, 4), dtype=np.float32)
         self._w4[:, :3] = self._w1[:, None]
         self._rigid = bool(np.all(self.weights == 1.0))
+        if self.direct and self.kind == "rotation":
+            angle = math.radians(float(np.asarray(self.amount).reshape(-1)[0]))
+            self._direct_xp = (_unit(self.axis), angle)
+        elif self.direct:
+            self._direct_xp = tuple(float(c) for c in self.amount)
 
     def activation(self, value: float) -> float:
         v0, v1 = self.drive
@@ -212,27 +218,46 @@ def rotation_angle(pivot, proto, target, axis=None) -> tuple[tuple, float]:
     return _scale(c, 1.0 / s), math.atan2(s, _dot(a, b))
 
 
-def rotation_matrix(axis, angle: float) -> np.ndarray:
-    """``(3, 3)`` rotation by ``angle`` radians about unit ``axis`` (Rodrigues)."""
+def rotation_rows(axis, angle: float) -> tuple[tuple, tuple, tuple]:
+    """Rows of the ``3 x 3`` rotation by ``angle`` radians about unit ``axis`` (Rodrigues)."""
     x, y, z = axis
     c, s = math.cos(angle), math.sin(angle)
     t = 1.0 - c
-    return np.array(
-        [
-            [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
-            [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
-            [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
-        ]
+    return (
+        (c + x * x * t, x * y * t - z * s, x * z * t + y * s),
+        (y * x * t + z * s, c + y * y * t, y * z * t - x * s),
+        (z * x * t - y * s, z * y * t + x * s, c + z * z * t),
     )
 
 
-def affine(linear: np.ndarray, pivot, shift=(0.0, 0.0, 0.0)) -> np.ndarray:
+def rotation_matrix(axis, angle: float) -> np.ndarray:
+    """``(3, 3)`` rotation by ``angle`` radians about unit ``axis``."""
+    return np.array(rotation_rows(axis, angle))
+
+
+def affine(linear, pivot, shift=(0.0, 0.0, 0.0)) -> np.ndarray:
     """The ``(4, 4) float32`` row-vector matrix M of y = L (x - pivot) + pivot + shift, so that
-    homogeneous rows transform as ``y4 = x4 @ M``."""
-    m = np.eye(4, dtype=np.float32)
-    m[:3, :3] = linear.T
-    m[3, :3] = np.asarray(pivot) - np.asarray(pivot) @ linear.T + np.asarray(shift)
-    return m
+    homogeneous rows transform as ``y4 = x4 @ M``.  ``linear``: rows of L (3 x 3)."""
+    (a, b, c), (d, e, f), (g, h, i) = linear
+    px, py, pz = pivot
+    return np.array(
+        [
+            (a, d, g, 0.0),
+            (b, e, h, 0.0),
+            (c, f, i, 0.0),
+            (
+                px - (a * px + b * py + c * pz) + shift[0],
+                py - (d * px + e * py + f * pz) + shift[1],
+                pz - (g * px + h * py + i * pz) + shift[2],
+                1.0,
+            ),
+        ],
+        dtype=np.float32,
+    )
+
+
+_IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+_ORIGIN = (0.0, 0.0, 0.0)
 
 
 def orthonormal_frame(axis) -> np.ndarray:
@@ -256,9 +281,7 @@ def amount(d: Deformator, pos: np.ndarray):
     ``pos (n, 3 or 4)``.  Rotation: (unit axis, radians); scaling: per-axis factors;
     translation: mm; pull: the target point."""
     if d.direct:
-        if d.kind == "rotation":
-            return _unit(d.axis), math.radians(float(np.asarray(d.amount).reshape(-1)[0]))
-        return tuple(float(c) for c in d.amount)
+        return d._direct_xp
     target = d.target.resolve(pos)
     if d.kind == "pull":
         return target
@@ -282,21 +305,21 @@ def full_transform(d: Deformator, xp, activation: float, pos: np.ndarray) -> np.
         axis, angle = xp
         if angle == 0.0:
             return None
-        return affine(rotation_matrix(axis, angle * activation), d.pivot.resolve(pos))
+        return affine(rotation_rows(axis, angle * activation), d.pivot.resolve(pos))
     if d.kind == "translation":
-        m = np.eye(4, dtype=np.float32)
-        m[3, :3] = _scale(xp, activation)
-        return m
+        return affine(_IDENTITY, _ORIGIN, _scale(xp, activation))
     if d.kind == "scaling":
-        grow = np.diag([1.0 + (f - 1.0) * activation for f in xp])
-        return affine(grow, d.pivot.resolve(pos))
+        sx, sy, sz = (1.0 + (f - 1.0) * activation for f in xp)
+        return affine(((sx, 0.0, 0.0), (0.0, sy, 0.0), (0.0, 0.0, sz)), d.pivot.resolve(pos))
     # pull: x + A (t - x), or only along the axis: x + A k k^T (t - x); affine in x
     if d.axis is None:
-        proj = np.eye(3)
+        proj = _IDENTITY
     else:
-        k = np.asarray(_unit(d.axis))
-        proj = np.outer(k, k)
-    return affine(np.eye(3) - activation * proj, (0.0, 0.0, 0.0), activation * (proj @ xp))
+        k = _unit(d.axis)
+        proj = tuple(tuple(k[r] * k[c] for c in range(3)) for r in range(3))
+    linear = tuple(tuple((r == c) - activation * proj[r][c] for c in range(3)) for r in range(3))
+    shift = tuple(activation * _dot(proj[r], xp) for r in range(3))
+    return affine(linear, _ORIGIN, shift)
 
 
 def homogeneous(vertices: np.ndarray) -> np.ndarray:
@@ -317,9 +340,15 @@ def apply(pos4: np.ndarray, d: Deformator, activation: float) -> None:
     if activation == 0.0 or d.indices.size == 0:
         return
     xp = amount(d, pos4)
-    m = full_transform(d, xp, activation, pos4)
-    if m is None:
-        return
+    weighted_rotation = d.kind == "rotation" and not d._rigid
+    if weighted_rotation:
+        if xp[1] == 0.0:
+            return
+        m = None
+    else:
+        m = full_transform(d, xp, activation, pos4)
+        if m is None:
+            return
     idx = d._index
     contiguous = isinstance(idx, slice)
     if contiguous:
@@ -327,7 +356,7 @@ def apply(pos4: np.ndarray, d: Deformator, activation: float) -> None:
     else:  # rows gathered as 16-byte records: one memcpy per row, no per-component loop
         rows = pos4.view(_ROW).reshape(-1)
         x4 = rows[idx].view(np.float32).reshape(-1, 4)
-    if d.kind == "rotation" and not d._rigid:
+    if weighted_rotation:
         y4 = _rotate_weighted(x4, d, xp, activation, pos4)
     else:
         y4 = x4 @ m
