@@ -53,7 +53,7 @@ def run(interp, seconds):
 
 
 def info(interp) -> dict:
-    words = interp.tk.splitlist(interp.eval("olga::timeline"))
+    words = interp.tk.splitlist(interp.eval("olga::timeline info"))
     return dict(zip(words[::2], words[1::2], strict=True))
 
 
@@ -258,7 +258,7 @@ def test_timeline_panel_in_the_main_window(tmp_path):
         _pump(root, 1.0)
         root.event_generate("<<timeline>>", when="tail")  # Animation -> Timeline
         _pump(root, 0.3)
-        assert window.timeline_shown and interp.eval("dict get [olga::timeline] shown") == "1"
+        assert window.timeline_shown and interp.eval("dict get [olga::timeline info] shown") == "1"
         panel = window.timeline
         window.console.type_command('olga::say "a papa"')
         heads = []

@@ -18,7 +18,7 @@ when it ends; a slider, ``olga::param`` or ``olga::reset`` also replaces them.
 playhead as a canvas line that follows the session clock (the main window calls
 :meth:`TimelinePanel.follow` each frame), clicks and drags that call ``olga::timeline scrub``.
 
-Tcl: ``olga::timeline ?show|hide|toggle|save|scrub?`` (rows of the one command table).
+Tcl: ``olga::timeline info|show|hide|toggle|save|scrub`` (rows of the one command table).
 Times in seconds from the start of the utterance; pixels from the panel's top left.
 """
 
@@ -412,7 +412,7 @@ def timeline_scrub(ctx, seconds: float) -> dict:
 
 def register(table) -> None:
     """Add the ``olga::timeline`` rows to ``table``."""
-    table.add("olga::timeline", "", timeline_info)
+    table.add("olga::timeline info", "", timeline_info)
     table.add("olga::timeline show", "", timeline_show)
     table.add("olga::timeline hide", "", timeline_hide)
     table.add("olga::timeline toggle", "", timeline_toggle)
