@@ -149,6 +149,8 @@ class TimelineModel:
 
     def scrub(self, t: float) -> dict[str, float]:
         """Show the articulation at utterance time ``t`` (no sound); returns the values."""
+        from olga.anim.mixer import HOLD, SET, Channel
+
         if self.playing():
             raise OlgaError("cannot scrub while the utterance plays (olga::stop cuts it)")
         session = self.session
@@ -157,8 +159,6 @@ class TimelineModel:
         mixer = session.mixer
         lay = mixer.layer(LAYER, LAYER_PRIORITY)
         live = {c.param: c for c in mixer.channels(layer=LAYER) if c in self._channels}
-        from olga.anim.mixer import HOLD, SET, Channel
-
         now = session.now()
         self._channels = []
         for name, v in values.items():
