@@ -50,6 +50,7 @@ DIRECTIONS = {
 SIDES = ("left", "right")
 #: residual weights of the pointing pose: mm of hand-tip error per unit of hand misalignment
 #: (about mm per radian), and per joint range away from the relaxed pose
+REACH_WEIGHT = 0.3  # mm of reach error worth one mm off the line, inverse
 HAND_WEIGHT = 3.0
 REST_WEIGHT = 8.0
 
@@ -354,7 +355,6 @@ class Arm:
         if not np.any(d):
             raise IKError("a pointing direction cannot be the zero vector")
         dist = self.length * extend if reach is None else float(reach)
-        goal = self.shoulder + d * dist
         q_ref = self.reference()
         span = np.maximum(self.kin.hi - self.kin.lo, 1e-6)
         base_q = self.kin.vector(base)
@@ -362,7 +362,10 @@ class Arm:
         def residuals(q):
             pts = self.kin.points(q)
             tip = pts[:, 0]
-            parts = [tip - goal]
+            # the tip on the pointing line (hard), at the wanted reach along it (softer)
+            rel = tip - self.shoulder
+            along = rel @ d
+            parts = [rel - along[:, None] * d, REACH_WEIGHT * (along - dist)[:, None]]
             if self.has_wrist:
                 hand = unit(tip - pts[:, 1])
                 parts.append(HAND_WEIGHT * (hand - d))
