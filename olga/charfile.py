@@ -35,13 +35,20 @@ _BIN = 0x004E4942
 _FLOAT, _UINT = 5126, 5125
 _COMPONENTS = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}
 _DTYPES = {_FLOAT: np.float32, _UINT: np.uint32, 5123: np.uint16, 5121: np.uint8}
+_CTYPES = {np.dtype(t): c for c, t in _DTYPES.items()}
 
 
 # =========================================================================== saving
 
 
-class _Bin:
-    """Accumulates the binary chunk, its buffer views and accessors."""
+class GltfBuffer:
+    """Accumulates the binary chunk, its buffer views and accessors (glTF buffer 0).
+
+    ``add(array, kind)`` stores ``array`` (float32, uint32, uint16 or uint8; any other dtype is
+    stored as uint32) in a buffer view of its own, padded to 4 bytes, and returns the index of
+    an accessor of type ``kind`` ("SCALAR", "VEC3", "VEC4") over it; ``view(array)`` stores it
+    and returns the buffer view's index alone (for sparse accessors).
+    """
 
     def __init__(self):
         self.chunks: list[bytes] = []
@@ -49,10 +56,8 @@ class _Bin:
         self.views: list[dict] = []
         self.accessors: list[dict] = []
 
-    def add(self, array: np.ndarray, kind: str, target: int | None = None, minmax=False) -> int:
-        array = np.ascontiguousarray(array)
-        ctype = _FLOAT if array.dtype == np.float32 else _UINT
-        data = array.tobytes()
+    def view(self, array: np.ndarray, target: int | None = None) -> int:
+        data = np.ascontiguousarray(array).tobytes()
         view = {"buffer": 0, "byteOffset": self.size, "byteLength": len(data)}
         if target is not None:
             view["target"] = target
@@ -60,8 +65,15 @@ class _Bin:
         pad = (-len(data)) % 4
         self.chunks.append(data + b"\0" * pad)
         self.size += len(data) + pad
+        return len(self.views) - 1
+
+    def add(self, array: np.ndarray, kind: str, target: int | None = None, minmax=False) -> int:
+        array = np.ascontiguousarray(array)
+        ctype = _CTYPES.get(array.dtype, _UINT)
+        if ctype == _UINT:
+            array = array.astype(np.uint32, copy=False)
         acc = {
-            "bufferView": len(self.views) - 1,
+            "bufferView": self.view(array, target),
             "componentType": ctype,
             "count": int(array.shape[0]) if kind != "SCALAR" else int(array.size),
             "type": kind,
@@ -87,11 +99,13 @@ def _point_json(ref: PointRef | None):
     return {"point": [float(c) for c in ref.point]}
 
 
-def to_gltf(character: Character) -> tuple[dict, bytes]:
-    """The glTF JSON document and binary chunk for ``character``."""
+def mesh_gltf(character: Character, b: GltfBuffer) -> dict:
+    """The glTF document of ``character``'s rest mesh, its data added to ``b``: one scene, one
+    node (``scale = 0.001``: mm to metres) with one mesh, one primitive per non-empty part
+    (all sharing the POSITION, NORMAL and COLOR_0 accessors), one material per part.  The
+    ``buffers`` entry is left to the caller (the buffer may still grow)."""
     from olga import __version__
 
-    b = _Bin()
     vertices = character.rest_vertices
     normals = character.normals(vertices)
     attributes = {
@@ -127,6 +141,23 @@ def to_gltf(character: Character) -> tuple[dict, bytes]:
                 "extras": {"part": part.name},
             }
         )
+    return {
+        "asset": {"version": "2.0", "generator": f"olga {__version__}"},
+        "scene": 0,
+        "scenes": [{"name": character.name, "nodes": [0]}],
+        "nodes": [{"name": character.name, "mesh": 0, "scale": [0.001, 0.001, 0.001]}],
+        "meshes": [{"name": character.name, "primitives": primitives}],
+        "materials": materials,
+        "accessors": b.accessors,
+        "bufferViews": b.views,
+    }
+
+
+def to_gltf(character: Character) -> tuple[dict, bytes]:
+    """The glTF JSON document and binary chunk for ``character``: :func:`mesh_gltf` plus the
+    parameterisation in ``extras.olga``."""
+    b = GltfBuffer()
+    doc = mesh_gltf(character, b)
     parts = [
         {"name": p.name, "triangles": int(p.count), "color": [float(c) for c in p.color],
          "two_sided": bool(p.two_sided), "roughness": float(p.roughness)}
@@ -186,23 +217,18 @@ def to_gltf(character: Character) -> tuple[dict, bytes]:
     }
     if character.metadata:
         olga["metadata"] = character.metadata
-    doc = {
-        "asset": {"version": "2.0", "generator": f"olga {__version__}"},
-        "scene": 0,
-        "scenes": [{"name": character.name, "nodes": [0]}],
-        "nodes": [{"name": character.name, "mesh": 0, "scale": [0.001, 0.001, 0.001]}],
-        "meshes": [{"name": character.name, "primitives": primitives}],
-        "materials": materials,
-        "accessors": b.accessors,
-        "bufferViews": b.views,
-        "buffers": [{"byteLength": b.size}],
-        "extras": {"olga": olga},
-    }
+    doc["buffers"] = [{"byteLength": b.size}]
+    doc["extras"] = {"olga": olga}
     return doc, b.blob()
 
 
 def to_bytes(character: Character) -> bytes:
-    doc, blob = to_gltf(character)
+    return glb_bytes(*to_gltf(character))
+
+
+def glb_bytes(doc: dict, blob: bytes) -> bytes:
+    """The GLB container (header, JSON chunk, binary chunk) of a glTF document and its binary
+    chunk."""
     text = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
     text += b" " * ((-len(text)) % 4)
     total = 12 + 8 + len(text) + 8 + len(blob)

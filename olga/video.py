@@ -319,6 +319,79 @@ def motion_end(session, start: float = 0.0, limit: float = DEFAULT_LIMIT) -> flo
     return min(end, start + limit)
 
 
+class SessionFrames:
+    """The one loop that drives a session offline: frame ``k`` is ``session.tick(k / fps)``.
+
+    ``session`` must be on a :class:`~olga.anim.clock.ManualClock` at 0 (as made by
+    :func:`manual_session`); its clock is set to ``fps``.  Iterating yields ``(k, t, vertices)``
+    with ``t = clock.frame(k) = k / fps`` exactly and ``vertices (n, 3) float32`` what the tick
+    returned; ``before_frame(session, k)`` runs before each tick (e.g. to pump a Tcl event loop).
+
+    How many frames: ``frame_count(duration, fps)`` for a given ``duration``; by default until
+    ``soundtrack`` has ended and the session is idle (see the module docstring).  ``planned`` is
+    the current estimate (it grows when a callback starts new motion or sound), ``count`` the
+    frames yielded so far.  A session still busy after ``limit`` seconds is cut there, with a
+    message on stderr naming ``label``.  Used by :func:`render_session` (video) and
+    ``olga.export`` (animation files), so both see the same frames.
+    """
+
+    def __init__(self, session, fps: float = DEFAULT_FPS, *, soundtrack: Soundtrack | None = None,
+                 duration: float | None = None, limit: float = DEFAULT_LIMIT, before_frame=None,
+                 label: str = "video"):
+        from olga.anim.clock import ManualClock
+
+        self.fps = check_fps(fps)
+        self.session = session
+        self.soundtrack = soundtrack
+        self.limit = float(limit)
+        self.before_frame = before_frame
+        self.label = label
+        session.require_character()
+        clock = session.clock
+        if not isinstance(clock, ManualClock):
+            raise OlgaError("render_session needs a session on a ManualClock (frame k at k / fps)")
+        clock.fps = self.fps
+        t0 = clock.now()
+        if t0 != 0.0:
+            raise OlgaError(f"render_session starts at t = 0, but the session clock is at {t0:g} s")
+        self.clock = clock
+        self.fixed = duration is not None
+        if self.fixed:
+            duration = float(duration)
+            if not (math.isfinite(duration) and duration > 0):
+                raise OlgaError(f"video duration must be a positive number of seconds, got "
+                                f"{duration!r}")
+        else:
+            audio_end = soundtrack.end if soundtrack is not None else 0.0
+            duration = max(audio_end, motion_end(session, 0.0, self.limit))
+        self.planned = frame_count(duration, self.fps)
+        self.count = 0
+
+    def __iter__(self):
+        session, fps = self.session, self.fps
+        k = 0
+        while True:
+            if self.before_frame is not None:
+                self.before_frame(session, k)
+            t = self.clock.frame(k)
+            yield k, t, session.tick(t)
+            k += 1
+            self.count = k
+            if k >= self.planned:
+                if self.fixed:
+                    return
+                if k / fps >= self.limit:
+                    sys.stderr.write(f"{self.label}: still busy after {self.limit:g} s of "
+                                     "animation; the video stops there\n")
+                    return
+                # a callback started new motion or sound: keep going until both have ended
+                sound_end = self.soundtrack.end if self.soundtrack is not None else 0.0
+                if session.busy(k / fps) or k < frame_count(sound_end, fps):
+                    self.planned = max(k + 1, frame_count(sound_end, fps))
+                    continue
+                return
+
+
 def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                    duration: float | None = None, fps: float = DEFAULT_FPS,
                    width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1], camera=None,
@@ -330,31 +403,15 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
     ``duration``: seconds to render; by default until the soundtrack has ended and the session
     is idle (see the module docstring).  ``camera``: an ``olga.render.camera.Camera``, the
     session's camera, or the "face" preset.  ``before_frame(session, k)`` runs before each
-    frame is ticked (e.g. to pump a Tcl event loop).  Returns a :class:`VideoInfo`.
+    frame is ticked (e.g. to pump a Tcl event loop).  The frames are :class:`SessionFrames`.
+    Returns a :class:`VideoInfo`.
     """
-    from olga.anim.clock import ManualClock
-
     path = check_output(path)
     fps = check_fps(fps)
     width, height = check_size(width, height)
     character = session.require_character()
-    clock = session.clock
-    if not isinstance(clock, ManualClock):
-        raise OlgaError("render_session needs a session on a ManualClock (frame k at k / fps)")
-    clock.fps = fps
-    t0 = clock.now()
-    if t0 != 0.0:
-        raise OlgaError(f"render_session starts at t = 0, but the session clock is at {t0:g} s")
-
-    audio_end = soundtrack.end if soundtrack is not None else 0.0
-    fixed = duration is not None
-    if fixed:
-        duration = float(duration)
-        if not (math.isfinite(duration) and duration > 0):
-            raise OlgaError(f"video duration must be a positive number of seconds, got {duration!r}")
-    else:
-        duration = max(audio_end, motion_end(session, 0.0, limit))
-    frames = frame_count(duration, fps)
+    frames = SessionFrames(session, fps, soundtrack=soundtrack, duration=duration, limit=limit,
+                           before_frame=before_frame, label=path.name)
 
     from olga.render import offscreen
 
@@ -376,15 +433,10 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
         renderer = Renderer(character)
         vertices = session.tick(0.0)
         fallback = Camera.preset("face", character, vertices, width / height)
-        if _want_progress(progress, frames):
-            bar = Progress(frames, f"{path.name}")
+        if _want_progress(progress, frames.planned):
+            bar = Progress(frames.planned, f"{path.name}")
         last_vertices, last_view, image = None, None, None
-        k = 0
-        while True:
-            if before_frame is not None:
-                before_frame(session, k)
-            t = clock.frame(k)
-            vertices = session.tick(t)
+        for k, _t, vertices in frames:
             # the session's camera may be moved or replaced by the script (olga::camera)
             cam = camera or session.camera or fallback
             view_key = (id(cam), repr(cam.as_dict()))
@@ -394,26 +446,12 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                 image = view.render(renderer, cam)
                 last_vertices, last_view = vertices, view_key
             writer.write(image)
-            k += 1
             if bar is not None:
-                bar.total = max(bar.total, frames)
-                bar.update(k)
-            if k >= frames:
-                if fixed:
-                    break
-                if k / fps >= limit:
-                    sys.stderr.write(f"{path.name}: still busy after {limit:g} s of animation; "
-                                     "the video stops there\n")
-                    break
-                # a callback started new motion or sound: keep going until both have ended
-                sound_end = soundtrack.end if soundtrack is not None else 0.0
-                if session.busy(k / fps) or k < frame_count(sound_end, fps):
-                    frames = max(k + 1, frame_count(sound_end, fps))
-                    continue
-                break
+                bar.total = max(bar.total, frames.planned)
+                bar.update(k + 1)
         if bar is not None:
             bar.close()
-        video_duration = frames / fps
+        video_duration = frames.count / fps
         speech = 0.0
         audio_duration = 0.0
         if sample_rate:
@@ -451,7 +489,7 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
             renderer.release()
         if view is not None:
             view.release()
-    return VideoInfo(path, frames, fps, width, height, video_duration, audio_duration, speech,
+    return VideoInfo(path, frames.count, fps, width, height, video_duration, audio_duration, speech,
                      sample_rate, time.perf_counter() - started, path.stat().st_size)
 
 
@@ -586,20 +624,50 @@ def render_script(script, path, *, character=None, fps: float = DEFAULT_FPS,
     docs/video.md).  Returns a :class:`VideoInfo`, or the exit status (an int) when the script
     failed or called ``exit`` (nothing is written then).
     """
+    path = check_output(path)
+    fps = check_fps(fps)
+    check_size(width, height)
+    run = script_session(script, character=character, fps=fps, argv=argv)
+    if isinstance(run, int):
+        return run
+    try:
+        return render_session(run.session, path, soundtrack=run.session.soundtrack,
+                              duration=duration, fps=fps, width=width, height=height,
+                              progress=progress, limit=limit, before_frame=run.before_frame)
+    except ScriptExit as stop:
+        return stop.code
+
+
+@dataclass
+class ScriptRun:
+    """A Tcl script sourced headless at ``t = 0`` (:func:`script_session`): its ``session``
+    (on a ManualClock, with a ``soundtrack``) and the ``before_frame(session, k)`` that pumps
+    Tcl's event queue before each frame and raises :class:`ScriptExit` when the script called
+    ``exit``."""
+
+    session: object
+    before_frame: object
+    headless: object
+
+
+def script_session(script, *, character=None, fps: float = DEFAULT_FPS, argv=(),
+                   soundtrack: Soundtrack | None = None) -> ScriptRun | int:
+    """Source ``script`` (a path, or None for none) headless on a manual clock at 0, with
+    ``soundtrack`` (default: a new :class:`Soundtrack`) as ``session.soundtrack``.  Returns a
+    :class:`ScriptRun` to drive with :class:`SessionFrames`, or the exit status (an int) when
+    the script failed or called ``exit`` while being sourced."""
     from olga.render import offscreen
 
     offscreen.prepare_platform()
     from olga.app.runner import Headless, character_path
 
-    path = check_output(path)
     fps = check_fps(fps)
-    check_size(width, height)
     script = Path(script) if script is not None else None
     if script is not None and not script.is_file():
         raise OlgaError(f"{script}: no such script")
     h = Headless(character_path(str(character) if character is not None else None), fps=fps,
                  argv=argv)
-    h.session.soundtrack = Soundtrack()
+    h.session.soundtrack = soundtrack if soundtrack is not None else Soundtrack()
     if script is not None:
         h.set_argv(script, argv)
         status = h.source(script)
@@ -609,17 +677,14 @@ def render_script(script, path, *, character=None, fps: float = DEFAULT_FPS,
     def pump(session, k):
         h.process_tcl_events()
         if h.interp.exit_code is not None:
-            raise _ScriptExit(h.interp.exit_code)
+            raise ScriptExit(h.interp.exit_code)
 
-    try:
-        return render_session(h.session, path, soundtrack=h.session.soundtrack, duration=duration,
-                              fps=fps, width=width, height=height, progress=progress,
-                              limit=limit, before_frame=pump)
-    except _ScriptExit as stop:
-        return stop.code
+    return ScriptRun(h.session, pump, h)
 
 
-class _ScriptExit(Exception):
+class ScriptExit(Exception):
+    """The script called ``exit`` while its frames were being taken: ``code`` is the status."""
+
     def __init__(self, code: int):
         super().__init__(code)
         self.code = int(code)
