@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from olga import commands as toolkit
+from olga.commands import Context
 from olga.errors import OlgaError
 from olga.tclbridge import CommandTable, Interp
 
@@ -21,15 +23,27 @@ command = TABLE.command
 MODE = "?-mode replace|add|remove?"
 
 
-class EditContext:
+class EditContext(Context):
     """What a command acts on: the editor session, the interpreter, the window (None
-    headless).  ``editor`` may be replaced (``olga::edit::open``)."""
+    headless).  ``editor`` may be replaced (``olga::edit::open``).
+
+    It is also the toolkit's :class:`olga.commands.Context`: ``session`` is the editor's
+    session on the character being edited, so ``olga::param``, ``olga::traj``, ``olga::say``,
+    gestures ... act on the live edited character."""
 
     def __init__(self, editor, interp: Interp | None = None, window=None):
+        super().__init__(None, interp, None)
         self.editor = editor
-        self.interp = interp
         self.window = window
         self.open_listeners: list = []
+
+    @property
+    def session(self):
+        return self.editor.session if self.editor is not None else None
+
+    @session.setter
+    def session(self, value) -> None:  # Context.__init__ sets it; the editor owns it
+        pass
 
     @property
     def e(self):
@@ -38,11 +52,35 @@ class EditContext:
         return self.editor
 
 
-def make_interp(editor, root=None, window=None) -> Interp:
-    """An interpreter with the editor's commands acting on ``editor``."""
+def full_table() -> CommandTable:
+    """The toolkit's commands (``olga.commands.TABLE``) plus the editor's; the toolkit's
+    ``olga::character load`` opens the file for editing (``olga::edit::open``)."""
+    table = toolkit.TABLE.copy()
+    for row in TABLE:
+        if row.func is not None and row.name not in table:
+            table.add(row.name, row.spec, row.func, row.help, row.source)
+    load = table.get("olga::character load")
+    table.add(load.name, load.spec, character_load,
+              "Open a character file for editing (as `olga::edit::open path`); returns the "
+              "character's name.")
+    return table
+
+
+def character_load(ctx, path: str) -> str:
+    edit_open(ctx, path)
+    return ctx.e.character.name
+
+
+def make_interp(editor, root=None, window=None, package: bool = True) -> Interp:
+    """An interpreter with the toolkit's commands and the editor's acting on ``editor`` (and
+    its session), the Tcl package ``olga`` loaded (gestures, expressions)."""
     ctx = EditContext(editor, None, window)
-    interp = Interp(TABLE, ctx, root=root)
+    interp = Interp(full_table(), ctx, root=root)
     ctx.interp = interp
+    if editor is not None:
+        editor.session.error_handler = lambda exc: interp.write("stderr", f"error: {exc}\n")
+    if package:
+        interp.load_package()
     return interp
 
 
@@ -62,7 +100,16 @@ def edit_open(ctx, path: str, recover: bool = False, force: bool = False) -> str
     if old is not None and old.dirty and old.undo_stack and not force:
         raise OlgaError("there are unsaved edits: olga::edit::save first, or olga::edit::open "
                         "-force (they stay in the recovery file)")
-    new = EditorSession.open(Path(path), recover=recover)
+    session = old.session if old is not None else None
+    if old is not None:
+        old.end_stroke()
+        old.detach()
+    try:
+        new = EditorSession.open(Path(path), recover=recover, session=session)
+    except Exception:
+        if old is not None:  # the old character stays on stage
+            old.attach()
+        raise
     if old is not None and old.dirty and old.undo_stack:
         old.write_recovery()
     ctx.editor = new
@@ -519,15 +566,20 @@ def weights_get(ctx, vertex: int | None = None):
 
 @command("olga::edit::brush",
          "?-radius mm? ?-strength s? ?-falloff smooth|linear|constant|sphere? "
-         "?-mode add|subtract|smooth? ?-selection bool?")
+         "?-mode add|subtract|smooth? ?-selection bool? ?-distance surface|straight?")
 def edit_brush(ctx, radius: float | None = None, strength: float | None = None,
                falloff: str | None = None, mode: str | None = None,
-               selection: bool | None = None) -> dict:
-    """Set or show the brush: radius (mm), strength (0..1 per dab), falloff, mode, and
-    whether it paints only selected vertices."""
-    b = ctx.e.configure_brush(radius, strength, falloff, mode, selection)
+               selection: bool | None = None, distance: str | None = None) -> dict:
+    """Set or show the brush: radius (mm), strength (0..1 per dab), falloff, mode, whether it
+    paints only selected vertices, and how it measures distance.
+
+    `-distance surface` (the default) measures along the mesh from the point under the brush
+    (Dijkstra over the edges), so painting the upper lip does not reach the lower lip across a
+    closed mouth; `-distance straight` measures in a straight line (through gaps)."""
+    b = ctx.e.configure_brush(radius, strength, falloff, mode, selection_only=selection,
+                              distance=distance)
     return {"radius": b.radius, "strength": b.strength, "falloff": b.falloff, "mode": b.mode,
-            "selection": b.selection_only}
+            "selection": b.selection_only, "distance": b.distance}
 
 
 @command("olga::edit::stroke begin", "")
@@ -678,9 +730,9 @@ OVERLAYS = ("weights", "selection", "none")
 
 @command("olga::edit::overlay", "?what?")
 def edit_overlay(ctx, what: str | None = None) -> str:
-    """What the mesh colours show: `weights` (the current deformator's weights as a heat map,
-    blue low, red high, with the selection in yellow), `selection` (only the selection) or
-    `none`."""
+    """What the mesh colours show: `weights` (the current deformator's weights, dark blue low
+    to yellow high (viridis), weight 0 uncoloured, the selection tinted white), `selection`
+    (only the selection) or `none`."""
     if what is not None:
         if what not in OVERLAYS:
             raise OlgaError(f'bad overlay "{what}": must be weights, selection, or none')
@@ -734,18 +786,16 @@ def apply_view_state(e, renderer) -> None:
 
 
 #: marker colours (linear RGB) and sizes of the control points
-MARKER_STYLE = {"pivot": ((0.9, 0.75, 0.0), 14.0), "prototype": ((0.0, 0.45, 1.0), 12.0),
+MARKER_STYLE = {"pivot": ((1.0, 0.42, 0.0), 14.0), "prototype": ((0.0, 0.45, 1.0), 12.0),
                 "target": ((0.9, 0.0, 0.55), 14.0)}
 
 
-SELECTION_COLOR = (1.0, 0.85, 0.05, 1.0)
-
-
 def overlay_colors(e):
-    """The overlay the view shows: weights as a heat map with the selection tinted, or None."""
+    """The overlay the view shows: the current deformator's weights by the colour map (weight
+    0 uncoloured), the selection tinted light (``editor.colors``); None when nothing shows."""
     import numpy as np
 
-    from olga.render.scene import heat_colors
+    from editor.colors import weight_colors
 
     if e.overlay == "none":
         return None
@@ -755,10 +805,7 @@ def overlay_colors(e):
     sel = e.selection
     if not (sel.any() or (w > 0).any()):
         return None
-    rgba = heat_colors(w)
-    rgba[sel] = 0.4 * rgba[sel] + 0.6 * np.float32(SELECTION_COLOR)
-    rgba[sel, 3] = 0.9
-    return rgba
+    return weight_colors(w, sel)
 
 
 def markers(e) -> list:

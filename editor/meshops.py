@@ -89,6 +89,49 @@ def edges(triangles: np.ndarray) -> np.ndarray:
     return np.unique(e, axis=0)
 
 
+def surface_distance(vertices: np.ndarray, edge_list: np.ndarray, centre, seeds,
+                     radius: float, allowed: np.ndarray | None = None) -> np.ndarray:
+    """Distance over the surface from ``centre (3,)`` (a point on the mesh), along mesh edges,
+    up to ``radius``: ``(n,) float64``, ``inf`` beyond it (and for vertices not ``allowed``).
+
+    Dijkstra (``scipy.sparse.csgraph``) from a virtual source joined to the ``seeds`` (the
+    corners of the triangle under the point, or its nearest vertex) by their straight-line
+    distances.  Only vertices within ``radius`` in a straight line can be within it over the
+    surface, so the graph is the mesh cut to that ball: a dab costs about what its ball holds.
+    Edge paths overestimate the true geodesic a little (up to ~8 % across triangles)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    v = np.asarray(vertices, dtype=np.float64)
+    c = np.asarray(centre, dtype=np.float64).reshape(3)
+    n = len(v)
+    straight = np.linalg.norm(v - c, axis=1)
+    inside = straight <= radius
+    if allowed is not None:
+        inside &= allowed
+    out = np.full(n, np.inf)
+    seeds = np.asarray(seeds, dtype=np.int64).reshape(-1)
+    seeds = seeds[inside[seeds]]
+    if seeds.size == 0:
+        return out
+    sub = np.nonzero(inside)[0]
+    local = np.full(n, -1, dtype=np.int64)
+    local[sub] = np.arange(sub.size)
+    a, b = edge_list[:, 0], edge_list[:, 1]
+    keep = inside[a] & inside[b]
+    a, b = a[keep], b[keep]
+    length = np.linalg.norm(v[a] - v[b], axis=1)
+    source = sub.size
+    rows = np.concatenate([local[a], np.full(seeds.size, source)])
+    cols = np.concatenate([local[b], local[seeds]])
+    # explicit zeros would be missing edges: a seed at the centre is 1e-9 mm away
+    data = np.concatenate([np.maximum(length, 1e-9), np.maximum(straight[seeds], 1e-9)])
+    graph = coo_matrix((data, (rows, cols)), shape=(source + 1, source + 1)).tocsr()
+    dist = dijkstra(graph, directed=False, indices=source, limit=radius)
+    out[sub] = dist[:source]
+    return out
+
+
 def grow(mask: np.ndarray, edge_list: np.ndarray, steps: int = 1) -> np.ndarray:
     """The selection ``mask (n,) bool`` grown by ``steps`` rings of mesh neighbours."""
     out = np.asarray(mask, dtype=bool).copy()

@@ -43,12 +43,15 @@ from editor import meshops
 from olga.character import GROUPS, UNITS, Character, Parameter
 from olga.deform import KINDS, Deformator, PointRef
 from olga.errors import OlgaError
+from olga.session import Session
 
 RECOVERY_SUFFIX = ".olga-recovery"
 #: seconds after the last edit at which the recovery file is written
 AUTOSAVE_DELAY = 2.0
 MODES = ("replace", "add", "remove")
 BRUSH_MODES = ("add", "subtract", "smooth")
+#: how the brush measures distance from its centre
+DISTANCES = ("surface", "straight")
 ROLES = ("pivot", "prototype", "target")
 _MIN_WEIGHT = 1e-4
 
@@ -86,14 +89,16 @@ class State:
 
 @dataclasses.dataclass
 class Brush:
-    """Brush settings: ``radius`` mm, ``strength`` in (0, 1], a falloff profile, the mode, and
-    whether it paints only selected vertices."""
+    """Brush settings: ``radius`` mm, ``strength`` in (0, 1], a falloff profile, the mode,
+    whether it paints only selected vertices, and how distance is measured: ``surface``
+    (along the mesh, so paint does not leak across a closed mouth) or ``straight``."""
 
     radius: float = 15.0
     strength: float = 0.5
     falloff: str = "smooth"
     mode: str = "add"
     selection_only: bool = False
+    distance: str = "surface"
 
 
 # ---------------------------------------------------------------------------- the session
@@ -106,9 +111,14 @@ class EditorSession:
     ``source``: the file that was opened (the mesh for an import)."""
 
     def __init__(self, character: Character, path: str | Path | None = None,
-                 source: str | Path | None = None):
+                 source: str | Path | None = None, session: Session | None = None):
         self._ids = itertools.count(1)
         self.character = character
+        #: the toolkit's session on the character being edited: its mixer holds the pose shown
+        #: (the sliders' values, and whatever olga::param, olga::traj, olga::say play)
+        self.session = session if session is not None else Session()
+        self.session.set_character(character, path)
+        self.session.change_listeners.append(self._session_changed)
         self.path = Path(path) if path is not None else None
         self.source = Path(source) if source is not None else self.path
         n = character.n_vertices
@@ -122,12 +132,10 @@ class EditorSession:
         self.redo_stack: list[tuple[str, State]] = []
         self.brush = Brush(radius=round(0.06 * self._size(), 1) or 1.0)
         self._stroke: tuple[str, State] | None = None
-        self.values: dict[str, float] = {}
         self.hidden: set[str] = set()
         self.wireframe = False
         self.overlay = "weights"
         self.brush_cursor: tuple[float, float, float] | None = None  # where the brush is
-        self.camera = None
         self.view_size = (800, 600)
         self.listeners: list[Callable[[str], object]] = []
         self.last_edit: float | None = None
@@ -141,8 +149,9 @@ class EditorSession:
     # ------------------------------------------------------------------ opening
 
     @classmethod
-    def open(cls, path, recover: bool | None = False) -> EditorSession:
-        """Open a character file (.glb) or import any mesh trimesh reads.
+    def open(cls, path, recover: bool | None = False, session: Session | None = None) -> EditorSession:
+        """Open a character file (.glb) or import any mesh trimesh reads; ``session``: the
+        toolkit session to put it on stage in (default: a new one).
 
         A recovery file left by a crash is restored when ``recover`` is True, ignored (and
         overwritten by the next autosave) when False; with None the caller asks first:
@@ -154,19 +163,19 @@ class EditorSession:
             raise EditorError(f"{path}: no such file")
         if path.suffix.lower() == ".glb" and _is_olga_file(path):
             character = charfile.load(path)
-            session = cls(character, path, path)
+            editor = cls(character, path, path, session)
         else:
             from olga.importer import import_mesh
 
             character, report = import_mesh(path)
-            session = cls(character, None, path)
-            session.messages += report.lines()
+            editor = cls(character, None, path, session)
+            editor.messages += report.lines()
         rec = recovery_for(path)
         if rec is not None and recover:
-            session.restore_recovery(rec)
+            editor.restore_recovery(rec)
         elif rec is not None and recover is None:
-            session.messages.append(f"a recovery file exists: {rec}")
-        return session
+            editor.messages.append(f"a recovery file exists: {rec}")
+        return editor
 
     def restore_recovery(self, rec: Path) -> None:
         """Replace the character by the recovery file's (an undoable edit; dirty)."""
@@ -195,6 +204,35 @@ class EditorSession:
         self.messages.append(f"restored unsaved edits from {rec}")
 
     # ------------------------------------------------------------------ listeners
+
+    def _session_changed(self) -> None:
+        self.notify("values")
+
+    def detach(self) -> None:
+        """Stop listening to the session (another editor session takes it over)."""
+        if self._session_changed in self.session.change_listeners:
+            self.session.change_listeners.remove(self._session_changed)
+
+    def attach(self) -> None:
+        """Put this character back on stage and listen to the session again."""
+        if self.session.character is not self.character:
+            self.session.set_character(self.character, self.path)
+        if self._session_changed not in self.session.change_listeners:
+            self.session.change_listeners.append(self._session_changed)
+
+    @property
+    def camera(self):
+        """The view's camera: the session's (so olga::camera moves the editor's view)."""
+        return self.session.camera
+
+    @camera.setter
+    def camera(self, camera) -> None:
+        self.session.camera = camera
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The pose shown: the session's parameter values (of its last tick or change)."""
+        return self.session.values
 
     def notify(self, what: str) -> None:
         """Tell the listeners (the window) what changed: ``character``, ``selection``,
@@ -273,7 +311,7 @@ class EditorSession:
         if c._normals is not None:  # the mesh is the same: keep the normal solver
             self.character._normals = c._normals
         self._eval_key = None
-        self.values = {k: v for k, v in self.values.items() if self.character.has_param(k)}
+        self.session.update_character(self.character)
 
     def _replace_parameters(self, parameters) -> None:
         self._set_character(parameters, dict(self.character.landmarks))
@@ -288,11 +326,18 @@ class EditorSession:
 
     def vertices(self) -> np.ndarray:
         """The deformed vertices ``(n, 3) float32`` of the preview pose (cached)."""
-        key = (self.doc_id, tuple(sorted(self.values.items())))
+        values = self.session.values
+        key = (self.doc_id, tuple(values.items()))
         if key != self._eval_key:
-            self._eval = self.character.evaluate(self.values)
+            self._eval = self.character.evaluate(values)
             self._eval_key = key
         return self._eval
+
+    def show_tick(self, vertices: np.ndarray, values: dict[str, float]) -> None:
+        """The session ticked (the animation loop) to ``values``, deforming to ``vertices``:
+        keep them as the shown pose rather than evaluating again."""
+        self._eval = vertices
+        self._eval_key = (self.doc_id, tuple(values.items()))
 
     def edges(self) -> np.ndarray:
         if self._edges is None:
@@ -386,8 +431,6 @@ class EditorSession:
         new = self._checked_param(copy_parameter(p, **changes))
         with self._edit(f"configure parameter {p.name}"):
             self._replace_parameters([new if q is p else q for q in self.character.parameters])
-        if p.name in self.values:
-            self.values[p.name] = new.clamp(self.values[p.name])
         return new
 
     def rename_parameter(self, old: str, new: str) -> None:
@@ -395,13 +438,15 @@ class EditorSession:
         new = _check_name(new, "parameter")
         if new != old and self.character.has_param(new):
             raise EditorError(f"there is already a parameter {new}")
+        shown = self.session.mixer.base
+        shown = {old: shown[old]} if old in shown else {}
         with self._edit(f"rename parameter {old} to {new}"):
             self._replace_parameters([copy_parameter(q, name=new) if q is p else q
                                       for q in self.character.parameters])
             if self.current_param == old:
                 self.current_param = new
-        if old in self.values:
-            self.values[new] = self.values.pop(old)
+        if old in shown and old != new:
+            self.session.set_value(new, shown[old])
 
     def delete_parameter(self, name: str) -> None:
         p = self.param(name)
@@ -797,7 +842,7 @@ class EditorSession:
             self._put_weights(w)
         return int((f[mask] > 0).sum())
 
-    def configure_brush(self, radius=None, strength=None, falloff=None, mode=None,
+    def configure_brush(self, radius=None, strength=None, falloff=None, mode=None, distance=None,
                         selection_only=None) -> Brush:
         b = self.brush
         if radius is not None:
@@ -816,6 +861,10 @@ class EditorSession:
             b.mode = mode
         if selection_only is not None:
             b.selection_only = bool(selection_only)
+        if distance is not None:
+            if distance not in DISTANCES:
+                raise EditorError(f"bad brush distance {distance!r}, expected surface or straight")
+            b.distance = distance
         self.notify("brush")
         return b
 
@@ -837,15 +886,33 @@ class EditorSession:
         self.notify("character")
         return True
 
-    def dab(self, centre) -> int:
-        """One dab of the brush at ``centre (3,)`` mm (on the shown pose; the weights are
-        painted on the vertices the brush covers there).  Returns how many vertices it touched."""
+    def brush_distance(self, centre, seeds=None) -> np.ndarray:
+        """Distance ``(n,) float64`` of every vertex of the shown pose from a brush centre
+        ``(3,)`` mm, as the brush measures it (``inf`` where it cannot reach): over the surface
+        from ``seeds`` (the corners of the triangle under the centre; default its nearest
+        shown vertex), or in a straight line."""
         b = self.brush
         c = np.asarray(centre, dtype=np.float64).reshape(3)
         v = self.vertices()
-        dist = np.linalg.norm(v - c, axis=1)
-        f = meshops.falloff(dist / b.radius, b.falloff) * np.float32(b.strength)
-        f[~self.visible_mask()] = 0.0
+        visible = self.visible_mask()
+        if b.distance == "straight":
+            dist = np.linalg.norm(v - c, axis=1)
+            dist[~visible] = np.inf
+            return dist
+        if seeds is None:
+            shown = np.nonzero(visible)[0]
+            if shown.size == 0:
+                return np.full(self.n, np.inf)
+            seeds = shown[[int(np.argmin(np.linalg.norm(v[shown] - c, axis=1)))]]
+        return meshops.surface_distance(v, self.edges(), c, seeds, b.radius, visible)
+
+    def dab(self, centre, seeds=None) -> int:
+        """One dab of the brush at ``centre (3,)`` mm (on the shown pose; the weights are
+        painted on the vertices the brush covers there; ``seeds``: see
+        :meth:`brush_distance`).  Returns how many vertices it touched."""
+        b = self.brush
+        dist = self.brush_distance(centre, seeds)
+        f = meshops.falloff(np.minimum(dist / b.radius, 1.0), b.falloff) * np.float32(b.strength)
         if b.selection_only:
             f[~self.selection] = 0.0
         touched = f > 0
@@ -873,7 +940,9 @@ class EditorSession:
     def dab_pixel(self, x: float, y: float) -> int:
         """A dab where the ray through pixel (x, y) meets the mesh (0 if it misses)."""
         hit = self.pick(x, y)
-        return 0 if hit is None else self.dab(hit[0])
+        if hit is None:
+            return 0
+        return self.dab(hit[0], self.visible_triangles()[hit[1]])
 
     # ------------------------------------------------------------------ mirror
 
@@ -959,18 +1028,18 @@ class EditorSession:
         """The preview value of a parameter (clamped to its range); not an edit."""
         p = self.param(name)
         v = p.clamp(float(value))
-        if self.values.get(p.name, p.neutral) != v:
-            self.values[p.name] = v
-            self.notify("values")
+        if self.session.mixer.base.get(p.name) != v or self.session.mixer.channels(p.name):
+            self.session.set_value(p.name, v)  # the session tells the listeners
         return v
 
     def reset_values(self) -> None:
-        self.values = {}
-        self.notify("values")
+        """Every parameter at its neutral value; what plays (trajectories, speech) stops."""
+        self.session.mixer.reset()
+        self.session.changed()
 
     def value(self, name: str) -> float:
         p = self.param(name)
-        return self.values.get(p.name, p.neutral)
+        return self.session.values.get(p.name, p.neutral)
 
     # ------------------------------------------------------------------ files
 

@@ -139,8 +139,15 @@ class EditorWindow:
         self._pending: set[str] = set()
         self._structure = None
         self._attach(self.ctx.editor)
+        # the session's animation loop: what olga::traj, olga::say, gestures play is drawn
+        from olga.app.window import Animator
+
+        self.animator = Animator(self.ctx.editor.session, self._draw_tick, root.after,
+                                 root.after_cancel)
+        self.console_model.after_eval.append(self.animator.wake)  # a command may start motion
         self.console_model.sink("stdout", "Olga deformation editor — olga::help lists the "
-                                          "commands (olga::edit::...)\n")
+                                          "commands: the editor's (olga::edit::...) and the "
+                                          "toolkit's (olga::param, olga::say ...)\n")
         for line in self.ctx.editor.messages:
             self.console_model.sink("stdout", line + "\n")
         self._autosave_job = self.root.after(AUTOSAVE_POLL_MS, self._autosave_tick)
@@ -218,6 +225,15 @@ class EditorWindow:
         self._structure = None
         self._schedule_refresh()
         self._title()
+
+    def _draw_tick(self, vertices, values) -> None:
+        """A frame of the animation loop: the session ticked; show its pose."""
+        if self.closed:
+            return
+        e = self.ctx.editor
+        if vertices is not None and e.session.character is e.character:
+            e.show_tick(vertices, values)
+        self._changed("values")
 
     def _opened(self) -> None:
         e = self.ctx.editor
@@ -426,6 +442,10 @@ class EditorWindow:
             from editor.commands import markers
 
             view.set_markers(markers(e))
+        if "values" in pending and e.camera is not None and view.camera is not e.camera:
+            view.set_camera(e.camera)  # olga::camera preset made a new one
+        elif "values" in pending:
+            view.request_redraw()  # olga::camera orbit ... changed the camera in place
         if "view" in pending or "character" in pending:
             view.set_wireframe(e.wireframe)
             for p in e.character.parts:
@@ -516,6 +536,7 @@ class EditorWindow:
             return
         e.discard_recovery()
         self.closed = True
+        self.animator.stop()
         for job in (self._refresh_job, self._autosave_job):
             if job is not None:
                 self.root.after_cancel(job)
@@ -622,6 +643,37 @@ def _quote(s: str) -> str:
 # ---------------------------------------------------------------------------- left: tools
 
 
+def weight_legend(parent, width: int = 150):
+    """A small legend of the weight colours (``editor.colors``): the ramp from 0 to 1, the
+    selection's tint, the markers' colours."""
+    import tkinter as tk
+    from tkinter import ttk
+
+    from editor.colors import legend_hex
+
+    box = ttk.LabelFrame(parent, text="Weights", padding=(6, 4))
+    bar = tk.Canvas(box, width=width, height=14, highlightthickness=0, background=PANEL)
+    bar.pack(fill="x")
+    ramp = legend_hex(width)
+    for x, color in enumerate(ramp):
+        bar.create_line(x, 0, x, 14, fill=color)
+    ends = ttk.Frame(box)
+    ends.pack(fill="x")
+    ttk.Label(ends, text="0+", font=("DejaVu Sans", 8)).pack(side="left")
+    ttk.Label(ends, text="0.5", font=("DejaVu Sans", 8)).pack(side="left", expand=True)
+    ttk.Label(ends, text="1", font=("DejaVu Sans", 8)).pack(side="right")
+    keys = tk.Canvas(box, width=width, height=30, highlightthickness=0, background=PANEL)
+    keys.pack(fill="x", pady=(2, 0))
+    keys.create_rectangle(1, 2, 11, 12, fill="#e8e8e8", outline="#999")
+    keys.create_text(15, 7, text="selected   0: no colour", anchor="w", font=("DejaVu Sans", 8))
+    for i, (text, color) in enumerate((("pivot", "#ff6a00"), ("proto", "#1f6fe0"),
+                                       ("target", "#d0007a"))):
+        x = 1 + 50 * i
+        keys.create_oval(x, 18, x + 10, 28, fill=color, outline="")
+        keys.create_text(x + 13, 23, text=text, anchor="w", font=("DejaVu Sans", 8))
+    return box
+
+
 class ToolPanel:
     """Tool buttons and brush settings."""
 
@@ -684,6 +736,8 @@ class ToolPanel:
             self.buttons[text] = ttk.Button(grid, text=text, width=8,
                                             command=lambda c=cmd: window.command(c))
             self.buttons[text].grid(row=i // 2, column=i % 2, padx=1, pady=1, sticky="ew")
+        self.legend = weight_legend(self.frame)
+        self.legend.pack(fill="x", pady=(8, 0))
         self.update_hint()
 
     HINTS = {"select": "Click: the vertex under the cursor. Drag: a rectangle. Shift adds, Ctrl removes.",
@@ -868,7 +922,7 @@ class SidePanel:
         info = e.describe_deformator()
         grid = ttk.Frame(self.defs)
         grid.pack(fill="x", pady=(6, 0))
-        colors = {"pivot": "#c9a300", "prototype": "#1f6fe0", "target": "#d0007a"}
+        colors = {"pivot": "#ff6a00", "prototype": "#1f6fe0", "target": "#d0007a"}
         self.point_entries = {}
         for r, role in enumerate(("pivot", "prototype", "target")):
             tk.Label(grid, text="●", foreground=colors[role], background=PANEL).grid(row=r, column=0)
@@ -945,6 +999,10 @@ class SidePanel:
     def _moved(self, name: str, value) -> None:
         if self._setting:
             return
+        scale = self.sliders.get(name)
+        step = float(scale.cget("resolution")) if scale is not None else 0.0
+        if abs(float(value) - self.e.value(name)) <= 0.5 * step:
+            return  # the slider following the session (speech, olga::traj), not the user
         r = self.w.interp.evaluate(f"olga::edit::value {name} {value}")
         if r.code == 1:
             self.w.console.append("error", r.errorinfo + "\n")
