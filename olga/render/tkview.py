@@ -1,9 +1,10 @@
 """The OpenGL view in a Tk window: a pyopengltk ``OpenGLFrame`` that owns one Renderer.
 
-The frame's GLX context is made by pyopengltk when the widget is first mapped.  Every frame is
-drawn into an offscreen framebuffer of the window's own context (multisampled where that is
-affordable) and blitted to the window, so the window needs no depth buffer or multisampled
-visual of its own, and :meth:`TkView.render_image` renders any size offscreen in the *same*
+The frame's GLX context is made by pyopengltk when the widget is first mapped.  Single-sampled
+animation frames (software rasterisers) are drawn straight into the window's back buffer when it
+has a depth buffer; multisampled frames (hardware, and the refined still frame) are drawn into a
+framebuffer of the window's own context and blitted to the window, so the window needs no
+multisampled visual.  :meth:`TkView.render_image` renders any size offscreen in the *same*
 context (``olga::render -o file.png`` from the main window).  If the widget has no context
 (never mapped), :meth:`TkView.render_image` falls back to an EGL
 :class:`~olga.render.offscreen.OffscreenView` in the same process.
@@ -23,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import io
 import sys
+import time
 
 import numpy as np
 
@@ -100,11 +102,20 @@ def _make_class():
                                  "markers": []}
             self._fast = None  # Framebuffer of the animation frames
             self._still = None  # Framebuffer of the refined still frame
-            self._last = None  # the framebuffer holding the frame on screen
+            self._last = None  # the framebuffer holding the frame on screen (None: drawn direct)
             self._scheduled = None
             self._refine_job = None
             self._drag = None
             self.frames_drawn = 0
+            #: the last frame's stages in ms: ``upload_ms``, ``draw_ms`` (issuing the draw
+            #: calls; with ``exact_stages`` also waiting for the rasteriser), ``blit_ms`` (0 on
+            #: the direct path), ``swap_ms`` (the rest of the rasterising, and the copy to the
+            #: X window), ``tk_idle_ms``, ``display_ms`` (all of it); ``path``
+            self.stats: dict = {}
+            #: glFinish after drawing, so that ``draw_ms`` holds the rasterising (measurements)
+            self.exact_stages = False
+            self._last_samples = 0
+            self._window_depth = None
             self._in_display = False
             self._bind_mouse()
 
@@ -125,13 +136,26 @@ def _make_class():
                 self._make_renderer()
 
         def _display(self):
-            # pyopengltk's _display runs update_idletasks(), which may run a scheduled redraw:
-            # never draw inside a draw
+            """pyopengltk's ``_display`` (Tk idle tasks, make current, draw, swap), timed."""
+            # update_idletasks() may run a scheduled redraw: never draw inside a draw
             if self._in_display:
                 return
             self._in_display = True
             try:
-                super()._display()
+                clock = time.perf_counter
+                t0 = clock()
+                self.update_idletasks()  # geometry and widget redraws due before this frame
+                t1 = clock()
+                self.tkMakeCurrent()
+                self.redraw()
+                t2 = clock()
+                self.tkSwapBuffers()
+                t3 = clock()
+                if self.animate > 0:
+                    self.cb = self.after(self.animate, self._display)
+                self.stats["tk_idle_ms"] = 1000.0 * (t1 - t0)
+                self.stats["swap_ms"] = 1000.0 * (t3 - t2)
+                self.stats["display_ms"] = 1000.0 * (t3 - t0)
             finally:
                 self._in_display = False
 
@@ -224,10 +248,23 @@ def _make_class():
             framebuffer, so it works under Xvfb and with other windows on top)."""
             if not (self.context_created and self.winfo_ismapped()):
                 raise OlgaError("the view is not on screen yet: nothing to grab")
-            if self._last is None or self._pending_vertices is not None or self._scheduled:
+            if not self.frames_drawn or self._pending_vertices is not None or self._scheduled:
                 self.redraw_now()
+            if self.renderer is None:
+                raise OlgaError("the view has no character: nothing to grab")
             self._make_current()
-            return self._last.read()
+            if self._last is not None:
+                return self._last.read()
+            # the frame went straight to the window: draw it again, the same size and samples
+            fb = self._framebuffer("_fast", self._last_samples)
+            fb.bind()
+            self.renderer.draw(self.camera, fb.width, fb.height)
+            fb.resolve()
+            image = fb.read()
+            from OpenGL import GL
+
+            GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+            return image
 
         def render_image(self, width: int | None = None, height: int | None = None,
                          camera=None, samples: int = 4) -> np.ndarray:
@@ -327,7 +364,25 @@ def _make_class():
             if self._pending_vertices is not None and self.renderer is not None:
                 vertices, normals = self._pending_vertices
                 self._pending_vertices = None
+                t0 = time.perf_counter()
                 self.renderer.update(vertices, normals)
+                self.stats["upload_ms"] = 1000.0 * (time.perf_counter() - t0)
+
+        def _window_has_depth(self) -> bool:
+            """Whether the window's own framebuffer has a depth buffer (then single-sampled
+            frames are drawn straight into it)."""
+            if self._window_depth is None:
+                from OpenGL import GL
+
+                GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+                try:
+                    bits = int(GL.glGetFramebufferAttachmentParameteriv(
+                        GL.GL_FRAMEBUFFER, GL.GL_DEPTH,
+                        GL.GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE))
+                except GL.GLError:
+                    bits = 0
+                self._window_depth = bits >= 16
+            return self._window_depth
 
         def _fast_samples(self) -> int:
             if self.samples != "auto":
@@ -367,15 +422,39 @@ def _make_class():
             self._flush_vertices()
             if isinstance(self.samples, str):
                 self.samples = self._fast_samples() if self.samples == "auto" else int(self.samples)
-            if fine:
-                fb = self._framebuffer("_still", self.still_samples)
+            clock = time.perf_counter
+            t0 = clock()
+            if not fine and self.samples == 0 and self._window_has_depth():
+                # straight into the window's back buffer: no framebuffer, no copy
+                from OpenGL import GL
+
+                GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
+                self.renderer.draw(self.camera, *self._size())
+                if self.exact_stages:
+                    GL.glFinish()
+                self._last = None
+                self._last_samples = 0
+                t1 = t2 = clock()
             else:
-                fb = self._framebuffer("_fast", self.samples)
-            fb.bind()
-            self.renderer.draw(self.camera, fb.width, fb.height)
-            fb.resolve()
-            fb.blit_to(0)
-            self._last = fb
+                if fine:
+                    fb = self._framebuffer("_still", self.still_samples)
+                else:
+                    fb = self._framebuffer("_fast", self.samples)
+                fb.bind()
+                self.renderer.draw(self.camera, fb.width, fb.height)
+                if self.exact_stages:
+                    from OpenGL import GL
+
+                    GL.glFinish()
+                t1 = clock()
+                fb.resolve()
+                fb.blit_to(0)
+                t2 = clock()
+                self._last = fb
+                self._last_samples = fb.samples
+            self.stats["draw_ms"] = 1000.0 * (t1 - t0)
+            self.stats["blit_ms"] = 1000.0 * (t2 - t1)
+            self.stats["path"] = "framebuffer + blit" if self._last is not None else "direct"
             self.frames_drawn += 1
             if not fine and self.samples < self.still_samples:
                 if self._refine_job is not None:
