@@ -1,0 +1,103 @@
+"""The exporter contract: what ``olga say`` and ``olga render`` hand to an exporter.
+
+An exporter is an object with
+
+- ``suffix``: the end of the file names it writes (``".glb"``, ``".arkit.json"``);
+- ``description``: one line for ``--help`` and docs/export.md;
+- ``speech(request: Speech, path) -> str | None``: write what ``olga say`` said;
+- ``script(request: Script, path) -> str | int``: write what a Tcl script did (``olga render``).
+
+Both return a line to print (``None``: nothing to add), and ``script`` returns the script's exit
+status (an int) when it failed or called ``exit`` (nothing is written then).  An exporter that
+cannot take one of the two sources leaves the method of :class:`Exporter`, which says so.
+
+Exporters of animation derive from :class:`TakeExporter` and write a :class:`~olga.export.take.Take`
+(the session sampled at ``t = k / fps``, the same frames a video shows): they implement
+``write(take, path) -> str`` only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from olga.errors import OlgaError
+
+#: frames per second of the animation exports when ``--fps`` is not given
+DEFAULT_FPS = 25.0
+
+
+@dataclass
+class Speech:
+    """What ``olga say`` produced: the text, its ``utterance`` (``olga.speech.tts.Utterance``)
+    and ``tracks`` (``{param: Track}``), and the options of the command line.  ``fps`` None:
+    the exporter's default; ``character`` None: the default character."""
+
+    text: str
+    utterance: object
+    tracks: dict
+    character: str | None = None
+    fps: float | None = None
+    width: int = 640
+    height: int = 480
+    voice: str = "en"
+    rate: int = 175
+    pitch: int = 50
+    model: str = "rules"
+    ssml: bool = False
+
+
+@dataclass
+class Script:
+    """A Tcl script to run headless (``path`` None: no script, the character at rest), with
+    the options of ``olga render``.  ``duration`` None: until the session is idle and its sound
+    has ended."""
+
+    path: Path | None
+    character: str | None = None
+    fps: float | None = None
+    width: int = 800
+    height: int = 600
+    duration: float | None = None
+    argv: tuple = field(default_factory=tuple)
+
+
+class Exporter:
+    """Base of every exporter (see the module docstring)."""
+
+    suffix: str = ""
+    description: str = ""
+    default_fps: float = DEFAULT_FPS
+
+    def fps(self, requested: float | None) -> float:
+        from olga.video import check_fps
+
+        return check_fps(self.default_fps if requested is None else requested)
+
+    def speech(self, request: Speech, path: Path) -> str | None:
+        raise OlgaError(f"{path}: olga say cannot write {self.suffix} files")
+
+    def script(self, request: Script, path: Path) -> str | int:
+        raise OlgaError(f"{path}: olga render cannot write {self.suffix} files from a script")
+
+
+class TakeExporter(Exporter):
+    """An exporter of a :class:`~olga.export.take.Take`: ``write(take, path) -> str``."""
+
+    def write(self, take, path: Path) -> str:  # pragma: no cover - the contract
+        raise NotImplementedError
+
+    def speech(self, request: Speech, path: Path) -> str:
+        from olga.export import take
+
+        return self.write(take.of_speech(request.utterance, request.tracks,
+                                         character=request.character,
+                                         fps=self.fps(request.fps), text=request.text), path)
+
+    def script(self, request: Script, path: Path) -> str | int:
+        from olga.export import take
+
+        result = take.of_script(request.path, character=request.character,
+                                fps=self.fps(request.fps), duration=request.duration,
+                                argv=request.argv)
+        return result if isinstance(result, int) else self.write(result, path)
