@@ -172,6 +172,15 @@ def edit_quit(ctx, force: bool = False) -> str:
     return ""
 
 
+@command("olga::edit::character", "?-name text? ?-description text?")
+def edit_character(ctx, name: str | None = None, description: str | None = None) -> dict:
+    """Set or show the character's name and description (saved in its file; an undoable
+    edit); returns them."""
+    if name is None and description is None:
+        return ctx.e.describe_character()
+    return ctx.e.set_character_info(name, description)
+
+
 # ---------------------------------------------------------------------------- parameters
 
 

@@ -27,6 +27,7 @@ Pixel coordinates are Tk's, in a view of ``view_size`` pixels.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import itertools
@@ -85,6 +86,8 @@ class State:
     current_param: str | None
     current_def: int | None
     doc_id: int
+    name: str = ""
+    metadata: dict = dataclasses.field(default_factory=dict)
 
 
 @dataclasses.dataclass
@@ -188,8 +191,7 @@ class EditorSession:
         meta = dict(recovered.metadata)
         info = meta.pop("olga_editor", {})
         with self._edit("restore recovery file"):
-            self._set_character(recovered.parameters, recovered.landmarks)
-            self.character.metadata = meta
+            self._set_character(recovered.parameters, recovered.landmarks, recovered.name, meta)
             self.current_param = info.get("current_param")
             if self.current_param is not None and not self.character.has_param(self.current_param):
                 self.current_param = None
@@ -245,10 +247,12 @@ class EditorSession:
     def snapshot(self) -> State:
         c = self.character
         return State([copy_parameter(p) for p in c.parameters], dict(c.landmarks),
-                     self.selection.copy(), self.current_param, self.current_def, self.doc_id)
+                     self.selection.copy(), self.current_param, self.current_def, self.doc_id,
+                     c.name, copy.deepcopy(c.metadata))
 
     def _restore(self, s: State) -> None:
-        self._set_character([copy_parameter(p) for p in s.parameters], dict(s.landmarks))
+        self._set_character([copy_parameter(p) for p in s.parameters], dict(s.landmarks),
+                            s.name, copy.deepcopy(s.metadata))
         self.selection = s.selection.copy()
         self.current_param, self.current_def = s.current_param, s.current_def
         self.doc_id = s.doc_id
@@ -304,10 +308,12 @@ class EditorSession:
 
     # ------------------------------------------------------------------ the character
 
-    def _set_character(self, parameters, landmarks) -> None:
+    def _set_character(self, parameters, landmarks, name: str | None = None,
+                       metadata: dict | None = None) -> None:
         c = self.character
-        self.character = Character(c.name, c.rest_vertices, c.triangles, c.parts, parameters,
-                                   landmarks, c.joints, c.vertex_colors, c.metadata)
+        self.character = Character(c.name if name is None else name, c.rest_vertices,
+                                   c.triangles, c.parts, parameters, landmarks, c.joints,
+                                   c.vertex_colors, c.metadata if metadata is None else metadata)
         if c._normals is not None:  # the mesh is the same: keep the normal solver
             self.character._normals = c._normals
         self._eval_key = None
@@ -395,6 +401,27 @@ class EditorSession:
         d = self.deformator()
         label = f" ({d.name})" if d.name else ""
         return f"parameter {self.current_param}, deformator {self.current_def}{label}"
+
+    # ------------------------------------------------------------------ the character's own data
+
+    def describe_character(self) -> dict:
+        c = self.character
+        return {"name": c.name, "description": str(c.metadata.get("description", ""))}
+
+    def set_character_info(self, name: str | None = None, description: str | None = None) -> dict:
+        """Change the character's name or description (its metadata): one edit."""
+        c = self.character
+        new_name = c.name if name is None else _check_name(name, "character")
+        meta = copy.deepcopy(c.metadata)
+        if description is not None:
+            if description:
+                meta["description"] = str(description)
+            else:
+                meta.pop("description", None)
+        if new_name != c.name or meta != c.metadata:
+            with self._edit("character name and description"):
+                self._set_character(c.parameters, dict(c.landmarks), new_name, meta)
+        return self.describe_character()
 
     # ------------------------------------------------------------------ parameters
 
@@ -1103,15 +1130,15 @@ class EditorSession:
                                "path": str(self.path) if self.path else None,
                                "current_param": self.current_param, "current_def": self.current_def,
                                "time": time.time()}
-        copy = Character(c.name, c.rest_vertices, c.triangles, c.parts, c.parameters, c.landmarks,
+        kept = Character(c.name, c.rest_vertices, c.triangles, c.parts, c.parameters, c.landmarks,
                          c.joints, c.vertex_colors, meta)
         rec = self.recovery_path()
         try:
-            charfile.atomic_write(rec, charfile.to_bytes(copy))
+            charfile.atomic_write(rec, charfile.to_bytes(kept))
         except OSError:
             rec = _cache_recovery(self.path if self.path is not None else self.source)
             rec.parent.mkdir(parents=True, exist_ok=True)
-            charfile.atomic_write(rec, charfile.to_bytes(copy))
+            charfile.atomic_write(rec, charfile.to_bytes(kept))
         self.recovered_doc_id = self.doc_id
         return rec
 
@@ -1180,6 +1207,17 @@ def _cache_recovery(path) -> Path:
     key = hashlib.sha1(str(path).encode()).hexdigest()[:16]
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "olga" / "recovery"
     return base / f"{path.name}.{key}{RECOVERY_SUFFIX}"
+
+
+def discard_recovery_for(path) -> list[Path]:
+    """Remove the recovery files left for ``path`` (the user declined to restore them);
+    returns those removed."""
+    removed = []
+    for rec in (recovery_path(path), _cache_recovery(path)):
+        if rec.exists():
+            _unlink(rec)
+            removed.append(rec)
+    return removed
 
 
 def recovery_for(path) -> Path | None:

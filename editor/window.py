@@ -1037,7 +1037,7 @@ def run(path: Path, recover: bool | None = None, script: Path | None = None,
     import tkinter
 
     from editor.commands import make_interp
-    from editor.model import EditorSession, recovery_for
+    from editor.model import EditorSession, discard_recovery_for, recovery_for
     from olga.tclbridge import quote
 
     try:
@@ -1052,6 +1052,11 @@ def run(path: Path, recover: bool | None = None, script: Path | None = None,
             "Restore unsaved edits?",
             f"The editor was not closed properly the last time {Path(path).name} was edited.\n\n"
             "Restore the unsaved edits from the recovery file?", parent=root)
+        if not recover and messagebox.askyesno(
+                "Discard the unsaved edits?",
+                "Delete the recovery file? (No keeps it: the editor offers it again next "
+                "time.)", parent=root):
+            discard_recovery_for(path)
         root.deiconify()
     editor = EditorSession.open(path, recover=bool(recover))
     interp = make_interp(editor, root=root)

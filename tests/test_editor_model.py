@@ -604,3 +604,142 @@ def test_any_sequence_of_edits_undoes_and_redoes_exactly(tmp_path_factory):
         charfile.from_gltf("x.glb", *charfile.parse_glb("x.glb", charfile.to_bytes(e.character)))
 
     run()
+
+
+# ---------------------------------------------------------------------------- the session
+
+
+def test_the_console_has_the_toolkit_commands_on_the_edited_character(interp, editor):
+    """olga::param, olga::traj ... act on the character being edited, the sliders' values are
+    the session's, and a new parameter can be tried at once."""
+    from olga.anim.clock import ManualClock
+
+    clock = ManualClock()
+    editor.session.clock = clock
+    make_jaw(editor)
+    assert interp.eval("olga::param jaw 12") == "12.0"
+    assert editor.value("jaw") == 12.0 and interp.eval("olga::edit::value jaw") == "12.0"
+    chin = front_vertex(editor, 0, -85)
+    assert not np.allclose(editor.vertices()[chin], editor.character.rest_vertices[chin])
+    interp.eval("olga::edit::value jaw 3")
+    assert interp.eval("olga::param jaw") == "3.0"
+    interp.eval("olga::traj jaw {1 20}")
+    clock.advance(0.5)
+    editor.session.tick()
+    assert 10.0 < editor.value("jaw") < 13.0  # half-way from 3 to 20
+    # an edit keeps what plays: the trajectory goes on over the edited character
+    interp.eval("olga::edit::param configure jaw -max 25")
+    clock.advance(0.5)
+    editor.session.tick()
+    assert editor.value("jaw") == 20.0
+    interp.eval("olga::edit::undo")  # back to max 30: the value is kept
+    assert editor.value("jaw") == 20.0 and editor.session.character is editor.character
+    assert "jaw" in interp.eval("olga::character info")
+    interp.eval("olga::edit::values reset")
+    assert interp.eval("olga::param jaw") == "0.0"
+
+
+def test_olga_character_load_opens_for_editing(interp, editor, tmp_path):
+    make_jaw(editor)
+    out = tmp_path / "jaw.glb"
+    editor.save(out)
+    interp.eval(f"olga::character load {out}")
+    e = interp.context.editor
+    assert e is not editor and e.path == out and e.session is editor.session
+    assert e.character.parameter_names == ["jaw"]
+    interp.eval("olga::param jaw 5")
+    assert e.value("jaw") == 5.0
+
+
+def test_character_name_and_description_are_undoable_edits(interp, editor, tmp_path):
+    before = state_bytes(editor)
+    interp.eval("olga::edit::character -name blobby -description {a test blob}")
+    assert editor.character.name == "blobby" and editor.dirty
+    assert editor.character.metadata["description"] == "a test blob"
+    out = tmp_path / "b.glb"
+    editor.save(out)
+    assert charfile.load(out).metadata["description"] == "a test blob"
+    interp.eval("olga::edit::undo")
+    assert state_bytes(editor) == before and "description" not in editor.character.metadata
+    interp.eval("olga::edit::redo")
+    assert interp.eval("olga::edit::character") == "name blobby description {a test blob}"
+
+
+def test_discard_recovery_removes_it(blob):
+    from editor.model import discard_recovery_for
+
+    e = EditorSession.open(blob)
+    e.create_parameter("kept")
+    rec = e.write_recovery()
+    assert recovery_for(blob) == rec
+    assert discard_recovery_for(blob) == [rec]
+    assert recovery_for(blob) is None and not rec.exists()
+
+
+# ---------------------------------------------------------------------------- brush distance
+
+
+def test_surface_distance_is_at_least_the_straight_one_and_exact_along_a_line():
+    # a strip of squares: surface distance from one end along the edges equals x
+    x = np.arange(6, dtype=np.float32)
+    v = np.c_[np.r_[x, x], np.r_[0 * x, 0 * x + 1], np.zeros(12)].astype(np.float32)
+    tris = [[i, i + 1, 6 + i] for i in range(5)] + [[i + 1, 7 + i, 6 + i] for i in range(5)]
+    edges = meshops.edges(np.array(tris))
+    d = meshops.surface_distance(v, edges, v[0], [0], 3.5)
+    assert np.allclose(d[:4], [0, 1, 2, 3], atol=1e-6) and np.isinf(d[4:6]).all()
+    straight = np.linalg.norm(v - v[0], axis=1)
+    finite = np.isfinite(d)
+    assert (d[finite] >= straight[finite] - 1e-6).all()
+
+
+def test_the_brush_does_not_paint_across_a_closed_mouth(editor):
+    """The blob's mouth is a slit 7 mm high: paint on the upper lip with a 20 mm brush reaches
+    the lower lip (13 mm away) in a straight line, not over the surface (the default: the way
+    round the mouth corners is longer than 40 mm)."""
+    editor.create_parameter("upper_lip")
+    editor.select_vertices([int(np.argmin(editor.character.rest_vertices[:, 2]))])  # the back
+    editor.add_deformator("translation")
+    editor.select_none()
+    v = editor.character.rest_vertices
+    lower = (np.abs(v[:, 0]) < 15) & (v[:, 1] < -50) & (v[:, 1] > -62) & (v[:, 2] > 60)
+    lip = front_vertex(editor, 0, -43)
+    editor.configure_brush(radius=20, strength=1.0, mode="add")
+    assert editor.brush.distance == "surface"
+    editor.dab(v[lip])
+    w = editor.weights()
+    assert w[lip] > 0.9 and (w > 0).sum() > 5 and not (w[lower] > 0).any()
+    editor.undo()
+    editor.configure_brush(distance="straight")
+    editor.dab(v[lip])
+    assert (editor.weights()[lower] > 0).any()
+
+
+def test_a_surface_dab_on_olga_is_fast():
+    """Interactive strokes: a dab of a 15 mm brush on Olga's lips (12,867 vertices)."""
+    path = Path(__file__).resolve().parents[1] / "characters" / "olga.glb"
+    e = EditorSession(charfile.load(path), path)
+    v = e.character.rest_vertices
+    centre = v[int(np.argmax(v[:, 2]))]  # the tip of the nose: a dense region
+    e.create_parameter("paint")
+    e.select_all()
+    e.add_deformator("translation")
+    e.configure_brush(radius=15, strength=0.2)
+    e.begin_stroke()
+    e.dab(centre)
+    t0 = time.perf_counter()
+    for _ in range(20):
+        e.dab(centre)
+    per_dab = (time.perf_counter() - t0) / 20
+    e.end_stroke()
+    assert per_dab < 0.025, f"{per_dab * 1000:.1f} ms per dab"
+
+
+def test_weight_colours_are_viridis_and_zero_is_uncoloured():
+    from editor.colors import legend_hex, weight_colors
+
+    rgba = weight_colors(np.array([0.0, 0.01, 0.5, 1.0]), np.array([False, False, False, True]))
+    assert rgba[0, 3] == 0.0 and (rgba[1:, 3] > 0.5).all()
+    lum = weight_colors(np.linspace(0.01, 1, 20))[:, :3] @ np.array([0.2126, 0.7152, 0.0722])
+    assert (np.diff(lum) > 0).all()  # lightness grows with the weight
+    assert rgba[2, 2] > rgba[2, 0]  # low and middle weights are blue-green, not red
+    assert legend_hex(3)[0] == "#440154" and legend_hex(3)[-1] == "#fde725"
