@@ -182,8 +182,27 @@ def test_alignment_voiceless_stop_closes_before_event():
     u = tts.synthesize("a papa")
     vs = rules.visual_segments(u)
     src = [i for i, s in enumerate(u.segments) if s.phoneme == "p"]
+    al = rules.config()["alignment"]
+    table = rules.voice_alignment(al, "en")["voiceless_stop"]
     for i in src:
         k = int(np.flatnonzero(vs.source == i)[0])
         ev = u.segments[i].start
-        assert vs.starts[k] == pytest.approx(ev - 0.041, abs=0.002)
+        word_initial = u.segments[i].word != u.segments[i - 1].word
+        lead = table["onset_word_initial_ms" if word_initial else "onset_ms"]
+        assert vs.starts[k] == pytest.approx(ev + rules._at_rate(lead, al, 175) / 1000, abs=0.002)
         assert vs.ends[k] == pytest.approx(ev, abs=1e-9)
+        assert 0.030 < ev - vs.starts[k] < 0.050
+
+
+def test_alignment_table_by_voice():
+    """measured per voice: a voice not listed uses its language, else English"""
+    al = rules.config()["alignment"]
+    assert set(al["voices"]) >= {"en", "sv"}
+    assert rules.voice_alignment(al, "sv") is al["voices"]["sv"]
+    assert rules.voice_alignment(al, "en-us") is al["voices"]["en"]
+    assert rules.voice_alignment(al, "sv+f3") is al["voices"]["sv"]
+    assert rules.voice_alignment(al, "fi") is al["voices"]["en"]
+    for table in al["voices"].values():
+        for rule in table.values():
+            for values in rule.values():
+                assert len(values) == len(al["rates"])

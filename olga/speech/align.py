@@ -21,6 +21,8 @@ Units: seconds; energies in dB re full scale.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -47,110 +49,376 @@ def energy_db(samples: np.ndarray, sample_rate: int, window: float = 0.008,
     return centres / sample_rate, 10.0 * np.log10(power + 1e-10)
 
 
+def band_energy_db(samples: np.ndarray, sample_rate: int, bands, window: float = 0.010,
+                   hop: float = 0.001) -> tuple[np.ndarray, np.ndarray]:
+    """Short-time energy per frequency band: ``times (n,)`` s and ``db (len(bands), n)``.
+
+    ``bands``: ``[(lo_hz, hi_hz), ...]``; a centred Hann window of ``window`` s every ``hop`` s,
+    one real FFT of all frames at once (the frames are a strided view of the padded signal).
+    """
+    x = np.asarray(samples, dtype=np.float64)
+    if np.abs(x).max(initial=0) > 1.5:
+        x = x / 32768.0
+    w = max(8, int(round(window * sample_rate)))
+    h = max(1, int(round(hop * sample_rate)))
+    padded = np.concatenate([np.zeros(w // 2), x, np.zeros(w - w // 2)])
+    n = x.size // h + 1
+    frames = np.lib.stride_tricks.sliding_window_view(padded, w)[::h][:n] * np.hanning(w)
+    power = np.abs(np.fft.rfft(frames, axis=1)) ** 2 / (0.375 * w)
+    freqs = np.fft.rfftfreq(w, 1.0 / sample_rate)
+    out = np.stack([power[:, (freqs >= lo) & (freqs < hi)].sum(axis=1) for lo, hi in bands])
+    return np.arange(n) * (h / sample_rate), 10.0 * np.log10(out + 1e-10)
+
+
 #: voiceless stops: their closure is a silence, the burst (lip release) ends it
 VOICELESS_STOPS = frozenset({"p", "t", "k"})
+#: nasals: voiced through the closure (a low-frequency murmur, not a silence)
+NASALS = frozenset({"m", "n", "N", "m-", "n-", "n^", "J"})
+LABIODENTALS = frozenset({"f", "v"})
+#: the frequency bands (Hz) of :func:`acoustic_landmarks`: murmur / voice bar, oral formants,
+#: frication
+LOW_BAND, ORAL_BAND, HIGH_BAND = (50.0, 400.0), (400.0, 2500.0), (4000.0, 11000.0)
 
 
-def acoustic_closures(samples, sample_rate, segments, names=("p", "b", "m"), search=0.06,
-                      voiced_drop_db=14.0, voiceless_drop_db=30.0, window=0.008):
-    """For each segment whose phoneme is in ``names``: the low-energy stretch of its closure.
+@dataclass(frozen=True)
+class Landmark:
+    """The acoustic closure (or labiodental constriction) of one segment.
 
-    The event list only says where to look (from ``search`` s before the segment, but not
-    before the middle of the previous segment, to the segment's end) and whether the stop is
-    voiceless.  The closure is the run of frames, containing the quietest frame of that window,
-    that lie at least the drop below the louder neighbouring sounding stretch:
-
-    - voiceless stops (p t k): plain energy, ``voiceless_drop_db`` (the closure silence; the
-      aspiration after the burst is louder and does not count);
-    - others (b d g m n f v ...): pre-emphasised energy (the voice bar and the nasal murmur are
-      low-frequency, so they count as quiet), ``voiced_drop_db``.
-
-    Returns ``[(segment_index, onset_s, release_s)]``.
+    ``index`` of the segment, its ``phoneme``; ``onset``/``release`` in seconds, the best
+    estimate of each edge; ``onset_seen``/``release_seen`` False where the waveform shows no
+    edge there (after a pause or utterance start the silence runs on; between two nasals the
+    murmur runs on): the edge is then the search bound or the event, and not a measurement.
+    ``how``: "silence" (voiceless stop), "voiced" (voice bar, or silence, of /b/),
+    "murmur" (nasal), "frication" (/f v/).
     """
-    plain = energy_db(samples, sample_rate, window=window)
-    emph = energy_db(samples, sample_rate, window=window, pre_emphasis=0.97)
+
+    index: int
+    phoneme: str
+    onset: float
+    release: float
+    onset_seen: bool
+    release_seen: bool
+    how: str
+
+
+@dataclass(frozen=True)
+class _Features:
+    times: np.ndarray
+    plain: np.ndarray  # dB, 8 ms rectangular window
+    emph: np.ndarray  # dB, pre-emphasised
+    low: np.ndarray  # dB per band, 10 ms Hann
+    oral: np.ndarray
+    high: np.ndarray
+
+
+def _features(samples, sample_rate, window) -> _Features:
+    times, plain = energy_db(samples, sample_rate, window=window)
+    _, emph = energy_db(samples, sample_rate, window=window, pre_emphasis=0.97)
+    t2, bands = band_energy_db(samples, sample_rate, (LOW_BAND, ORAL_BAND, HIGH_BAND))
+    # the band energies ripple with the pitch period: smooth over 9 ms (in power)
+    kern = np.ones(9) / 9.0
+    power = 10.0 ** (bands / 10.0)
+    bands = 10.0 * np.log10(np.stack([np.convolve(p, kern, mode="same") for p in power]) + 1e-10)
+    k = min(times.size, t2.size)
+    return _Features(times[:k], plain[:k], emph[:k], bands[0, :k], bands[1, :k], bands[2, :k])
+
+
+def _ref(times, db, lo, hi, q=90.0):
+    """The sounding level of ``db`` over ``[lo, hi)`` (its ``q``-th percentile), or None."""
+    m = (times >= lo) & (times < hi)
+    return float(np.percentile(db[m], q)) if m.sum() >= 3 else None
+
+
+def _is_vowel(phoneme: str) -> bool:
+    from olga.speech.phonemes import lookup
+
+    return lookup(phoneme).kind == "vowel"
+
+
+def _run(quiet: np.ndarray, k: int, lo: int, hi: int) -> tuple[int, int, bool, bool]:
+    """The run of True in ``quiet`` around ``k``, clipped to ``[lo, hi]``; and whether each
+    end was cut by the bound (so no edge was seen there)."""
+    left = np.flatnonzero(~quiet[lo:k + 1])
+    a = lo + int(left[-1]) + 1 if left.size else lo
+    right = np.flatnonzero(~quiet[k:hi + 1])
+    b = k + int(right[0]) - 1 if right.size else hi
+    return a, b, not left.size, not right.size
+
+
+def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), search=0.08,
+                       voiced_drop_db=14.0, voiceless_drop_db=30.0, frication_rise_db=12.0,
+                       window=0.008) -> list[Landmark]:
+    """The acoustic closure of every segment whose phoneme is in ``names`` (``f v`` too).
+
+    The event list only says where to look, and the search is bounded by the neighbouring
+    segments' events: a closure never reaches back past the previous segment's event nor on
+    past the next segment's end, so it cannot swallow a pause or a neighbouring consonant.
+    Each edge is measured against the *adjacent* sound (its own reference level: a weak /n/
+    murmur or /v/ frication before a /b/ is not "quiet" just because a vowel is louder):
+
+    - voiceless stops (p t k): plain energy ``voiceless_drop_db`` below the neighbour (the
+      closure silence; edges moved out by half a window, since a frame is silent only when
+      its whole window is); the burst (the energy coming back) is the release;
+    - voiced stops (b d g): pre-emphasised energy ``voiced_drop_db`` down (the low-frequency
+      voice bar counts as quiet; eSpeak often makes the closure a plain silence);
+    - nasals (m n): the murmur, found by its spectral drop: oral-band (400-2500 Hz) energy
+      ``voiced_drop_db`` below the neighbour while the low band (50-400 Hz) stays voiced
+      (within 40 dB of the neighbour's); a silence next to it (a pause, a following /p/'s
+      closure) is not murmur;
+    - labiodentals (f v): the constriction, found by its frication: high band (4-11 kHz) minus
+      oral band rising ``frication_rise_db`` above the neighbour's.
+
+    Where the neighbour shows no contrast (a pause or the utterance edge; a nasal before a
+    nasal or a /b/), the edge is not seen: it is the bound of the search (onset) or the
+    neighbour's event, flagged in :class:`Landmark`.  Bilabials in a row (/mp/, /mb/) each get
+    their own landmark; :func:`closure_groups` joins them into one lip closure.
+    """
+    feats = _features(samples, sample_rate, window)
+    times = feats.times
+    n_t = times.size
     out = []
     for i, seg in enumerate(segments):
         if seg.phoneme not in names:
             continue
-        voiceless = seg.phoneme in VOICELESS_STOPS
-        times, db = plain if voiceless else emph
-        drop = voiceless_drop_db if voiceless else voiced_drop_db
         prev = segments[i - 1] if i > 0 else None
+        nxt = segments[i + 1] if i + 1 < len(segments) else None
+        if seg.phoneme in VOICELESS_STOPS:
+            how, db, drop, edge = "silence", feats.plain, voiceless_drop_db, 0.5 * window
+        elif seg.phoneme in NASALS:
+            how, db, drop, edge = "murmur", feats.emph, voiced_drop_db, 0.0
+        elif seg.phoneme in LABIODENTALS:
+            # rising tilt = constriction: negate so that "quiet" means constricted
+            how, db, drop, edge = "frication", feats.oral - feats.high, frication_rise_db, 0.0
+        else:
+            how, db, drop, edge = "voiced", feats.emph, voiced_drop_db, 0.0
+        # search bounds: not before the previous event, not past the next segment's end
         lo_t = seg.start - search
         if prev is not None:
-            lo_t = max(lo_t, prev.start + 0.5 * (seg.start - prev.start))
-        hi_t = seg.end
-        win = (times >= lo_t) & (times < hi_t)
-        if not win.any():
+            lo_t = max(lo_t, prev.start)
+        hi_t = nxt.end if nxt is not None else seg.end + search
+        lo = int(np.searchsorted(times, lo_t))
+        hi = min(int(np.searchsorted(times, hi_t)), n_t - 1)
+        if hi <= lo:
             continue
-        ref_lo = (times >= lo_t - 0.08) & (times < lo_t)
-        nxt = segments[i + 1] if i + 1 < len(segments) else None
-        ref_hi = (times >= hi_t) & (times < (nxt.end if nxt else hi_t + 0.08))
-        refs = [db[m].max() for m in (ref_lo, ref_hi) if m.any()]
-        ref = max(refs) if refs else db[win].max()
-        idx = np.flatnonzero(win)
-        k = idx[np.argmin(db[idx])]
-        quiet = db < ref - drop
-        if not quiet[k]:
+        # the core: the quietest frame from a little before the event to the segment's end
+        core_lo = max(lo, int(np.searchsorted(times, seg.start - 0.6 * (seg.start - lo_t))))
+        core_hi = max(core_lo + 1, min(int(np.searchsorted(times, seg.end)), hi))
+        k = core_lo + int(np.argmin(db[core_lo:core_hi]))
+        # reference levels of the adjacent sounds (their sounding part)
+        sounding_prev = prev is not None and not prev.is_pause
+        sounding_next = nxt is not None and not nxt.is_pause
+        ref_l = _ref(times, db, prev.start, times[k]) if sounding_prev else None
+        ref_r = _ref(times, db, times[k], nxt.end) if sounding_next else None
+        if ref_l is None and ref_r is None:
             continue
-        a = k
-        while a > 0 and quiet[a - 1]:
-            a -= 1
-        b = k
-        while b + 1 < quiet.size and quiet[b + 1]:
-            b += 1
-        # a frame is silent only if its whole window is: the silence spans the windows' edges
-        edge = 0.5 * window if voiceless else 0.0
-        out.append((i, float(times[a]) - edge, float(times[b]) + edge))
+        # between vowels the louder one sets the level (as the tables were measured); next to
+        # a consonant or a pause, the adjacent sound alone
+        louder = max(r for r in (ref_l, ref_r) if r is not None)
+        vowel_l = ref_l is not None and _is_vowel(prev.phoneme)
+        vowel_r = ref_r is not None and _is_vowel(nxt.phoneme)
+        both = vowel_l and vowel_r
+        thr_l = (louder if both or ref_l is None else ref_l) - drop
+        thr_r = (louder if both or ref_r is None else ref_r) - drop
+        if not db[k] < max(thr_l, thr_r):
+            continue
+        if how == "murmur":
+            # murmur is voiced: the low band stays up (a silence is no murmur)
+            ref_low = _ref(times, feats.low, lo_t, hi_t)
+            voiced = feats.low > (ref_low - 40.0 if ref_low is not None else -60.0)
+            if not voiced[k]:
+                vk = np.flatnonzero(voiced[core_lo:core_hi] & (db[core_lo:core_hi] < max(thr_l, thr_r)))
+                if not vk.size:
+                    continue
+                k = core_lo + int(vk[np.argmin(db[core_lo:core_hi][vk])])
+        else:
+            voiced = np.ones(n_t, bool)
+        quiet_l = (db < thr_l) & voiced
+        quiet_r = (db < thr_r) & voiced
+        a, _, cut_a, _ = _run(quiet_l, k, lo, hi)
+        _, b, _, cut_b = _run(quiet_r, k, lo, hi)
+        # an edge is seen where the sound (the neighbour's, or for a stop next to a pause its
+        # own burst) comes back inside the search; else it is the bound (or the event)
+        onset_seen = bool(db[k] < thr_l and not cut_a and sounding_prev)
+        release_seen = bool(db[k] < thr_r and not cut_b)
+        onset = float(times[a]) - edge if onset_seen else (
+            float(times[a]) if ref_l is None else seg.start)
+        release = float(times[b]) + edge if release_seen else (
+            float(times[b]) if ref_r is None else seg.end)
+        out.append(Landmark(i, seg.phoneme, onset, release, bool(onset_seen),
+                            bool(release_seen), how))
     return out
+
+
+def acoustic_closures(samples, sample_rate, segments, names=("p", "b", "m"), **kw):
+    """``[(segment_index, onset_s, release_s)]``: :func:`acoustic_landmarks` as plain
+    triples (each edge the best estimate, seen or not)."""
+    return [(m.index, m.onset, m.release)
+            for m in acoustic_landmarks(samples, sample_rate, segments, names, **kw)]
+
+
+def closure_groups(landmarks: list[Landmark], gap: float = 0.005) -> list[list[Landmark]]:
+    """Landmarks of adjacent segments (``index`` consecutive) whose closures touch (within
+    ``gap`` s) form one gesture: the lips of /mp/ or /mb/ close once."""
+    groups: list[list[Landmark]] = []
+    for m in landmarks:
+        g = groups[-1] if groups else None
+        if g and m.index == g[-1].index + 1 and m.onset - g[-1].release <= gap:
+            g.append(m)
+        else:
+            groups.append([m])
+    return groups
+
+
+def visual_closures(times, values, threshold: float = 95.0) -> tuple[np.ndarray, np.ndarray]:
+    """The runs of track samples at or above ``threshold``: ``onsets, releases (r,)`` s (the
+    first and the last sample of each run)."""
+    closed = np.asarray(values) >= threshold
+    d = np.diff(np.concatenate([[0], closed.astype(np.int8), [0]]))
+    t = np.asarray(times)
+    return t[np.flatnonzero(d == 1)], t[np.flatnonzero(d == -1) - 1]
+
+
+@dataclass(frozen=True)
+class SyncRow:
+    """One lip closure (a group of landmarks): acoustic edges, the visual run that overlaps
+    them best, and the errors (visual - acoustic, s; None where the acoustic edge was not
+    seen)."""
+
+    phonemes: str
+    index: int
+    acoustic: tuple[float, float]
+    seen: tuple[bool, bool]
+    visual: tuple[float, float]
+    how: str
+
+    @property
+    def errors(self) -> tuple[float | None, float | None]:
+        return tuple(v - a if s else None
+                     for v, a, s in zip(self.visual, self.acoustic, self.seen, strict=True))
+
+
+def synchrony(samples, sample_rate, segments, track_times, track_values,
+              names=("p", "b", "m"), threshold: float = 95.0) -> list[SyncRow]:
+    """Visual against acoustic closures: for each closure group of :func:`acoustic_landmarks`
+    (``names``), the visual run of ``track_values`` >= ``threshold`` that overlaps it most."""
+    on, off = visual_closures(track_times, track_values, threshold)
+    rows = []
+    for g in closure_groups(acoustic_landmarks(samples, sample_rate, segments, names)):
+        a_on, a_off = g[0].onset, g[-1].release
+        if on.size:
+            k = int(np.argmax(np.minimum(off, a_off) - np.maximum(on, a_on)))
+            vis = (float(on[k]), float(off[k]))
+        else:
+            vis = (float("nan"), float("nan"))
+        rows.append(SyncRow("".join(m.phoneme for m in g), g[0].index, (a_on, a_off),
+                            (g[0].onset_seen, g[-1].release_seen), vis, g[0].how))
+    return rows
 
 
 # -- re-measuring the alignment tables ----------------------------------------------------------
 
-MEASURE_TEXTS = (
-    "a papa, a baba, a mama",
-    "happy people eat apples by the sea",
-    "the baby bought a lamb, maybe",
-)
+#: texts the alignment tables are measured on, per language (running speech with /p b m f v/
+#: after and before vowels, consonants and pauses)
+MEASURE_TEXTS = {
+    "en": (
+        "a papa, a baba, a mama, a fava",
+        "happy people eat apples by the sea",
+        "the baby bought a lamb, maybe",
+        "Please bring me the map of Bombay.",
+        "Bob bought a lamp, maybe a bumpy umbrella for his mum.",
+        "Five fluffy violets survived the fever of February.",
+        "Some impossible combination, jump up and come back home.",
+        "Every visitor gave Phil a cup of coffee and a muffin.",
+    ),
+    "sv": (
+        "Det var en babba och en mamma.",
+        "Pappa tog bilen, mamma tog bussen till byn.",
+        "Han kom hem med en lampa i november.",
+        "Fem fina fiskar simmade i viken vid Visby.",
+        "Bo bor i ett rosa hus med en vacker trappa.",
+        "Vi ville ha mera mat och lite varm mjölk.",
+    ),
+}
 MEASURE_RATES = (80, 100, 130, 150, 175, 200, 250, 300, 350, 450)
+#: which rule of ``rules.json`` ``"alignment"`` a landmark's phoneme measures
+RULE_OF = {"p": "voiceless_stop", "b": "voiced_stop", "m": "nasal", "f": "labiodental",
+           "v": "labiodental"}
 
 
-def measure(voice: str = "en", rates=MEASURE_RATES, texts=MEASURE_TEXTS) -> list[dict]:
-    """Median acoustic offsets (ms) per speaking rate, from the waveform: the lead of the /p/
-    closure silence before its event, and the release of /b/ and /m/ before the next event
-    (only where the neighbours are sounding).  What ``rules.json`` ``"alignment"`` holds."""
+def measure(voice: str = "en", rates=MEASURE_RATES, texts=None) -> list[dict]:
+    """Median acoustic offsets (ms) per speaking rate, from the waveform, per rule
+    (``RULE_OF``) and context; only edges that were seen (:class:`Landmark`) count:
+
+    - ``onset_ms``: closure onset minus the event, after a vowel in the same word (negative:
+      before it); ``onset_word_initial_ms``: after a vowel of the previous word;
+      ``onset_after_consonant_ms``: after a consonant;
+    - ``release_before_next_ms``: the next event minus the release, before a vowel;
+      ``release_before_consonant_ms``: the same before a consonant.
+
+    Returns one row per rate: ``{"rate": r, "voiceless_stop": {...}, "voiced_stop": ...}``
+    with None where no edge was seen; what ``rules.json`` ``"alignment"`` holds per voice."""
     from olga.speech import tts
 
+    lang = voice.split("-")[0].split("+")[0]
+    texts = MEASURE_TEXTS.get(lang, MEASURE_TEXTS["en"]) if texts is None else texts
     rows = []
     for rate in rates:
-        lead, b_rel, m_rel = [], [], []
+        acc: dict = {}
         for text in texts:
             u = tts.synthesize(text, voice=voice, rate=rate)
             segs = u.segments
-            for i, onset, release in acoustic_closures(u.samples, u.sample_rate, segs):
-                s = segs[i]
-                if i == 0 or segs[i - 1].is_pause:
-                    continue
-                nxt = segs[i + 1] if i + 1 < len(segs) else None
-                if s.phoneme == "p":
-                    lead.append((s.start - onset) * 1000.0)
-                elif nxt is not None and not nxt.is_pause and nxt.phoneme not in ("p", "b", "m"):
-                    (b_rel if s.phoneme == "b" else m_rel).append((s.end - release) * 1000.0)
-        rows.append({
-            "rate": rate,
-            "p_lead_ms": float(np.median(lead)) if lead else None,
-            "b_release_before_next_ms": float(np.median(b_rel)) if b_rel else None,
-            "m_release_before_next_ms": float(np.median(m_rel)) if m_rel else None,
-        })
+            for m in acoustic_landmarks(u.samples, u.sample_rate, segs, tuple(RULE_OF)):
+                s = segs[m.index]
+                prev = segs[m.index - 1] if m.index > 0 else None
+                nxt = segs[m.index + 1] if m.index + 1 < len(segs) else None
+                rule = acc.setdefault(RULE_OF[s.phoneme], {})
+                # a neighbour in the same lip closure (/mp/, /mb/) hides the edge
+                if m.onset_seen and prev is not None and RULE_OF.get(prev.phoneme) != \
+                        RULE_OF.get(s.phoneme) and prev.phoneme not in ("m", "p", "b"):
+                    if not _is_vowel(prev.phoneme):
+                        key = "onset_after_consonant_ms"
+                    elif s.word != prev.word and s.word >= 0:
+                        key = "onset_word_initial_ms"
+                    else:
+                        key = "onset_ms"
+                    rule.setdefault(key, []).append((m.onset - s.start) * 1000.0)
+                if m.release_seen and nxt is not None and not nxt.is_pause and \
+                        nxt.phoneme not in ("p", "b", "m", "f", "v"):
+                    key = ("release_before_next_ms" if _is_vowel(nxt.phoneme)
+                           else "release_before_consonant_ms")
+                    rule.setdefault(key, []).append((s.end - m.release) * 1000.0)
+        row = {"rate": rate}
+        for rule, keys in sorted(acc.items()):
+            row[rule] = {k: round(float(np.median(v)), 1) for k, v in sorted(keys.items())}
+            row[rule]["n"] = sum(len(v) for v in keys.values())
+        rows.append(row)
     return rows
 
 
-if __name__ == "__main__":  # python -m olga.speech.align [voice]
+def alignment_table(rows: list[dict]) -> dict:
+    """The per-rate lists of :func:`measure`'s rows, as ``rules.json`` stores them:
+    ``{rule: {key: [value per rate]}}`` (a missing value is interpolated from the rates that
+    have one)."""
+    rates = np.array([r["rate"] for r in rows], float)
+    out: dict = {}
+    for rule in sorted({k for r in rows for k in r if k != "rate"}):
+        keys = sorted({k for r in rows for k in r.get(rule, {}) if k != "n"})
+        for key in keys:
+            vals = np.array([r.get(rule, {}).get(key, np.nan) for r in rows], float)
+            ok = ~np.isnan(vals)
+            if ok.sum() == 0:
+                continue
+            vals = np.interp(rates, rates[ok], vals[ok])
+            out.setdefault(rule, {})[key] = [round(float(v)) for v in vals]
+    return out
+
+
+if __name__ == "__main__":  # python -m olga.speech.align [voice ...]: re-measure, print JSON
+    import json
     import sys
 
-    print("rate  p lead  b release  m release   (ms, medians)")
-    for r in measure(sys.argv[1] if len(sys.argv) > 1 else "en"):
-        cells = [r["p_lead_ms"], r["b_release_before_next_ms"], r["m_release_before_next_ms"]]
-        print(f"{r['rate']:4d}  " + "  ".join("    -    " if c is None else f"{c:7.1f}  "
-                                             for c in cells))
+    for v in sys.argv[1:] or ["en", "sv"]:
+        rows = measure(v)
+        for r in rows:
+            print(v, json.dumps(r), file=sys.stderr)
+        print(json.dumps({v: alignment_table(rows)}))

@@ -97,50 +97,73 @@ def _at_rate(value, al: dict, rate: float) -> float:
     return float(np.interp(rate, al["rates"], value))
 
 
+def voice_alignment(al: dict, voice: str) -> dict:
+    """The measured table of ``voice`` in ``al["voices"]``: the voice itself, else its
+    language (``en-us`` -> ``en``, ``sv+f3`` -> ``sv``), else ``en``."""
+    tables = al["voices"]
+    v = (voice or "en").lower()
+    for key in (v, v.split("+")[0], v.split("+")[0].split("-")[0], "en"):
+        if key in tables:
+            return tables[key]
+    return next(iter(tables.values()))
+
+
 def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dict,
-                     word_initial: np.ndarray | None = None, rate: float = 175.0) -> np.ndarray:
+                     rate: float = 175.0, voice: str = "en",
+                     word_initial: np.ndarray | None = None) -> np.ndarray:
     """Move segment boundaries ``b (n+1,)`` from the acoustic events to the visual gestures.
 
-    ``names``/``kinds`` per segment.  Rules (``cfg["alignment"]``): a voiceless stop's closure
-    starts ``onset_ms`` before its event (at most ``max_share_of_previous`` into the previous
-    segment) and ends at the event (its burst: the aspiration belongs to the next segment's
-    gesture); voiced stops and nasals start ``onset_ms`` from their event and release
-    ``release_before_next_ms`` before a following vowel's event (keeping ``min_share`` of
-    their duration); a rule's ``onset_word_initial_ms``, if given, replaces ``onset_ms`` for
-    segments that begin a word (``word_initial (n,) bool``).  Values given per speaking rate
-    are interpolated at ``rate`` (words per minute).  When two rules move one boundary the earlier position wins.
+    ``names``/``kinds`` per segment.  ``cfg["alignment"]`` names the phonemes of each rule and
+    holds, per voice (:func:`voice_alignment`) and speaking rate (interpolated at ``rate``,
+    words per minute), the offsets measured from the waveform (:mod:`olga.speech.align`):
+
+    - a segment of a rule starts ``onset_ms`` from its event after a vowel (or a pause),
+      ``onset_after_consonant_ms`` after a consonant and ``onset_word_initial_ms`` when it
+      begins a word after a vowel (``word_initial (n,) bool``; where measured), at most
+      ``max_share_of_previous`` into the previous segment;
+    - a voiceless stop ends at its event (the burst: the aspiration belongs to the next
+      segment's gesture); the others release ``release_before_next_ms`` before a following
+      vowel's event (``release_before_consonant_ms`` before a consonant), keeping
+      ``min_share`` of their duration.
+
+    Boundaries only move earlier; when two rules move one boundary the earlier position wins.
     """
     al = cfg["alignment"]
+    table = voice_alignment(al, voice)
     n = len(names)
     out = b.copy()
     if n == 0:
         return out
     name_arr = np.array(names, dtype=object)
-    vowel_next = np.zeros(n, bool)
-    vowel_next[:-1] = np.array([k == "vowel" for k in kinds[1:]], bool)
+    vowel = np.array([k == "vowel" for k in kinds], bool)
+    cons = np.array([k == "consonant" for k in kinds], bool)
     dur = np.diff(b)
-    vl = al["voiceless_stop"]
-    i = np.flatnonzero(np.isin(name_arr, vl["phonemes"]))
-    i = i[i > 0]
-    if i.size:
-        lead = b[i] + _at_rate(vl["onset_ms"], al, rate) / 1000.0
-        floor = b[i - 1] + (1.0 - vl["max_share_of_previous"]) * dur[i - 1]
-        np.minimum.at(out, i, np.maximum(lead, floor))
-        np.minimum.at(out, i + 1, b[i])  # released at the burst (the event)
-    for key in ("voiced_stop", "nasal"):
-        rule = al[key]
-        i = np.flatnonzero(np.isin(name_arr, rule["phonemes"]))
-        if not i.size:
+    for rule, phonemes in al["phonemes"].items():
+        values = table.get(rule)
+        if not values:
             continue
-        onset = np.full(i.size, _at_rate(rule["onset_ms"], al, rate) / 1000.0)
-        if word_initial is not None and "onset_word_initial_ms" in rule:
-            onset[word_initial[i]] = _at_rate(rule["onset_word_initial_ms"], al, rate) / 1000.0
-        np.minimum.at(out, i, b[i] + onset)
-        j = i[vowel_next[i]]
-        release = _at_rate(rule["release_before_next_ms"], al, rate) / 1000.0
-        rel = np.maximum(b[j + 1] - release,
-                         b[j] + rule["min_share"] * dur[j])
-        np.minimum.at(out, j + 1, rel)
+        j = np.flatnonzero(np.isin(name_arr, phonemes))
+        i = j[j > 0]  # the first segment has no onset to move
+        if i.size:
+            onset = np.full(i.size, _at_rate(values.get("onset_ms", 0.0), al, rate) / 1000.0)
+            if "onset_word_initial_ms" in values and word_initial is not None:
+                onset[word_initial[i] & vowel[i - 1]] = _at_rate(
+                    values["onset_word_initial_ms"], al, rate) / 1000.0
+            if "onset_after_consonant_ms" in values:
+                onset[cons[i - 1]] = _at_rate(values["onset_after_consonant_ms"], al,
+                                              rate) / 1000.0
+            floor = b[i - 1] + (1.0 - al["max_share_of_previous"]) * dur[i - 1]
+            np.minimum.at(out, i, np.maximum(b[i] + onset, floor))
+        if rule == "voiceless_stop":
+            np.minimum.at(out, j + 1, b[j])  # released at the burst (the event)
+            continue
+        j = j[j + 1 < n]
+        for key, ctx in (("release_before_next_ms", vowel), ("release_before_consonant_ms", cons)):
+            if key not in values:
+                continue
+            k = j[ctx[j + 1]]
+            release = _at_rate(values[key], al, rate) / 1000.0
+            np.minimum.at(out, k + 1, np.maximum(b[k + 1] - release, b[k] + al["min_share"] * dur[k]))
     out[0] = b[0]
     return np.maximum.accumulate(out)
 
@@ -163,7 +186,7 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
     words = np.array([s.word for s in segs])
     word_initial = np.concatenate([[True], words[1:] != words[:-1]]) & (words >= 0)
     rate = float(utterance.info.get("rate", 175.0))
-    b = align_boundaries(b, names, kinds, cfg, word_initial, rate)
+    b = align_boundaries(b, names, kinds, cfg, rate, utterance.voice or "en", word_initial)
     classes = [_class_of(s, p, long_pause) for s, p in zip(segs, phs, strict=True)]
     # split diphthongs into sub-segments
     counts = np.array([len(c) for c in classes])
