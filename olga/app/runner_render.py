@@ -2,7 +2,9 @@
 
 Runs the script headless (a Tcl interpreter without Tk) on a manual clock, lets the animation
 run until the scheduled work is done (``--time T``: until animation time ``T`` instead), then
-renders the character as it is then, offscreen (EGL, no X server needed), into a PNG.  An error
+renders the character as it is then, offscreen (EGL, no X server needed), into a PNG.  Any
+other ``-o`` suffix goes to the exporter of that suffix (``olga.export``: ``.mp4`` video,
+``.glb`` animated glTF, ``.arkit.json``, ``.visemes.json``), which films the whole script.  An error
 in the script prints ``errorInfo`` and exits with status 1; ``exit`` in the script stops it
 without rendering, with that status.
 """
@@ -18,7 +20,8 @@ from olga.errors import OlgaError
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", nargs="?", help="Tcl script to run first (optional)")
     parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
-                        help="PNG to write (or OUT.mp4: a video of the whole script)")
+                        help="PNG to write (or OUT.mp4, OUT.glb, OUT.arkit.json, "
+                             "OUT.visemes.json: the whole script, see docs/export.md)")
     parser.add_argument("--character", metavar="FILE", default=None,
                         help="character file (default: the default character)")
     parser.add_argument("--width", type=int, default=800, help="image width (default %(default)s)")
@@ -27,8 +30,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time", type=float, default=None, metavar="T",
                         help="render at animation time T s instead of when the script is done "
                              "(mp4: the video's length)")
-    parser.add_argument("--fps", type=float, default=60.0,
-                        help="frame rate of the animation clock while the script runs")
+    parser.add_argument("--fps", type=float, default=None,
+                        help="frame rate of the animation clock while the script runs "
+                             "(default 60; glb and the .json weights: 25)")
 
 
 def main(args) -> int:
@@ -39,24 +43,27 @@ def main(args) -> int:
     from olga.app.runner import Headless, character_path
 
     out = Path(args.output)
-    if out.suffix.lower() == ".mp4":  # a video of the whole script: olga.video
-        from olga import video
+    if out.suffix.lower() != ".png":  # the whole script, through its exporter (olga.export)
+        from olga import export
 
-        result = video.render_script(args.script, out, character=args.character,
-                                     fps=args.fps, width=args.width, height=args.height,
-                                     duration=args.time)
+        try:
+            exporter = export.for_path(out)
+        except OlgaError:
+            raise OlgaError(f"{out}: olga render writes PNG files (name ending in .png) or "
+                            f"exports ({', '.join(export.suffixes())})") from None
+        result = exporter.script(export.Script(
+            Path(args.script) if args.script else None, character=args.character, fps=args.fps,
+            width=args.width, height=args.height, duration=args.time), out)
         if isinstance(result, int):
             return result
-        print(result.summary())
+        print(result)
         return 0
-    if out.suffix.lower() != ".png":
-        raise OlgaError(f"{out}: olga render writes PNG files (name ending in .png)")
     if not (16 <= args.width <= 8192 and 16 <= args.height <= 8192):
         raise OlgaError(f"image size {args.width}x{args.height}: each side must be within 16..8192")
     script = Path(args.script) if args.script else None
     if script is not None and not script.is_file():
         raise OlgaError(f"{script}: no such script")
-    h = Headless(character_path(args.character), fps=args.fps)
+    h = Headless(character_path(args.character), fps=args.fps or 60.0)
     if script is not None:
         h.set_argv(script, [])
         status = h.source(script)
