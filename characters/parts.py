@@ -290,6 +290,10 @@ class FaceSpec:
     lip_depth: float = 4.2          # half of the lips' depth at the centre
     lip_smile: float = 1.5          # the corners of the lip line are this much higher
     lip_out: float = 1.0            # the lip line sits this much in front of the skin
+    spread: float = 1.32            # mouth_width 100 %: the lips this many times wider
+    spread_thin: float = 1.0        # ... and this many times as tall (thinner when < 1)
+    protrusion: float = 8.0         # lip_protrusion 100 %: the lip centre this far forward
+    incisor_show: float = 1.3       # the upper incisors' edge this far below the lip line
     hinge: tuple = (0.0, -22.0, -5.0)
     eye_x: float = 34.0
     eye_y: float = 12.0
@@ -580,7 +584,7 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
 
     # ---------------------------------------------------------------- inside of the mouth
     z_inc = zl - sp.lip_depth - 1.4           # front of the upper incisors
-    y_inc = ym - 1.3                          # biting edge of the upper incisors
+    y_inc = ym - sp.incisor_show              # biting edge of the upper incisors
     ut_v, ut_f, ut_edge = teeth_arch(y_inc, z_inc, W * 0.78, 7.0, 4.2, upper=True)
     lt_v, lt_f, lt_edge = teeth_arch(y_inc - 0.6, z_inc - 1.2, W * 0.72, 6.0, 4.0, upper=False)
     # the cavity: an ellipsoid cup behind the mouth, open towards the front
@@ -849,17 +853,36 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
         if weights is not None:
             weights = np.where(np.asarray(weights) < 0.01, 0.0, weights)
         return b.deformator(parameter, kind, indices, weights, **kw)
-    corner_l = v[b.landmarks["mouth_corner_left"]]
     ulc = v[b.landmarks["upper_lip_center"]]
     mouth_pivot = (0.0, ym, zl)
 
+    # a point of the upper lip's top edge half-way to the corner: the prototype of the lip
+    # shapes that scale both width and height
+    uvv = v[upper.start:upper.stop]
+    half = upper.start + int(np.argmax(uvv[:, 1] - 3.0 * np.abs(uvv[:, 0] - 0.6 * W)))
+    lm("upper_lip_round", half)
+    hp = v[half]
+
+    spread_pct = round(100 * (sp.spread - 1))
+    thin_pct = round(100 * (1 - sp.spread_thin))
     p = P("mouth_width", group="speech",
           description="lip corners spread sideways; 100 % = the corners at the widest target "
-                      "(32 % wider than at rest)")
+                      f"({spread_pct} % wider than at rest, the lips {thin_pct} % thinner)")
     idx, w = lips_and_skin(24.0)
-    D(p, "scaling", idx, w, pivot=mouth_pivot, prototype="mouth_corner_left",
-      target=(corner_l[0] * 1.32, corner_l[1], corner_l[2]), axes=(True, False, False),
-      name="spread")
+    D(p, "scaling", idx, w, pivot=mouth_pivot, prototype="upper_lip_round",
+      target=(hp[0] * sp.spread, ym + (hp[1] - ym) * sp.spread_thin, hp[2]),
+      axes=(True, sp.spread_thin != 1.0, False), name="spread")
+    # the spread corners follow the face's curve back (else the skin bulges out beside them):
+    # weights growing with x squared (the depth of a curved surface does), 1 at the corners
+    corner_l = v[b.landmarks["mouth_corner_left"]]
+    back = float(face.front_point(W, ym)[0, 2] - face.front_point(W * sp.spread, ym)[0, 2])
+
+    def curve(x):
+        return np.clip((x / W) ** 2, 0.0, 1.0)
+
+    corners_idx, corners_w = contiguous(curve(lips_v[:, 0]), skin_around(24.0) * curve(skin_v[:, 0]))
+    D(p, "translation", corners_idx, corners_w, prototype="mouth_corner_left",
+      target=tuple(corner_l - (0.0, 0.0, back)), axis=(0.0, 0.0, 1.0), name="corners back")
 
     p = P("lip_rounding", group="speech",
           description="lips small, round and pushed forward; 100 % = corners at 60 % of the "
@@ -867,20 +890,24 @@ def build_face(b: CharacterBuilder, spec: FaceSpec) -> dict:
     # one scaling about a point 60 mm behind the lip line: X narrows the corners, Y makes the
     # lips taller (about the lip line), Z pushes them forward; the prototype is a point of the
     # upper lip's top edge half-way to the corner
-    uvv = v[upper.start:upper.stop]
-    half = upper.start + int(np.argmax(uvv[:, 1] - 3.0 * np.abs(uvv[:, 0] - 0.6 * W)))
-    lm("upper_lip_round", half)
-    hp = v[half]
     idx, w = lips_and_skin(24.0)
     D(p, "scaling", idx, w, pivot=(0.0, ym, zl - 60.0), prototype="upper_lip_round",
       target=(hp[0] * 0.6, ym + (hp[1] - ym) * 1.35, hp[2] + 5.0), axes=(True, True, True),
       name="narrow, taller, forward")
+    # the corners' depth as rounding alone leaves it, whatever mouth_width pulled back (so the
+    # narrowed corners of a wide mouth do not stay behind the teeth)
+    pz = zl - 60.0
+    corner_z = pz + (corner_l[2] - pz) * (hp[2] + 5.0 - pz) / (hp[2] - pz)
+    D(p, "translation", corners_idx, corners_w, prototype="mouth_corner_left",
+      target=(corner_l[0] * 0.6, corner_l[1], corner_z), axis=(0.0, 0.0, 1.0),
+      name="corners' depth")
 
     p = P("lip_protrusion", group="speech",
-          description="lips pushed forward; 100 % = the lip centre 8 mm in front of rest")
+          description=f"lips pushed forward; 100 % = the lip centre {sp.protrusion:g} mm in "
+                      "front of rest")
     idx, w = lips_and_skin(22.0)
-    D(p, "translation", idx, w, prototype="upper_lip_center", target=ulc + (0, 0.0, 8.0),
-      name="forward")
+    D(p, "translation", idx, w, prototype="upper_lip_center",
+      target=ulc + (0, 0.0, sp.protrusion), name="forward")
 
     p = P("smile", group="face",
           description="mouth corners up and out; 100 % = corners at the smile target "
