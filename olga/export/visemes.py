@@ -76,7 +76,8 @@ def segment_visemes(utterance, vs) -> np.ndarray:
 
 
 def curves(utterance, rate: float = RATE) -> tuple[np.ndarray, np.ndarray]:
-    """``times (k,)`` s over ``[0, utterance.duration]`` and ``weights (k, 15)``."""
+    """``times (k,)`` s and ``weights (k, 15)``, over ``[0, utterance.duration]`` and the rest
+    the rules put before and after it (``edge_rest_ms``), where the weights return to sil."""
     from olga.speech import rules
 
     data, cfg = table(), rules.config()
@@ -106,7 +107,7 @@ def curves(utterance, rate: float = RATE) -> tuple[np.ndarray, np.ndarray]:
     for j, (lo, hi) in closures.items():
         if lo.size:
             out[rules.interval_mask(times, lo, hi)] = np.eye(m)[j]
-    return t_out, out[lead:lead + t_out.size]
+    return times, out
 
 
 def frame_weights(take) -> np.ndarray:
