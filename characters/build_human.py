@@ -12,7 +12,6 @@ the neck under the same names, units and ranges (docs/parameters.md).  No arms.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -23,7 +22,6 @@ sys.path.insert(0, str(HERE))
 
 import parts  # noqa: E402
 
-from olga.build import CharacterBuilder  # noqa: E402
 from olga.character import Character  # noqa: E402
 
 SKIN = (0.80, 0.55, 0.42, 1.0)
@@ -93,13 +91,8 @@ SPEC = parts.FaceSpec(
 
 
 def build() -> Character:
-    b = CharacterBuilder("human")
-    b.metadata = {
-        "description": "a human-like head with Olga's speech and face parameters (the paper's "
-                       "comparison face)",
-        "units": "millimetres",
-        "parameters": "docs/parameters.md",
-    }
+    b = parts.new_builder("human", "a human-like head with Olga's speech and face parameters "
+                                   "(the paper's comparison face)")
     info = parts.build_face(b, SPEC)
     face = info["face"]
     c, r = face.c, face.r
@@ -141,14 +134,7 @@ def build() -> Character:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("-o", "--output", default=str(HERE / "human.glb"))
-    args = parser.parse_args(argv)
-    c = build()
-    c.save(args.output)
-    print(f"wrote {args.output}: {c.n_vertices} vertices, {len(c.triangles)} triangles, "
-          f"{len(c.parameters)} parameters")
-    return 0
+    return parts.build_main(build, HERE / "human.glb", __doc__, argv)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,6 @@ deterministically, so this script reproduces the committed file.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -136,13 +135,9 @@ def heart_on_torso(ys, rx, rz, center_y, size, torso_z, n=48, thickness=2.2):
 
 
 def build() -> Character:
-    b = CharacterBuilder("olga")
-    b.metadata = {
-        "description": "Olga, the cartoon robot lady: face with the full articulation and "
-                       "face parameter set, neck, torso, two arms with hands",
-        "units": "millimetres",
-        "parameters": "docs/parameters.md",
-    }
+    b = parts.new_builder("olga", "Olga, the cartoon robot lady: face with the full "
+                                  "articulation and face parameter set, neck, torso, two arms "
+                                  "with hands")
     info = parts.build_face(b, SPEC)
     face = info["face"]
     head_extras(b, face)
@@ -187,14 +182,7 @@ def build() -> Character:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("-o", "--output", default=str(HERE / "olga.glb"))
-    args = parser.parse_args(argv)
-    c = build()
-    c.save(args.output)
-    print(f"wrote {args.output}: {c.n_vertices} vertices, {len(c.triangles)} triangles, "
-          f"{len(c.parameters)} parameters")
-    return 0
+    return parts.build_main(build, HERE / "olga.glb", __doc__, argv)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from olga import charfile
+from olga.render import sheet
 from olga.render.camera import Camera
 from olga.render.offscreen import OffscreenView
 from olga.render.renderer import Renderer
@@ -33,17 +34,6 @@ BASE = {
     "shoulder_right_yaw": {"elbow_right": 90.0},
 }
 LABEL = 190
-
-
-def _font(size):
-    from PIL import ImageFont
-
-    for name in ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"):
-        try:
-            return ImageFont.truetype(name, size)
-        except OSError:
-            continue
-    return ImageFont.load_default()
 
 
 def columns(p) -> list[tuple[str, float]]:
@@ -101,37 +91,27 @@ def camera_for(character, p, aspect=1.0) -> Camera:
 
 
 def contact_sheet(character, path, names=None) -> None:
-    from PIL import Image, ImageDraw
+    from PIL import Image
 
     params = [p for p in character.parameters if names is None or p.name in names]
-    ncols = 4
-    sheet = Image.new("RGB", (LABEL + ncols * TILE, len(params) * (TILE + 4) + 34), "white")
-    draw = ImageDraw.Draw(sheet)
-    font, small = _font(15), _font(12)
-    draw.text((8, 8), f"{character.name}: parameters at neutral, half and full (and minimum)",
-              fill="black", font=_font(18))
+    rows = []
     with OffscreenView(TILE * 2, TILE * 2) as view:
         renderer = Renderer(character)
-        for row, p in enumerate(params):
-            y0 = 34 + row * (TILE + 4)
+        for p in params:
             cam = camera_for(character, p)
-            draw.text((8, y0 + 8), p.name, fill="black", font=font)
-            draw.text((8, y0 + 30), f"{p.group}, {p.unit}", fill=(90, 90, 90), font=small)
-            draw.text((8, y0 + 46), f"range {p.min:g} .. {p.max:g}", fill=(90, 90, 90), font=small)
-            for col, (caption, value) in enumerate(columns(p)):
-                base = {k: x for k, x in BASE.get(p.name, {}).items() if character.has_param(k)}
+            base = {k: x for k, x in BASE.get(p.name, {}).items() if character.has_param(k)}
+            cells = []
+            for caption, value in columns(p):
                 verts = character.evaluate({**base, p.name: value})
                 renderer.update(verts, character.normals(verts))
                 img = Image.fromarray(view.render(renderer, cam)).resize((TILE, TILE),
                                                                         Image.LANCZOS)
-                x0 = LABEL + col * TILE
-                sheet.paste(img, (x0, y0))
-                text = f"{caption} {value:g}"
-                box = draw.textbbox((x0 + 6, y0 + 4), text, font=small)
-                draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill="white")
-                draw.text((x0 + 6, y0 + 4), text, fill="black", font=small)
+                cells.append((img, f"{caption} {value:g}"))
+            rows.append(([p.name, f"{p.group}, {p.unit}", f"range {p.min:g} .. {p.max:g}"],
+                         cells))
         renderer.release()
-    sheet.save(str(path))
+    title = f"{character.name}: parameters at neutral, half and full (and minimum)"
+    sheet.table(rows, header_width=LABEL, title=title).save(str(path))
 
 
 #: a friendly, relaxed pose for the overall views (only the parameters the character has)

@@ -15,7 +15,9 @@ brows, and defines every articulation and face parameter with target and prototy
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -1245,3 +1247,27 @@ def arm_parameters(b: CharacterBuilder, arms: dict, stage: str) -> None:
                       joint=f"shoulder_{side}", description=f"{side} {what}")
                 D(p, "rotation", arm, None, pivot=tuple(a["S"]), axis=tuple(axis), amount=1.0,
                   drive=(0.0, 1.0), name="shoulder")
+
+
+# --------------------------------------------------------------------------- build scripts
+
+
+def new_builder(name: str, description: str) -> CharacterBuilder:
+    """A builder for character ``name`` with the metadata every built character carries."""
+    b = CharacterBuilder(name)
+    b.metadata = {"description": description, "units": "millimetres",
+                  "parameters": "docs/parameters.md"}
+    return b
+
+
+def build_main(build, output: Path, doc: str, argv=None) -> int:
+    """The command line of a build script: ``build()`` the character and save it to ``-o``
+    (default ``output``); ``doc`` is the script's docstring (its first line is the help)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("-o", "--output", default=str(output))
+    args = parser.parse_args(argv)
+    c = build()
+    c.save(args.output)
+    print(f"wrote {args.output}: {c.n_vertices} vertices, {len(c.triangles)} triangles, "
+          f"{len(c.parameters)} parameters")
+    return 0

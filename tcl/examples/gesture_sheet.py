@@ -45,17 +45,6 @@ COLUMNS = 6
 FPS = 50
 
 
-def _font(size: int):
-    from PIL import ImageFont
-
-    for name in ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"):
-        try:
-            return ImageFont.truetype(name, size)
-        except OSError:
-            continue
-    return ImageFont.load_default()
-
-
 def tile(character, script: str, at: float, camera: str) -> np.ndarray:
     """``(h, w, 3) uint8``: the character ``at`` seconds into ``script``."""
     from olga import commands
@@ -77,20 +66,10 @@ def tile(character, script: str, at: float, camera: str) -> np.ndarray:
 
 
 def sheet(character, tiles=TILES, columns: int = COLUMNS) -> np.ndarray:
-    from PIL import Image, ImageDraw
+    from olga.render import sheet as layout
 
-    label_h = 26
-    rows = -(-len(tiles) // columns)
-    w, h = TILE
-    out = Image.new("RGB", (columns * w, rows * (h + label_h)), (250, 250, 252))
-    draw = ImageDraw.Draw(out)
-    font = _font(16)
-    for i, (label, script, at, camera) in enumerate(tiles):
-        r, c = divmod(i, columns)
-        image = Image.fromarray(tile(character, script, at, camera))
-        out.paste(image, (c * w, r * (h + label_h) + label_h))
-        draw.text((c * w + 8, r * (h + label_h) + 4), label, fill=(30, 30, 40), font=font)
-    return np.asarray(out)
+    images = [tile(character, script, at, camera) for _, script, at, camera in tiles]
+    return np.asarray(layout.grid(images, [t[0] for t in tiles], columns))
 
 
 def main(argv=None) -> int:
