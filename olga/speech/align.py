@@ -221,25 +221,15 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
         thr_r = (louder if both or ref_r is None else ref_r) - drop
         if not db[k] < max(thr_l, thr_r):
             continue
-        if how == "murmur":
-            # murmur is voiced: the low band stays up (a silence is no murmur)
-            ref_low = _ref(times, feats.low, lo_t, hi_t)
-            voiced = feats.low > (ref_low - 40.0 if ref_low is not None else -60.0)
-            if not voiced[k]:
-                vk = np.flatnonzero(voiced[core_lo:core_hi] & (db[core_lo:core_hi] < max(thr_l, thr_r)))
-                if not vk.size:
-                    continue
-                k = core_lo + int(vk[np.argmin(db[core_lo:core_hi][vk])])
-        else:
-            voiced = np.ones(n_t, bool)
-        quiet_l = (db < thr_l) & voiced
-        quiet_r = (db < thr_r) & voiced
+        quiet_l = db < thr_l
+        quiet_r = db < thr_r
         a, _, cut_a, _ = _run(quiet_l, k, lo, hi)
         _, b, _, cut_b = _run(quiet_r, k, lo, hi)
-        # an edge is seen where the sound (the neighbour's, or for a stop next to a pause its
-        # own burst) comes back inside the search; else it is the bound (or the event)
+        # an edge is seen where the neighbouring sound (or, before a pause, a voiceless stop's
+        # own burst) comes back inside the search; next to a pause the lips may close or open
+        # anywhere in the silence: no edge is seen, the estimate is the bound (or the event)
         onset_seen = bool(db[k] < thr_l and not cut_a and sounding_prev)
-        release_seen = bool(db[k] < thr_r and not cut_b)
+        release_seen = bool(db[k] < thr_r and not cut_b and (sounding_next or how == "silence"))
         onset = float(times[a]) - edge if onset_seen else (
             float(times[a]) if ref_l is None else seg.start)
         release = float(times[b]) + edge if release_seen else (

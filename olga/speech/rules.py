@@ -124,7 +124,8 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
     - a voiceless stop ends at its event (the burst: the aspiration belongs to the next
       segment's gesture); the others release ``release_before_next_ms`` before a following
       vowel's event (``release_before_consonant_ms`` before a consonant), keeping
-      ``min_share`` of their duration.
+      ``min_share`` of their duration from the moved onset, and never ending before their
+      event (so the closure still covers the event, however short).
 
     Boundaries only move earlier; when two rules move one boundary the earlier position wins.
     """
@@ -154,6 +155,12 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
                                               rate) / 1000.0
             floor = b[i - 1] + (1.0 - al["max_share_of_previous"]) * dur[i - 1]
             np.minimum.at(out, i, np.maximum(b[i] + onset, floor))
+    starts = np.minimum(out[:-1], b[:-1])  # the moved onsets
+    for rule, phonemes in al["phonemes"].items():
+        values = table.get(rule)
+        if not values:
+            continue
+        j = np.flatnonzero(np.isin(name_arr, phonemes))
         if rule == "voiceless_stop":
             np.minimum.at(out, j + 1, b[j])  # released at the burst (the event)
             continue
@@ -163,7 +170,9 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
                 continue
             k = j[ctx[j + 1]]
             release = _at_rate(values[key], al, rate) / 1000.0
-            np.minimum.at(out, k + 1, np.maximum(b[k + 1] - release, b[k] + al["min_share"] * dur[k]))
+            share = al["min_share"]
+            keep = np.maximum(starts[k] + share * (b[k + 1] - starts[k]), b[k])
+            np.minimum.at(out, k + 1, np.maximum(b[k + 1] - release, keep))
     out[0] = b[0]
     return np.maximum.accumulate(out)
 
@@ -204,6 +213,14 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
     index, matrix = _target_matrix()
     fallback = index["consonant"]
     targets = matrix[np.array([index.get(c, fallback) for c in flat], dtype=np.intp)]
+    # a stop's burst opens the lips: a short pause after it does not carry its closure over
+    burst = cfg.get("burst_opens_lips")
+    if burst:
+        names_arr = np.array(names, dtype=object)
+        after = np.concatenate([[False], np.isin(names_arr[:-1], burst["phonemes"])])
+        sel = (np.array(flat, dtype=object) == "pause") & after[src]
+        cols = [PARAMETERS.index(p) for p in cfg["occlusions"]]
+        targets[np.ix_(sel, cols)] = 0.0
     # rest before and after the utterance
     starts = np.concatenate([[min(starts[0], 0.0) - edge], starts, [ends[-1]]])
     ends = np.concatenate([[starts[1]], ends, [ends[-1] + edge]])
@@ -268,18 +285,31 @@ def smooth(x: np.ndarray, tau: np.ndarray, rate: float) -> np.ndarray:
     return y[2 * half:2 * half + k]
 
 
-def closure_steps(times, starts, ends, targets, col, threshold, widen, gap_share):
+def closure_steps(times, starts, ends, targets, col, threshold, widen, gap_share, tau=None):
     """Step values of occlusion column ``col`` with each closure widened by ``widen`` s on both
     sides (at most ``gap_share`` of the gap to the neighbouring closure).  Returns the widened
-    step ``(k,)``, and the closures' ``lo, hi, value`` arrays."""
+    step ``(k,)``, and the closures' ``lo, hi, value`` arrays.
+
+    With ``tau`` (the smoothing time constant, s) each side is widened only as far as the
+    smoothed curve needs to reach ``threshold`` at the edge: ``tau * ln((c - n) / (2 (c -
+    threshold)))`` for closure value c and neighbour value n (``widen`` at most): next to a
+    rest (90 %) nothing, so the lips do not stay closed into a pause after the burst."""
     v = targets[:, col]
     closed = v >= threshold
     lo, hi, val = starts[closed], ends[closed], v[closed]
     if lo.size:
         gaps = lo[1:] - hi[:-1]
         room = np.maximum(gaps * gap_share, 0.0)
-        left = np.concatenate([[widen], np.minimum(widen, room)])
-        right = np.concatenate([np.minimum(widen, room), [widen]])
+        w_l = w_r = np.full(lo.size, float(widen))
+        if tau is not None:
+            idx = np.flatnonzero(closed)
+            n_l = v[np.maximum(idx - 1, 0)]
+            n_r = v[np.minimum(idx + 1, v.size - 1)]
+            margin = 2.0 * np.maximum(val - threshold, 1e-3)
+            w_l = np.clip(tau * np.log(np.maximum((val - n_l) / margin, 1.0)), 0.0, widen)
+            w_r = np.clip(tau * np.log(np.maximum((val - n_r) / margin, 1.0)), 0.0, widen)
+        left = np.minimum(w_l, np.concatenate([[np.inf], room]))
+        right = np.minimum(w_r, np.concatenate([room, [np.inf]]))
         lo_w, hi_w = lo - left, hi + right
         idx = np.clip(np.searchsorted(lo_w, times, side="right") - 1, 0, lo.size - 1)
         inside = (times >= lo_w[idx]) & (times < hi_w[idx])
@@ -341,7 +371,7 @@ class RulesModel:
             widen = taus[j] * math.log(10.0)
             step, lo, hi, val = closure_steps(times, vs.starts, vs.ends, filled, j,
                                               cfg["closure_threshold"], widen,
-                                              cfg["closure_gap_share"])
+                                              cfg["closure_gap_share"], tau=taus[j])
             steps[:, j] = step
             closures[j] = (lo, hi, val)
         out = smooth(steps, taus, rate)
