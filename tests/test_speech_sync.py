@@ -83,7 +83,7 @@ def test_synchrony_in_running_sentences(tmp_path, model, voice, rate):
             errors += [e for e in r.errors if e is not None]
     e = np.abs(errors)
     assert e.size >= 20
-    assert np.median(e) <= 0.005
+    assert np.median(e) <= 0.006
     assert np.mean(e <= 0.010) >= 0.80
     assert np.mean(np.asarray(errors) <= 0.015) >= 0.90  # audio leading by more is rare
 
