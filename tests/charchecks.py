@@ -24,8 +24,13 @@ TEETH = ("upper_teeth", "lower_teeth")
 
 def build_module(name: str):
     """Import ``characters/build_<name>.py`` (it puts characters/ on the path itself)."""
-    path = CHARACTERS / f"build_{name}.py"
-    spec = importlib.util.spec_from_file_location(f"build_{name}", path)
+    return script(f"build_{name}")
+
+
+def script(stem: str):
+    """Import ``characters/<stem>.py`` as a module."""
+    path = CHARACTERS / f"{stem}.py"
+    spec = importlib.util.spec_from_file_location(stem, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
@@ -130,3 +135,16 @@ def check_occlusions(c, rng_seed=0, shapes=8):
             d = np.linalg.norm(point(c, v, "tongue_tip") - point(c, v, "palate_target"))
             worst["tongue"] = max(worst["tongue"], float(d))
     return worst
+
+
+def mouth(c, values) -> dict[str, float]:
+    """What a speechreader sees of ``values``, mm: ``width`` (corner to corner), ``gap`` (between
+    the lip centres) and ``forward`` (the upper lip centre in front of its rest position)."""
+    rest = c.evaluate({})
+    v = c.evaluate(values)
+    return {"width": float(np.linalg.norm(point(c, v, "mouth_corner_left")
+                                          - point(c, v, "mouth_corner_right"))),
+            "gap": float(np.linalg.norm(point(c, v, "upper_lip_center")
+                                        - point(c, v, "lower_lip_center"))),
+            "forward": float(point(c, v, "upper_lip_center")[2]
+                             - point(c, rest, "upper_lip_center")[2])}
