@@ -21,7 +21,16 @@ class NormalSolver:
     The work is laid out for numpy: vertices are transposed once to ``(3, n)`` so the corner
     gathers and the cross product run over long contiguous rows, and the face-to-vertex sum is
     one sparse matrix product (the incidence matrix is built once).
+
+    Only what moved is recomputed: the solver keeps the last vertices, face normals and vertex
+    normals (derived data, thrown away at will), and when fewer than ``partial_limit`` of the
+    vertices changed since the last call (the face moves, the body does not) it recomputes the
+    faces around the moved vertices and the normals of those faces' vertices; the result is
+    the same as a full recompute.
     """
+
+    #: above this share of moved vertices the full recompute is cheaper
+    partial_limit = 0.4
 
     def __init__(self, triangles: np.ndarray, n_vertices: int):
         import scipy.sparse
@@ -34,6 +43,9 @@ class NormalSolver:
             (np.ones(3 * m, np.float32), (self.triangles.reshape(-1), np.repeat(np.arange(m), 3))),
             shape=(self.n, m),
         )
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # v, faces, normals
+        #: vertices recomputed by the last call (n for a full recompute), for measurements
+        self.last_recomputed = 0
 
     def face_normals_t(self, vertices: np.ndarray) -> np.ndarray:
         """Area-weighted face normals, transposed: ``(3, m) float32``."""
@@ -47,10 +59,68 @@ class NormalSolver:
 
     def normals(self, vertices: np.ndarray) -> np.ndarray:
         """Unit vertex normals ``(n, 3) float32`` of ``vertices (n, 3)`` (or ``(n, 4)``
-        homogeneous rows)."""
-        faces = np.ascontiguousarray(self.face_normals_t(vertices).T)  # (m, 3)
-        out = np.asarray(self._incidence @ faces, dtype=np.float32)
-        length = np.sqrt(np.einsum("ij,ij->i", out, out))
-        length[length == 0] = 1.0
-        out /= length[:, None]
+        homogeneous rows).  A new array each call."""
+        v = np.array(vertices[:, :3], dtype=np.float32)  # a copy: kept to compare next time
+        if self._last is not None:
+            last_v, faces, last_normals = self._last
+            ne = v != last_v
+            row = ne[:, 0] | ne[:, 1]
+            row |= ne[:, 2]
+            moved = np.flatnonzero(row)
+            if len(moved) == 0:
+                self.last_recomputed = 0
+                return last_normals.copy()
+            if len(moved) < self.partial_limit * self.n:
+                out = self._partial(v, moved, faces, last_normals)
+                self._last = (v, faces, out.copy())
+                return out
+        faces = np.ascontiguousarray(self.face_normals_t(v).T)  # (m, 3)
+        out = _unit_rows(np.asarray(self._incidence @ faces, dtype=np.float32))
+        self.last_recomputed = self.n
+        self._last = (v, faces, out.copy())
         return out
+
+    def _partial(self, v: np.ndarray, moved: np.ndarray, faces: np.ndarray,
+                 last_normals: np.ndarray) -> np.ndarray:
+        """Update ``faces (m, 3)`` in place around the ``moved`` vertex indices and return the
+        vertex normals with those of the faces' vertices recomputed."""
+        dirty, touched, rows, corners = self._region(moved)
+        vt = np.ascontiguousarray(v.T)
+        a, b, p0 = (np.take(vt, c, axis=1) for c in corners)
+        a -= p0
+        b -= p0
+        faces[dirty] = np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                                 a[0] * b[1] - a[1] * b[0]], axis=1)
+        out = last_normals.copy()
+        out[touched] = _unit_rows(np.asarray(rows @ faces, dtype=np.float32))
+        self.last_recomputed = len(touched)
+        return out
+
+    def _region(self, moved: np.ndarray):
+        """``(dirty faces, touched vertices, their rows of the incidence matrix)`` of a set of
+        moved vertices; the same parameters move the same vertices frame after frame, so the
+        last few regions are kept."""
+        key = moved.tobytes()
+        cache = self.__dict__.setdefault("_regions", {})
+        region = cache.get(key)
+        if region is None:
+            mask = np.zeros(self.n, dtype=bool)
+            mask[moved] = True
+            dirty = np.flatnonzero(mask[self.triangles].any(axis=1))
+            mask[self.triangles[dirty]] = True
+            touched = np.flatnonzero(mask)
+            tri = self.triangles[dirty]
+            corners = [np.ascontiguousarray(tri[:, c]) for c in (1, 2, 0)]
+            region = (dirty, touched, self._incidence[touched], corners)
+            if len(cache) >= 8:
+                cache.pop(next(iter(cache)))
+            cache[key] = region
+        return region
+
+
+def _unit_rows(a: np.ndarray) -> np.ndarray:
+    """``a (k, 3)`` with each row scaled to unit length, in place (zero rows stay zero)."""
+    length = np.sqrt(np.einsum("ij,ij->i", a, a))
+    length[length == 0] = 1.0
+    a /= length[:, None]
+    return a

@@ -285,3 +285,28 @@ def test_renders_with_no_x_server(tmp_path):
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "EGLPlatform"
     assert (tmp_path / "a.png").stat().st_size > 100
+
+
+def test_normals_recompute_only_what_moved(toy_character):
+    """When a few vertices move, only the normals around them are recomputed, and they are
+    what a full recompute gives; the same vertices again cost nothing."""
+    from olga.geometry import NormalSolver
+
+    c = toy_character
+    solver = NormalSolver(c.triangles, c.n_vertices)
+    rest = c.evaluate({})
+    assert np.array_equal(solver.normals(rest), NormalSolver(c.triangles, c.n_vertices).normals(rest))
+    assert solver.last_recomputed == c.n_vertices
+    moved = rest.copy()
+    nose = rest[:, 2] > 85.0  # the nose moves, the rest of the head does not
+    moved[nose] += np.float32([4.0, 6.0, 3.0]) * (rest[nose, 2:3] - 85.0) / 20.0
+    changed = int((moved != rest).any(axis=1).sum())
+    assert 0 < changed < 0.3 * c.n_vertices
+    got = solver.normals(moved)
+    assert 0 < solver.last_recomputed < c.n_vertices
+    assert np.allclose(got, NormalSolver(c.triangles, c.n_vertices).normals(moved), atol=1e-6)
+    got[:] = 0  # the caller owns what it gets
+    again = solver.normals(moved)
+    assert solver.last_recomputed == 0
+    assert np.allclose(again, NormalSolver(c.triangles, c.n_vertices).normals(moved), atol=1e-6)
+    assert np.array_equal(solver.normals(rest), NormalSolver(c.triangles, c.n_vertices).normals(rest))
