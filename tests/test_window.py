@@ -198,7 +198,9 @@ def test_idle_life_keeps_the_loop_running(app):
 
 def test_trajectory_animates_sliders_then_loop_idles(app):
     type_keys(app.console.text, "olga::idle off")
+    app.panel.canvas.yview_moveto(0.0)  # moving sliders are redrawn only while in view
     pump(app.root, 0.4)
+    assert "mouth_width" in app.panel.visible()
     type_keys(app.console.text, "olga::traj mouth_width {1.0 80} -interp smooth")
     pump(app.root, 0.3)
     assert app.animator.running, app.console.text.get("end-8l", "end")

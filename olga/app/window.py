@@ -30,6 +30,12 @@ from olga.errors import OlgaError
 
 #: the display rate the loop aims at
 FRAME_RATE = 60.0
+#: sliders follow a moving character at most this often (Hz); the eye reads no more
+SLIDER_RATE = 15.0
+#: the status bar's figures are refreshed this often (Hz)
+STATUS_RATE = 4.0
+#: frames over which the loop's per-stage figures are medians
+STATS_FRAMES = 120
 GROUP_ORDER = ("speech", "face", "body", "other")
 
 #: menu label -> items (label, virtual event, accelerator); None is a separator
@@ -117,6 +123,11 @@ class Animator:
         self.token = None
         self.frames = 0
         self.frame_times: list[float] = []
+        #: per frame: the start (s, perf_counter) and the stages (ms) of the frame
+        self.starts: list[float] = []
+        self.stages: list[dict] = []
+        #: called when the loop goes idle (nothing moves any more)
+        self.on_idle: Callable[[], object] | None = None
         session.change_listeners.append(self.wake)
 
     @property
@@ -132,14 +143,23 @@ class Animator:
         self.token = None
         start = time.perf_counter()
         vertices = self.session.tick()
-        self.draw(vertices, self.session.values)
+        ticked = time.perf_counter()
+        stages = self.draw(vertices, self.session.values)
         self.frames += 1
-        self.frame_times.append(time.perf_counter() - start)
+        end = time.perf_counter()
+        self.frame_times.append(end - start)
+        self.starts.append(start)
+        self.stages.append({"tick_ms": 1000.0 * (ticked - start), **(stages or {})})
         del self.frame_times[:-240]
+        del self.starts[:-STATS_FRAMES - 1]
+        del self.stages[:-STATS_FRAMES]
         t = self.session.time  # decide on the time drawn, not on after drawing
         nxt = self.session.next_event(t)
         if nxt is None:
             if not self.keep_alive():
+                self.starts.append(float("nan"))  # no period across an idle gap
+                if self.on_idle is not None:
+                    self.on_idle()
                 return  # idle until the next change
             nxt = t
         # at least a few ms, so that Tk's event loop (and `update`) gets its turn between frames
@@ -153,6 +173,29 @@ class Animator:
 
     def mean_frame_ms(self) -> float:
         return 1000.0 * sum(self.frame_times) / max(1, len(self.frame_times))
+
+    def stats(self) -> dict:
+        """Medians over the last frames (up to :data:`STATS_FRAMES`): ``fps`` and ``period_ms``
+        (start to start of consecutive frames while moving), and each stage in ms as the
+        ``draw`` callback reported it (``tick_ms`` = mixer + deformation)."""
+        import numpy as np
+
+        out: dict = {"frames": len(self.stages)}
+        periods = np.diff(np.asarray(self.starts, dtype=float))
+        periods = periods[np.isfinite(periods)]
+        if len(periods):
+            period = float(np.median(periods)) * 1000.0
+            out["period_ms"] = round(period, 2)
+            out["fps"] = round(1000.0 / period, 1) if period > 0 else 0.0
+        keys = dict.fromkeys(k for st in self.stages for k, v in st.items()
+                             if isinstance(v, (int, float)))
+        for key in keys:
+            values = [st[key] for st in self.stages if isinstance(st.get(key), (int, float))]
+            out[key] = round(float(np.median(values)), 3)
+        texts = [v for st in self.stages[-1:] for v in st.values() if isinstance(v, str)]
+        if texts:
+            out["path"] = texts[0]
+        return out
 
 
 # ---------------------------------------------------------------------------- views
@@ -234,12 +277,25 @@ class GLView:
         w, h = self.widget.winfo_width(), self.widget.winfo_height()
         return w / h if w > 1 and h > 1 else 4 / 3
 
-    def show(self, vertices) -> None:
+    def show(self, vertices) -> dict:
+        """Hand new vertices (and their normals) to the view; returns the stages in ms: the
+        normals of this frame, and the view's figures of the frame it drew last."""
         if self.session.camera is not None and self.view.camera is not self.session.camera:
             self.view.set_camera(self.session.camera)
+        stages = {}
         if vertices is not None and vertices is not self._shown:
-            self.view.update_vertices(vertices, self.session.character.normals(vertices))
+            t0 = time.perf_counter()
+            normals = self.session.character.normals(vertices)
+            stages["normals_ms"] = 1000.0 * (time.perf_counter() - t0)
+            self.view.update_vertices(vertices, normals)
             self._shown = vertices
+        stats = self.view.stats
+        for key in ("upload_ms", "draw_ms", "blit_ms", "swap_ms", "tk_idle_ms", "display_ms"):
+            if key in stats:
+                stages[key] = stats[key]
+        if "path" in stats:
+            stages["path"] = stats["path"]
+        return stages
 
     def set_character(self, character) -> None:
         self._shown = None
@@ -289,7 +345,12 @@ class ParameterPanel:
         self.frame = tk.Frame(parent)
         self.canvas = tk.Canvas(self.frame, width=290, highlightthickness=0)
         scroll = tk.Scrollbar(self.frame, command=self.canvas.yview)
-        self.canvas.configure(yscrollcommand=scroll.set)
+
+        def scrolled(first, last):
+            scroll.set(first, last)
+            self._stale_shown()  # sliders scrolled into view show their values
+
+        self.canvas.configure(yscrollcommand=scrolled)
         scroll.pack(side="right", fill="y")
         self.canvas.pack(side="left", fill="both", expand=True)
         self.inner = tk.Frame(self.canvas)
@@ -300,6 +361,10 @@ class ParameterPanel:
         self.vars: dict[str, object] = {}
         self.dragging: set[str] = set()
         self._setting = False
+        self._latest: dict[str, float] = {}
+        self._followed_at = -1.0
+        self._follow_job = None
+        self._stale: set[str] = set()  # scrolled out of view while their values moved
         self.rebuild()
 
     def rebuild(self) -> None:
@@ -350,19 +415,62 @@ class ParameterPanel:
         if r.code == 1:
             self.report(r.errorinfo)
 
-    def follow(self, values: dict[str, float]) -> None:
-        """Show ``values`` on the sliders not being dragged."""
+    def follow(self, values: dict[str, float], force: bool = False, hidden: bool = False) -> None:
+        """Show ``values`` on the sliders not being dragged.
+
+        While the character moves this is called every frame, but the sliders move at most
+        :data:`SLIDER_RATE` times a second (the latest values are shown at the end of the
+        interval), and only those in view: a slider scrolled away is brought up to date when
+        it scrolls into view, or with ``hidden=True`` (when the motion stops).  ``force``
+        shows the values now."""
+        self._latest = dict(values)
+        now = time.perf_counter()
+        wait = 1.0 / SLIDER_RATE - (now - self._followed_at)
+        if not force and wait > 0:
+            if self._follow_job is None:
+                self._follow_job = self.frame.after(max(1, int(wait * 1000)), self._follow_due)
+            return
+        if self._follow_job is not None:
+            self.frame.after_cancel(self._follow_job)
+            self._follow_job = None
+        self._followed_at = now
+        names = self.vars if hidden else self.visible()
+        if not hidden:
+            self._stale.update(n for n in self.vars if n in values and n not in names)
+        self._show(values, names)
+
+    def _follow_due(self) -> None:
+        self._follow_job = None
+        self.follow(self._latest, force=True)
+
+    def _stale_shown(self) -> None:
+        if self._stale and self._latest:
+            self._show(self._latest, [n for n in self.visible() if n in self._stale])
+
+    def _show(self, values: dict[str, float], names) -> None:
         self._setting = True
         try:
-            for name, var in self.vars.items():
+            for name in names:
+                self._stale.discard(name)
                 if name in self.dragging or name not in values:
                     continue
-                v = values[name]
+                var, v = self.vars[name], values[name]
                 # a slider shows steps of its resolution: smaller changes would redraw nothing
                 if abs(var.get() - v) >= 0.5 * self._steps[name]:
                     var.set(v)
         finally:
             self._setting = False
+
+    def visible(self) -> list[str]:
+        """The sliders at least partly inside the panel's visible area."""
+        top = self.canvas.canvasy(0)
+        bottom = top + max(self.canvas.winfo_height(), 1)
+        out = []
+        for name, scale in self.sliders.items():
+            y = scale.winfo_y() + scale.master.winfo_y()  # in its group's box, in the frame
+            if y + scale.winfo_height() > top and y < bottom:
+                out.append(name)
+        return out
 
 
 # ---------------------------------------------------------------------------- the window
@@ -411,6 +519,7 @@ class MainWindow:
             self.interp.evaluate("olga::camera preset face")
         self.animator = Animator(session, self._draw, root.after, root.after_cancel,
                                  keep_alive=self._idle_life_on)
+        self.animator.on_idle = self._came_to_rest
         self.console_model.after_eval.append(self.animator.wake)  # a command may start motion
         session.character_listeners.append(self._character_changed)
         interp.on_exit.append(lambda code: root.after_idle(self.quit))
@@ -614,18 +723,51 @@ class MainWindow:
 
     # ------------------------------------------------------------------ frames
 
-    def _draw(self, vertices, values) -> None:
-        self.view.show(vertices)
+    def _draw(self, vertices, values) -> dict:
+        stages = self.view.show(vertices) or {}
+        t0 = time.perf_counter()
         self.panel.follow(values)
         if self.timeline_shown:
             self.timeline.follow(self.session.time)
-        self.status.configure(text=self._status_text())
+        if t0 - self._status_at >= 1.0 / STATUS_RATE:
+            self._status_at = t0
+            self.status.configure(text=self._status_text())
+        stages["sliders_ms"] = 1000.0 * (time.perf_counter() - t0)
+        return stages
+
+    _status_at = 0.0
+
+    def frame_stats(self) -> dict:
+        """The animation loop's figures (``olga::stats``): medians over the last frames of the
+        frame rate and of each stage in ms (see :meth:`Animator.stats`), the view's kind and
+        drawing path, and the load average (figures are wall-clock)."""
+        import os
+
+        out = self.animator.stats()
+        out["view"] = self.view.kind
+        out["load_average"] = round(os.getloadavg()[0], 2)
+        return out
 
     def _status_text(self) -> str:
         s = self.session
         moving = "moving" if s.busy() else "idle life" if self._idle_life_on() else "still"
-        return (f"t = {s.now():7.2f} s   {moving}   frame {self.animator.mean_frame_ms():5.1f} ms"
-                f"   view: {self.view.kind}")
+        st = self.animator.stats()
+        parts = [f"t = {s.now():7.2f} s", moving]
+        if "fps" in st and (s.busy() or self._idle_life_on()):
+            stages = "  ".join(f"{label} {st[key]:.1f}" for key, label in (
+                ("tick_ms", "tick"), ("normals_ms", "normals"), ("upload_ms", "upload"),
+                ("draw_ms", "draw"), ("blit_ms", "blit"), ("swap_ms", "swap"),
+                ("tk_idle_ms", "tk"), ("sliders_ms", "sliders")) if key in st)
+            parts.append(f"{st['fps']:.0f} fps ({st['period_ms']:.1f} ms: {stages} ms)")
+        view = self.view.kind + (f" ({st['path']})" if "path" in st else "")
+        parts.append(f"view: {view}")
+        return "   ".join(parts)
+
+    def _came_to_rest(self) -> None:
+        """Nothing moves any more: every slider (also those scrolled away) shows its value,
+        and the status bar the still state."""
+        self.panel.follow(self.session.values, force=True, hidden=True)
+        self.status.configure(text=self._status_text())
 
     def _character_changed(self) -> None:
         self.root.title(self._title())
