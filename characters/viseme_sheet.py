@@ -20,16 +20,17 @@ from pathlib import Path
 
 import numpy as np
 
-#: (label, eSpeak mnemonic looked up in the phoneme inventory)
+#: (phonemes shown, eSpeak mnemonic looked up in the phoneme inventory); a pause mnemonic
+#: stands for the rest position of a long pause
 VISEMES = (
-    ("rest (pause)", "_::"),
+    ("rest (long pause)", "_::"),
     ("p b m", "p"), ("f v", "f"), ("th (T D)", "T"), ("t d n", "t"), ("s z", "s"),
     ("sh (S Z tS dZ)", "S"), ("r", "r"), ("w", "w"), ("l", "l"), ("j (yes)", "j"),
     ("i:", "i:"), ("I", "I"), ("E", "E"), ("a", "a"), ("A:", "A:"), ("O:", "O:"),
     ("U", "U"), ("u:", "u:"), ("@ (schwa)", "@"),
 )
 #: short names of the seven parameters on the labels
-SHORT = {"jaw_rotation": "jaw", "mouth_width": "wide", "lip_rounding": "round",
+SHORT = {"jaw_rotation": "jaw", "mouth_width": "width", "lip_rounding": "round",
          "lip_protrusion": "protr", "labiodental_occlusion": "labiodent",
          "bilabial_occlusion": "bilab", "tongue_tip_elevation": "tongue"}
 FRONT = (250, 200)   # front view, px
@@ -64,7 +65,8 @@ def label(name: str, cls: str, target: dict[str, float]) -> list[str]:
         return f"{SHORT[k]} {'-' if math.isnan(x) else f'{x:g}'}{'°' if k == 'jaw_rotation' else ''}"
 
     keys = list(target)
-    return [f"/{name}/  {cls}", "  ".join(fmt(k) for k in keys[:4]),
+    title = name if cls == "rest" else f"/{name}/  {cls}"
+    return [title, "  ".join(fmt(k) for k in keys[:4]),
             "  ".join(fmt(k) for k in keys[4:])]
 
 
@@ -121,7 +123,7 @@ def viseme_sheet(character, path, visemes=VISEMES, columns: int = COLUMNS) -> No
     title = (f"{character.name}: the target articulation of each phoneme class "
              "(rule tables; '-' = undefined, shown at neutral)")
     image = sheet.grid([t for t, _ in made], [lab for _, lab in made], columns, title=title,
-                       label_size=15)
+                       label_size=15, gap=8)
     image.save(str(path), optimize=True)
 
 
