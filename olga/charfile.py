@@ -101,24 +101,63 @@ def _point_json(ref: PointRef | None):
 
 def mesh_gltf(character: Character, b: GltfBuffer) -> dict:
     """The glTF document of ``character``'s rest mesh, its data added to ``b``: one scene, one
-    node (``scale = 0.001``: mm to metres) with one mesh, one primitive per non-empty part
-    (all sharing the POSITION, NORMAL and COLOR_0 accessors), one material per part.  The
+    node (``scale = 0.001``: mm to metres) with one mesh (:func:`add_mesh` of every part).  The
     ``buffers`` entry is left to the caller (the buffer may still grow)."""
+    doc = gltf_document(character, b)
+    doc["scenes"] = [{"name": character.name, "nodes": [0]}]
+    doc["nodes"] = [{"name": character.name, "mesh": 0, "scale": [0.001, 0.001, 0.001]}]
+    add_mesh(doc, character, b)
+    return doc
+
+
+def gltf_document(character: Character, b: GltfBuffer) -> dict:
+    """An empty glTF document whose accessors and buffer views are ``b``'s."""
     from olga import __version__
 
-    vertices = character.rest_vertices
-    normals = character.normals(vertices)
+    return {
+        "asset": {"version": "2.0", "generator": f"olga {__version__}"},
+        "scene": 0,
+        "scenes": [],
+        "nodes": [],
+        "meshes": [],
+        "materials": [],
+        "accessors": b.accessors,
+        "bufferViews": b.views,
+    }
+
+
+def add_mesh(doc: dict, character: Character, b: GltfBuffer, parts=None,
+             vertices: np.ndarray | None = None, name: str | None = None) -> int:
+    """Add a mesh of the rest pose to ``doc`` (its data to ``b``) and return its index: one
+    primitive per non-empty part of ``parts`` (default: all, in order), all sharing the
+    POSITION, NORMAL (of the whole mesh) and COLOR_0 accessors, one material per part.
+    ``vertices (m,)``: the vertex ids the mesh holds (default all; they must include every
+    vertex of those parts' triangles, which are renumbered to their place in it)."""
+    rest = character.rest_vertices
+    normals = character.normals(rest)
+    colors = character.vertex_colors
+    remap = None
+    if vertices is not None:
+        vertices = np.asarray(vertices, np.intp)
+        rest, normals = rest[vertices], normals[vertices]
+        colors = colors[vertices] if colors is not None else None
+        remap = np.full(character.n_vertices, -1, np.int64)
+        remap[vertices] = np.arange(vertices.size)
     attributes = {
-        "POSITION": b.add(vertices, "VEC3", target=34962, minmax=True),
+        "POSITION": b.add(rest, "VEC3", target=34962, minmax=True),
         "NORMAL": b.add(normals, "VEC3", target=34962),
     }
-    if character.vertex_colors is not None:
-        attributes["COLOR_0"] = b.add(character.vertex_colors, "VEC4", target=34962)
-    materials, primitives = [], []
-    for part in character.parts:
+    if colors is not None:
+        attributes["COLOR_0"] = b.add(colors, "VEC4", target=34962)
+    materials, primitives = doc["materials"], []
+    for part in character.parts if parts is None else parts:
         tris = character.triangles[part.first : part.first + part.count]
         if not len(tris):
             continue
+        if remap is not None:
+            tris = remap[tris]
+            if tris.min() < 0:
+                raise OlgaError(f"part {part.name!r} uses vertices the mesh does not hold")
         materials.append(
             {
                 "name": part.name,
@@ -141,16 +180,8 @@ def mesh_gltf(character: Character, b: GltfBuffer) -> dict:
                 "extras": {"part": part.name},
             }
         )
-    return {
-        "asset": {"version": "2.0", "generator": f"olga {__version__}"},
-        "scene": 0,
-        "scenes": [{"name": character.name, "nodes": [0]}],
-        "nodes": [{"name": character.name, "mesh": 0, "scale": [0.001, 0.001, 0.001]}],
-        "meshes": [{"name": character.name, "primitives": primitives}],
-        "materials": materials,
-        "accessors": b.accessors,
-        "bufferViews": b.views,
-    }
+    doc["meshes"].append({"name": name or character.name, "primitives": primitives})
+    return len(doc["meshes"]) - 1
 
 
 def to_gltf(character: Character) -> tuple[dict, bytes]:

@@ -110,7 +110,9 @@ def test_weights_are_one_hot_at_keyframes_and_interpolate_linearly(exported, ani
     doc = animation.doc
     sampler = doc["animations"][0]["samplers"][0]
     assert sampler["interpolation"] == "LINEAR"
-    assert doc["animations"][0]["channels"][0]["target"] == {"node": 0, "path": "weights"}
+    node = doc["animations"][0]["channels"][0]["target"]
+    mesh = doc["meshes"][doc["nodes"][node["node"]]["mesh"]]
+    assert node["path"] == "weights" and "targets" in mesh["primitives"][0]
     np.testing.assert_allclose(animation.times, np.arange(tk.frames) / FPS, atol=1e-6)
     assert np.array_equal(animation.weights, np.eye(tk.frames))
     # halfway between keyframes the weights are (e_k + e_k+1) / 2: the mean of the two poses
@@ -120,21 +122,29 @@ def test_weights_are_one_hot_at_keyframes_and_interpolate_linearly(exported, ani
     np.testing.assert_allclose(mid, 0.5 * (animation.pose(k) + animation.pose(k + 1)), atol=1e-4)
 
 
-def test_targets_are_sparse(exported, animation):
+def test_only_the_moving_parts_carry_sparse_targets(exported, animation):
+    """Node 1 holds the parts that move (lips, jaw, tongue, skin ...) with the targets, node 2
+    the rest without: a viewer keeps morph data for the moving vertices only."""
     tk, _, _ = exported
     doc = animation.doc
-    n = tk.character.n_vertices
-    targets = doc["meshes"][0]["primitives"][0]["targets"]
-    assert len(targets) == tk.frames == len(doc["meshes"][0]["weights"])
-    assert all(p["targets"] == targets for p in doc["meshes"][0]["primitives"])
+    moving, still = doc["meshes"][doc["nodes"][1]["mesh"]], doc["meshes"][doc["nodes"][2]["mesh"]]
+    n = doc["accessors"][moving["primitives"][0]["attributes"]["POSITION"]]["count"]
+    assert n < tk.character.n_vertices / 2
+    assert not any("targets" in p for p in still["primitives"])
+    parts = {p["extras"]["part"] for p in moving["primitives"]}
+    assert {"upper_lip", "lower_lip"} <= parts and "skin" in parts
+    assert len(parts) + len(still["primitives"]) == sum(1 for p in tk.character.parts if p.count)
+    targets = moving["primitives"][0]["targets"]
+    assert len(targets) == tk.frames == len(moving["weights"])
+    assert all(p["targets"] == targets for p in moving["primitives"])
     counts = []
     for t in targets:
         for attr in ("POSITION", "NORMAL"):
             acc = doc["accessors"][t[attr]]
             assert "bufferView" not in acc and acc["count"] == n
             counts.append(acc["sparse"]["count"])
-    assert max(counts) < n / 2, max(counts)  # only the face moves
-    assert len(doc["meshes"][0]["extras"]["targetNames"]) == tk.frames
+    assert max(counts) < n, max(counts)
+    assert len(moving["extras"]["targetNames"]) == tk.frames
 
 
 def test_sound_is_written_next_to_the_file(exported, spoken):

@@ -44,7 +44,7 @@ VERSION = 1
 def _sparse(b: charfile.GltfBuffer, index_view: int, index_type: int, n: int,
             moving: np.ndarray, deltas: np.ndarray, minmax: bool) -> int:
     """A VEC3 float accessor of ``n`` elements, zero but for ``deltas (m, 3) float32`` at the
-    vertices ``moving (m,)``; returns its index."""
+    elements ``moving (m,)``; returns its index."""
     acc = {
         "componentType": 5126, "count": int(n), "type": "VEC3",
         "sparse": {"count": int(moving.size),
@@ -61,60 +61,105 @@ def _sparse(b: charfile.GltfBuffer, index_view: int, index_type: int, n: int,
     return len(b.accessors) - 1
 
 
-def morph_targets(take: Take, b: charfile.GltfBuffer, eps: float = EPS) -> tuple[list, dict]:
-    """The morph targets of every frame of ``take`` (``[{"POSITION": i, "NORMAL": j}, ...]``),
-    their data added to ``b``, and figures (moving vertices per frame, distinct poses)."""
+def frame_deltas(take: Take, eps: float = EPS) -> tuple[list[int], list[tuple]]:
+    """The poses of ``take``: ``pose_of (frames,)`` (frame -> pose; frames with the same
+    parameter values share one) and per pose ``(moving (m,) vertex ids, position deltas
+    (m, 3) float32 mm, normal deltas (m, 3) float32)`` against the rest pose."""
     character = take.character
-    rest = character.rest_vertices.astype(np.float32)
+    rest = character.rest_vertices
     rest_normals = character.normals(rest)
-    n = rest.shape[0]
-    index_dtype, index_type = (np.uint16, 5123) if n <= 65535 else (np.uint32, 5125)
-    targets, moving_counts, seen = [], [], {}
+    pose_of, poses, seen = [], [], {}
     for k in range(take.frames):
         key = take.values[k].tobytes()
-        if key in seen:  # the same pose as an earlier frame: the same accessors
-            targets.append(dict(targets[seen[key]]))
-            moving_counts.append(moving_counts[seen[key]])
-            continue
-        seen[key] = k
-        vertices = take.vertices(k)
-        d_pos = (vertices - rest).astype(np.float32)
-        d_nrm = (character.normals(vertices) - rest_normals).astype(np.float32)
-        moves = (np.abs(d_pos).max(axis=1) > eps) | (np.abs(d_nrm).max(axis=1) > eps)
-        moving = np.flatnonzero(moves)
-        if not moving.size:  # a sparse accessor needs one element: a zero delta
-            moving = np.zeros(1, np.intp)
-        index_view = b.view(moving.astype(index_dtype))
-        targets.append({
-            "POSITION": _sparse(b, index_view, index_type, n, moving, d_pos[moving], True),
-            "NORMAL": _sparse(b, index_view, index_type, n, moving, d_nrm[moving], False),
-        })
-        moving_counts.append(int(moves.sum()))
-    return targets, {"moving": moving_counts, "poses": len(seen)}
+        if key not in seen:
+            seen[key] = len(poses)
+            vertices = take.vertices(k)
+            d_pos = (vertices - rest).astype(np.float32)
+            d_nrm = (character.normals(vertices) - rest_normals).astype(np.float32)
+            moving = np.flatnonzero((np.abs(d_pos).max(axis=1) > eps)
+                                    | (np.abs(d_nrm).max(axis=1) > eps))
+            poses.append((moving, d_pos[moving], d_nrm[moving]))
+        pose_of.append(seen[key])
+    return pose_of, poses
+
+
+def _part_vertices(character, parts) -> np.ndarray:
+    if not parts:
+        return np.zeros(0, np.intp)
+    return np.unique(np.concatenate(
+        [character.triangles[p.first:p.first + p.count].reshape(-1) for p in parts]))
 
 
 def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
-    """``(doc, blob, figures)``: the glTF document and binary chunk of ``take``."""
+    """``(doc, blob, figures)``: the glTF document and binary chunk of ``take``.
+
+    Two meshes under the root node (``scale = 0.001``): the parts that move in the take, with
+    the morph targets (node 1, the animation's target), and the parts that never move (node 2,
+    no targets), each holding only its parts' vertices (``olga.charfile.add_mesh``), so that a
+    viewer keeps morph data for the moving vertices alone.  ``mesh.extras.vertices`` is an
+    accessor of the character's vertex ids each mesh holds (for :func:`read`)."""
     if take.frames < 1:
         raise OlgaError("nothing to export: the take has no frames")
+    character = take.character
+    pose_of, poses = frame_deltas(take, eps)
+    moved = np.zeros(character.n_vertices, bool)
+    for moving, _, _ in poses:
+        moved[moving] = True
+    parts = [p for p in character.parts if p.count]
+    moves = [bool(moved[_part_vertices(character, [p])].any()) for p in parts]
+    animated = [p for p, m in zip(parts, moves, strict=True) if m] or parts
+    still = [p for p in parts if p not in animated]
+
     b = charfile.GltfBuffer()
-    doc = charfile.mesh_gltf(take.character, b)
-    targets, figures = morph_targets(take, b, eps)
-    mesh = doc["meshes"][0]
+    doc = charfile.gltf_document(character, b)
+    ids = _part_vertices(character, animated)
+    meshes = [(charfile.add_mesh(doc, character, b, animated, ids, f"{character.name} (moving)"),
+               ids)]
+    if still:
+        still_ids = _part_vertices(character, still)
+        meshes.append((charfile.add_mesh(doc, character, b, still, still_ids,
+                                         f"{character.name} (still)"), still_ids))
+    for mesh, vertex_ids in meshes:
+        doc["meshes"][mesh]["extras"] = {"vertices": b.add(vertex_ids.astype(np.uint32),
+                                                           "SCALAR")}
+
+    # the morph targets of the moving mesh, in its own vertex numbering
+    n = ids.size
+    local = np.full(character.n_vertices, -1, np.int64)
+    local[ids] = np.arange(n)
+    index_dtype, index_type = (np.uint16, 5123) if n <= 65535 else (np.uint32, 5125)
+    written = []
+    for moving, d_pos, d_nrm in poses:
+        if not moving.size:  # a sparse accessor needs one element: a zero delta
+            moving, d_pos, d_nrm = np.zeros(1, np.intp), np.zeros((1, 3), np.float32), \
+                np.zeros((1, 3), np.float32)
+            index = np.zeros(1, np.int64)
+        else:
+            index = local[moving]
+        view = b.view(index.astype(index_dtype))
+        written.append({"POSITION": _sparse(b, view, index_type, n, index, d_pos, True),
+                        "NORMAL": _sparse(b, view, index_type, n, index, d_nrm, False)})
+    targets = [dict(written[i]) for i in pose_of]
+    k = take.frames
+    mesh = doc["meshes"][meshes[0][0]]
     for primitive in mesh["primitives"]:
         primitive["targets"] = targets
-    k = take.frames
     mesh["weights"] = [0.0] * k
-    mesh["extras"] = {"targetNames": [f"frame {i}" for i in range(k)]}
+    mesh["extras"]["targetNames"] = [f"frame {i}" for i in range(k)]
     times = b.add(take.times.astype(np.float32), "SCALAR", minmax=True)
     weights = b.add(np.eye(k, dtype=np.float32).reshape(-1), "SCALAR")
+
+    doc["scenes"] = [{"name": character.name, "nodes": [0]}]
+    doc["nodes"] = [{"name": character.name, "scale": [0.001, 0.001, 0.001],
+                     "children": list(range(1, 1 + len(meshes)))}]
+    doc["nodes"] += [{"name": doc["meshes"][m]["name"], "mesh": m} for m, _ in meshes]
     doc["animations"] = [{
         "name": "speech" if take.utterances else "animation",
         "samplers": [{"input": times, "output": weights, "interpolation": "LINEAR"}],
-        "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+        "channels": [{"sampler": 0, "target": {"node": 1, "path": "weights"}}],
     }]
     doc["buffers"] = [{"byteLength": b.size}]
-    olga = {"format": FORMAT, "version": VERSION, "character": take.character.name,
+    olga = {"format": FORMAT, "version": VERSION, "character": character.name,
             "fps": take.fps, "frames": k, "duration": take.duration, "unit": "mm"}
     if take.text:
         olga["text"] = take.text
@@ -122,6 +167,8 @@ def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
         olga["audio"] = {"uri": audio_uri, "mimeType": "audio/wav", "start": 0.0,
                          "sampleRate": int(take.sound.sample_rate)}
     doc["extras"] = {"olga": olga}
+    figures = {"moving": [int(poses[i][0].size) for i in pose_of], "poses": len(poses),
+               "animated_vertices": int(n), "animated_parts": len(animated)}
     return doc, b.blob(), figures
 
 
@@ -135,11 +182,12 @@ class GlbExporter(TakeExporter):
         doc, blob, figures = animation_gltf(take, wav.name if wav is not None else None)
         atomic_write(path, charfile.glb_bytes(doc, blob))
         size = path.stat().st_size
-        moving = figures["moving"]
         return (f"{path}: {take.frames} frames at {take.fps:g} fps = {take.duration:.2f} s, "
-                f"{figures['poses']} poses, {max(moving)} of {take.character.n_vertices} "
-                f"vertices move; {size / 1024:.0f} KiB ({size / take.duration / 1024:.0f} "
-                f"KiB/s)" + (f"; sound in {wav}" if wav is not None else ""))
+                f"{figures['poses']} poses; {figures['animated_parts']} parts, "
+                f"{figures['animated_vertices']} of {take.character.n_vertices} vertices "
+                f"animated, at most {max(figures['moving'])} moving in a frame; "
+                f"{size / 1024:.0f} KiB ({size / take.duration / 1024:.0f} KiB/s)"
+                + (f"; sound in {wav}" if wav is not None else ""))
 
 
 EXPORTER = GlbExporter()
@@ -150,9 +198,10 @@ EXPORTER = GlbExporter()
 
 @dataclass
 class Animation:
-    """An animation file read back: ``rest (n, 3) float32`` mm and ``rest_normals``, the dense
-    morph ``targets`` (``(frames, n, 3)`` position deltas) and ``normal_targets``, the
-    animation's ``times (frames,)`` and ``weights (frames, frames)``, the document ``doc``."""
+    """An animation file read back, in the character's vertex numbering: ``rest (n, 3)
+    float32`` mm and ``rest_normals``, the dense morph ``targets`` (``(frames, n, 3)`` position
+    deltas) and ``normal_targets``, the animation's ``times (frames,)`` and ``weights
+    (frames, frames)``, the document ``doc``."""
 
     doc: dict
     rest: np.ndarray
@@ -198,16 +247,26 @@ def _accessor(doc: dict, blob: bytes, index: int) -> np.ndarray:
 
 
 def read(path) -> Animation:
-    """Read an animation file written by :class:`GlbExporter` (first primitive's targets)."""
+    """Read an animation file written by :class:`GlbExporter`: every mesh's vertices put back
+    at their ids (``mesh.extras.vertices``), the targets of the animated node's mesh."""
     path = Path(path)
     doc, blob = charfile.parse_glb(path, path.read_bytes())
-    primitive = doc["meshes"][0]["primitives"][0]
-    attrs = primitive["attributes"]
-    targets = primitive.get("targets", [])
-    sampler = doc["animations"][0]["samplers"][0]
+    channel = doc["animations"][0]["channels"][0]
+    sampler = doc["animations"][0]["samplers"][channel["sampler"]]
     times = _accessor(doc, blob, sampler["input"])[:, 0]
     weights = _accessor(doc, blob, sampler["output"]).reshape(times.size, -1)
-    return Animation(
-        doc, _accessor(doc, blob, attrs["POSITION"]), _accessor(doc, blob, attrs["NORMAL"]),
-        np.stack([_accessor(doc, blob, t["POSITION"]) for t in targets]),
-        np.stack([_accessor(doc, blob, t["NORMAL"]) for t in targets]), times, weights)
+    animated = doc["nodes"][channel["target"]["node"]]["mesh"]
+    ids = {m: _accessor(doc, blob, mesh["extras"]["vertices"])[:, 0].astype(np.intp)
+           for m, mesh in enumerate(doc["meshes"])}
+    n = 1 + max(int(i.max()) for i in ids.values())
+    rest, rest_normals = np.zeros((n, 3), np.float32), np.zeros((n, 3), np.float32)
+    for m, mesh in enumerate(doc["meshes"]):
+        attrs = mesh["primitives"][0]["attributes"]
+        rest[ids[m]] = _accessor(doc, blob, attrs["POSITION"])
+        rest_normals[ids[m]] = _accessor(doc, blob, attrs["NORMAL"])
+    targets = doc["meshes"][animated]["primitives"][0]["targets"]
+    dense = np.zeros((2, len(targets), n, 3), np.float32)
+    for k, target in enumerate(targets):
+        dense[0, k, ids[animated]] = _accessor(doc, blob, target["POSITION"])
+        dense[1, k, ids[animated]] = _accessor(doc, blob, target["NORMAL"])
+    return Animation(doc, rest, rest_normals, dense[0], dense[1], times, weights)
