@@ -191,3 +191,21 @@ def test_marks_dict_runs_each_marks_script(character):
     assert tcl.eval("set ::log") == "one two"
     r = tcl.evaluate("olga::say hi -marks {m1}")
     assert r.code == 1 and "pairs" in r.result
+
+
+def test_say_smoothing_option(character):
+    """-smoothing is checked at once, and the face still closes for /m/"""
+    tcl = _interp(character, soundtrack=True)
+    r = tcl.evaluate("olga::say hello -smoothing 99")
+    assert r.code == 1 and "smoothing must be a number from 0.25 to 4" in r.result
+    r = tcl.evaluate("olga::say hello -smoothing soft")
+    assert r.code == 1 and "floating-point" in r.result
+    tcl.eval('olga::say "a mama" -smoothing 3 -command {set ::done 1}')
+    s = tcl.session
+    seen = []
+    for _ in range(150):
+        s.clock.advance()
+        s.tick()
+        seen.append(s.values.get("bilabial_occlusion", 0.0))
+    assert max(seen) >= 95
+    assert tcl.eval("info exists ::done") == "1"

@@ -206,3 +206,60 @@ def test_alignment_table_by_voice():
         for rule in table.values():
             for values in rule.values():
                 assert len(values) == len(al["rates"])
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_smoothing_control_keeps_closures_and_reduces_jitter(long_utterance, model):
+    """the co-articulation control: more smoothing, fewer short jaw movements; every closure
+    still closes, at any setting; occlusions unchanged"""
+    from olga.speech import jitter
+
+    u = long_utterance
+    m = get_model(model)
+    base = m.tracks(u)
+    short = {}
+    for factor in (0.25, 1.0, 2.0, 4.0):
+        tr = m.tracks(u, smoothing=factor)
+        short[factor] = jitter.report(tr)["jaw_rotation"].short
+        for seg in u.segments:
+            if seg.phoneme in ("p", "b", "m"):
+                assert _segment_max(tr["bilabial_occlusion"], seg) >= 95, (factor, seg)
+            elif seg.phoneme in ("f", "v"):
+                assert _segment_max(tr["labiodental_occlusion"], seg) >= 95, (factor, seg)
+        if factor != 1.0:
+            # (Cohen-Massaro: up to ~1 % from the dominance window's cut-off moving)
+            for name in ("bilabial_occlusion", "labiodental_occlusion"):
+                assert np.abs(tr[name].values - base[name].values).max() < 1.5
+    assert short[4.0] < short[2.0] < short[1.0] <= short[0.25]
+    assert np.allclose(m.tracks(u, smoothing=None)["jaw_rotation"].values,
+                       base["jaw_rotation"].values)
+    with pytest.raises(OlgaError, match="smoothing must be a number from 0.25 to 4"):
+        m.tracks(u, smoothing=10)
+
+
+def test_jitter_measure():
+    """reversals: a 10 Hz wobble of 10 units has 20 half-cycles of 50 ms per second; a slow
+    one none; swings under delta do not count"""
+    from olga.speech import jitter
+
+    t = np.arange(0, 2.0, 0.005)
+    fast = jitter.jitter(t, 10 * np.sin(2 * np.pi * 10 * t), delta=2.0)
+    assert fast.short == fast.movements and 36 <= fast.movements <= 40
+    assert fast.median_s == pytest.approx(0.05, abs=0.006)
+    slow = jitter.jitter(t, 10 * np.sin(2 * np.pi * 1 * t), delta=2.0)
+    assert slow.short == 0
+    tiny = jitter.jitter(t, 10 * np.sin(2 * np.pi * 1 * t) + 0.5 * np.sin(2 * np.pi * 20 * t),
+                         delta=2.0)
+    assert tiny.short == 0
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_jitter_of_long_text_is_low(long_utterance, model):
+    """over a long text: few short reversals of the jaw and lip shape (peers report 74 % of
+    shapes under 100 ms; docs/speech.md "Jitter" has the figures)"""
+    from olga.speech import jitter
+
+    rep = jitter.report(get_model(model).tracks(long_utterance))
+    assert rep["jaw_rotation"].share < 0.30
+    assert rep["mouth_width"].share < 0.10
+    assert rep["lip_rounding"].share < 0.30

@@ -93,7 +93,8 @@ def blend(times, centres, targets, alpha, ant, car, c, cutoff):
 
 
 class CohenMassaroModel:
-    """Dominance-function co-articulation; ``tracks(utterance, rate)`` like the rules."""
+    """Dominance-function co-articulation; ``tracks(utterance, rate, smoothing=None)`` like
+    the rules (``smoothing`` divides the dominance rates of the shape parameters)."""
 
     name = "cohen-massaro"
 
@@ -101,10 +102,11 @@ class CohenMassaroModel:
         self.cfg = rules.config() if cfg is None else cfg
         self.dom = dominance_config() if dom is None else dom
 
-    def values(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE):
+    def values(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE, smoothing=None):
         if not rate >= 100:
             raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
         cfg, dom = self.cfg, self.dom
+        factor = rules.smoothing_factor(cfg, smoothing)
         vs = rules.visual_segments(utterance, cfg)
         centres = 0.5 * (vs.starts + vs.ends) + dom["offset_ms"] / 1000.0
         defined = ~np.isnan(vs.targets)
@@ -112,6 +114,10 @@ class CohenMassaroModel:
         occl = np.isin(np.array(rules.PARAMETERS, dtype=object), cfg["occlusions"])
         closure = (filled >= cfg["closure_threshold"]) & occl[None, :]
         alpha, ant, car = dominance_tables(vs.classes, defined, dom, closure)
+        if factor != 1.0:  # wider dominance = more co-articulation (the occlusions keep theirs)
+            cols = rules.coarticulation_columns(cfg)[None, :] & ~closure
+            ant = np.where(cols, ant / factor, ant)
+            car = np.where(cols, car / factor, car)
         times = rules.grid(utterance.duration, rate)
         out = blend(times, centres, filled, alpha, ant, car, float(dom["c"]), float(dom["cutoff"]))
         for name in cfg["occlusions"]:
@@ -121,6 +127,7 @@ class CohenMassaroModel:
                                                filled[sel, j])
         return times, out
 
-    def tracks(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE) -> dict[str, Track]:
-        times, values = self.values(utterance, rate)
+    def tracks(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE,
+               smoothing=None) -> dict[str, Track]:
+        times, values = self.values(utterance, rate, smoothing)
         return rules.tracks_from_values(times, values)

@@ -3,8 +3,8 @@
 Importing this module adds its rows to the one command table (``olga.commands.TABLE``, through
 :func:`register`); an interpreter made afterwards (``olga.commands.make_interp``) has them.
 
-``olga::say text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-command script?
-?-mark script? ?-ssml? ?-interrupt?`` returns at once (an id).  The text is synthesised
+``olga::say text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-smoothing f?
+?-command script? ?-mark script? ?-ssml? ?-interrupt?`` returns at once (an id).  The text is synthesised
 sentence by sentence: the first sentence's tracks go on the session's ``speech`` layer at once
 and its sound starts; each next sentence is fetched (already synthesised by eSpeak's worker
 thread) shortly before the previous one ends and joins seamlessly.  (Live, the parts are
@@ -130,6 +130,7 @@ class Request:
     mark: str | None = None
     ssml: bool = False
     marks: dict[str, str] | None = None  # mark name -> script (-marks)
+    smoothing: float | None = None  # the co-articulation control (None: the tables' default)
 
 
 class Speaker:
@@ -162,10 +163,11 @@ class Speaker:
 
     # -- requests ------------------------------------------------------------------------------
     def say(self, req: Request, interrupt: bool = False) -> int:
-        from olga.speech import tts
+        from olga.speech import rules, tts
         from olga.speech.models import get_model
 
         get_model(req.model)  # bad names fail now, not when the request's turn comes
+        rules.smoothing_factor(rules.config(), req.smoothing)
         tts.get_backend().check(req.voice, req.rate, req.pitch)
         if not req.text.strip():
             raise OlgaError("nothing to say: the text is empty")
@@ -234,7 +236,7 @@ class Speaker:
             self._at(self._next_start, self._finish)
             return
         start = self._next_start
-        tracks = get_model(req.model).tracks(part)
+        tracks = get_model(req.model).tracks(part, smoothing=req.smoothing)
         mixer = self.session.mixer
         if mixer is not None:
             known = set(mixer.parameters)
@@ -320,7 +322,8 @@ def speaker(ctx) -> Speaker:
 
 def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
         model: str = "rules", command: str | None = None, mark: str | None = None,
-        marks: list | None = None, ssml: bool = False, interrupt: bool = False) -> int:
+        marks: list | None = None, ssml: bool = False, interrupt: bool = False,
+        smoothing: float | None = None) -> int:
     """Say `text`: returns at once (an id); the sound plays and the face follows.
 
     `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), `-rate` words per
@@ -331,6 +334,11 @@ def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
 
     `-marks {NAME script ...}` runs each mark's own script when its word is spoken (and implies
     `-ssml`): `olga::say "Look at <mark name='m1'/>this oven" -marks {m1 {point right}}`.
+
+    `-smoothing f` is the co-articulation control (0.25-4, default 1 from
+    `olga/speech/tables/rules.json`): it scales the time constants of jaw, lip shape and
+    tongue (above 1: smoother, fewer short movements); lip and labiodental closures keep their
+    timing and always close.
     """
     ctx.require()
     table = None
@@ -339,7 +347,8 @@ def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
             raise OlgaError(f"-marks is a list of mark-name and script pairs, got {len(marks)} words")
         table = {str(marks[i]): str(marks[i + 1]) for i in range(0, len(marks), 2)}
         ssml = True
-    req = Request(next(_ids), text, voice, rate, pitch, model, command, mark, ssml, table)
+    req = Request(next(_ids), text, voice, rate, pitch, model, command, mark, ssml, table,
+                  smoothing)
     return speaker(ctx).say(req, interrupt=interrupt)
 
 
@@ -350,7 +359,7 @@ def saying(ctx) -> bool:
 
 
 SAY_SPEC = ("text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
-            "?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt?")
+            "?-smoothing f? ?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt?")
 
 
 def register(table) -> None:

@@ -343,19 +343,41 @@ def tracks_from_values(times: np.ndarray, values: np.ndarray) -> dict[str, Track
 
 # -- the model ----------------------------------------------------------------------------------
 
+def smoothing_factor(cfg: dict, smoothing=None) -> float:
+    """The co-articulation control (``cfg["coarticulation"]``): ``smoothing`` (None = the
+    table's default) checked against its range.  It scales the time constants of the shape
+    parameters (``"parameters"``: jaw, width, rounding, protrusion, tongue tip) in the rules
+    and divides their dominance rates in Cohen-Massaro; the occlusions keep theirs, so the
+    closures stay where and as long as they are."""
+    co = cfg["coarticulation"]
+    value = co["smoothing"] if smoothing is None else smoothing
+    lo, hi = co["range"]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+        raise OlgaError(f"smoothing must be a number from {lo} to {hi} (1 = the tables' time "
+                        f"constants), got {value!r}")
+    return float(value)
+
+
+def coarticulation_columns(cfg: dict) -> np.ndarray:
+    """``(7,) bool``: the parameters the co-articulation control acts on."""
+    return np.isin(np.array(PARAMETERS, dtype=object), cfg["coarticulation"]["parameters"])
+
+
 class RulesModel:
-    """The default co-articulation model (the paper's).  ``tracks(utterance, rate)``."""
+    """The default co-articulation model (the paper's).  ``tracks(utterance, rate,
+    smoothing=None)`` (see :func:`smoothing_factor`)."""
 
     name = "rules"
 
     def __init__(self, cfg: dict | None = None):
         self.cfg = config() if cfg is None else cfg
 
-    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE):
+    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE, smoothing=None):
         """``times (k,)`` and ``values (k, 7)`` in PARAMETERS order."""
         if not rate >= 100:
             raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
         cfg = self.cfg
+        factor = smoothing_factor(cfg, smoothing)
         vs = visual_segments(utterance, cfg)
         centres = 0.5 * (vs.starts + vs.ends)
         filled = fill_undefined(centres, vs.targets, target_table()["rest"])
@@ -365,6 +387,7 @@ class RulesModel:
         times = (np.arange(-lead, t_out.size + lead)) / rate
         steps = sample_steps(times, vs.starts, filled)
         taus = np.array([cfg["smoothing_ms"][p] / 1000.0 for p in PARAMETERS])
+        taus = np.where(coarticulation_columns(cfg), taus * factor, taus)
         closures = {}
         for name in cfg["occlusions"]:
             j = PARAMETERS.index(name)
@@ -379,6 +402,7 @@ class RulesModel:
             out[:, j] = protect_closures(times, out[:, j], lo, hi, val)
         return t_out, out[lead:lead + t_out.size]
 
-    def tracks(self, utterance: Utterance, rate: float = DEFAULT_RATE) -> dict[str, Track]:
-        times, values = self.values(utterance, rate)
+    def tracks(self, utterance: Utterance, rate: float = DEFAULT_RATE,
+               smoothing=None) -> dict[str, Track]:
+        times, values = self.values(utterance, rate, smoothing)
         return tracks_from_values(times, values)

@@ -26,6 +26,9 @@ def configure(parser) -> None:
     parser.add_argument("--plot", metavar="PNG", help="draw waveform, phonemes and parameter curves")
     parser.add_argument("--voice", default="en", help="eSpeak NG voice / language (default en)")
     parser.add_argument("--model", default="rules", help="co-articulation model: rules | cohen-massaro")
+    parser.add_argument("--smoothing", type=float, default=None,
+                        help="co-articulation control 0.25-4: scales the time constants of jaw, "
+                             "lip shape and tongue (default 1, rules.json); closures keep theirs")
     parser.add_argument("--rate", type=int, default=175, help="words per minute, 80-450 (default 175)")
     parser.add_argument("--pitch", type=int, default=50, help="base pitch 0-100 (default 50)")
     parser.add_argument("--ssml", action="store_true", help="the text is SSML (marks, breaks)")
@@ -48,7 +51,7 @@ def main(args) -> int:
     model = get_model(args.model)
     utterance = tts.synthesize(args.text, voice=args.voice, rate=args.rate, pitch=args.pitch,
                                ssml=args.ssml)
-    tracks = model.tracks(utterance, rate=args.track_rate)
+    tracks = model.tracks(utterance, rate=args.track_rate, smoothing=args.smoothing)
     if exporter is not None:
         request = exporters.Speech(
             args.text, utterance, tracks, character=args.character, fps=args.fps,
