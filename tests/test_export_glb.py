@@ -123,28 +123,34 @@ def test_weights_are_one_hot_at_keyframes_and_interpolate_linearly(exported, ani
 
 
 def test_only_the_moving_parts_carry_sparse_targets(exported, animation):
-    """Node 1 holds the parts that move (lips, jaw, tongue, skin ...) with the targets, node 2
-    the rest without: a viewer keeps morph data for the moving vertices only."""
+    """Each moving part (lips, lower teeth, tongue, skin ...) is a node and mesh of its own
+    with the targets; the last node holds the still parts without: a viewer keeps morph data
+    for the moving parts' vertices only, once."""
     tk, _, _ = exported
     doc = animation.doc
-    moving, still = doc["meshes"][doc["nodes"][1]["mesh"]], doc["meshes"][doc["nodes"][2]["mesh"]]
-    n = doc["accessors"][moving["primitives"][0]["attributes"]["POSITION"]]["count"]
-    assert n < tk.character.n_vertices / 2
+    driven = [c["target"]["node"] for c in doc["animations"][0]["channels"]]
+    assert all(c["sampler"] == 0 for c in doc["animations"][0]["channels"])
+    meshes = [doc["meshes"][doc["nodes"][i]["mesh"]] for i in driven]
+    still = doc["meshes"][doc["nodes"][-1]["mesh"]]
+    assert doc["nodes"][0]["children"] == list(range(1, len(doc["nodes"])))
     assert not any("targets" in p for p in still["primitives"])
-    parts = {p["extras"]["part"] for p in moving["primitives"]}
-    assert {"upper_lip", "lower_lip"} <= parts and "skin" in parts
+    parts = {m["primitives"][0]["extras"]["part"] for m in meshes}
+    assert {"upper_lip", "lower_lip", "skin"} <= parts
     assert len(parts) + len(still["primitives"]) == sum(1 for p in tk.character.parts if p.count)
-    targets = moving["primitives"][0]["targets"]
-    assert len(targets) == tk.frames == len(moving["weights"])
-    assert all(p["targets"] == targets for p in moving["primitives"])
-    counts = []
-    for t in targets:
-        for attr in ("POSITION", "NORMAL"):
-            acc = doc["accessors"][t[attr]]
-            assert "bufferView" not in acc and acc["count"] == n
-            counts.append(acc["sparse"]["count"])
-    assert max(counts) < n, max(counts)
-    assert len(moving["extras"]["targetNames"]) == tk.frames
+    animated = 0
+    for mesh in meshes:
+        assert len(mesh["primitives"]) == 1
+        n = doc["accessors"][mesh["primitives"][0]["attributes"]["POSITION"]]["count"]
+        animated += n
+        targets = mesh["primitives"][0]["targets"]
+        assert len(targets) == tk.frames == len(mesh["weights"])
+        assert len(mesh["extras"]["targetNames"]) == tk.frames
+        for t in targets:
+            for attr in ("POSITION", "NORMAL"):
+                acc = doc["accessors"][t[attr]]
+                assert "bufferView" not in acc and acc["count"] == n
+                assert 1 <= acc["sparse"]["count"] <= n
+    assert animated < tk.character.n_vertices / 2
 
 
 def test_sound_is_written_next_to_the_file(exported, spoken):

@@ -1,22 +1,26 @@
 """``-o out.glb``: the character and its animation as one glTF 2.0 binary that any viewer plays.
 
-The document is the character's rest mesh as ``olga.charfile.mesh_gltf`` writes it (one node
-scaled 0.001: mm to metres; a primitive per part) plus the take baked as morph targets:
+The character's rest mesh is written by ``olga.charfile.add_mesh`` (the pieces of the character
+file: materials per part, mm positions under a root node scaled 0.001), the take baked as
+morph targets:
 
-- **one morph target per frame** ``k`` (at ``t = k / fps``): the pose minus the rest pose, as
-  two sparse accessors (``POSITION`` and ``NORMAL`` deltas, mm and unit-vector differences)
-  holding only the vertices that move (position or normal change above ``EPS``), sharing one
-  index list; frames with the same parameter values share their accessors;
-- **one animation** whose sampler (``LINEAR``, input ``k / fps``) drives the node's ``weights``
-  with the one-hot vectors ``e_k``: between two keyframes the weights are ``(1 - s) e_k +
-  s e_{k+1}``, which is linear interpolation between the two baked poses, exact at the
-  keyframes;
+- each part that moves in the take (lips, lower teeth, tongue, skin ...) gets a node and a mesh
+  of its own, holding only that part's vertices; the parts that never move share one more node;
+- **one morph target per frame** ``k`` (at ``t = k / fps``) on each moving part: the pose
+  minus the rest pose, as two sparse accessors (``POSITION`` and ``NORMAL`` deltas, mm and
+  unit-vector differences) holding only the vertices that move (position or normal change
+  above ``EPS``), sharing one index list; frames with the same parameter values share their
+  accessors;
+- **one animation**, one ``LINEAR`` sampler (input ``k / fps``) and a ``weights`` channel per
+  moving node: the keyframe weights are the one-hot vectors ``e_k``, so between two keyframes
+  the weights are ``(1 - s) e_k + s e_{k+1}``: linear interpolation between the two baked
+  poses, exact at the keyframes;
 - the sound in a WAV next to the file (``out.wav``), named in ``extras.olga.audio`` (glTF has
-  no audio), and the targets' names (``frame 0`` ...) in ``mesh.extras.targetNames``.
+  no audio); the targets' names (``frame 0`` ...) in ``mesh.extras.targetNames``.
 
-The weights output has ``frames ** 2`` floats (a keyframe holds every target's weight), so the
-file grows quadratically with the length of the take: about 4 bytes x (25 fps x seconds) ** 2,
-e.g. 225 kB of the size at 30 s.  See docs/export.md for the figures.
+The weights output holds ``frames ** 2`` floats (a keyframe holds every target's weight):
+4 bytes x (fps x seconds) ** 2, 2.25 MB at 30 s and 25 fps, next to about 48 MB of morph data
+for Olga; it would dominate only past about ten minutes.  docs/export.md has the figures.
 
 :func:`read` reads such a file back (the round-trip check).
 """
@@ -93,11 +97,12 @@ def _part_vertices(character, parts) -> np.ndarray:
 def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
     """``(doc, blob, figures)``: the glTF document and binary chunk of ``take``.
 
-    Two meshes under the root node (``scale = 0.001``): the parts that move in the take, with
-    the morph targets (node 1, the animation's target), and the parts that never move (node 2,
-    no targets), each holding only its parts' vertices (``olga.charfile.add_mesh``), so that a
-    viewer keeps morph data for the moving vertices alone.  ``mesh.extras.vertices`` is an
-    accessor of the character's vertex ids each mesh holds (for :func:`read`)."""
+    Under the root node (``scale = 0.001``): one node per part that moves in the take, each
+    with a mesh of that part's vertices alone (``olga.charfile.add_mesh``) and its morph
+    targets, and one node with the parts that never move (no targets).  One animation, one
+    sampler, a ``weights`` channel per moving node.  So a viewer keeps morph data only for the
+    vertices of the moving parts, once.  ``mesh.extras.vertices`` is an accessor of the
+    character's vertex ids each mesh holds (for :func:`read`)."""
     if take.frames < 1:
         raise OlgaError("nothing to export: the take has no frames")
     character = take.character
@@ -106,57 +111,34 @@ def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
     for moving, _, _ in poses:
         moved[moving] = True
     parts = [p for p in character.parts if p.count]
-    moves = [bool(moved[_part_vertices(character, [p])].any()) for p in parts]
-    animated = [p for p, m in zip(parts, moves, strict=True) if m] or parts
+    animated = [p for p in parts if moved[_part_vertices(character, [p])].any()] or parts[:1]
     still = [p for p in parts if p not in animated]
 
     b = charfile.GltfBuffer()
     doc = charfile.gltf_document(character, b)
-    ids = _part_vertices(character, animated)
-    meshes = [(charfile.add_mesh(doc, character, b, animated, ids, f"{character.name} (moving)"),
-               ids)]
-    if still:
-        still_ids = _part_vertices(character, still)
-        meshes.append((charfile.add_mesh(doc, character, b, still, still_ids,
-                                         f"{character.name} (still)"), still_ids))
-    for mesh, vertex_ids in meshes:
-        doc["meshes"][mesh]["extras"] = {"vertices": b.add(vertex_ids.astype(np.uint32),
-                                                           "SCALAR")}
-
-    # the morph targets of the moving mesh, in its own vertex numbering
-    n = ids.size
-    local = np.full(character.n_vertices, -1, np.int64)
-    local[ids] = np.arange(n)
-    index_dtype, index_type = (np.uint16, 5123) if n <= 65535 else (np.uint32, 5125)
-    written = []
-    for moving, d_pos, d_nrm in poses:
-        if not moving.size:  # a sparse accessor needs one element: a zero delta
-            moving, d_pos, d_nrm = np.zeros(1, np.intp), np.zeros((1, 3), np.float32), \
-                np.zeros((1, 3), np.float32)
-            index = np.zeros(1, np.int64)
-        else:
-            index = local[moving]
-        view = b.view(index.astype(index_dtype))
-        written.append({"POSITION": _sparse(b, view, index_type, n, index, d_pos, True),
-                        "NORMAL": _sparse(b, view, index_type, n, index, d_nrm, False)})
-    targets = [dict(written[i]) for i in pose_of]
     k = take.frames
-    mesh = doc["meshes"][meshes[0][0]]
-    for primitive in mesh["primitives"]:
-        primitive["targets"] = targets
-    mesh["weights"] = [0.0] * k
-    mesh["extras"]["targetNames"] = [f"frame {i}" for i in range(k)]
     times = b.add(take.times.astype(np.float32), "SCALAR", minmax=True)
     weights = b.add(np.eye(k, dtype=np.float32).reshape(-1), "SCALAR")
-
+    nodes, channels = [], []
+    for part in animated:
+        ids = _part_vertices(character, [part])
+        mesh = charfile.add_mesh(doc, character, b, [part], ids, part.name)
+        _morph(doc["meshes"][mesh], b, ids, character.n_vertices, pose_of, poses)
+        doc["meshes"][mesh]["extras"]["vertices"] = b.add(ids.astype(np.uint32), "SCALAR")
+        channels.append({"sampler": 0, "target": {"node": 1 + len(nodes), "path": "weights"}})
+        nodes.append({"name": part.name, "mesh": mesh})
+    if still:
+        ids = _part_vertices(character, still)
+        mesh = charfile.add_mesh(doc, character, b, still, ids, f"{character.name} (still)")
+        doc["meshes"][mesh]["extras"] = {"vertices": b.add(ids.astype(np.uint32), "SCALAR")}
+        nodes.append({"name": doc["meshes"][mesh]["name"], "mesh": mesh})
     doc["scenes"] = [{"name": character.name, "nodes": [0]}]
     doc["nodes"] = [{"name": character.name, "scale": [0.001, 0.001, 0.001],
-                     "children": list(range(1, 1 + len(meshes)))}]
-    doc["nodes"] += [{"name": doc["meshes"][m]["name"], "mesh": m} for m, _ in meshes]
+                     "children": list(range(1, 1 + len(nodes)))}] + nodes
     doc["animations"] = [{
         "name": "speech" if take.utterances else "animation",
         "samplers": [{"input": times, "output": weights, "interpolation": "LINEAR"}],
-        "channels": [{"sampler": 0, "target": {"node": 1, "path": "weights"}}],
+        "channels": channels,
     }]
     doc["buffers"] = [{"byteLength": b.size}]
     olga = {"format": FORMAT, "version": VERSION, "character": character.name,
@@ -168,8 +150,39 @@ def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
                          "sampleRate": int(take.sound.sample_rate)}
     doc["extras"] = {"olga": olga}
     figures = {"moving": [int(poses[i][0].size) for i in pose_of], "poses": len(poses),
-               "animated_vertices": int(n), "animated_parts": len(animated)}
+               "animated_vertices": int(sum(_part_vertices(character, [p]).size
+                                            for p in animated)),
+               "animated_parts": len(animated)}
     return doc, b.blob(), figures
+
+
+def _morph(mesh: dict, b: charfile.GltfBuffer, ids: np.ndarray, n_vertices: int,
+           pose_of: list[int], poses: list[tuple]) -> None:
+    """Give ``mesh`` (one primitive over the vertices ``ids``) a morph target per frame: the
+    poses restricted to its vertices, renumbered; a pose that does not move it shares one
+    zero accessor."""
+    n = ids.size
+    local = np.full(n_vertices, -1, np.int64)
+    local[ids] = np.arange(n)
+    index_dtype, index_type = (np.uint16, 5123) if n <= 65535 else (np.uint32, 5125)
+    written, zero = [], None
+    for moving, d_pos, d_nrm in poses:
+        mine = local[moving] >= 0
+        if not mine.any():
+            if zero is None:  # a sparse accessor needs one element: a zero delta
+                view = b.view(np.zeros(1, index_dtype))
+                nil = np.zeros((1, 3), np.float32)
+                zero = {"POSITION": _sparse(b, view, index_type, n, np.zeros(1), nil, True),
+                        "NORMAL": _sparse(b, view, index_type, n, np.zeros(1), nil, False)}
+            written.append(zero)
+            continue
+        index = local[moving[mine]]
+        view = b.view(index.astype(index_dtype))
+        written.append({"POSITION": _sparse(b, view, index_type, n, index, d_pos[mine], True),
+                        "NORMAL": _sparse(b, view, index_type, n, index, d_nrm[mine], False)})
+    mesh["primitives"][0]["targets"] = [dict(written[i]) for i in pose_of]
+    mesh["weights"] = [0.0] * len(pose_of)
+    mesh["extras"] = {"targetNames": [f"frame {i}" for i in range(len(pose_of))]}
 
 
 class GlbExporter(TakeExporter):
@@ -248,14 +261,13 @@ def _accessor(doc: dict, blob: bytes, index: int) -> np.ndarray:
 
 def read(path) -> Animation:
     """Read an animation file written by :class:`GlbExporter`: every mesh's vertices put back
-    at their ids (``mesh.extras.vertices``), the targets of the animated node's mesh."""
+    at their ids (``mesh.extras.vertices``), the targets of the meshes the animation drives."""
     path = Path(path)
     doc, blob = charfile.parse_glb(path, path.read_bytes())
-    channel = doc["animations"][0]["channels"][0]
-    sampler = doc["animations"][0]["samplers"][channel["sampler"]]
+    animation = doc["animations"][0]
+    sampler = animation["samplers"][animation["channels"][0]["sampler"]]
     times = _accessor(doc, blob, sampler["input"])[:, 0]
     weights = _accessor(doc, blob, sampler["output"]).reshape(times.size, -1)
-    animated = doc["nodes"][channel["target"]["node"]]["mesh"]
     ids = {m: _accessor(doc, blob, mesh["extras"]["vertices"])[:, 0].astype(np.intp)
            for m, mesh in enumerate(doc["meshes"])}
     n = 1 + max(int(i.max()) for i in ids.values())
@@ -264,9 +276,10 @@ def read(path) -> Animation:
         attrs = mesh["primitives"][0]["attributes"]
         rest[ids[m]] = _accessor(doc, blob, attrs["POSITION"])
         rest_normals[ids[m]] = _accessor(doc, blob, attrs["NORMAL"])
-    targets = doc["meshes"][animated]["primitives"][0]["targets"]
-    dense = np.zeros((2, len(targets), n, 3), np.float32)
-    for k, target in enumerate(targets):
-        dense[0, k, ids[animated]] = _accessor(doc, blob, target["POSITION"])
-        dense[1, k, ids[animated]] = _accessor(doc, blob, target["NORMAL"])
+    dense = np.zeros((2, times.size, n, 3), np.float32)
+    for channel in animation["channels"]:
+        m = doc["nodes"][channel["target"]["node"]]["mesh"]
+        for k, target in enumerate(doc["meshes"][m]["primitives"][0]["targets"]):
+            dense[0, k, ids[m]] = _accessor(doc, blob, target["POSITION"])
+            dense[1, k, ids[m]] = _accessor(doc, blob, target["NORMAL"])
     return Animation(doc, rest, rest_normals, dense[0], dense[1], times, weights)
