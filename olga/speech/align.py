@@ -72,6 +72,8 @@ def band_energy_db(samples: np.ndarray, sample_rate: int, bands, window: float =
 
 #: voiceless stops: their closure is a silence, the burst (lip release) ends it
 VOICELESS_STOPS = frozenset({"p", "t", "k"})
+#: stops: a silence before their burst (in a row, one stop's closure hides the next one's onset)
+STOPS = frozenset({"p", "b", "t", "d", "k", "g", "t2", "d#", "t#", "d2", "k#", "g#"})
 #: nasals: voiced through the closure (a low-frequency murmur, not a silence)
 NASALS = frozenset({"m", "n", "N", "m-", "n-", "n^", "J"})
 LABIODENTALS = frozenset({"f", "v"})
@@ -169,7 +171,8 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
       oral band rising ``frication_rise_db`` above the neighbour's.
 
     Where the neighbour shows no contrast (a pause or the utterance edge; a nasal before a
-    nasal or a /b/), the edge is not seen: it is the bound of the search (onset) or the
+    nasal or a /b/; another stop, whose closure silence runs into this one's), the edge is not
+    seen: it is the bound of the search (onset) or the
     neighbour's event, flagged in :class:`Landmark`.  Bilabials in a row (/mp/, /mb/) each get
     their own landmark; :func:`closure_groups` joins them into one lip closure.
     """
@@ -228,7 +231,9 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
         # an edge is seen where the neighbouring sound (or, before a pause, a voiceless stop's
         # own burst) comes back inside the search; next to a pause the lips may close or open
         # anywhere in the silence: no edge is seen, the estimate is the bound (or the event)
-        onset_seen = bool(db[k] < thr_l and not cut_a and sounding_prev)
+        # after another stop the silence may be that stop's closure: the lips' part is hidden
+        after_stop = prev is not None and prev.phoneme in STOPS and how != "frication"
+        onset_seen = bool(db[k] < thr_l and not cut_a and sounding_prev and not after_stop)
         release_seen = bool(db[k] < thr_r and not cut_b and (sounding_next or how == "silence"))
         onset = float(times[a]) - edge if onset_seen else (
             float(times[a]) if ref_l is None else seg.start)
