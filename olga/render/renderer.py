@@ -157,7 +157,7 @@ class Renderer:
         GL.glDisableVertexAttribArray(3)
         GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
         self.material_buffer = self._vertex_buffer(4, 4, layout.materials, GL.GL_STATIC_DRAW)
-        indices = layout.triangles
+        indices = scene.vertex_cache_order(layout.triangles, layout.parts)
         if indices.size and int(indices.max()) >= layout.n_gpu:
             raise OlgaError(
                 f"the triangles index vertex {int(indices.max())} but the mesh has {self.n} vertices"
