@@ -110,18 +110,51 @@ def test_detector_does_not_swallow_neighbours():
             assert "mp" in joined and "mb" in joined
 
 
-def test_labiodentals_follow_their_frication(tmp_path):
-    """/f v/ are aligned with the frication (high band over the oral band), not with the
-    events: the labiodental closure matches it within 10 ms for most of them."""
-    text = "Five fluffy violets survived the fever of February, a cup of coffee."
-    errors = []
-    for model in ("rules", "cohen-massaro"):
-        segs, rows = _rows(tmp_path, text, model, 175, names=("f", "v"),
-                           track="labiodental_occlusion")
-        assert len(rows) >= 10
-        errors += [e for r in rows for e in r.errors if e is not None]
-    e = np.abs(errors)
-    assert np.median(e) <= 0.006 and np.mean(e <= 0.010) >= 0.8
+def _vowel_side_errors(u, tracks, names, track):
+    """errors of the closure edges that face a vowel (where the waveform shows the edge)"""
+    from olga.speech.phonemes import lookup
+
+    segs = u.segments
+    tr = tracks[track]
+    out = []
+    for r in align.synchrony(u.samples, u.sample_rate, segs, tr.times, tr.values, names):
+        for e, k in zip(r.errors, (r.index - 1, r.index + len(r.phonemes)), strict=True):
+            if e is not None and 0 <= k < len(segs) and lookup(segs[k].phoneme).kind == "vowel":
+                out.append(e)
+    return np.asarray(out)
+
+
+def test_labiodentals_follow_their_frication():
+    """/f v/ are aligned with the waveform (the oral-band drop of the constriction, with
+    frication noise), not left at the events: next to vowels, where the constriction's edges
+    show, the labiodental closure is closer to them than event timing would be, mostly within
+    10 ms, and the audio rarely leads by more than 15 ms (docs/speech.md has the figures).  (Next to consonants the frication
+    runs on and the edges are not measurable.)"""
+    import copy
+
+    from olga.speech import rules
+    from olga.speech.cohen_massaro import CohenMassaroModel
+
+    events = copy.deepcopy(rules.config())
+    events["alignment"]["phonemes"].pop("labiodental")
+    texts = {"en": ("Five fluffy violets survived the fever of February, a cup of coffee.",
+                    "Every visitor gave Phil a cup of coffee and a muffin."),
+             "sv": ("Fem fina fiskar simmade i viken vid Visby.",)}
+    for voice, group in texts.items():
+        after, before = [], []
+        for text in group:
+            for rate in (130, 175, 250):
+                u = tts.synthesize(text, voice=voice, rate=rate)
+                for model, naive in ((get_model("rules"), rules.RulesModel(events)),
+                                     (get_model("cohen-massaro"), CohenMassaroModel(events))):
+                    args = (("f", "v"), "labiodental_occlusion")
+                    after.append(_vowel_side_errors(u, model.tracks(u), *args))
+                    before.append(_vowel_side_errors(u, naive.tracks(u), *args))
+        a, b = np.abs(np.concatenate(after)), np.abs(np.concatenate(before))
+        assert a.size >= 30, voice
+        assert a.mean() < b.mean(), (voice, a.mean(), b.mean())
+        assert np.mean(a <= 0.010) >= 0.80, voice
+        assert np.mean(np.concatenate(after) <= 0.015) >= 0.95, voice  # audio leading: rare
 
 
 def test_naive_event_timing_would_be_late(tmp_path):

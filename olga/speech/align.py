@@ -149,7 +149,7 @@ def _run(quiet: np.ndarray, k: int, lo: int, hi: int) -> tuple[int, int, bool, b
 
 def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), search=0.08,
                        voiced_drop_db=14.0, voiceless_drop_db=30.0, frication_rise_db=12.0,
-                       window=0.008) -> list[Landmark]:
+                       window=0.008, min_duration=0.012) -> list[Landmark]:
     """The acoustic closure of every segment whose phoneme is in ``names`` (``f v`` too).
 
     The event list only says where to look, and the search is bounded by the neighbouring
@@ -173,7 +173,8 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
     Where the neighbour shows no contrast (a pause or the utterance edge; a nasal before a
     nasal or a /b/; another stop, whose closure silence runs into this one's), the edge is not
     seen: it is the bound of the search (onset) or the
-    neighbour's event, flagged in :class:`Landmark`.  Bilabials in a row (/mp/, /mb/) each get
+    neighbour's event, flagged in :class:`Landmark`.  A frication shorter than ``min_duration``
+    s is no closure (none is returned for that segment).  Bilabials in a row (/mp/, /mb/) each get
     their own landmark; :func:`closure_groups` joins them into one lip closure.
     """
     feats = _features(samples, sample_rate, window)
@@ -191,7 +192,7 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
             how, db, drop, edge = "murmur", feats.emph, voiced_drop_db, 0.0
         elif seg.phoneme in LABIODENTALS:
             # rising tilt = constriction: negate so that "quiet" means constricted
-            how, db, drop, edge = "frication", feats.oral - feats.high, frication_rise_db, 0.0
+            how, db, drop, edge = "frication", feats.oral, frication_rise_db, 0.0
         else:
             how, db, drop, edge = "voiced", feats.emph, voiced_drop_db, 0.0
         # search bounds: not before the previous event, not past the next segment's end
@@ -226,6 +227,18 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
             continue
         quiet_l = db < thr_l
         quiet_r = db < thr_r
+        if how == "frication":  # frication is noise: a silence (a stop's closure) is none
+            ref_h = _ref(times, feats.high, seg.start, seg.end, 90.0)
+            noisy = feats.high > (ref_h - 30.0 if ref_h is not None else -60.0)
+            quiet_l &= noisy
+            quiet_r &= noisy
+            if not noisy[k]:  # the most constricted frame that still has frication
+                cand = np.flatnonzero(noisy[core_lo:core_hi])
+                if not cand.size:
+                    continue
+                k = core_lo + int(cand[np.argmin(db[core_lo:core_hi][cand])])
+                if not db[k] < max(thr_l, thr_r):
+                    continue
         a, _, cut_a, _ = _run(quiet_l, k, lo, hi)
         _, b, _, cut_b = _run(quiet_r, k, lo, hi)
         # an edge is seen where the neighbouring sound (or, before a pause, a voiceless stop's
@@ -239,6 +252,8 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
             float(times[a]) if ref_l is None else seg.start)
         release = float(times[b]) + edge if release_seen else (
             float(times[b]) if ref_r is None else seg.end)
+        if how == "frication" and release - onset < min_duration:
+            continue  # no closure to speak of: the waveform does not show one here
         out.append(Landmark(i, seg.phoneme, onset, release, bool(onset_seen),
                             bool(release_seen), how))
     return out
