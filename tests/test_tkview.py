@@ -222,3 +222,31 @@ def read_xwd(data: bytes) -> np.ndarray:
     if red_mask == 0xFF:  # red in the low byte
         pixels = pixels[..., ::-1]
     return np.ascontiguousarray(pixels)
+
+
+def test_bench_measures_the_window_path(toy_character):
+    """``olga bench render`` times the same loop in a Tk window where a display exists."""
+    from olga.render import bench
+
+    result = bench.measure_window(toy_character, frames=6, warmup=2, width=160, height=120)
+    assert result["window_fps"] > 0, result
+    assert result["window_size"] == [160, 120]
+    assert result["window_path"] in ("direct", "framebuffer + blit")
+    for key in ("window_draw_ms", "window_swap_ms", "window_normals_ms"):
+        assert result[key] >= 0
+
+
+def test_direct_frames_grab_what_the_screen_shows(view):
+    """On llvmpipe animation frames go straight into the window; grab() draws the same frame
+    into a framebuffer, and the window's stats name the path and its stages."""
+    samples, view.samples = view.samples, 0
+    try:
+        view.redraw_now()
+        assert view.stats["path"] == "direct" and view.stats["blit_ms"] == 0.0
+        for key in ("draw_ms", "swap_ms", "display_ms"):
+            assert view.stats[key] >= 0
+        image = view.grab()
+    finally:
+        view.samples = samples
+    assert image.shape == (view.winfo_height(), view.winfo_width(), 3)
+    assert character_mask(image)[view.winfo_height() // 2, view.winfo_width() // 2]

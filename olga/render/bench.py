@@ -1,16 +1,19 @@
 """``olga bench render``: frames per second of the animation loop, offscreen.
 
 Each frame moves every parameter of the character (a sine per parameter, spread over its
-range), then times the four stages of the loop: deformation (``Character.evaluate``), normals
+range), then times the four stages of the loop offscreen (EGL): deformation (``Character.evaluate``), normals
 (``Character.normals``), upload (``Renderer.update``) and drawing (``Renderer.draw`` plus
 ``glFinish``, so the GPU work is counted).  800 x 600, multisampling as the Tk view animates
 (none on llvmpipe, 4x on hardware; a 4x figure is reported as well), an Olga-sized mesh:
 ``characters/olga.glb`` if it exists, else a synthetic character of about 20,000 triangles
-with many parameters, built with the core API.  Times in milliseconds.
+with many parameters, built with the core API.  Where a display exists the same loop is
+timed in a Tk window as well (:func:`measure_window`, the ``window_*`` figures).  Times in
+milliseconds.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import time
@@ -172,7 +175,83 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
     }
 
 
-def run(as_json: bool = False, frames: int = 120) -> dict:
+def measure_window(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
+                   warmup: int = 30) -> dict:
+    """The same loop in a Tk window (:class:`~olga.render.tkview.TkView`, GLX): each frame
+    deforms, computes normals, hands them to the view and draws and swaps at once, then lets
+    Tk handle its events.  Needs a display; returns ``{"window_error": why}`` without one.
+
+    ``window_fps`` comes from the median frame, start to start; ``window_draw_ms`` is issuing
+    the drawing, ``window_swap_ms`` the rest of the rasterising plus the copy to the X window
+    (there is no ``glFinish`` in the window loop), ``window_path`` says whether frames go
+    straight into the window's back buffer or through a framebuffer and a blit."""
+    if not os.environ.get("DISPLAY"):
+        return {"window_error": "no DISPLAY"}
+    try:
+        import tkinter
+
+        from olga.render.tkview import TkView
+
+        root = tkinter.Tk()
+    except Exception as exc:  # noqa: BLE001  (reported in the figures, not fatal)
+        return {"window_error": f"{type(exc).__name__}: {exc}"}
+    import _tkinter
+
+    def pump():
+        while root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
+            pass
+
+    try:
+        root.geometry(f"{width}x{height}+0+0")
+        view = TkView(root, character, width=width, height=height)
+        view.pack(fill="both", expand=True)
+        deadline = time.monotonic() + 10
+        while (view.frames_drawn == 0 or view.winfo_width() != width) and time.monotonic() < deadline:
+            pump()
+            time.sleep(0.005)
+        if view.frames_drawn == 0:
+            return {"window_error": "the window never drew"}
+        clock = time.perf_counter
+        times = np.zeros((frames, 5))
+        starts = []
+        for frame in range(-warmup, frames):
+            t0 = clock()
+            vertices = character.evaluate(moving_values(character, frame / 60.0))
+            t1 = clock()
+            normals = character.normals(vertices)
+            t2 = clock()
+            view.update_vertices(vertices, normals)
+            view.redraw_now()
+            t3 = clock()
+            pump()
+            if frame >= 0:
+                st = view.stats
+                times[frame] = (t1 - t0, t2 - t1, st.get("draw_ms", 0.0) / 1000.0,
+                                st.get("swap_ms", 0.0) / 1000.0, clock() - t3)
+                starts.append(t0)
+        starts.append(clock())
+        periods = np.diff(starts) * 1000.0
+        ms = np.median(times, axis=0) * 1000.0
+        period = float(np.median(periods))
+        return {
+            "window_fps": round(1000.0 / period, 1),
+            "window_fps_p10": round(1000.0 / float(np.percentile(periods, 10)), 1),
+            "window_frame_ms": round(period, 3),
+            "window_deform_ms": round(float(ms[0]), 3),
+            "window_normals_ms": round(float(ms[1]), 3),
+            "window_draw_ms": round(float(ms[2]), 3),
+            "window_swap_ms": round(float(ms[3]), 3),
+            "window_events_ms": round(float(ms[4]), 3),
+            "window_path": view.stats.get("path", ""),
+            "window_size": [view.winfo_width(), view.winfo_height()],
+            "window_load_average": round(os.getloadavg()[0], 2),
+        }
+    finally:
+        with contextlib.suppress(Exception):
+            root.destroy()
+
+
+def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
     """Measure and return the figures; print them as a table unless ``as_json``.
 
     The main figures are the animation loop as the Tk view runs it (multisampling "auto");
@@ -187,6 +266,8 @@ def run(as_json: bool = False, frames: int = 120) -> dict:
             msaa = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
             result["msaa4_fps"], result["msaa4_draw_ms"] = msaa["fps"], msaa["draw_ms"]
     result["character"] = source
+    if window:
+        result.update(measure_window(character, frames=frames))
     if as_json:  # the caller (olga bench --json) prints the figures as JSON
         return result
     total = result["frame_ms"]
@@ -207,6 +288,16 @@ def run(as_json: bool = False, frames: int = 120) -> dict:
     if "msaa4_fps" in result:
         print(f"  with 4x MSAA (still frames, video): drawing {result['msaa4_draw_ms']:.2f} ms "
               f"-> {result['msaa4_fps']:.1f} fps")
+    if "window_fps" in result:
+        w, h = result["window_size"]
+        print(f"window ({w} x {h}, Tk + GLX, {result['window_path']}): "
+              f"{result['window_fps']:.1f} fps ({result['window_frame_ms']:.2f} ms a frame: "
+              f"drawing {result['window_draw_ms']:.2f}, rasterising + swap "
+              f"{result['window_swap_ms']:.2f}, Tk events {result['window_events_ms']:.2f}); "
+              f"fastest tenth: {result['window_fps_p10']:.1f} fps; load "
+              f"{result['window_load_average']:.2f}")
+    elif "window_error" in result:
+        print(f"window: not measured ({result['window_error']})")
     return result
 
 
