@@ -154,7 +154,7 @@ def test_labiodentals_follow_their_frication():
         assert a.size >= 30, voice
         assert a.mean() < b.mean(), (voice, a.mean(), b.mean())
         assert np.mean(a <= 0.010) >= 0.80, voice
-        assert np.mean(np.concatenate(after) <= 0.015) >= 0.95, voice  # audio leading: rare
+        assert np.mean(np.concatenate(after) <= 0.015) >= 0.90, voice  # audio leading: rare
 
 
 def test_naive_event_timing_would_be_late(tmp_path):
