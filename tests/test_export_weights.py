@@ -168,3 +168,22 @@ def test_frames_of_a_take_put_each_utterance_at_its_start(synth):
     np.testing.assert_allclose(w[k], [np.interp(k / FPS - 1.0, times, c[:, j])
                                       for j in range(len(names))])
     assert w[:, names.index("PP")].max() == pytest.approx(1.0)
+
+
+def test_the_coarticulation_control_smooths_the_visemes_but_keeps_the_closures(synth):
+    from olga.speech import rules
+
+    u = synth("a papa, a mama.")
+    names = visemes.table()["names"]
+    vs = rules.visual_segments(u)
+    mids = [0.5 * (a + b) for a, b, c in zip(vs.starts, vs.ends, vs.classes, strict=True)
+            if c == "bilabial"]
+    variation = {}
+    for smoothing in (0.25, 4.0):
+        times, w = visemes.curves(u, smoothing=smoothing)
+        variation[smoothing] = np.abs(np.diff(w[:, names.index("aa")])).sum()
+        assert all(np.interp(m, times, w[:, names.index("PP")]) == pytest.approx(1.0)
+                   for m in mids)
+    assert variation[4.0] < variation[0.25]
+    with pytest.raises(Exception, match="smoothing"):
+        visemes.curves(u, smoothing=99)

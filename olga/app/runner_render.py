@@ -4,9 +4,9 @@ Runs the script headless (a Tcl interpreter without Tk) on a manual clock, lets 
 run until the scheduled work is done (``--time T``: until animation time ``T`` instead), then
 renders the character as it is then, offscreen (EGL, no X server needed), into a PNG.  Any
 other ``-o`` suffix goes to the exporter of that suffix (``olga.export``: ``.mp4`` video,
-``.glb`` animated glTF, ``.arkit.json``, ``.visemes.json``), which films the whole script.  An error
-in the script prints ``errorInfo`` and exits with status 1; ``exit`` in the script stops it
-without rendering, with that status.
+``.glb`` animated glTF, ``.arkit.json``, ``.visemes.json``; docs/export.md), which takes the
+whole script.  An error in the script prints ``errorInfo`` and exits with status 1; ``exit``
+in the script stops it without rendering, with that status.
 """
 
 from __future__ import annotations

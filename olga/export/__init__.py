@@ -31,12 +31,12 @@ def _discover() -> None:
     global _discovered
     if _discovered:
         return
-    _discovered = True
     for info in pkgutil.iter_modules(__path__):
         module = importlib.import_module(f"{__name__}.{info.name}")
         exporter = getattr(module, "EXPORTER", None)
         if exporter is not None:
             _registry.setdefault(exporter.suffix.lower(), exporter)
+    _discovered = True
 
 
 def register(exporter: Exporter) -> None:

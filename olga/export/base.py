@@ -45,6 +45,7 @@ class Speech:
     pitch: int = 50
     model: str = "rules"
     ssml: bool = False
+    smoothing: float | None = None
 
 
 @dataclass
@@ -92,7 +93,8 @@ class TakeExporter(Exporter):
 
         return self.write(take.of_speech(request.utterance, request.tracks,
                                          character=request.character,
-                                         fps=self.fps(request.fps), text=request.text), path)
+                                         fps=self.fps(request.fps), text=request.text,
+                                         smoothing=request.smoothing), path)
 
     def script(self, request: Script, path: Path) -> str | int:
         from olga.export import take

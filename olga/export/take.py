@@ -39,13 +39,15 @@ class SpeechRecord(Soundtrack):
 class Take:
     """``values (frames, p) float64``: frame ``k``'s parameter values (at ``t = k / fps``) in
     ``character.parameter_names`` order; ``sound``: what was said (audio clips and
-    utterances); ``text``: what was said, for the record."""
+    utterances); ``text``: what was said, for the record; ``smoothing``: the co-articulation
+    control the speech was made with (None: the tables' default)."""
 
     character: object
     fps: float
     values: np.ndarray
     sound: SpeechRecord
     text: str = ""
+    smoothing: float | None = None
 
     @property
     def names(self) -> list[str]:
@@ -111,7 +113,8 @@ def sample(session, fps: float, sound: SpeechRecord, *, duration: float | None =
                 sound, text)
 
 
-def of_speech(utterance, tracks, *, character=None, fps: float, text: str = "") -> Take:
+def of_speech(utterance, tracks, *, character=None, fps: float, text: str = "",
+              smoothing: float | None = None) -> Take:
     """The take of ``utterance`` said at ``t = 0`` by ``character`` (file, Character or None for
     the default), its ``tracks`` on the speech layer: the session ``olga.video.export_mp4``
     films."""
@@ -121,7 +124,9 @@ def of_speech(utterance, tracks, *, character=None, fps: float, text: str = "") 
     sound = SpeechRecord()
     session.soundtrack = sound
     video.speak(session, utterance, tracks, sound, start=0.0)
-    return sample(session, fps, sound, text=text)
+    take = sample(session, fps, sound, text=text)
+    take.smoothing = smoothing
+    return take
 
 
 def of_script(script, *, character=None, fps: float, duration: float | None = None,

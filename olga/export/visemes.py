@@ -14,7 +14,8 @@ interpolated between the neighbours' visemes: the rules' under-specification), t
 function sampled at 200 Hz, the closures (PP, FF) widened, the zero-phase low-pass with the
 time constant of each viseme's articulator, the closures held at 1 over their segments, each
 frame normalised to sum 1.  Outside every utterance the weights are ``sil = 1``.  The
-co-articulation model chosen with ``--model`` does not change the visemes.
+co-articulation control (``--smoothing``) acts on them as on the rules; the co-articulation
+model chosen with ``--model`` does not change them.
 """
 
 from __future__ import annotations
@@ -75,12 +76,15 @@ def segment_visemes(utterance, vs) -> np.ndarray:
     return out
 
 
-def curves(utterance, rate: float = RATE) -> tuple[np.ndarray, np.ndarray]:
+def curves(utterance, rate: float = RATE, smoothing=None) -> tuple[np.ndarray, np.ndarray]:
     """``times (k,)`` s and ``weights (k, 15)``, over ``[0, utterance.duration]`` and the rest
-    the rules put before and after it (``edge_rest_ms``), where the weights return to sil."""
+    the rules put before and after it (``edge_rest_ms``), where the weights return to sil.
+    ``smoothing``: the co-articulation control (``rules.smoothing_factor``; None = the
+    table's), scaling the time constants of the visemes whose articulator it acts on."""
     from olga.speech import rules
 
     data, cfg = table(), rules.config()
+    factor = rules.smoothing_factor(cfg, smoothing)
     names = data["names"]
     m = len(names)
     vs = rules.visual_segments(utterance, cfg)
@@ -94,13 +98,16 @@ def curves(utterance, rate: float = RATE) -> tuple[np.ndarray, np.ndarray]:
     lead = int(math.ceil(cfg["edge_rest_ms"] / 1000.0 * rate))
     times = np.arange(-lead, t_out.size + lead) / rate
     steps = rules.sample_steps(times, vs.starts, filled)
-    taus = np.array([cfg["smoothing_ms"][data["smoothing"][v]] / 1000.0 for v in names])
+    articulator = [data["smoothing"][v] for v in names]
+    taus = np.array([cfg["smoothing_ms"][p] / 1000.0 for p in articulator])
+    taus = np.where(np.isin(articulator, cfg["coarticulation"]["parameters"]), taus * factor,
+                    taus)
     closures = {}
     for vis in data["closures"]:
         j = names.index(vis)
         steps[:, j], lo, hi, _ = rules.closure_steps(
             times, vs.starts, vs.ends, filled, j, 0.95, taus[j] * math.log(10.0),
-            cfg["closure_gap_share"])
+            cfg["closure_gap_share"], tau=taus[j])
         closures[j] = (lo, hi)
     out = np.clip(rules.smooth(steps, taus, rate), 0.0, None)
     out /= np.maximum(out.sum(axis=1, keepdims=True), 1e-12)
@@ -118,7 +125,7 @@ def frame_weights(take) -> np.ndarray:
     out = np.zeros((take.frames, len(names)))
     out[:, names.index("sil")] = 1.0
     for start, utterance in take.utterances:
-        times, w = curves(utterance)
+        times, w = curves(utterance, smoothing=take.smoothing)
         local = t - start
         inside = (local >= times[0]) & (local <= times[-1])
         if inside.any():

@@ -38,7 +38,7 @@ def configure(parser) -> None:
                         help="frames per second (mp4: 30, glb and the .json weights: 25)")
     parser.add_argument("--width", type=int, default=640, help="video width in pixels (mp4)")
     parser.add_argument("--height", type=int, default=480, help="video height in pixels (mp4)")
-    parser.add_argument("--character", help="character file for the video (default: Olga)")
+    parser.add_argument("--character", help="character file for mp4 and glb (default: Olga)")
 
 
 def main(args) -> int:
@@ -56,7 +56,7 @@ def main(args) -> int:
         request = exporters.Speech(
             args.text, utterance, tracks, character=args.character, fps=args.fps,
             width=args.width, height=args.height, voice=args.voice, rate=args.rate,
-            pitch=args.pitch, model=args.model, ssml=args.ssml)
+            pitch=args.pitch, model=args.model, ssml=args.ssml, smoothing=args.smoothing)
         detail = exporter.speech(request, out)
         print(f"wrote {out} ({utterance.duration:.2f} s, {len(utterance.segments)} phonemes)")
         if detail:
