@@ -230,6 +230,23 @@ def busy(ctx) -> bool:
     return ctx.session.busy()
 
 
+@command("olga::stats")
+def stats(ctx) -> dict:
+    """The main window's animation loop: medians over its last 120 frames, as a dict.
+
+    `fps` and `period_ms` (start to start of consecutive frames while something moves), then
+    milliseconds per stage: `tick_ms` (mixer + deformation), `normals_ms`, `upload_ms`,
+    `draw_ms` (issuing the drawing), `blit_ms` (0 when frames go straight into the window),
+    `swap_ms` (the rest of the rasterising and the copy to the window), `tk_idle_ms`,
+    `sliders_ms`; `path`, `view`, `load_average`.  Wall-clock figures: other work on the
+    machine slows them.  Only in the main window (`olga bench render` measures without one)."""
+    frame_stats = getattr(ctx.view, "frame_stats", None)
+    if frame_stats is None:
+        raise OlgaError("olga::stats: no main window here; the figures are its animation "
+                        "loop's (olga bench render measures the loop without a window)")
+    return frame_stats()
+
+
 # ---------------------------------------------------------------------------- camera
 
 

@@ -214,6 +214,41 @@ def test_trajectory_animates_sliders_then_loop_idles(app):
     assert app.animator.frames == frames
 
 
+def test_stats_give_the_loops_stages(app):
+    """``olga::stats`` and the status bar give the loop's frame rate and stages while it moves;
+    the sliders move at most 15 times a second, only those in view, all once it stops."""
+    type_keys(app.console.text, "olga::idle off")
+    panel = app.panel
+    panel.canvas.yview_moveto(1.0)  # the speech sliders scrolled away
+    pump(app.root, 0.3)
+    assert "mouth_width" not in panel.visible() and panel.visible()
+    shown, before = [], panel.vars["mouth_width"].get()
+    var = panel.vars["jaw_rotation" if "jaw_rotation" in panel.visible() else panel.visible()[0]]
+    name = next(n for n, v in panel.vars.items() if v is var)
+    var.trace_add("write", lambda *a: shown.append(time.monotonic()))
+    type_keys(app.console.text, f"olga::traj mouth_width {{1.0 {70 if before != 70 else 60}}}; olga::traj {name} "
+                                f"{{1.0 {app.session.character.param(name).max}}}")
+    pump(app.root, 0.6)
+    assert app.animator.running
+    assert panel.vars["mouth_width"].get() == before  # out of view: not redrawn while moving
+    stats = app.interp.eval("olga::stats")
+    assert "fps" in stats and "tick_ms" in stats and "draw_ms" in stats
+    assert "fps" in app.status.cget("text")
+    pump(app.root, 1.0)
+    assert not app.animator.running
+    assert panel.vars["mouth_width"].get() == pytest.approx(app.session.value("mouth_width"),
+                                                            abs=0.1)  # caught up at rest
+    assert panel.vars["mouth_width"].get() != before
+    gaps = np.diff(shown[:-1])  # the last one: at rest, not throttled
+    assert len(shown) >= 3 and gaps.min() > 1.0 / 15 - 0.01
+    figures = app.frame_stats()
+    assert figures["fps"] > 0 and figures["view"] == app.view_kind
+    assert figures.get("path") in (None, "direct", "framebuffer + blit")
+    panel.canvas.yview_moveto(0.0)
+    type_keys(app.console.text, "olga::reset")
+    pump(app.root, 0.3)
+
+
 def test_menu_events_run_commands(app):
     d_face = app.session.camera.distance
     app.root.event_generate("<<camera-body>>", when="tail")
