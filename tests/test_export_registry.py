@@ -110,3 +110,13 @@ def test_olga_render_films_a_script_into_a_glb(tmp_path, capsys):
     assert cli.main(["render", str(script), "-o", str(tmp_path / "x.glb")]) == 3
     assert cli.main(["render", str(script), "-o", str(tmp_path / "x.json")]) == 2
     assert "cannot write .json" in capsys.readouterr().err
+
+
+def test_errors_name_the_file_and_the_value(tmp_path, capsys):
+    assert cli.main(["say", "Hi", "-o", str(tmp_path / "no" / "x.glb")]) == 2
+    err = capsys.readouterr().err
+    assert "x.glb" in err and "does not exist" in err and not (tmp_path / "no").exists()
+    assert cli.main(["say", "Hi", "-o", str(tmp_path / "x.visemes.json"), "--fps", "500"]) == 2
+    assert "fps 500" in capsys.readouterr().err
+    assert cli.main(["say", "Hi", "-o", str(tmp_path / "x.ogg")]) == 2
+    assert ".arkit.json" in capsys.readouterr().err

@@ -191,9 +191,11 @@ class GlbExporter(TakeExporter):
 
     def write(self, take: Take, path: Path) -> str:
         path = Path(path)
-        wav = write_audio(take, path.with_suffix(".wav"))
+        wav = path.with_suffix(".wav") if take.audio() is not None else None
         doc, blob, figures = animation_gltf(take, wav.name if wav is not None else None)
         atomic_write(path, charfile.glb_bytes(doc, blob))
+        if wav is not None:
+            write_audio(take, wav)
         size = path.stat().st_size
         return (f"{path}: {take.frames} frames at {take.fps:g} fps = {take.duration:.2f} s, "
                 f"{figures['poses']} poses; {figures['animated_parts']} parts, "
