@@ -63,7 +63,7 @@ def main(args) -> int:
     script = Path(args.script) if args.script else None
     if script is not None and not script.is_file():
         raise OlgaError(f"{script}: no such script")
-    h = Headless(character_path(args.character), fps=args.fps or 60.0)
+    h = Headless(character_path(args.character), fps=60.0 if args.fps is None else args.fps)
     if script is not None:
         h.set_argv(script, [])
         status = h.source(script)
