@@ -2,19 +2,21 @@
 
 eSpeak's phoneme events mark where each phoneme's *synthesis* starts, which is not always where
 its visible articulation starts.  Measured on voice ``en`` at 175 words per minute
-(docs/speech.md, "Alignment"; the offsets shrink at faster rates):
+(docs/speech.md, "Alignment"; the offsets shrink at faster rates, and Swedish differs):
 
-- voiceless stops (p t k) after a sounding segment: the closure silence begins ~35-47 ms before
-  the stop's event, inside the preceding segment; the event is the burst (the lips open there);
-- voiced stops (b d g): the closure starts ~3 ms before the event and is released ~25 ms before
-  the next phoneme's event;
-- nasals (m n): the closure starts ~3 ms (word-initial ~18 ms) before the event and is released
-  ~27 ms before the next (vowel) event.
+- voiceless stops (p t k) after a vowel: the closure silence begins ~40 ms before the stop's
+  event, inside the preceding segment; the event is the burst (the lips open there);
+- voiced stops (b d g): after a vowel the closure starts at the event, after a consonant it
+  is a silence starting ~28 ms before; released ~20 ms before the next event;
+- nasals (m n): the murmur starts at the event (word-initial after a vowel ~19 ms before) and
+  ends ~27 ms before the next (vowel) event;
+- /f v/: the constriction starts ~7 ms before the event.
 
-``olga.speech.rules.align_boundaries`` shifts the segment boundaries accordingly (the offsets
-are data, per speaking rate, in ``tables/rules.json`` under ``"alignment"``);
-:func:`acoustic_closures` finds closures from the waveform energy and is what the measurements
-and the synchrony tests use.
+``olga.speech.rules.align_boundaries`` moves the segment boundaries accordingly (the offsets
+are data, per voice and speaking rate, in ``tables/rules.json`` under ``"alignment"``; this
+module's ``__main__`` re-measures them).  :func:`acoustic_landmarks` finds closures and
+labiodental constrictions in the waveform; :func:`synchrony` compares them with a track; the
+measurements and the synchrony tests use both.
 
 Units: seconds; energies in dB re full scale.
 """
@@ -77,9 +79,8 @@ STOPS = frozenset({"p", "b", "t", "d", "k", "g", "t2", "d#", "t#", "d2", "k#", "
 #: nasals: voiced through the closure (a low-frequency murmur, not a silence)
 NASALS = frozenset({"m", "n", "N", "m-", "n-", "n^", "J"})
 LABIODENTALS = frozenset({"f", "v"})
-#: the frequency bands (Hz) of :func:`acoustic_landmarks`: murmur / voice bar, oral formants,
-#: frication
-LOW_BAND, ORAL_BAND, HIGH_BAND = (50.0, 400.0), (400.0, 2500.0), (4000.0, 11000.0)
+#: the frequency bands (Hz) of :func:`acoustic_landmarks`: oral formants, frication
+ORAL_BAND, HIGH_BAND = (400.0, 2500.0), (4000.0, 11000.0)
 
 
 @dataclass(frozen=True)
@@ -108,21 +109,20 @@ class _Features:
     times: np.ndarray
     plain: np.ndarray  # dB, 8 ms rectangular window
     emph: np.ndarray  # dB, pre-emphasised
-    low: np.ndarray  # dB per band, 10 ms Hann
-    oral: np.ndarray
+    oral: np.ndarray  # dB per band, 10 ms Hann, smoothed over 9 ms
     high: np.ndarray
 
 
 def _features(samples, sample_rate, window) -> _Features:
     times, plain = energy_db(samples, sample_rate, window=window)
     _, emph = energy_db(samples, sample_rate, window=window, pre_emphasis=0.97)
-    t2, bands = band_energy_db(samples, sample_rate, (LOW_BAND, ORAL_BAND, HIGH_BAND))
+    t2, bands = band_energy_db(samples, sample_rate, (ORAL_BAND, HIGH_BAND))
     # the band energies ripple with the pitch period: smooth over 9 ms (in power)
     kern = np.ones(9) / 9.0
     power = 10.0 ** (bands / 10.0)
     bands = 10.0 * np.log10(np.stack([np.convolve(p, kern, mode="same") for p in power]) + 1e-10)
     k = min(times.size, t2.size)
-    return _Features(times[:k], plain[:k], emph[:k], bands[0, :k], bands[1, :k], bands[2, :k])
+    return _Features(times[:k], plain[:k], emph[:k], bands[0, :k], bands[1, :k])
 
 
 def _ref(times, db, lo, hi, q=90.0):
@@ -148,7 +148,7 @@ def _run(quiet: np.ndarray, k: int, lo: int, hi: int) -> tuple[int, int, bool, b
 
 
 def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), search=0.08,
-                       voiced_drop_db=14.0, voiceless_drop_db=30.0, frication_rise_db=12.0,
+                       voiced_drop_db=14.0, voiceless_drop_db=30.0, frication_drop_db=12.0,
                        window=0.008, min_duration=0.012) -> list[Landmark]:
     """The acoustic closure of every segment whose phoneme is in ``names`` (``f v`` too).
 
@@ -163,19 +163,18 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
       its whole window is); the burst (the energy coming back) is the release;
     - voiced stops (b d g): pre-emphasised energy ``voiced_drop_db`` down (the low-frequency
       voice bar counts as quiet; eSpeak often makes the closure a plain silence);
-    - nasals (m n): the murmur, found by its spectral drop: oral-band (400-2500 Hz) energy
-      ``voiced_drop_db`` below the neighbour while the low band (50-400 Hz) stays voiced
-      (within 40 dB of the neighbour's); a silence next to it (a pause, a following /p/'s
-      closure) is not murmur;
-    - labiodentals (f v): the constriction, found by its frication: high band (4-11 kHz) minus
-      oral band rising ``frication_rise_db`` above the neighbour's.
+    - nasals (m n): the murmur, by its spectral drop: pre-emphasised energy
+      ``voiced_drop_db`` down (the low-frequency murmur stays, the oral formants go);
+    - labiodentals (f v): the constriction, by the oral-band (400-2500 Hz) energy
+      ``frication_drop_db`` down on frames that still carry frication noise (4-11 kHz within
+      30 dB of the segment's own), so a stop's closure silence is not taken for it; a
+      frication shorter than ``min_duration`` s is no landmark.
 
     Where the neighbour shows no contrast (a pause or the utterance edge; a nasal before a
     nasal or a /b/; another stop, whose closure silence runs into this one's), the edge is not
-    seen: it is the bound of the search (onset) or the
-    neighbour's event, flagged in :class:`Landmark`.  A frication shorter than ``min_duration``
-    s is no closure (none is returned for that segment).  Bilabials in a row (/mp/, /mb/) each get
-    their own landmark; :func:`closure_groups` joins them into one lip closure.
+    seen: it is the end of the quiet run or the event, flagged in :class:`Landmark`.
+    Bilabials in a row (/mp/, /mb/) each get their own landmark; :func:`closure_groups` joins
+    them into one lip closure.
     """
     feats = _features(samples, sample_rate, window)
     times = feats.times
@@ -191,8 +190,7 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
         elif seg.phoneme in NASALS:
             how, db, drop, edge = "murmur", feats.emph, voiced_drop_db, 0.0
         elif seg.phoneme in LABIODENTALS:
-            # rising tilt = constriction: negate so that "quiet" means constricted
-            how, db, drop, edge = "frication", feats.oral, frication_rise_db, 0.0
+            how, db, drop, edge = "frication", feats.oral, frication_drop_db, 0.0
         else:
             how, db, drop, edge = "voiced", feats.emph, voiced_drop_db, 0.0
         # search bounds: not before the previous event, not past the next segment's end
