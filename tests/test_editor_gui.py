@@ -483,3 +483,110 @@ def test_the_window_offers_the_recovery_file_at_start(blob, tmp_path, monkeypatc
     from olga import charfile
 
     assert charfile.load(out).parameter_names == ["kept"]
+
+
+# ---------------------------------------------------------------------------- the real dialogs
+
+
+def answer_dialog(title: str, text: str):
+    """In a thread: wait for the Tk dialog called ``title`` to appear, put the pointer and the
+    focus on it, select its entry's text (Ctrl+/), type ``text`` and press Return, with
+    xdotool (real key events into the real Tk dialog).  Returns the thread (join it)."""
+    import threading
+
+    def run():
+        found = subprocess.run(["xdotool", "search", "--sync", "--onlyvisible", "--name", title],
+                               capture_output=True, text=True, timeout=30)
+        wid = found.stdout.split()[0]
+        time.sleep(0.3)  # the dialog sets its own focus and selection when it shows
+        for args in (["windowfocus", "--sync", wid], ["mousemove", "--window", wid, "30", "30"],
+                     ["key", "--clearmodifiers", "ctrl+slash"],
+                     ["type", "--delay", "20", text], ["key", "Return"]):
+            subprocess.run(["xdotool", *args], check=True, timeout=20)
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    return thread
+
+
+needs_xdotool = pytest.mark.skipif(shutil.which("xdotool") is None,
+                                   reason="typing into the Tk dialogs needs xdotool")
+
+
+@needs_xdotool
+def test_file_open_dialog(app, tmp_path):
+    w = app
+    other = face_blob(tmp_path / "other.obj")
+    w.ask = lambda root, editor: False  # the imported blob counts as unsaved: don't save
+    thread = answer_dialog("Open a character or a mesh", str(other))
+    w.do(":open")  # File ▸ Open…: the real tk_getOpenFile, answered by typing
+    thread.join(30)
+    pump(w.root, 0.3)
+    e = w.ctx.editor
+    assert e.source == other and e.path is None
+
+
+@needs_xdotool
+def test_file_save_as_dialog(app, tmp_path):
+    w = app
+    w.command("olga::edit::param create typed")
+    out = tmp_path / "typed.glb"
+    thread = answer_dialog("Save the character", str(out))
+    assert w.save() is True  # an imported mesh: Save is Save As
+    thread.join(30)
+    e = w.ctx.editor
+    assert e.path == out and not e.dirty
+    from olga import charfile
+
+    assert charfile.load(out).parameter_names == ["typed"]
+
+
+@needs_xdotool
+def test_new_parameter_prompt(app):
+    w = app
+    mouse = Mouse(w.root)
+    thread = answer_dialog("New parameter", "lip_close")
+    mouse.click_button(w.side.buttons["new"])  # the real askstring, answered by typing
+    thread.join(30)
+    pump(w.root, 0.2)
+    e = w.ctx.editor
+    assert e.character.parameter_names == ["lip_close"] and "lip_close" in w.side.sliders
+
+
+def test_declining_the_recovery_offer_can_discard_it(blob, tmp_path, monkeypatch):
+    from tkinter import messagebox
+
+    from editor import window
+    from editor.model import EditorSession, recovery_for
+
+    e = EditorSession.open(blob)
+    e.create_parameter("dropped")
+    e.write_recovery()
+    answers = [False, True]  # restore? no; discard? yes
+    asked = []
+    monkeypatch.setattr(messagebox, "askyesno",
+                        lambda title, *a, **k: asked.append(title) or answers.pop(0))
+    script = tmp_path / "q.tcl"
+    script.write_text("after 300 {olga::edit::quit -force}\n")
+    assert window.run(blob, recover=None, script=script) == 0
+    assert asked == ["Restore unsaved edits?", "Discard the unsaved edits?"]
+    assert recovery_for(blob) is None
+
+
+def test_speech_plays_on_the_edited_character(app):
+    """olga::say in the editor's console moves the character being edited (the animation loop
+    draws it), and the sliders follow without fighting it."""
+    w = app
+    for cmd in ("olga::edit::param create jaw -unit deg -max 30 -group speech",
+                "olga::edit::select all", "olga::edit::deformator add rotation"):
+        w.command(cmd)
+    w.command("olga::traj jaw {0.3 20 0.6 20}")
+    seen = []
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        pump(w.root, 0.03)
+        seen.append(w.ctx.editor.value("jaw"))
+    assert max(seen) == 20.0 and w.animator.frames > 5
+    assert abs(w.side.vars["jaw"].get() - 20.0) < 0.2  # the slider followed
+    assert w.ctx.editor.value("jaw") == 20.0  # and did not set the value back
+    assert not np.allclose(w.view.renderer.vertices, w.ctx.editor.character.rest_vertices)
