@@ -49,7 +49,8 @@ def weight_colors(weights: np.ndarray, selection: np.ndarray | None = None) -> n
     w = np.clip(np.asarray(weights, dtype=np.float32).reshape(-1), 0.0, 1.0)
     rgba = np.zeros((w.size, 4), dtype=np.float32)
     rgba[:, :3] = srgb_to_linear(weight_srgb(w))
-    rgba[:, 3] = np.where(w > 0.0, ALPHA, 0.0)
+    # the faintest weights fade in (a wide influence of tiny weights does not veil the face)
+    rgba[:, 3] = np.where(w > 0.0, ALPHA * np.clip(0.35 + 6.5 * w, 0.0, 1.0), 0.0)
     if selection is not None and selection.any():
         sel = np.asarray(selection, dtype=bool)
         base = np.where((w[sel] > 0.0)[:, None], rgba[sel, :3], 0.5)

@@ -795,7 +795,7 @@ def apply_view_state(e, renderer) -> None:
 
 
 #: marker colours (linear RGB) and sizes of the control points
-MARKER_STYLE = {"pivot": ((1.0, 0.42, 0.0), 14.0), "prototype": ((0.0, 0.45, 1.0), 12.0),
+MARKER_STYLE = {"pivot": ((1.0, 0.15, 0.0), 14.0), "prototype": ((0.0, 0.45, 1.0), 12.0),
                 "target": ((0.9, 0.0, 0.55), 14.0)}
 
 

@@ -75,6 +75,8 @@ VIEW_KEYS = {"w": ":toggle_wireframe", "plus": "olga::edit::select grow",
 AUTOSAVE_POLL_MS = 250
 CLICK_PIXELS = 4
 
+#: the most pixels the parameter sliders take before they scroll
+LIST_HEIGHT = 290
 BG = "#e9ebef"
 PANEL = "#f4f5f7"
 ACCENT = "#2f6fb5"
@@ -125,6 +127,8 @@ class EditorWindow:
         self.view_frame = tk.Frame(top, width=700, height=540, background="#c8ced8")
         self.view_frame.pack(side="left", fill="both", expand=True)
         self.view = self._make_view()
+        self.legend = weight_legend(self.view_frame)  # over the view's bottom left corner
+        self.legend.place(x=6, rely=1.0, y=-6, anchor="sw")
         self.console_model = ConsoleModel(interp)
         self.console = ConsoleView(outer, self.console_model, height=6)
         outer.add(top, weight=4)
@@ -736,8 +740,6 @@ class ToolPanel:
             self.buttons[text] = ttk.Button(grid, text=text, width=8,
                                             command=lambda c=cmd: window.command(c))
             self.buttons[text].grid(row=i // 2, column=i % 2, padx=1, pady=1, sticky="ew")
-        self.legend = weight_legend(self.frame)
-        self.legend.pack(fill="x", pady=(8, 0))
         self.update_hint()
 
     HINTS = {"select": "Click: the vertex under the cursor. Drag: a rectangle. Shift adds, Ctrl removes.",
@@ -777,11 +779,13 @@ class SidePanel:
     properties, its deformators and the current deformator's control points."""
 
     def __init__(self, parent, window: EditorWindow):
+        import tkinter as tk
         from tkinter import ttk
 
         self.w = window
         self.frame = ttk.Frame(parent, padding=(6, 6), width=330)
         self.sliders: dict[str, object] = {}
+        self._current_row = None
         self.vars: dict[str, object] = {}
         self._setting = False
         head = ttk.Frame(self.frame)
@@ -793,8 +797,21 @@ class SidePanel:
             self.buttons[what] = ttk.Button(head, text=text, width=2,
                                             command=lambda a=what: self._param_action(a))
             self.buttons[what].pack(side="right", padx=1)
-        self.list_frame = ttk.Frame(self.frame)
-        self.list_frame.pack(fill="x", pady=(4, 6))
+        # the sliders scroll when there are many (Olga has 49 parameters)
+        holder = ttk.Frame(self.frame)
+        holder.pack(fill="x", pady=(4, 6))
+        self.list_canvas = tk.Canvas(holder, highlightthickness=0, background=PANEL, height=20,
+                                     width=310)
+        self.list_bar = ttk.Scrollbar(holder, orient="vertical", command=self.list_canvas.yview)
+        self.list_canvas.configure(yscrollcommand=self.list_bar.set)
+        self.list_canvas.pack(side="left", fill="x", expand=True)
+        self.list_frame = ttk.Frame(self.list_canvas)
+        self._list_item = self.list_canvas.create_window(0, 0, window=self.list_frame, anchor="nw")
+        self.list_frame.bind("<Configure>", lambda ev: self._list_resized())
+        self.list_canvas.bind("<Configure>", lambda ev: self.list_canvas.itemconfigure(
+            self._list_item, width=ev.width))
+        for seq, step in (("<Button-4>", -2), ("<Button-5>", 2)):
+            self.list_canvas.bind(seq, lambda ev, k=step: self.list_canvas.yview_scroll(k, "units"))
         self.props = ttk.LabelFrame(self.frame, text="Parameter", padding=(6, 4))
         self.props.pack(fill="x")
         self.defs = ttk.LabelFrame(self.frame, text="Deformators", padding=(6, 4))
@@ -805,6 +822,22 @@ class SidePanel:
     def e(self):
         return self.w.ctx.editor
 
+    def _list_resized(self) -> None:
+        """Fit the slider list's height to its rows, up to LIST_HEIGHT (then it scrolls)."""
+        need = self.list_frame.winfo_reqheight()
+        self.list_canvas.configure(height=min(need, LIST_HEIGHT),
+                                   scrollregion=(0, 0, self.list_frame.winfo_reqwidth(), need))
+        if need > LIST_HEIGHT:
+            self.list_bar.pack(side="right", fill="y")
+        else:
+            self.list_bar.pack_forget()
+        row = self._current_row
+        if row is not None and row.winfo_exists() and need > LIST_HEIGHT:
+            y = row.winfo_y()
+            top, bottom = (f * need for f in self.list_canvas.yview())
+            if not top <= y <= bottom - row.winfo_height():
+                self.list_canvas.yview_moveto(max(0.0, (y - LIST_HEIGHT / 2) / need))
+
     def rebuild(self) -> None:
         import tkinter as tk
         from tkinter import ttk
@@ -814,6 +847,7 @@ class SidePanel:
                 child.destroy()
         self.sliders.clear()
         self.vars.clear()
+        self._current_row = None
         e = self.e
         if not e.character.parameters:
             ttk.Label(self.list_frame, text="No parameters yet: + creates one.",
@@ -822,6 +856,8 @@ class SidePanel:
             current = p.name == e.current_param
             row = tk.Frame(self.list_frame, background="#d9e6f5" if current else PANEL)
             row.pack(fill="x", pady=1)
+            if current:
+                self._current_row = row
             unit = "°" if p.unit == "deg" else p.unit
             label = tk.Label(row, text=f"{p.name}", width=19, anchor="w",
                              background=row["background"],
