@@ -703,6 +703,7 @@ class ToolPanel:
         self.falloff = tk.StringVar(self.frame, value=e.brush.falloff)
         self.mode = tk.StringVar(self.frame, value=e.brush.mode)
         self.only = tk.BooleanVar(self.frame, value=e.brush.selection_only)
+        self.surface = tk.BooleanVar(self.frame, value=e.brush.distance == "surface")
         ttk.Label(box, text="radius (mm)").pack(anchor="w")
         self.radius_scale = tk.Scale(box, from_=1, to=max(10.0, round(e._size() / 3)),
                                      resolution=0.5, orient="horizontal", variable=self.radius,
@@ -726,6 +727,10 @@ class ToolPanel:
             box, text="selection only", variable=self.only,
             command=lambda: self._brush("selection", int(self.only.get())))
         self.only_button.pack(anchor="w")
+        self.surface_button = ttk.Checkbutton(
+            box, text="over the surface", variable=self.surface,
+            command=lambda: self._brush("distance", "surface" if self.surface.get() else "straight"))
+        self.surface_button.pack(anchor="w")
         box2 = ttk.LabelFrame(self.frame, text="Selection", padding=(6, 4))
         box2.pack(fill="x", pady=(8, 0))
         grid = ttk.Frame(box2)
@@ -767,6 +772,7 @@ class ToolPanel:
             self.falloff.set(b.falloff)
             self.mode.set(b.mode)
             self.only.set(b.selection_only)
+            self.surface.set(b.distance == "surface")
         finally:
             self._showing = False
 
