@@ -60,8 +60,9 @@ def test_visual_closure_matches_acoustic_closure(tmp_path, model, rate):
     assert [r.phonemes for r in rows] == ["p", "p", "b", "b", "m", "m"]
     for r in rows:
         assert all(r.seen), r
-        # stops within 10 ms; nasals within 15 (the word-initial nasal lead is measured over
-        # running text, where it is longer than in "a mama": docs/speech.md)
+        # stops within 10 ms; nasals within 15: their offsets are medians over running text,
+        # where murmurs vary, and in "a mama" at 130 wpm an /m/ opens 11 ms late
+        # (docs/speech.md, "Measured synchrony")
         tol = 0.015 if r.phonemes == "m" else 0.010
         for what, e in zip(("closing", "opening"), r.errors, strict=True):
             assert abs(e) <= tol, (r.phonemes, what, e)
