@@ -34,9 +34,10 @@ def get_model(name="rules"):
     return models.get_model(name)
 
 
-def tracks(utterance, model="rules", rate=200.0):
-    """``{param: Track}`` for ``utterance`` from the named co-articulation model."""
-    return get_model(model).tracks(utterance, rate=rate)
+def tracks(utterance, model="rules", rate=200.0, smoothing=None):
+    """``{param: Track}`` for ``utterance`` from the named co-articulation model;
+    ``smoothing`` is the co-articulation control (0.25-4, None = the tables' default 1)."""
+    return get_model(model).tracks(utterance, rate=rate, smoothing=smoothing)
 
 
 __all__ = ["PARAMETERS", "get_model", "stream", "synthesize", "tracks"]

@@ -1,6 +1,7 @@
 """Co-articulation models: the contract and the registry.
 
-A model is an object with ``name: str`` and ``tracks(utterance, rate=200.0) -> {param: Track}``
+A model is an object with ``name: str`` and ``tracks(utterance, rate=200.0, smoothing=None)
+-> {param: Track}`` (``smoothing``: the co-articulation control, ``rules.smoothing_factor``)
 giving the seven standard articulation parameters (``olga.speech.rules.PARAMETERS``; degrees
 for ``jaw_rotation``, percent for the rest) over ``[0, utterance.duration]``.  Both models read
 the same target tables; adding a model is adding a module and a row below.
