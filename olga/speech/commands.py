@@ -236,7 +236,9 @@ class Speaker:
             self._at(self._next_start, self._finish)
             return
         start = self._next_start
-        tracks = get_model(req.model).tracks(part, smoothing=req.smoothing)
+        # (a model without the control still works when -smoothing is not given)
+        kw = {} if req.smoothing is None else {"smoothing": req.smoothing}
+        tracks = get_model(req.model).tracks(part, **kw)
         mixer = self.session.mixer
         if mixer is not None:
             known = set(mixer.parameters)

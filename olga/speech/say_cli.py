@@ -51,7 +51,8 @@ def main(args) -> int:
     model = get_model(args.model)
     utterance = tts.synthesize(args.text, voice=args.voice, rate=args.rate, pitch=args.pitch,
                                ssml=args.ssml)
-    tracks = model.tracks(utterance, rate=args.track_rate, smoothing=args.smoothing)
+    kw = {} if args.smoothing is None else {"smoothing": args.smoothing}
+    tracks = model.tracks(utterance, rate=args.track_rate, **kw)
     if exporter is not None:
         request = exporters.Speech(
             args.text, utterance, tracks, character=args.character, fps=args.fps,
