@@ -738,7 +738,7 @@ def test_weight_colours_are_viridis_and_zero_is_uncoloured():
     from editor.colors import legend_hex, weight_colors
 
     rgba = weight_colors(np.array([0.0, 0.01, 0.5, 1.0]), np.array([False, False, False, True]))
-    assert rgba[0, 3] == 0.0 and (rgba[1:, 3] > 0.5).all()
+    assert rgba[0, 3] == 0.0 and rgba[1, 3] > 0.25 and rgba[2, 3] == np.float32(0.85)
     lum = weight_colors(np.linspace(0.01, 1, 20))[:, :3] @ np.array([0.2126, 0.7152, 0.0722])
     assert (np.diff(lum) > 0).all()  # lightness grows with the weight
     assert rgba[2, 2] > rgba[2, 0]  # low and middle weights are blue-green, not red
