@@ -262,8 +262,10 @@ def _param_dict(p) -> dict:
 
 @command("olga::edit::value", "name ?value?")
 def edit_value(ctx, name: str, value: float | None = None) -> float:
-    """Set (clamped to its range) or get a parameter's preview value: the slider.  Not an edit
-    and not saved; the view shows its effect at once."""
+    """Set (clamped to its range) or get a parameter's value shown: the slider.
+
+    It is the session's held value (as `olga::param`, which works in the editor too; its
+    trajectories stop).  Not an edit and not saved; the view shows its effect at once."""
     if value is not None:
         return ctx.e.set_value(name, value)
     return ctx.e.value(name)
@@ -271,7 +273,8 @@ def edit_value(ctx, name: str, value: float | None = None) -> float:
 
 @command("olga::edit::values reset", "")
 def values_reset(ctx) -> None:
-    """Every parameter back to its neutral value (the rest pose)."""
+    """Every parameter back to its neutral value (the rest pose); what plays (trajectories,
+    speech) stops."""
     ctx.e.reset_values()
 
 
