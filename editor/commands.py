@@ -275,6 +275,8 @@ def edit_value(ctx, name: str, value: float | None = None) -> float:
 def values_reset(ctx) -> None:
     """Every parameter back to its neutral value (the rest pose); what plays (trajectories,
     speech) stops."""
+    if ctx.interp is not None and "olga::stop" in ctx.interp.table:
+        ctx.interp.table.get("olga::stop").func(ctx)  # the sound too, not only the face
     ctx.e.reset_values()
 
 
