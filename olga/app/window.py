@@ -128,6 +128,7 @@ class Animator:
         self.stages: list[dict] = []
         #: called when the loop goes idle (nothing moves any more)
         self.on_idle: Callable[[], object] | None = None
+        self._due: float | None = None  # when the frame being drawn was due (perf_counter)
         session.change_listeners.append(self.wake)
 
     @property
@@ -158,13 +159,21 @@ class Animator:
         if nxt is None:
             if not self.keep_alive():
                 self.starts.append(float("nan"))  # no period across an idle gap
+                self._due = None
                 if self.on_idle is not None:
                     self.on_idle()
                 return  # idle until the next change
             nxt = t
-        # at least a few ms, so that Tk's event loop (and `update`) gets its turn between frames
-        wait = max(self.interval - (time.perf_counter() - start), nxt - self.session.now(), 0.005)
-        self.token = self.schedule(int(round(wait * 1000)), self.frame)
+        # frames are due on a grid of the display interval, not an interval after the last one
+        # ended (Tk's `after` counts whole ms and fires late: that alone held the loop at
+        # 57 fps); a frame more than an interval late starts a new grid instead of a burst
+        due = (self._due if self._due is not None else start) + self.interval
+        if due < start:
+            due = start + self.interval
+        self._due = due
+        # at least 2 ms, so that Tk's event loop gets its turn between frames
+        wait = max(due - time.perf_counter(), nxt - self.session.now(), 0.002)
+        self.token = self.schedule(int(wait * 1000), self.frame)
 
     def stop(self) -> None:
         if self.token is not None:
