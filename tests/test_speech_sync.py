@@ -53,31 +53,62 @@ def _rows(tmp_path, text, model, rate, voice="en", names=("p", "b", "m"),
     return segs, align.synchrony(samples, sr, segs, tr["times"], tr["values"], names)
 
 
+#: eSpeak NG's timing drifts from one synthesis to the next in one process (internal state):
+#: the issue's figures must hold for every synthesis, not for a lucky one
+REPEATS = 5
+
+
 @pytest.mark.parametrize("model", ["rules", "cohen-massaro"])
 @pytest.mark.parametrize("rate", [130, 175, 250])
 def test_visual_closure_matches_acoustic_closure(tmp_path, model, rate):
-    segs, rows = _rows(tmp_path, TEXT, model, rate)
-    assert [r.phonemes for r in rows] == ["p", "p", "b", "b", "m", "m"]
-    for r in rows:
-        assert all(r.seen), r
-        # The issue's requirement, at the default voice, rate and model: every /p b m/ within
-        # 10 ms.  At other rates and with Cohen-Massaro, stops within 10 ms and nasals within
-        # 15: nasal offsets are medians over running text, where murmurs vary, and in "a mama"
-        # at 130 wpm an /m/ opens 11 ms late (docs/speech.md, "Measured synchrony").
-        default = model == "rules" and rate == 175
-        tol = 0.015 if r.phonemes == "m" and not default else 0.010
-        for what, e in zip(("closing", "opening"), r.errors, strict=True):
-            assert abs(e) <= tol, (r.phonemes, what, e)
-            assert e <= 0.015, (r.phonemes, what, e)  # the audio never leads by more
+    """The issue's requirement, at every rate and for both models, over several syntheses in
+    a row: every /p b m/ of "a papa, a baba, a mama" closes and opens within 10 ms of its
+    acoustic closure, and the audio never leads by more than 15 ms."""
+    tts.synthesize("the synthesiser's state moves on with every call")
+    for rep in range(REPEATS):
+        segs, rows = _rows(tmp_path, TEXT, model, rate)
+        assert [r.phonemes for r in rows] == ["p", "p", "b", "b", "m", "m"], rep
+        for r in rows:
+            assert all(r.seen), (rep, r)
+            for what, e in zip(("closing", "opening"), r.errors, strict=True):
+                assert abs(e) <= 0.010, (rep, r.phonemes, what, e)
+                assert e <= 0.015, (rep, r.phonemes, what, e)  # the audio never leads by more
+
+
+def test_alignment_follows_the_waveform_not_the_tables():
+    """the visual closures are placed on each utterance's own waveform: without the
+    per-utterance step (table offsets only) the same utterance is further off, and a silent
+    waveform (no landmark seen) leaves the table alignment as it is"""
+    import copy
+
+    from olga.speech import rules
+
+    tables_only = copy.deepcopy(rules.config())
+    tables_only.pop("acoustic_alignment")
+    u = tts.synthesize(TEXT)
+    errs = {}
+    for name, cfg in (("waveform", rules.config()), ("tables", tables_only)):
+        t, v = rules.RulesModel(cfg).values(u)
+        occ = v[:, rules.PARAMETERS.index("bilabial_occlusion")]
+        rows = align.synchrony(u.samples, u.sample_rate, u.segments, t, occ)
+        errs[name] = np.abs([e for r in rows for e in r.errors if e is not None])
+    assert errs["waveform"].mean() <= errs["tables"].mean()
+    assert errs["waveform"].max() <= 0.010
+    silent = tts.Utterance(np.zeros_like(u.samples), u.sample_rate, u.segments,
+                           voice=u.voice, info=u.info)
+    a = rules.visual_segments(silent)
+    b = rules.visual_segments(silent, tables_only)
+    assert np.array_equal(a.starts, b.starts) and np.array_equal(a.ends, b.ends)
 
 
 @pytest.mark.parametrize("model", ["rules", "cohen-massaro"])
 @pytest.mark.parametrize("voice", ["en", "sv"])
 @pytest.mark.parametrize("rate", [130, 175, 250])
 def test_synchrony_in_running_sentences(tmp_path, model, voice, rate):
-    """Over running sentences with the hard contexts: most seen edges within 10 ms, the
-    median error a few ms.  (Every edge within 10 ms is not reached yet: docs/speech.md,
-    "Measured synchrony", lists the contexts that miss.)"""
+    """Over running sentences with the hard contexts: nearly every seen edge within 10 ms,
+    the median error a few ms.  (Every edge within 10 ms is not reached yet: edges the
+    per-utterance alignment leaves to the tables can miss; docs/speech.md, "Measured
+    synchrony".)"""
     errors = []
     for text in RUNNING[voice]:
         segs, rows = _rows(tmp_path, text, model, rate, voice)
@@ -86,9 +117,9 @@ def test_synchrony_in_running_sentences(tmp_path, model, voice, rate):
             errors += [e for e in r.errors if e is not None]
     e = np.abs(errors)
     assert e.size >= 20
-    assert np.median(e) <= 0.006
-    assert np.mean(e <= 0.010) >= 0.80
-    assert np.mean(np.asarray(errors) <= 0.015) >= 0.90  # audio leading by more is rare
+    assert np.median(e) <= 0.0045
+    assert np.mean(e <= 0.010) >= 0.92
+    assert np.mean(np.asarray(errors) <= 0.015) >= 0.94  # audio leading by more is rare
 
 
 def test_detector_does_not_swallow_neighbours():
@@ -140,6 +171,7 @@ def test_labiodentals_follow_their_frication():
 
     events = copy.deepcopy(rules.config())
     events["alignment"]["phonemes"].pop("labiodental")
+    events.pop("acoustic_alignment")  # event timing: neither the tables nor the waveform
     texts = {"en": ("Five fluffy violets survived the fever of February, a cup of coffee.",
                     "Every visitor gave Phil a cup of coffee and a muffin."),
              "sv": ("Fem fina fiskar simmade i viken vid Visby.",)}

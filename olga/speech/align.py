@@ -34,20 +34,34 @@ def energy_db(samples: np.ndarray, sample_rate: int, window: float = 0.008,
 
     ``pre_emphasis`` (e.g. 0.97) filters ``x[n] - a x[n-1]`` first, so that the low-frequency
     voice bar of a voiced closure and the murmur of a nasal count as quiet.
-    ``samples (k,)`` int16 or float; a centred rectangular window of ``window`` seconds.
+    ``samples (k,)`` int16 or float; a centred rectangular window of ``window`` seconds
+    (summed from per-hop block energies, float32 where that is exact enough).
     """
-    x = np.asarray(samples, dtype=np.float64)
-    if np.abs(x).max(initial=0) > 1.5:
-        x = x / 32768.0
+    x = np.asarray(samples)
+    if x.dtype.kind in "iu" or np.abs(x).max(initial=0) > 1.5:
+        x = x.astype(np.float32) * np.float32(1.0 / 32768.0)
+    elif x.dtype != np.float32:
+        x = x.astype(np.float32)
     if pre_emphasis:
-        x = np.concatenate([x[:1], x[1:] - pre_emphasis * x[:-1]])
+        x = np.concatenate([x[:1], x[1:] - np.float32(pre_emphasis) * x[:-1]])
     w = max(1, int(round(window * sample_rate)))
     h = max(1, int(round(hop * sample_rate)))
-    c = np.concatenate([[0.0], np.cumsum(x * x)])
     centres = np.arange(0, x.size, h)
     lo = np.clip(centres - w // 2, 0, x.size)
     hi = np.clip(centres + w - w // 2, 0, x.size)
-    power = (c[hi] - c[lo]) / np.maximum(hi - lo, 1)
+    sq = x * x
+    if w % h == 0 and (w // 2) % h == 0:
+        # energy per hop-long block (the last one padded with zeros), then the blocks summed
+        n_blk = -(-x.size // h)
+        pad = np.zeros(n_blk * h, np.float32)
+        pad[:x.size] = sq
+        c = np.concatenate([[0.0], np.cumsum(pad.reshape(n_blk, h).sum(axis=1,
+                                                                    dtype=np.float64))])
+        total = c[np.minimum(-(-hi // h), n_blk)] - c[lo // h]
+    else:
+        c = np.concatenate([[0.0], np.cumsum(sq, dtype=np.float64)])
+        total = c[hi] - c[lo]
+    power = total / np.maximum(hi - lo, 1)
     return centres / sample_rate, 10.0 * np.log10(power + 1e-10)
 
 
@@ -109,26 +123,63 @@ class _Features:
     times: np.ndarray
     plain: np.ndarray  # dB, 8 ms rectangular window
     emph: np.ndarray  # dB, pre-emphasised
-    oral: np.ndarray  # dB per band, 10 ms Hann, smoothed over 9 ms
+    oral: np.ndarray  # dB per band, 10 ms Hann, smoothed over 9 ms (-100 outside ``spans``)
     high: np.ndarray
 
 
-def _features(samples, sample_rate, window) -> _Features:
-    times, plain = energy_db(samples, sample_rate, window=window)
-    _, emph = energy_db(samples, sample_rate, window=window, pre_emphasis=0.97)
-    t2, bands = band_energy_db(samples, sample_rate, (ORAL_BAND, HIGH_BAND))
-    # the band energies ripple with the pitch period: smooth over 9 ms (in power)
+def _features(samples, sample_rate, window, spans=()) -> _Features:
+    """The energies :func:`acoustic_landmarks` reads; the band energies (an FFT per frame,
+    the costly part) only on the frames inside ``spans`` ``[(lo_s, hi_s), ...]``."""
+    x = np.asarray(samples)
+    if x.dtype.kind in "iu" or np.abs(x).max(initial=0) > 1.5:
+        x = x.astype(np.float32) * np.float32(1.0 / 32768.0)
+    else:
+        x = x.astype(np.float32)  # both energies from one float32 copy (exact enough in dB)
+    times, plain = energy_db(x, sample_rate, window=window)
+    _, emph = energy_db(x, sample_rate, window=window, pre_emphasis=0.97)
+    k = times.size
+    oral = np.full(k, -100.0)
+    high = np.full(k, -100.0)
     kern = np.ones(9) / 9.0
-    power = 10.0 ** (bands / 10.0)
-    bands = 10.0 * np.log10(np.stack([np.convolve(p, kern, mode="same") for p in power]) + 1e-10)
-    k = min(times.size, t2.size)
-    return _Features(times[:k], plain[:k], emph[:k], bands[0, :k], bands[1, :k])
+    for lo_s, hi_s in _merge(spans):
+        hop = max(1, int(round(0.001 * sample_rate)))  # band_energy_db's hop
+        a = max(0, int((lo_s - 0.02) * sample_rate)) // hop * hop  # on the frame grid
+        b = min(x.size, int((hi_s + 0.02) * sample_rate) + 1)
+        if b - a < 32:
+            continue
+        t2, bands = band_energy_db(x[a:b], sample_rate, (ORAL_BAND, HIGH_BAND))
+        # the band energies ripple with the pitch period: smooth over 9 ms (in power)
+        power = 10.0 ** (bands / 10.0)
+        bands = 10.0 * np.log10(np.stack([np.convolve(p, kern, mode="same")
+                                          for p in power]) + 1e-10)
+        idx = np.rint((t2 + a / sample_rate - times[0]) / (times[1] - times[0])).astype(np.intp)
+        ok = (idx >= 0) & (idx < k)
+        oral[idx[ok]] = bands[0, ok]
+        high[idx[ok]] = bands[1, ok]
+    return _Features(times, plain, emph, oral, high)
+
+
+def _merge(spans):
+    """Overlapping ``(lo, hi)`` spans joined, in order."""
+    out: list[list[float]] = []
+    for lo, hi in sorted(spans):
+        if out and lo <= out[-1][1] + 0.05:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return out
 
 
 def _ref(times, db, lo, hi, q=90.0):
     """The sounding level of ``db`` over ``[lo, hi)`` (its ``q``-th percentile), or None."""
-    m = (times >= lo) & (times < hi)
-    return float(np.percentile(db[m], q)) if m.sum() >= 3 else None
+    v = db[np.searchsorted(times, lo):np.searchsorted(times, hi)]
+    if v.size < 3:
+        return None
+    v = np.sort(v)
+    pos = (v.size - 1) * q / 100.0
+    i = int(pos)
+    j = min(i + 1, v.size - 1)
+    return float(v[i] + (v[j] - v[i]) * (pos - i))
 
 
 def _is_vowel(phoneme: str) -> bool:
@@ -176,7 +227,14 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
     Bilabials in a row (/mp/, /mb/) each get their own landmark; :func:`closure_groups` joins
     them into one lip closure.
     """
-    feats = _features(samples, sample_rate, window)
+    # the band energies only where /f v/ are looked for (from the previous event to the next
+    # segment's end: the search bounds and the reference levels below)
+    last = len(segments) - 1
+    spans = [(segments[i - 1].start if i > 0 else seg.start - search,
+              segments[i + 1].end if i < last else seg.end + search)
+             for i, seg in enumerate(segments) if seg.phoneme in names
+             and seg.phoneme in LABIODENTALS]
+    feats = _features(samples, sample_rate, window, spans)
     times = feats.times
     n_t = times.size
     out = []

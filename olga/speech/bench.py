@@ -4,7 +4,9 @@ For a 100-word English text:
 
 - ``tts_s``: eSpeak synthesis of the whole text (seconds), and its real-time factor;
 - ``rules_s``: the rule model on the whole utterance, and its real-time factor (target:
-  at least 1000x faster than real time); ``cohen_massaro_s`` for comparison;
+  at least 1000x faster than real time; the acoustic landmarks of an utterance are cached,
+  so this is a re-evaluation); ``rules_new_s``: the same for a new utterance (the landmark
+  finder on its waveform included); ``cohen_massaro_s`` for comparison;
 - ``first_frame_ms``: from the request to the first moving frame when speaking sentence by
   sentence: the first sentence synthesised, its tracks computed, and one evaluation of the
   default character at the first frame's values (if a character is available) — target
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from dataclasses import replace
 
 TEXT = (
     "Good morning, my name is Olga. I am a cartoon robot, and I can tell you almost everything "
@@ -91,6 +94,7 @@ def run(as_json: bool = False) -> dict:
     tts_s = _median_s(lambda: tts.synthesize(TEXT), 5)
     rules.tracks(utt)
     rules_s = _median_s(lambda: rules.tracks(utt), 20)
+    rules_new_s = _median_s(lambda: rules.tracks(replace(utt, samples=utt.samples.copy())), 10)
     cm_s = _median_s(lambda: cm.tracks(utt), 10)
     character = _character()
 
@@ -117,6 +121,8 @@ def run(as_json: bool = False) -> dict:
         "tts_realtime_factor": round(audio_s / tts_s, 1),
         "rules_s": round(rules_s, 6),
         "rules_realtime_factor": round(audio_s / rules_s, 1),
+        "rules_new_s": round(rules_new_s, 6),
+        "rules_new_realtime_factor": round(audio_s / rules_new_s, 1),
         "cohen_massaro_s": round(cm_s, 6),
         "cohen_massaro_realtime_factor": round(audio_s / cm_s, 1),
         "first_sentence_audio_s": round(first.duration, 4),
@@ -130,6 +136,8 @@ def run(as_json: bool = False) -> dict:
         print(f"  synthesis (eSpeak NG)   {tts_s * 1000:9.2f} ms   {result['tts_realtime_factor']:8.0f}x real time")
         print(f"  rules                   {rules_s * 1000:9.3f} ms   {result['rules_realtime_factor']:8.0f}x real time"
               "   (target >= 1000x)")
+        print(f"  rules, new utterance    {rules_new_s * 1000:9.3f} ms   "
+              f"{result['rules_new_realtime_factor']:8.0f}x real time   (landmarks included)")
         print(f"  cohen-massaro           {cm_s * 1000:9.3f} ms   {result['cohen_massaro_realtime_factor']:8.0f}x real time")
         who = f"+ one evaluation of {character.name}" if character is not None else "(no character)"
         print(f"  first moving frame      {first_s * 1000:9.2f} ms   first sentence {first.duration:.2f} s "

@@ -16,7 +16,8 @@ that brackets the segment (the last sample at or before its start to the first a
 end), so that ``track.at(t)`` reaches the target for every t inside it, however short it is.
 
 Visual segments are not eSpeak's events: see :mod:`olga.speech.align` and ``"alignment"`` in
-``tables/rules.json``.  Diphthongs are split into sub-segments (``"diphthong_split"``).
+``tables/rules.json``; where the utterance's waveform shows a /p b m f v/ closure edge, the
+edge is put there (:func:`acoustic_boundaries`, ``"acoustic_alignment"``).  Diphthongs are split into sub-segments (``"diphthong_split"``).
 
 Units: seconds; ``jaw_rotation`` in degrees, every other parameter in percent.  Output:
 ``{name: Track}`` sampled at ``rate`` Hz (default 200) over ``[0, utterance.duration]``.
@@ -177,6 +178,84 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
     return np.maximum.accumulate(out)
 
 
+#: the landmarks of the last few utterances (derived data: the same utterance is evaluated
+#: again when the smoothing changes, or by the other model): ``[(samples, segments, rate,
+#: phonemes, marks)]``, newest last
+_LANDMARKS: list[tuple] = []
+
+
+def _landmarks(utterance: Utterance, phonemes: tuple[str, ...]) -> list:
+    """:func:`olga.speech.align.acoustic_landmarks` of ``utterance``, cached by identity of
+    its samples (and equality of its segments)."""
+    from olga.speech.align import acoustic_landmarks
+
+    for samples, segs, sr, names, marks in _LANDMARKS:
+        if samples is utterance.samples and sr == utterance.sample_rate and names == phonemes \
+                and segs == utterance.segments:
+            return marks
+    marks = acoustic_landmarks(utterance.samples, utterance.sample_rate, utterance.segments,
+                               phonemes)
+    _LANDMARKS.append((utterance.samples, utterance.segments, utterance.sample_rate, phonemes,
+                       marks))
+    del _LANDMARKS[:-4]
+    return marks
+
+
+def acoustic_boundaries(utterance: Utterance, b: np.ndarray, cfg: dict,
+                        events: np.ndarray | None = None) -> np.ndarray:
+    """Boundaries ``b (n+1,)`` (after :func:`align_boundaries`) with the closure edges of
+    ``cfg["acoustic_alignment"]["phonemes"]`` put on the utterance's own waveform.
+
+    eSpeak NG's timing drifts from one synthesis to the next (a few ms, from internal state),
+    so offsets measured once cannot follow it; the landmarks of
+    :func:`olga.speech.align.acoustic_landmarks` can.  An edge moves to its landmark only
+    where the waveform shows it (``onset_seen``/``release_seen``), it faces a segment outside
+    the set (in /mp/ the lips close once: the shared edge stays), it lies within
+    ``max_shift_ms`` of the table's edge and leaves each neighbour ``min_neighbour_ms``, and
+    the closure still covers the middle of its event segment (``events (n+1,)``, the event
+    boundaries; default ``b``), so it closes however short the segment; every other edge
+    keeps the table offsets.  Without samples, ``b`` is returned as it is.
+    """
+    ac = cfg.get("acoustic_alignment")
+    segs = utterance.segments
+    if not ac or not segs or utterance.samples.size == 0:
+        return b
+    phonemes = tuple(ac["phonemes"])
+    raw = np.array([s.phoneme for s in segs], dtype=object)
+    labial = np.isin(raw, phonemes)
+    if not labial.any():
+        return b
+    marks = _landmarks(utterance, phonemes)
+    if not marks:
+        return b
+    i = np.array([m.index for m in marks])
+    on = np.array([m.onset for m in marks])
+    off = np.array([m.release for m in marks])
+    seen_on = np.array([m.onset_seen for m in marks])
+    seen_off = np.array([m.release_seen for m in marks])
+    shift = ac["max_shift_ms"] / 1000.0
+    keep = ac["min_neighbour_ms"] / 1000.0
+    n = len(segs)
+    prev_in = np.concatenate([[True], labial[:-1]])[i]
+    next_in = np.concatenate([labial[1:], [True]])[i]
+    ok_on = seen_on & ~prev_in & (np.abs(on - b[i]) <= shift)
+    ok_on &= on >= b[np.maximum(i - 1, 0)] + keep
+    ok_off = seen_off & ~next_in & (np.abs(off - b[i + 1]) <= shift)
+    ok_off &= off <= b[np.minimum(i + 2, n)] - keep
+    # the closure itself keeps a duration (else both edges fall back)
+    lo = np.where(ok_on, on, b[i])
+    hi = np.where(ok_off, off, b[i + 1])
+    ev = b if events is None else events
+    mid = 0.5 * (ev[i] + ev[i + 1])
+    bad = (hi - lo < keep) | (lo > mid) | (hi < mid)
+    ok_on &= ~bad
+    ok_off &= ~bad
+    out = b.copy()
+    out[i[ok_on]] = on[ok_on]
+    out[i[ok_off] + 1] = off[ok_off]
+    return np.maximum.accumulate(out)
+
+
 def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegments:
     """The segments the rules work on: aligned, diphthongs split, rest at both edges."""
     cfg = config() if cfg is None else cfg
@@ -195,7 +274,9 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
     words = np.array([s.word for s in segs])
     word_initial = np.concatenate([[True], words[1:] != words[:-1]]) & (words >= 0)
     rate = float(utterance.info.get("rate", 175.0))
+    events = b
     b = align_boundaries(b, names, kinds, cfg, rate, utterance.voice or "en", word_initial)
+    b = acoustic_boundaries(utterance, b, cfg, events)
     classes = [_class_of(s, p, long_pause) for s, p in zip(segs, phs, strict=True)]
     # split diphthongs into sub-segments
     counts = np.array([len(c) for c in classes])
