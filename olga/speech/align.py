@@ -37,13 +37,26 @@ def energy_db(samples: np.ndarray, sample_rate: int, window: float = 0.008,
     ``samples (k,)`` int16 or float; a centred rectangular window of ``window`` seconds
     (summed from per-hop block energies, float32 where that is exact enough).
     """
+    return _energy_db(_as_float32(samples), sample_rate, window, hop, pre_emphasis)
+
+
+def _as_float32(samples) -> np.ndarray:
+    """``(k,) float32`` in [-1, 1) (int16, or float already scaled or in int16 units)."""
     x = np.asarray(samples)
     if x.dtype.kind in "iu" or np.abs(x).max(initial=0) > 1.5:
-        x = x.astype(np.float32) * np.float32(1.0 / 32768.0)
-    elif x.dtype != np.float32:
-        x = x.astype(np.float32)
+        return x.astype(np.float32) * np.float32(1.0 / 32768.0)
+    return x.astype(np.float32, copy=False)
+
+
+def _energy_db(x: np.ndarray, sample_rate: int, window: float, hop: float,
+               pre_emphasis: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`energy_db` of ``x (k,) float32`` in [-1, 1)."""
     if pre_emphasis:
-        x = np.concatenate([x[:1], x[1:] - np.float32(pre_emphasis) * x[:-1]])
+        y = np.empty_like(x)
+        y[:1] = x[:1]
+        np.multiply(x[:-1], np.float32(-pre_emphasis), out=y[1:])
+        y[1:] += x[1:]
+        x = y
     w = max(1, int(round(window * sample_rate)))
     h = max(1, int(round(hop * sample_rate)))
     centres = np.arange(0, x.size, h)
@@ -51,12 +64,13 @@ def energy_db(samples: np.ndarray, sample_rate: int, window: float = 0.008,
     hi = np.clip(centres + w - w // 2, 0, x.size)
     sq = x * x
     if w % h == 0 and (w // 2) % h == 0:
-        # energy per hop-long block (the last one padded with zeros), then the blocks summed
+        # energy per hop-long block (the last one padded with zeros; a matrix product sums
+        # the blocks fastest), then a running sum over the blocks
         n_blk = -(-x.size // h)
         pad = np.zeros(n_blk * h, np.float32)
         pad[:x.size] = sq
-        c = np.concatenate([[0.0], np.cumsum(pad.reshape(n_blk, h).sum(axis=1,
-                                                                    dtype=np.float64))])
+        blocks = pad.reshape(n_blk, h) @ np.ones(h, np.float32)
+        c = np.concatenate([[0.0], np.cumsum(blocks, dtype=np.float64)])
         total = c[np.minimum(-(-hi // h), n_blk)] - c[lo // h]
     else:
         c = np.concatenate([[0.0], np.cumsum(sq, dtype=np.float64)])
@@ -80,9 +94,11 @@ def band_energy_db(samples: np.ndarray, sample_rate: int, bands, window: float =
     padded = np.concatenate([np.zeros(w // 2), x, np.zeros(w - w // 2)])
     n = x.size // h + 1
     frames = np.lib.stride_tricks.sliding_window_view(padded, w)[::h][:n] * np.hanning(w)
-    power = np.abs(np.fft.rfft(frames, axis=1)) ** 2 / (0.375 * w)
+    spec = np.fft.rfft(frames, axis=1)
+    power = (spec.real ** 2 + spec.imag ** 2) / (0.375 * w)
     freqs = np.fft.rfftfreq(w, 1.0 / sample_rate)
-    out = np.stack([power[:, (freqs >= lo) & (freqs < hi)].sum(axis=1) for lo, hi in bands])
+    out = np.stack([power[:, np.searchsorted(freqs, lo):np.searchsorted(freqs, hi)].sum(axis=1)
+                    for lo, hi in bands])
     return np.arange(n) * (h / sample_rate), 10.0 * np.log10(out + 1e-10)
 
 
@@ -130,13 +146,9 @@ class _Features:
 def _features(samples, sample_rate, window, spans=()) -> _Features:
     """The energies :func:`acoustic_landmarks` reads; the band energies (an FFT per frame,
     the costly part) only on the frames inside ``spans`` ``[(lo_s, hi_s), ...]``."""
-    x = np.asarray(samples)
-    if x.dtype.kind in "iu" or np.abs(x).max(initial=0) > 1.5:
-        x = x.astype(np.float32) * np.float32(1.0 / 32768.0)
-    else:
-        x = x.astype(np.float32)  # both energies from one float32 copy (exact enough in dB)
-    times, plain = energy_db(x, sample_rate, window=window)
-    _, emph = energy_db(x, sample_rate, window=window, pre_emphasis=0.97)
+    x = _as_float32(samples)  # both energies from one float32 copy (exact enough in dB)
+    times, plain = _energy_db(x, sample_rate, window, 0.001, 0.0)
+    _, emph = _energy_db(x, sample_rate, window, 0.001, 0.97)
     k = times.size
     oral = np.full(k, -100.0)
     high = np.full(k, -100.0)
