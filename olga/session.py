@@ -86,17 +86,11 @@ class Session:
         changed: the deformation editor).  Unlike :meth:`set_character` nothing stops: held
         values (clamped to the new ranges), layers and channels of the parameters that still
         exist are kept; the camera and the scheduled callbacks stay."""
-        old = self.mixer
         self.character = character
-        self.mixer = Mixer(character)
-        if old is not None:
-            self.mixer.layers = old.layers
-            for name, p in self.mixer.parameters.items():
-                if name in old.base:
-                    self.mixer.base[name] = min(max(old.base[name], p.min), p.max)
-                    chans = old.channels(name)
-                    if chans:
-                        self.mixer._channels[name] = chans
+        if self.mixer is None:
+            self.mixer = Mixer(character)
+        else:
+            self.mixer.rebind(character)
         self._values = self.mixer.values(self.now())
         self._vertices = None
         self._evaluated = None

@@ -262,3 +262,21 @@ def test_scalar_and_array_evaluation_agree(pairs, interp, current, ts):
         tr = takeover(k, current, interp)
         np.testing.assert_allclose([tr.at(float(t)) for t in ts], tr.at(np.array(ts)),
                                    rtol=1e-9, atol=1e-9)
+
+
+def test_rebind_keeps_held_values_and_channels_of_parameters_that_remain(mixer):
+    """The deformation editor changes a character's parameters while it plays."""
+    mixer.set_base("jaw_rotation", 20.0)
+    mixer.set_base("eyelid_closure", 40.0)
+    mixer.trajectory("mouth_width", [0, 0, 1, 80], 0.0)
+    edited = params()
+    edited[0] = Parameter("jaw_rotation", "deg", -3.0, 15.0, 0.0, "speech")  # narrower range
+    del edited[3]  # eyelid_closure removed
+    edited.append(Parameter("smile", "%", 0.0, 100.0, 0.0, "face"))
+    mixer.rebind(edited)
+    values = mixer.values(0.5)
+    assert values["jaw_rotation"] == 15.0  # clamped to the new range
+    assert 0 < values["mouth_width"] < 80  # the trajectory plays on
+    assert values["smile"] == 0.0 and "eyelid_closure" not in values
+    with pytest.raises(ParameterError):
+        mixer.param("eyelid_closure")

@@ -181,6 +181,20 @@ class Mixer:
         self.layers: dict[str, Layer] = default_layers()
         self._channels: dict[str, list[Channel]] = {}
 
+    def rebind(self, parameters) -> None:
+        """Follow an edited parameter list (the deformation editor): parameters that still
+        exist keep their held value (clamped to the new range) and their channels; new ones
+        start at neutral; removed ones are dropped.  Layers stay as they are."""
+        params = getattr(parameters, "parameters", parameters)
+        old_base, old_channels = self.base, self._channels
+        self.owner = getattr(parameters, "name", self.owner)
+        self.parameters = {p.name: p for p in params}
+        self.order = [p.name for p in params]
+        self.base = {
+            p.name: min(max(old_base.get(p.name, float(p.neutral)), p.min), p.max) for p in params
+        }
+        self._channels = {n: c for n, c in old_channels.items() if n in self.parameters and c}
+
     # ------------------------------------------------------------------ layers and look-ups
 
     def param(self, name: str):
