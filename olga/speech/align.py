@@ -86,16 +86,15 @@ def band_energy_db(samples: np.ndarray, sample_rate: int, bands, window: float =
     ``bands``: ``[(lo_hz, hi_hz), ...]``; a centred Hann window of ``window`` s every ``hop`` s,
     one real FFT of all frames at once (the frames are a strided view of the padded signal).
     """
-    x = np.asarray(samples, dtype=np.float64)
-    if np.abs(x).max(initial=0) > 1.5:
-        x = x / 32768.0
+    x = _as_float32(samples)  # float32 frames and FFT: ample for levels in dB
     w = max(8, int(round(window * sample_rate)))
     h = max(1, int(round(hop * sample_rate)))
-    padded = np.concatenate([np.zeros(w // 2), x, np.zeros(w - w // 2)])
+    padded = np.concatenate([np.zeros(w // 2, np.float32), x, np.zeros(w - w // 2, np.float32)])
     n = x.size // h + 1
-    frames = np.lib.stride_tricks.sliding_window_view(padded, w)[::h][:n] * np.hanning(w)
+    frames = (np.lib.stride_tricks.sliding_window_view(padded, w)[::h][:n]
+              * np.hanning(w).astype(np.float32))
     spec = np.fft.rfft(frames, axis=1)
-    power = (spec.real ** 2 + spec.imag ** 2) / (0.375 * w)
+    power = (spec.real ** 2 + spec.imag ** 2).astype(np.float64) / (0.375 * w)
     freqs = np.fft.rfftfreq(w, 1.0 / sample_rate)
     out = np.stack([power[:, np.searchsorted(freqs, lo):np.searchsorted(freqs, hi)].sum(axis=1)
                     for lo, hi in bands])
@@ -143,32 +142,52 @@ class _Features:
     high: np.ndarray
 
 
-def _features(samples, sample_rate, window, spans=()) -> _Features:
-    """The energies :func:`acoustic_landmarks` reads; the band energies (an FFT per frame,
-    the costly part) only on the frames inside ``spans`` ``[(lo_s, hi_s), ...]``."""
+def _features(samples, sample_rate, window, spans=(), band_spans=()) -> _Features:
+    """The energies :func:`acoustic_landmarks` reads, only on the frames inside ``spans``
+    ``[(lo_s, hi_s), ...]`` (all frames if none are given); the band energies (an FFT per
+    frame, the costly part) only inside ``band_spans``.  Frames outside are NaN / -100 dB and
+    never read."""
     x = _as_float32(samples)  # both energies from one float32 copy (exact enough in dB)
-    times, plain = _energy_db(x, sample_rate, window, 0.001, 0.0)
-    _, emph = _energy_db(x, sample_rate, window, 0.001, 0.97)
-    k = times.size
+    hop = max(1, int(round(0.001 * sample_rate)))  # the frame grid: every hop samples
+    k = -(-x.size // hop)
+    times = np.arange(k) * (hop / sample_rate)
+    if spans:
+        plain = np.full(k, np.nan)
+        emph = np.full(k, np.nan)
+        for a, b in _crops(spans, x.size, sample_rate, hop):
+            j = a // hop
+            _, p = _energy_db(x[a:b], sample_rate, window, 0.001, 0.0)
+            _, e = _energy_db(x[a:b], sample_rate, window, 0.001, 0.97)
+            plain[j:j + p.size] = p
+            emph[j:j + e.size] = e
+    else:
+        _, plain = _energy_db(x, sample_rate, window, 0.001, 0.0)
+        _, emph = _energy_db(x, sample_rate, window, 0.001, 0.97)
     oral = np.full(k, -100.0)
     high = np.full(k, -100.0)
     kern = np.ones(9) / 9.0
-    for lo_s, hi_s in _merge(spans):
-        hop = max(1, int(round(0.001 * sample_rate)))  # band_energy_db's hop
-        a = max(0, int((lo_s - 0.02) * sample_rate)) // hop * hop  # on the frame grid
-        b = min(x.size, int((hi_s + 0.02) * sample_rate) + 1)
-        if b - a < 32:
-            continue
+    for a, b in _crops(band_spans, x.size, sample_rate, hop):
         t2, bands = band_energy_db(x[a:b], sample_rate, (ORAL_BAND, HIGH_BAND))
         # the band energies ripple with the pitch period: smooth over 9 ms (in power)
         power = 10.0 ** (bands / 10.0)
         bands = 10.0 * np.log10(np.stack([np.convolve(p, kern, mode="same")
                                           for p in power]) + 1e-10)
-        idx = np.rint((t2 + a / sample_rate - times[0]) / (times[1] - times[0])).astype(np.intp)
-        ok = (idx >= 0) & (idx < k)
+        idx = a // hop + np.arange(t2.size)
+        ok = idx < k
         oral[idx[ok]] = bands[0, ok]
         high[idx[ok]] = bands[1, ok]
     return _Features(times, plain, emph, oral, high)
+
+
+def _crops(spans, n, sample_rate, hop, margin=0.02):
+    """Sample ranges ``(a, b)`` covering the merged ``spans`` (s) with ``margin`` s on each
+    side (so windows and smoothing at the needed frames see only real signal), each starting
+    on the frame grid."""
+    for lo_s, hi_s in _merge(spans):
+        a = max(0, int((lo_s - margin) * sample_rate)) // hop * hop
+        b = min(n, int((hi_s + margin) * sample_rate) + 1)
+        if b - a >= 32:
+            yield a, b
 
 
 def _merge(spans):
@@ -239,14 +258,19 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
     Bilabials in a row (/mp/, /mb/) each get their own landmark; :func:`closure_groups` joins
     them into one lip closure.
     """
-    # the band energies only where /f v/ are looked for (from the previous event to the next
-    # segment's end: the search bounds and the reference levels below)
+    # the energies only where closures are looked for (from the previous event, or the search
+    # bound, to the next segment's end: the search bounds and the reference levels below);
+    # the band energies only around /f v/
     last = len(segments) - 1
-    spans = [(segments[i - 1].start if i > 0 else seg.start - search,
-              segments[i + 1].end if i < last else seg.end + search)
-             for i, seg in enumerate(segments) if seg.phoneme in names
-             and seg.phoneme in LABIODENTALS]
-    feats = _features(samples, sample_rate, window, spans)
+    wanted = [i for i, seg in enumerate(segments) if seg.phoneme in names]
+    spans = [(min(segments[i - 1].start, segments[i].start - search) if i > 0
+              else segments[i].start - search,
+              segments[i + 1].end if i < last else segments[i].end + search) for i in wanted]
+    band_spans = [sp for sp, i in zip(spans, wanted, strict=True)
+                  if segments[i].phoneme in LABIODENTALS]
+    if not spans:
+        return []
+    feats = _features(samples, sample_rate, window, spans, band_spans)
     times = feats.times
     n_t = times.size
     out = []
