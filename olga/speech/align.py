@@ -14,7 +14,9 @@ its visible articulation starts.  Measured on voice ``en`` at 175 words per minu
 
 ``olga.speech.rules.align_boundaries`` moves the segment boundaries accordingly (the offsets
 are data, per voice and speaking rate, in ``tables/rules.json`` under ``"alignment"``; this
-module's ``__main__`` re-measures them).  :func:`acoustic_landmarks` finds closures and
+module's ``__main__`` re-measures them).  eSpeak's timing drifts by a few ms from one synthesis
+to the next, so ``olga.speech.rules.acoustic_boundaries`` then puts every closure edge that
+:func:`acoustic_landmarks` sees in the utterance's own waveform on that edge.  :func:`acoustic_landmarks` finds closures and
 labiodental constrictions in the waveform; :func:`synchrony` compares them with a track; the
 measurements and the synchrony tests use both.
 
