@@ -173,6 +173,8 @@ class Animator:
         self._due = due
         # at least 2 ms, so that Tk's event loop gets its turn between frames
         wait = max(due - time.perf_counter(), nxt - self.session.now(), 0.002)
+        if self.token is not None:  # woken while drawing: one next frame, not two
+            self.unschedule(self.token)  # (an orphan would also outlive stop())
         self.token = self.schedule(int(wait * 1000), self.frame)
 
     def stop(self) -> None:
@@ -447,6 +449,12 @@ class ParameterPanel:
         if not hidden:
             self._stale.update(n for n in self.vars if n in values and n not in names)
         self._show(values, names)
+
+    def stop(self) -> None:
+        """Cancel a pending slider update (before the window goes)."""
+        if self._follow_job is not None:
+            self.frame.after_cancel(self._follow_job)
+            self._follow_job = None
 
     def _follow_due(self) -> None:
         self._follow_job = None
@@ -725,6 +733,7 @@ class MainWindow:
 
     def quit(self) -> None:
         self.animator.stop()
+        self.panel.stop()
         try:
             self.root.destroy()
         except Exception:  # already gone
