@@ -1,8 +1,12 @@
 """Writing files so that nothing is ever left half-written.
 
-:func:`atomic_write` is the one way Olga writes a file: a temporary file in the same folder,
-written, flushed and fsync'ed, then renamed over the target (and the folder fsync'ed).  A crash or
-a kill at any moment leaves either the old file or the new one, never a mixture.
+Every file Olga writes goes through a temporary file in the same folder, which is flushed,
+fsync'ed and then renamed over the target (and the folder fsync'ed).  A crash or a kill at any
+moment leaves either the old file or the new one, never a mixture.
+
+- :func:`atomic_write` for data in memory;
+- :class:`AtomicOutput` for writers that stream into a file of their own (the video encoder):
+  they write to ``out.tmp``, then ``out.commit()``; on failure ``out.discard()``.
 """
 
 from __future__ import annotations
@@ -14,35 +18,77 @@ from pathlib import Path
 from olga.errors import OlgaError
 
 
-def atomic_write(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns the path.  The new file gets the usual
-    permissions (0666 less the umask), not the 0600 of a temporary file."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise OlgaError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+class AtomicOutput:
+    """A temporary file next to ``path`` that becomes ``path`` on :meth:`commit`.
+
+    The new file gets the usual permissions (0666 less the umask), not the 0600 of a
+    temporary file.  Also a context manager: commit on success, discard on an exception.
+    """
+
+    def __init__(self, path, suffix: str = ".tmp"):
+        self.path = Path(path)
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        if not folder.is_dir():
+            raise OlgaError(f"cannot write {self.path}: folder {folder} does not exist")
+        self.folder = folder
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=suffix, dir=folder)
+        os.close(fd)
+        self.tmp = tmp
+        self.done = False
+
+    def commit(self) -> Path:
+        """Make the temporary file durable and rename it over the target; if that fails, the
+        temporary file is removed and the target left as it was."""
         try:
-            os.unlink(tmp)
+            fd = os.open(self.tmp, os.O_RDONLY)
+            try:
+                os.fchmod(fd, 0o666 & ~_umask())
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+            os.replace(self.tmp, self.path)
+        except BaseException:
+            self.discard()
+            raise
+        self.done = True
+        try:  # make the rename itself durable
+            dfd = os.open(self.folder, os.O_RDONLY)
+            try:
+                os.fsync(dfd)
+            finally:
+                os.close(dfd)
         except OSError:
             pass
-        raise
-    try:  # make the rename itself durable
-        dfd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
-    return path
+        return self.path
+
+    def discard(self) -> None:
+        """Remove the temporary file (the target is left as it was)."""
+        if not self.done:
+            try:
+                os.unlink(self.tmp)
+            except OSError:
+                pass
+            self.done = True
+
+    def __enter__(self) -> AtomicOutput:
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is None:
+            self.commit()
+        else:
+            self.discard()
+
+
+def atomic_write(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; returns the path."""
+    with AtomicOutput(path) as out:
+        with open(out.tmp, "wb") as f:
+            f.write(data)
+    return out.path

@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -42,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from olga.errors import MissingDependency, OlgaError
+from olga.fileio import AtomicOutput
 
 DEFAULT_FPS = 30.0
 DEFAULT_SIZE = (640, 480)
@@ -419,9 +419,8 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
     from olga.render.camera import Camera
     from olga.render.renderer import Renderer
 
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".mp4", dir=folder)
-    os.close(fd)
+    out = AtomicOutput(path, suffix=".mp4")
+    tmp = out.tmp
     sample_rate = soundtrack.sample_rate if soundtrack is not None and soundtrack.clips else None
     bar = None
     started = time.perf_counter()
@@ -473,15 +472,11 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
             finally:
                 if os.path.exists(with_audio):
                     os.unlink(with_audio)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        out.commit()
     except BaseException:
         if writer is not None:
             writer.abort()
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        out.discard()
         raise
     finally:
         if renderer is not None:
@@ -515,12 +510,6 @@ def add_audio(video_only, out, samples: np.ndarray, sample_rate: int) -> None:
                 dst.mux(packet)
         finally:
             dst.close()
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 # ---------------------------------------------------------------------------- text to video
@@ -709,9 +698,8 @@ def render_still(path, image: np.ndarray, duration: float, *, soundtrack: Soundt
         raise OlgaError(f"video duration must be a positive number of seconds, got {duration!r}")
     frames = frame_count(duration, fps)
     sample_rate = soundtrack.sample_rate if soundtrack is not None and soundtrack.clips else None
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".mp4", dir=folder)
-    os.close(fd)
+    out = AtomicOutput(path, suffix=".mp4")
+    tmp = out.tmp
     started = time.perf_counter()
     writer = None
     try:
@@ -725,15 +713,11 @@ def render_still(path, image: np.ndarray, duration: float, *, soundtrack: Soundt
             audio_duration = len(mixed) / sample_rate
         writer.close()
         writer = None
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        out.commit()
     except BaseException:
         if writer is not None:
             writer.abort()
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        out.discard()
         raise
     return VideoInfo(path, frames, fps, width, height, frames / fps, audio_duration,
                      soundtrack.end if sample_rate else 0.0, sample_rate,
