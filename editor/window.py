@@ -162,18 +162,9 @@ class EditorWindow:
         import tkinter as tk
 
         bar = tk.Menu(self.root)
-        self.menus = {}
-        for label, items in MENUS:
-            menu = tk.Menu(bar, tearoff=False)
-            self.menus[label] = menu
-            for item in items:
-                if item is None:
-                    menu.add_separator()
-                    continue
-                text, what, accel = item
-                menu.add_command(label=text, accelerator=accel,
-                                 command=lambda w=what: self.do(w))
-            bar.add_cascade(label=label, menu=menu)
+        from olga.app.menus import add_menus
+
+        self.menus = add_menus(bar, MENUS, self.do)
         e = self.ctx.editor
         self.part_vars = {}
         shown = tk.Menu(bar, tearoff=False)

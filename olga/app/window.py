@@ -618,17 +618,10 @@ class MainWindow:
     def _make_menu(self):
         import tkinter as tk
 
+        from olga.app.menus import add_menus
+
         menubar = tk.Menu(self.root)
-        for label, items in MENUS:
-            menu = tk.Menu(menubar, tearoff=False)
-            for item in items:
-                if item is None:
-                    menu.add_separator()
-                    continue
-                text, event, accel = item
-                menu.add_command(label=text, accelerator=accel,
-                                 command=lambda ev=event: self.root.event_generate(ev))
-            menubar.add_cascade(label=label, menu=menu)
+        add_menus(menubar, MENUS, self.root.event_generate)
         self.root.configure(menu=menubar)
         for event, script in EVENT_COMMANDS.items():
             self.root.bind(event, lambda e, s=script: self.command(s))
