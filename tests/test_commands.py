@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from tclhelp import headless_interp, run_frames
 
 from olga import commands, paths
 from olga.anim.clock import ManualClock
@@ -24,20 +25,7 @@ def loaded():
 @pytest.fixture
 def tcl(loaded):
     """A fresh session (the module's character) and interpreter; puts output in ``tcl.out``."""
-    s = Session(loaded.character, clock=ManualClock(fps=50), path=loaded.path)
-    interp = commands.make_interp(s)
-    out = []
-    interp.write = lambda chan, text: out.append(text)
-    interp.out = out
-    interp.session = s
-    return interp
-
-
-def run_frames(interp, seconds):
-    s = interp.session
-    for _ in range(int(round(seconds * s.clock.fps))):
-        s.clock.advance()
-        s.tick()
+    return headless_interp(loaded.character, fps=50, path=loaded.path)
 
 
 def test_character_info_and_save(tcl, tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from tclhelp import headless_interp, run_frames
 
 from olga import commands, paths
 from olga.anim.clock import ManualClock
@@ -27,24 +28,8 @@ def character():
     return s.character
 
 
-def _interp(character, soundtrack=False):
-    s = Session(character, clock=ManualClock(fps=100))
-    if soundtrack:
-        from olga.video import Soundtrack
-
-        s.soundtrack = Soundtrack()
-    interp = commands.make_interp(s)
-    out = []
-    interp.write = lambda chan, text: out.append(text)
-    interp.out, interp.session = out, s
-    return interp
-
-
-def run(interp, seconds):
-    s = interp.session
-    for _ in range(int(round(seconds * s.clock.fps))):
-        s.clock.advance()
-        s.tick()
+_interp = headless_interp
+run = run_frames
 
 
 def test_say_moves_the_face_and_runs_command(character):
@@ -53,11 +38,7 @@ def test_say_moves_the_face_and_runs_command(character):
     assert ident > 0
     assert tcl.eval("olga::saying") == "1"
     s = tcl.session
-    seen = []
-    for _ in range(250):
-        s.clock.advance()
-        s.tick()
-        seen.append(s.values.get("bilabial_occlusion", 0.0))
+    seen = run_frames(tcl, 2.5, lambda s: s.values.get("bilabial_occlusion", 0.0))
     assert max(seen) >= 95 and min(seen) < 30
     assert s.soundtrack.end > 1.5
     assert tcl.eval("info exists ::done") == "1"
@@ -201,11 +182,6 @@ def test_say_smoothing_option(character):
     r = tcl.evaluate("olga::say hello -smoothing soft")
     assert r.code == 1 and "floating-point" in r.result
     tcl.eval('olga::say "a mama" -smoothing 3 -command {set ::done 1}')
-    s = tcl.session
-    seen = []
-    for _ in range(150):
-        s.clock.advance()
-        s.tick()
-        seen.append(s.values.get("bilabial_occlusion", 0.0))
+    seen = run_frames(tcl, 1.5, lambda s: s.values.get("bilabial_occlusion", 0.0))
     assert max(seen) >= 95
     assert tcl.eval("info exists ::done") == "1"

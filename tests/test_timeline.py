@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 import pytest
+from tclhelp import headless_interp, run_frames
 
 from olga import commands, paths
 from olga.anim.clock import ManualClock
@@ -37,19 +38,8 @@ def closure_time(utterance, tracks, phoneme: str = "p") -> float:
     return float(ts[np.argmax(tracks["bilabial_occlusion"].at(ts))])
 
 
-def _interp(character):
-    s = Session(character, clock=ManualClock(fps=100))
-    interp = commands.make_interp(s)
-    interp.write = lambda chan, text: None
-    interp.session = s
-    return interp
-
-
-def run(interp, seconds):
-    s = interp.session
-    for _ in range(int(round(seconds * s.clock.fps))):
-        s.clock.advance()
-        s.tick()
+_interp = headless_interp
+run = run_frames
 
 
 def info(interp) -> dict:

@@ -1,0 +1,35 @@
+"""Shared helpers for tests that drive the toolkit's Tcl commands headless."""
+
+from __future__ import annotations
+
+from olga import commands
+from olga.anim.clock import ManualClock
+from olga.session import Session
+
+
+def headless_interp(character, fps: int = 100, path=None, soundtrack: bool = False):
+    """A fresh session on ``character`` with a manual clock and its interpreter; what scripts
+    ``puts`` collects in ``interp.out``; the session is ``interp.session``."""
+    s = Session(character, clock=ManualClock(fps=fps), path=path)
+    if soundtrack:
+        from olga.video import Soundtrack
+
+        s.soundtrack = Soundtrack()
+    interp = commands.make_interp(s)
+    out: list[str] = []
+    interp.write = lambda chan, text: out.append(text)
+    interp.out, interp.session = out, s
+    return interp
+
+
+def run_frames(interp, seconds: float, each=None) -> list:
+    """Advance the manual clock frame by frame for ``seconds``, ticking the session; with
+    ``each(session)``, return its value at every frame."""
+    s = interp.session
+    seen = []
+    for _ in range(int(round(seconds * s.clock.fps))):
+        s.clock.advance()
+        s.tick()
+        if each is not None:
+            seen.append(each(s))
+    return seen
