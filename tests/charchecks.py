@@ -148,3 +148,23 @@ def mouth(c, values) -> dict[str, float]:
                                         - point(c, v, "lower_lip_center"))),
             "forward": float(point(c, v, "upper_lip_center")[2]
                              - point(c, rest, "upper_lip_center")[2])}
+
+
+def check_parameters_move_their_own_region(character) -> None:
+    """Every parameter, at its extremes, moves something visibly (> 2 mm) and only parts it
+    may move; speech and face parameters never move the body."""
+    owner = part_of_vertex(character)
+    names = [p.name for p in character.parts]
+    for p in character.parameters:
+        base = BASE.get(p.name, {})
+        rest = character.evaluate(base)
+        for value in {p.max, p.min} - {p.neutral}:
+            after = character.evaluate({**base, p.name: value})
+            d = np.linalg.norm(after - rest, axis=1)
+            assert d.max() > 2.0, f"{p.name}={value} moves nothing visible ({d.max():.2f} mm)"
+            parts = {names[i] for i in np.unique(owner[np.flatnonzero(d > 1e-3)])}
+            allowed = allowed_parts(p.name, names)
+            assert parts <= allowed, f"{p.name}={value} moves {sorted(parts - allowed)}"
+            if p.group in ("speech", "face"):
+                assert not any(n.startswith(("torso", "upper_arm", "palm", "shoulder"))
+                               for n in parts), p.name

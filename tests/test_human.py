@@ -70,14 +70,4 @@ def test_human_no_interpenetration(human, data):
 
 
 def test_human_parameters_move_their_own_region(human):
-    owner = cc.part_of_vertex(human)
-    names = [p.name for p in human.parts]
-    for p in human.parameters:
-        base = cc.BASE.get(p.name, {})
-        for value in {p.max, p.min} - {p.neutral}:
-            rest = human.evaluate(base)
-            after = human.evaluate({**base, p.name: value})
-            d = np.linalg.norm(after - rest, axis=1)
-            assert d.max() > 2.0, p.name
-            parts = {names[i] for i in np.unique(owner[np.flatnonzero(d > 1e-3)])}
-            assert parts <= cc.allowed_parts(p.name, names), (p.name, parts)
+    cc.check_parameters_move_their_own_region(human)

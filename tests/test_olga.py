@@ -92,22 +92,7 @@ def test_no_interpenetration_over_random_combinations(olga, data):
 
 
 def test_every_parameter_moves_its_own_region_only(olga):
-    owner = cc.part_of_vertex(olga)
-    names = [p.name for p in olga.parts]
-    for p in olga.parameters:
-        base = cc.BASE.get(p.name, {})
-        for value in {p.max, p.min} - {p.neutral}:
-            rest = olga.evaluate(base)
-            after = olga.evaluate({**base, p.name: value})
-            idx = np.flatnonzero(np.linalg.norm(after - rest, axis=1) > 1e-3)
-            shift = np.linalg.norm(after - rest, axis=1).max()
-            assert shift > 2.0, f"{p.name}={value} moves nothing visible ({shift:.2f} mm)"
-            parts = {names[i] for i in np.unique(owner[idx])}
-            allowed = cc.allowed_parts(p.name, names)
-            assert parts <= allowed, f"{p.name}={value} moves {sorted(parts - allowed)}"
-            if p.group in ("speech", "face"):
-                assert not any(n.startswith(("torso", "upper_arm", "palm", "shoulder"))
-                               for n in parts), p.name
+    cc.check_parameters_move_their_own_region(olga)
 
 
 def test_eyelids_do_not_move_the_hands(olga):
