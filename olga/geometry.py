@@ -9,12 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def face_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Area-weighted (unnormalised) face normals ``(m, 3) float32``."""
-    v0 = vertices[triangles[:, 0]]
-    return np.cross(vertices[triangles[:, 1]] - v0, vertices[triangles[:, 2]] - v0)
-
-
 class NormalSolver:
     """Smooth vertex normals for a fixed triangle list, recomputed per frame.
 
