@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from olga import cli
+from olga import cli, fileio
 from olga.errors import OlgaError
 from olga.speech import export, tts
 from olga.speech.models import get_model
@@ -54,7 +54,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "replace", boom)
     with pytest.raises(OSError):
-        export.atomic_write(target, b"new")
+        fileio.atomic_write(target, b"new")
     assert target.read_text() == "old"
     assert os.listdir(tmp_path) == ["keep.json"]
 

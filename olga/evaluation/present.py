@@ -43,7 +43,7 @@ class Study:
 
     def _order(self) -> list[int]:
         from olga.evaluation.make import order_csv
-        from olga.speech.export import atomic_write
+        from olga.fileio import atomic_write
 
         path = self.folder / "orders" / f"{self.subject}.csv"
         by_file = {r.file: i for i, r in enumerate(self.rows)}
@@ -118,7 +118,7 @@ class Study:
         return row
 
     def save(self) -> None:
-        from olga.speech.export import atomic_write
+        from olga.fileio import atomic_write
 
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=RESPONSE_FIELDS, lineterminator="\n")

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from olga.errors import OlgaError
-from olga.fileio import atomic_write  # noqa: F401  (re-exported: the evaluation tool uses it)
+from olga.fileio import atomic_write
 from olga.speech.tts import Utterance
 
 
