@@ -229,12 +229,12 @@ def test_study_records_every_answer_atomically_and_resumes(small_set, monkeypatc
     assert [r["response"] for r in saved] == [first.consonant, "b"]
     assert saved[0]["correct"] == "1" and saved[0]["rt_s"] == "0.800"
     # a failing write keeps the file as it was and does not count the answer
-    import olga.speech.export as export
+    import olga.fileio as fileio
 
     def fail(*a, **k):
         raise OSError("disk full")
 
-    monkeypatch.setattr(export, "atomic_write", fail)
+    monkeypatch.setattr(fileio, "atomic_write", fail)
     with pytest.raises(OSError):
         st2.answer("m")
     assert st2.done == 2
