@@ -27,6 +27,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),
     "edit": ("editor.cli", "open the graphical deformation editor"),
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
+    "serve": ("olga.server.cli", "Olga as a service: other programs drive her over TCP (JSON, Tcl, BML)"),
+    "send": ("olga.server.send_cli", "send one Tcl script or BML block to a running olga serve"),
 }
 
 

@@ -28,11 +28,14 @@ class AtomicOutput:
     """A temporary file next to ``path`` that becomes ``path`` on :meth:`commit`.
 
     The new file gets the usual permissions (0666 less the umask), not the 0600 of a
-    temporary file.  Also a context manager: commit on success, discard on an exception.
+    temporary file, unless ``mode`` says otherwise (``0o600`` for a secret: it is never
+    readable by others, not even for a moment).  Also a context manager: commit on success,
+    discard on an exception.
     """
 
-    def __init__(self, path, suffix: str = ".tmp"):
+    def __init__(self, path, suffix: str = ".tmp", mode: int | None = None):
         self.path = Path(path)
+        self.mode = mode
         folder = self.path.parent if str(self.path.parent) else Path(".")
         if not folder.is_dir():
             raise OlgaError(f"cannot write {self.path}: folder {folder} does not exist")
@@ -48,7 +51,7 @@ class AtomicOutput:
         try:
             fd = os.open(self.tmp, os.O_RDONLY)
             try:
-                os.fchmod(fd, 0o666 & ~_umask())
+                os.fchmod(fd, self.mode if self.mode is not None else 0o666 & ~_umask())
                 os.fsync(fd)
             finally:
                 os.close(fd)
@@ -86,9 +89,10 @@ class AtomicOutput:
             self.discard()
 
 
-def atomic_write(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns the path."""
-    with AtomicOutput(path) as out:
+def atomic_write(path, data: bytes, mode: int | None = None) -> Path:
+    """Write ``data`` to ``path`` atomically; returns the path.  ``mode``: the file's
+    permissions (default 0666 less the umask)."""
+    with AtomicOutput(path, mode=mode) as out:
         with open(out.tmp, "wb") as f:
             f.write(data)
     return out.path

@@ -12,7 +12,10 @@ package require Tcl 8.6
 package provide olga 0.1
 
 namespace eval ::olga {
-    variable dir [file dirname [file normalize [info script]]]
+    # In a client's safe interpreter (olga serve) there is no `file`: the server reads this
+    # file and tcl/lib/*.tcl and evaluates them there itself.
+    variable dir [expr {[info commands ::file] eq "" ? ""
+                        : [file dirname [file normalize [info script]]]}]
 }
 
 # ---------------------------------------------------------------------------- options
@@ -134,6 +137,9 @@ times in seconds from now.  Returns the ids (for `olga::at -cancel`).
 
 proc ::olga::SourceLib {} {
     variable dir
+    if {$dir eq ""} {
+        return
+    }
     foreach file [lsort [glob -nocomplain -directory [file join $dir lib] *.tcl]] {
         uplevel #0 [list source $file]
     }

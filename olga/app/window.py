@@ -804,9 +804,11 @@ def open_root(class_name: str = "Olga"):
 
 
 def run(character: Path | None, script: Path | None = None, argv: Sequence[str] = (),
-        view: str = "opengl") -> int:
+        view: str = "opengl", setup: Callable | None = None) -> int:
     """Open the main window (with ``character``), run ``script`` once it shows, and return the
-    exit status when the window closes (``exit`` in Tcl closes it)."""
+    exit status when the window closes (``exit`` in Tcl closes it).  ``setup(window)`` is
+    called once the window is made, before the loop starts (``olga serve`` starts its server
+    there)."""
     from olga import commands
     from olga.anim.clock import RealClock
     from olga.session import Session
@@ -821,6 +823,8 @@ def run(character: Path | None, script: Path | None = None, argv: Sequence[str] 
     interp.eval(f"set ::argv [list {words}]; set ::argc {len(list(argv))}")
     window = MainWindow(root, session, interp, view=view)
     interp.context.view = window
+    if setup is not None:
+        setup(window)
     if script is not None:
         interp.eval(f"set ::argv0 {quote(str(script))}")
         root.after(50, lambda: window.run_script(script))

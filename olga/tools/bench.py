@@ -1,4 +1,4 @@
-"""``olga bench deform|render|speech [--json]``: benchmarks that print figures and ratios
+"""``olga bench deform|render|speech|serve [--json]``: benchmarks that print figures and ratios
 measured side by side in one run."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ BENCHES = {
     "deform": "olga.tools.bench_deform",
     "render": "olga.render.bench",
     "speech": "olga.speech.bench",
+    "serve": "olga.server.bench",
 }
 
 

@@ -1,0 +1,236 @@
+"""Drive a running ``olga serve`` from Python.
+
+::
+
+    from olga.client import Agent
+
+    with Agent(7474) as olga:                    # reads the token from the runtime folder
+        olga.say("Hello! I am Olga.", wait=True)  # returns when she has finished speaking
+        olga.run_tcl("point right; nod")
+        olga.bml('<bml id="b1" xmlns="http://www.bml-initiative.org/bml/bml-1.0">'
+                 '<speech id="s1"><text>Look <sync id="t1"/>there.</text></speech>'
+                 '<gesture id="g1" lexeme="POINT" target="right" stroke="s1:t1"/></bml>',
+                 wait=True)
+        for event in olga.events(timeout=1.0):
+            print(event)
+
+One connection, one reader thread: replies are matched to requests by id (so several threads
+may share an Agent), events go into a queue read by :meth:`Agent.events`.  Errors of the
+server's side raise :class:`AgentError` with the server's message (and Tcl's ``errorinfo``).
+Only the standard library is used.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import queue
+import socket
+import threading
+import time
+from collections.abc import Iterator
+
+from olga.errors import OlgaError
+
+DEFAULT_EVENTS = ("speech", "mark", "gesture", "bml")
+
+
+class AgentError(OlgaError):
+    """A request the server refused or that failed there."""
+
+    def __init__(self, message: str, errorinfo: str = "", errorcode: str = ""):
+        super().__init__(message)
+        self.errorinfo = errorinfo or message
+        self.errorcode = errorcode
+
+
+def _quote(s: str) -> str:
+    from olga.tclbridge import quote
+
+    return quote(s)
+
+
+class Agent:
+    """A connection to ``olga serve`` on ``host:port``.  ``token``: default read from the
+    runtime folder (``olga.server.token.read(port)``); ``events``: the event kinds to
+    subscribe to (``"all"``, or a list of ``speech phoneme mark gesture bml``)."""
+
+    def __init__(self, port: int = 7474, host: str = "127.0.0.1", token: str | None = None,
+                 events=DEFAULT_EVENTS, timeout: float = 30.0, name: str = "olga.client"):
+        if token is None:
+            from olga.server import token as tokens
+
+            token = tokens.read(port)
+        self.timeout = timeout
+        self._ids = itertools.count(1)
+        self._lock = threading.Lock()
+        self._waiting: dict = {}
+        self._events: queue.Queue = queue.Queue(maxsize=100000)
+        self._ended: dict[str, set] = {"speech": set(), "bml": set()}
+        self._cond = threading.Condition()
+        self.closed = False
+        self.close_reason = ""
+        try:
+            self._sock = socket.create_connection((host, port), timeout=timeout)
+        except OSError as exc:
+            raise AgentError(f"cannot connect to olga serve at {host}:{port}: "
+                             f"{exc.strerror or exc}") from None
+        self._sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._file = self._sock.makefile("rb")
+        hello = {"id": 0, "token": token, "client": name,
+                 "events": events if events == "all" else list(events or ())}
+        self._send(hello)
+        self._sock.settimeout(timeout)
+        line = self._file.readline()
+        if not line:
+            raise AgentError("olga serve closed the connection during the greeting")
+        reply = json.loads(line)
+        if not reply.get("ok"):
+            self._sock.close()
+            raise AgentError(f"olga serve refused the connection: {reply.get('error')}")
+        self.info = reply["result"]
+        self._sock.settimeout(None)
+        self._reader = threading.Thread(target=self._read, name="olga-client", daemon=True)
+        self._reader.start()
+
+    # ------------------------------------------------------------------ plumbing
+
+    def _send(self, obj: dict) -> None:
+        data = (json.dumps(obj, ensure_ascii=False) + "\n").encode("utf-8")
+        with self._lock:
+            try:
+                self._sock.sendall(data)
+            except OSError as exc:
+                raise AgentError(f"the connection to olga serve is gone: {exc}") from None
+
+    def _read(self) -> None:
+        try:
+            for line in self._file:
+                msg = json.loads(line)
+                if "event" in msg:
+                    self._event(msg)
+                    continue
+                slot = self._waiting.get(msg.get("id"))
+                if slot is not None:
+                    slot[1] = msg
+                    slot[0].set()
+        except (OSError, ValueError) as exc:
+            self.close_reason = str(exc)
+        finally:
+            self.closed = True
+            for slot in list(self._waiting.values()):
+                slot[0].set()
+            with self._cond:
+                self._cond.notify_all()
+
+    def _event(self, msg: dict) -> None:
+        kind = msg.get("event")
+        if kind == "speech_end":
+            with self._cond:
+                self._ended["speech"].add(msg.get("utterance"))
+                self._cond.notify_all()
+        elif kind == "blockProgress" and msg.get("status") in ("end", "failed", "cancelled"):
+            with self._cond:
+                self._ended["bml"].add(msg.get("block"))
+                self._cond.notify_all()
+        try:
+            self._events.put_nowait(msg)
+        except queue.Full:  # nobody reads them: keep the newest
+            try:
+                self._events.get_nowait()
+                self._events.put_nowait(msg)
+            except queue.Empty:
+                pass
+
+    def request(self, timeout: float | None = None, **fields) -> dict:
+        """Send one request (``tcl=...``, ``bml=...``, ``subscribe=...``) and return the
+        server's reply as a dict (raises :class:`AgentError` if the reply does not come)."""
+        ident = next(self._ids)
+        slot = [threading.Event(), None]
+        self._waiting[ident] = slot
+        try:
+            self._send({"id": ident, **fields})
+            if not slot[0].wait(self.timeout if timeout is None else timeout):
+                raise AgentError(f"no reply from olga serve within {self.timeout:g} s")
+            if slot[1] is None:
+                raise AgentError("the connection to olga serve closed"
+                                 + (f": {self.close_reason}" if self.close_reason else ""))
+            return slot[1]
+        finally:
+            self._waiting.pop(ident, None)
+
+    def result(self, reply: dict):
+        """A reply's result; :class:`AgentError` if it is an error."""
+        if not reply.get("ok"):
+            raise AgentError(reply.get("error", "error"), reply.get("errorinfo", ""),
+                             reply.get("errorcode", ""))
+        return reply.get("result")
+
+    # ------------------------------------------------------------------ the API
+
+    def run_tcl(self, script: str, timeout: float | None = None) -> str:
+        """Evaluate a Tcl script in this client's interpreter; returns its result."""
+        return self.result(self.request(timeout, tcl=script))
+
+    def say(self, text: str, wait: bool = False, timeout: float | None = None, **options) -> int:
+        """``olga::say`` the text (options as keywords: ``voice="en-us"``, ``rate=160``,
+        ``ssml=True`` ...); returns the utterance id.  ``wait``: return when it has been
+        spoken (needs the ``speech`` events, subscribed by default)."""
+        words = ["olga::say", _quote(text)]
+        for key, value in options.items():
+            flag = "-" + key.replace("_", "-")
+            if value is True:
+                words.append(flag)
+            elif value not in (None, False):
+                words += [flag, _quote(str(value))]
+        ident = int(self.run_tcl(" ".join(words)))
+        if wait:
+            self.wait_for("speech", ident, timeout)
+        return ident
+
+    def bml(self, xml: str, wait: bool = False, timeout: float | None = None) -> dict:
+        """Realise a BML block; returns ``{block, start, end, sync: {...}}`` as scheduled
+        (session times).  ``wait``: return when the block has ended (``bml`` events)."""
+        result = self.result(self.request(timeout, bml=xml))
+        if wait:
+            self.wait_for("bml", result["block"], timeout)
+        return result
+
+    def wait_for(self, kind: str, ident, timeout: float | None = None) -> None:
+        """Wait until utterance ``ident`` has ended (``kind="speech"``) or BML block ``ident``
+        (``kind="bml"``)."""
+        end = time.monotonic() + (120.0 if timeout is None else timeout)
+        with self._cond:
+            while ident not in self._ended[kind]:
+                if self.closed:
+                    raise AgentError("the connection to olga serve closed while waiting")
+                left = end - time.monotonic()
+                if left <= 0:
+                    raise AgentError(f"{kind} {ident} did not end within the time given")
+                self._cond.wait(left)
+
+    def subscribe(self, kinds="all") -> list:
+        return self.result(self.request(subscribe=kinds))
+
+    def events(self, timeout: float | None = None) -> Iterator[dict]:
+        """The events received, in order; stops after ``timeout`` seconds without one (None:
+        waits for ever, until the connection closes)."""
+        while True:
+            try:
+                yield self._events.get(timeout=timeout if timeout is not None else 0.5)
+            except queue.Empty:
+                if timeout is not None or self.closed:
+                    return
+
+    def close(self) -> None:
+        try:
+            self._sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+        self._sock.close()
+
+    def __enter__(self) -> Agent:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

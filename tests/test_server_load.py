@@ -1,0 +1,184 @@
+"""olga serve under load and with misbehaving clients: no lost or duplicated reply, the
+animation loop keeps its frame rate, a killed client or one that never reads does not stop the
+server or the others.  A real server process on 127.0.0.1 (it stops by itself)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from serverhelp import ServerProcess
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    srv = ServerProcess(tmp_path_factory.mktemp("runtime"))
+    yield srv
+    srv.stop()
+
+
+def test_fifty_clients_while_speaking(server):
+    from olga.server.bench import load
+
+    r = load(server.port, server.token, clients=50, commands=200)
+    print(r)
+    assert r["replies"] == 10000 and r["lost"] == 0 and r["wrong"] == 0, r
+    assert r["speaking_during_load"], r
+    # >= 90 % of the loop's rate (60 fps target) while 10000 requests come in
+    assert r["fps"] >= 0.9 * 60.0, r
+    assert server.alive()
+
+
+def _witness_latency(agent, n: int = 20) -> float:
+    worst = 0.0
+    for i in range(n):
+        t0 = time.perf_counter()
+        assert agent.run_tcl(f"expr {{{i} + 1}}") == str(i + 1)
+        worst = max(worst, time.perf_counter() - t0)
+    return worst
+
+
+def test_client_killed_mid_command(server):
+    witness = server.agent(events=())
+    code = textwrap.dedent(f"""
+        import json, socket, time
+        s = socket.create_connection(("127.0.0.1", {server.port}))
+        s.sendall((json.dumps({{"token": {server.token!r}}}) + "\\n").encode())
+        s.recv(4096)
+        busy = "set t [clock milliseconds]; while {{[clock milliseconds] - $t < 400}} {{}}"
+        for i in range(30):
+            s.sendall((json.dumps({{"id": i, "tcl": busy if i == 0 else "olga::say {{Hello there.}}"}}) + "\\n").encode())
+        print("sent", flush=True)
+        time.sleep(60)
+    """)
+    p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "sent"
+    p.kill()  # mid-command: its first script is still running in the server
+    p.wait()
+    time.sleep(0.2)
+    assert _witness_latency(witness) < 5.0
+    assert server.alive()
+    for _ in range(100):
+        if "gone: the client closed the connection" in server.log() or \
+                "gone: read failed" in server.log():
+            break
+        time.sleep(0.1)
+    witness.run_tcl("olga::stop")
+    witness.close()
+
+
+def test_client_that_never_reads(server):
+    """It asks for every event and for big replies and reads nothing: its own buffer fills,
+    its events are dropped, at 32 MiB it is disconnected; the others are served meanwhile."""
+    witness = server.agent(events=())
+    hog = server.raw()
+    hog.send({"id": 0, "subscribe": "all"})
+    hog.sock.setblocking(False)
+    line = b'{"id": 1, "tcl": "string repeat x 3000000"}\n'
+    sent = 0
+    t_end = time.monotonic() + 60
+    while sent < 60 and time.monotonic() < t_end:
+        try:
+            hog.sock.send(line)
+            sent += 1
+        except BlockingIOError:
+            time.sleep(0.05)
+    witness.run_tcl("olga::say {I keep talking to the others.} -rate 300")
+    assert _witness_latency(witness) < 5.0
+    for _ in range(300):
+        if "does not read" in server.log():
+            break
+        time.sleep(0.1)
+    assert "does not read" in server.log(), server.log()[-2000:]
+    assert server.alive()
+    assert _witness_latency(witness) < 5.0
+    hog.close()
+    witness.close()
+
+
+def test_queue_and_rate_limits(tmp_path):
+    """A client may have 64 requests waiting; beyond its rate it is told so at once."""
+    srv = ServerProcess(tmp_path / "rt", "--rate", "20", max_time=120)
+    try:
+        c = srv.raw()
+        for i in range(60):
+            c.send({"id": i, "tcl": "expr 1"})
+        replies = [c.reply() for _ in range(60)]
+        refused = [r for r in replies if not r["ok"]]
+        assert refused and all("too many requests" in r["error"] for r in refused)
+        assert sorted(r["id"] for r in replies) == list(range(60))  # each answered once
+        time.sleep(1.5)
+        c.send({"id": 99, "tcl": "expr 2"})
+        assert c.reply() == {"id": 99, "ok": True, "result": "2"}
+    finally:
+        srv.stop()
+
+
+def test_idle_timeout(tmp_path):
+    srv = ServerProcess(tmp_path / "rt", "--idle-timeout", "1", max_time=120)
+    try:
+        c = srv.raw()
+        msg = c.recv()
+        assert msg["event"] == "closing" and "idle" in msg["why"]
+        assert c.closed_by_server()
+        assert srv.alive()
+    finally:
+        srv.stop()
+
+
+def test_python_client_say_wait_and_events(server):
+    with server.agent(events=("speech", "mark", "phoneme")) as olga:
+        t0 = time.monotonic()
+        ident = olga.say("Hello <mark name='m1'/>there.", wait=True, rate=260, ssml=True)
+        assert time.monotonic() - t0 > 0.3  # it waited for the speech
+        events = [e for e in olga.events(timeout=0.3) if e.get("utterance") == ident]
+        kinds = [e["event"] for e in events]
+        assert kinds[0] == "speech_start" and kinds[-1] == "speech_end", kinds
+        assert "mark" in kinds and kinds.count("phoneme") >= 5
+        times = [e["time"] for e in events]
+        assert times == sorted(times)  # on the session clock, in order
+        mark = next(e for e in events if e["event"] == "mark")
+        assert mark["name"] == "m1"
+        assert any(e.get("viseme") == "DD" or e.get("viseme") for e in events
+                   if e["event"] == "phoneme")
+
+
+def test_tcl_example_client(server):
+    import shutil
+
+    from olga import paths
+
+    if shutil.which("tclsh") is None:
+        pytest.skip("no tclsh")
+    r = subprocess.run(["tclsh", str(paths.TCL / "examples" / "client.tcl"), str(server.port),
+                        "expr {6 * 7}"], capture_output=True, text=True, timeout=60,
+                       env=server.env)
+    assert r.returncode == 0, r.stderr
+    assert 'reply: {"id":1,"ok":true,"result":"42"}' in r.stdout, r.stdout
+
+
+def test_shell_example_with_dev_tcp(server):
+    script = (f'TOKEN=$(cat "$XDG_RUNTIME_DIR/olga/server-{server.port}.token")\n'
+              f"exec 3<>/dev/tcp/127.0.0.1/{server.port}\n"
+              """printf '{"token":"%s"}\\n{"id":1,"tcl":"expr {6 * 7}"}\\n' "$TOKEN" >&3\n"""
+              "head -n 2 <&3\n")
+    r = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=60,
+                       env=server.env)
+    assert r.stdout.splitlines()[-1] == '{"id":1,"ok":true,"result":"42"}', r
+
+
+def test_olga_send(server):
+    cmd = [sys.executable, "-m", "olga.cli", "send", "--port", str(server.port)]
+    r = subprocess.run(cmd + ["puts hi; expr {6 * 7}"], capture_output=True, text=True,
+                       env=server.env, timeout=60)
+    assert r.returncode == 0 and r.stdout == "hi\n42\n", r
+    r = subprocess.run(cmd + ["exec ls"], capture_output=True, text=True, env=server.env,
+                       timeout=60)
+    assert r.returncode == 1 and 'invalid command name "exec"' in r.stderr
+    assert "Traceback" not in r.stderr
