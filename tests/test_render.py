@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -270,12 +271,30 @@ def test_bench_measure_reports_every_stage(gl, toy_character):
 
 @pytest.mark.slow
 def test_renders_with_no_x_server(tmp_path):
-    """A fresh process without DISPLAY renders a PNG (EGL surfaceless)."""
+    """A fresh process without DISPLAY renders the character through an EGL context: a context is
+    current while it draws, the GL reports its renderer, and the image holds the character."""
     script = (
-        "import sys; sys.path.insert(0, 'tests'); from conftest import _toy_character;"
-        "from olga.render.offscreen import render_character; from olga.render.scene import save_png;"
-        f"save_png(render_character(_toy_character(), width=64, height=48), {str(tmp_path / 'a.png')!r});"
-        "import OpenGL.platform as p; print(type(p.PLATFORM).__name__)"
+        "import sys, json; sys.path.insert(0, 'tests'); from conftest import _toy_character\n"
+        "import numpy as np\n"
+        "from olga.render.offscreen import OffscreenView, _shared_display\n"
+        "from olga.render.renderer import Renderer\n"
+        "from olga.render.camera import Camera\n"
+        "from olga.render.scene import save_png\n"
+        "c = _toy_character()\n"
+        "with OffscreenView(64, 48) as view:\n"
+        "    egl, _ = _shared_display()\n"
+        "    from OpenGL import GL\n"
+        "    r = Renderer(c)\n"
+        "    image = view.render(r, Camera.preset('face', c, aspect=64 / 48))\n"
+        "    info = {'context': bool(egl.eglGetCurrentContext()),\n"
+        "            'is_view': view.context.is_current(),\n"
+        "            'renderer': GL.glGetString(GL.GL_RENDERER).decode(),\n"
+        "            'version': GL.glGetString(GL.GL_VERSION).decode()}\n"
+        "    r.release()\n"
+        f"save_png(image, {str(tmp_path / 'a.png')!r})\n"
+        "info['colours'] = int(len(np.unique(image.reshape(-1, 3), axis=0)))\n"
+        "info['centre_differs'] = bool((image[24, 32] != image[1, 1]).any())\n"
+        "print(json.dumps(info))\n"
     )
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY",
                                                             "PYOPENGL_PLATFORM", "EGL_PLATFORM")}
@@ -283,7 +302,11 @@ def test_renders_with_no_x_server(tmp_path):
     out = subprocess.run([sys.executable, "-c", script], env=env, cwd=root, capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "EGLPlatform"
+    info = json.loads(out.stdout.strip().splitlines()[-1])
+    assert info["context"] and info["is_view"], info  # an EGL context was current while drawing
+    assert info["renderer"] and info["version"][0].isdigit(), info
+    assert int(info["version"].split(".")[0]) >= 3, info
+    assert info["colours"] > 10 and info["centre_differs"], info  # the character, not a blank
     assert (tmp_path / "a.png").stat().st_size > 100
 
 
