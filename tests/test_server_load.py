@@ -10,7 +10,6 @@ import textwrap
 import time
 
 import pytest
-
 from serverhelp import ServerProcess
 
 pytestmark = pytest.mark.slow
