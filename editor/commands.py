@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from olga import commands as toolkit
-from olga.commands import Context
+from olga import toolkit
+from olga.context import Context
 from olga.errors import OlgaError
 from olga.tclbridge import CommandTable, Interp
 
@@ -27,7 +27,7 @@ class EditContext(Context):
     """What a command acts on: the editor session, the interpreter, the window (None
     headless).  ``editor`` may be replaced (``olga::edit::open``).
 
-    It is also the toolkit's :class:`olga.commands.Context`: ``session`` is the editor's
+    It is also the toolkit's :class:`olga.context.Context`: ``session`` is the editor's
     session on the character being edited, so ``olga::param``, ``olga::traj``, ``olga::say``,
     gestures ... act on the live edited character."""
 
@@ -53,9 +53,9 @@ class EditContext(Context):
 
 
 def full_table() -> CommandTable:
-    """The toolkit's commands (``olga.commands.TABLE``) plus the editor's; the toolkit's
-    ``olga::character load`` opens the file for editing (``olga::edit::open``)."""
-    table = toolkit.TABLE.copy()
+    """The toolkit's commands (``olga.toolkit.build_table``) plus the editor's after them; the
+    toolkit's ``olga::character load`` opens the file for editing (``olga::edit::open``)."""
+    table = toolkit.build_table()
     for row in TABLE:
         if row.func is not None and row.name not in table:
             table.add(row.name, row.spec, row.func, row.help, row.source)

@@ -1,8 +1,10 @@
-"""The toolkit's Tcl commands: rows of the one command table, ``TABLE``.
+"""The stage's Tcl commands: the character, parameters, trajectories, time, camera, images.
 
-Each function takes the :class:`Context` first (the session on stage, the interpreter, the
-window's view if there is one) and its Tcl arguments as keywords, converted by their
-annotations (see ``olga.tclbridge``).  The GUI adds nothing of its own: sliders, menus and the
+Rows for the one command table, added by :func:`register` when the composition root
+(``olga.toolkit.build_table``) calls it; importing this module adds nothing anywhere.
+Each function takes the :class:`~olga.context.Context` first (the session on stage, the
+interpreter, the window's view if there is one) and its Tcl arguments as keywords, converted
+by their annotations (see ``olga.tclbridge``).  The GUI adds nothing of its own: sliders, menus and the
 console call these same commands.
 
 Units: seconds, degrees, and each parameter's own unit; camera pans in view heights.
@@ -13,49 +15,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from olga.errors import OlgaError
-from olga.tclbridge import CommandTable, Interp
+from olga.tclbridge import Rows
 
-TABLE = CommandTable()
-command = TABLE.command
+ROWS = Rows()
+command = ROWS.command
 
 
-class Context:
-    """What a command acts on.  ``view``: the window's view (None headless); ``render_image``
-    may be replaced by the host (tests, the window) to render ``olga::render``."""
-
-    def __init__(self, session, interp: Interp | None = None, view=None):
-        self.session = session
-        self.interp = interp
-        self.view = view
-
-    def require(self):
-        """The character on stage; an error if there is none."""
-        if self.session is None:
-            raise OlgaError("no session: this interpreter only documents the commands")
-        return self.session.require_character()
-
-    @property
-    def character(self):
-        return self.require()
-
-    def camera(self):
-        """The session's camera, made from the "face" preset on first use."""
-        self.require()
-        if self.session.camera is None:
-            from olga.render.camera import Camera
-
-            self.session.camera = Camera.preset("face", self.session.character, self._vertices())
-        return self.session.camera
-
-    def _vertices(self):
-        return self.session.vertices
-
-    def run_script(self, script: str) -> None:
-        """Evaluate ``script`` at global level now; an error is reported on stderr with its
-        ``errorInfo`` (as Tcl's ``bgerror`` would), not raised into the animation loop."""
-        r = self.interp.evaluate(script)
-        if r.code == 1 and self.interp.exit_code is None:
-            self.interp.background_error(r.errorinfo, "error in scheduled script")
+def register(table) -> None:
+    """Add the stage's rows (character, parameters, trajectories, time, camera, images) to
+    ``table``, in the order of this module."""
+    ROWS.register(table)
 
 
 # ---------------------------------------------------------------------------- the character
@@ -389,27 +358,3 @@ def release_offscreen() -> None:
         renderer.release()
         view.release()
     _OFFSCREEN.clear()
-
-
-# ---------------------------------------------------------------------------- making one
-
-
-def make_interp(session, root=None, view=None, package: bool = True) -> Interp:
-    """An interpreter with the toolkit's commands acting on ``session``, the Tcl package
-    ``olga`` loaded (``tcl/olga.tcl``).  ``root``: a ``tkinter.Tk`` to use (with a display)."""
-    ctx = Context(session, None, view)
-    interp = Interp(TABLE, ctx, root=root)
-    ctx.interp = interp
-    if session is not None:
-        session.error_handler = lambda exc: interp.write("stderr", f"error: {exc}\n")
-    if package:
-        interp.load_package()
-    return interp
-
-
-# ---------------------------------------------------------------------------- other subsystems
-
-# Their command modules add rows to TABLE when imported (they import TABLE from here).
-from olga.anim import commands as _anim_commands  # noqa: E402,F401
-from olga.app import timeline as _timeline  # noqa: E402,F401
-from olga.speech import commands as _speech_commands  # noqa: E402,F401

@@ -224,6 +224,32 @@ class CommandTable:
         return out
 
 
+class Rows:
+    """The rows one subsystem contributes, in the order its module lists them.
+
+    A module writes ``ROWS = Rows()`` and decorates its functions with ``@ROWS.command(name,
+    spec)``; that only records them in the module's own list.  Nothing reaches a table until the
+    composition root (``olga.toolkit.build_table``) calls the module's ``register(table)``,
+    usually ``ROWS.register``, so no table depends on which module was imported first."""
+
+    def __init__(self):
+        self._rows: list[tuple[str, str, Callable, str]] = []
+
+    def command(self, name: str, spec: str = "", help: str = ""):
+        """Decorator: record ``func`` as the row ``name``/``spec`` (help: its docstring)."""
+
+        def deco(func):
+            self._rows.append((name, spec, func, help))
+            return func
+
+        return deco
+
+    def register(self, table: CommandTable) -> None:
+        """Add the rows to ``table``, in order."""
+        for name, spec, func, help in self._rows:
+            table.add(name, spec, func, help)
+
+
 def _check_signature(row: Command) -> None:
     params = inspect.signature(row.func).parameters
     names = list(params)[1:]
@@ -764,9 +790,9 @@ def _row(r: Command) -> str:
 
 def standard_markdown() -> str:
     """The docs of the toolkit's own table with the Tcl package loaded (no character)."""
-    from olga import commands
+    from olga import toolkit
 
-    interp = commands.make_interp(session=None)
+    interp = toolkit.make_interp(session=None)
     return render_markdown(interp.table)
 
 

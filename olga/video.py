@@ -648,7 +648,7 @@ def script_session(script, *, character=None, fps: float = DEFAULT_FPS, argv=(),
     from olga.render import offscreen
 
     offscreen.prepare_platform()
-    from olga.app.runner import Headless, character_path
+    from olga.headless import Headless, character_path
 
     fps = check_fps(fps)
     script = Path(script) if script is not None else None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from olga import commands
+from olga import toolkit
 from olga.anim.clock import ManualClock
 from olga.session import Session
 
@@ -15,7 +15,7 @@ def headless_interp(character, fps: int = 100, path=None, soundtrack: bool = Fal
         from olga.video import Soundtrack
 
         s.soundtrack = Soundtrack()
-    interp = commands.make_interp(s)
+    interp = toolkit.make_interp(s)
     out: list[str] = []
     interp.write = lambda chan, text: out.append(text)
     interp.out, interp.session = out, s

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from olga import commands, paths
+from olga import paths, toolkit
 from olga.anim.clock import ManualClock
 from olga.app.console import CONTINUE, PROMPT, ConsoleModel
 from olga.session import Session
@@ -14,7 +14,7 @@ from olga.session import Session
 def interp():
     s = Session(clock=ManualClock())
     s.load(paths.default_character())
-    return commands.make_interp(s)
+    return toolkit.make_interp(s)
 
 
 @pytest.fixture

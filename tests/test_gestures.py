@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rigs import humanoid
 
-from olga import commands, paths
+from olga import paths, toolkit
 from olga.anim import ik
 from olga.anim.clock import ManualClock
 from olga.anim.track import Track
@@ -34,7 +34,7 @@ class Stage:
 
     def __init__(self, character):
         self.session = Session(character, clock=ManualClock(fps=FPS))
-        self.tcl = commands.make_interp(self.session)
+        self.tcl = toolkit.make_interp(self.session)
         assert self.tcl.eval("olga::idle") == "0"
 
     def eval(self, script: str) -> str:
@@ -476,7 +476,7 @@ def test_say_marks_must_be_pairs(body):
 @pytest.mark.parametrize("character", ["olga.glb", "human.glb", "testhead.glb"])
 def test_showcase_runs_headless_without_errors(character):
     pytest.importorskip("espeakng_loader")
-    from olga.app.runner import Headless
+    from olga.headless import Headless
 
     path = paths.CHARACTERS / character
     if not path.exists():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from rigs import humanoid
 
-from olga import commands, paths
+from olga import paths, toolkit
 from olga.anim import idle
 from olga.anim.clock import ManualClock, RealClock
 from olga.session import Session
@@ -20,7 +20,7 @@ def body():
 
 def _session(character, fps=100, seed=3):
     s = Session(character, clock=ManualClock(fps=fps))
-    tcl = commands.make_interp(s)
+    tcl = toolkit.make_interp(s)
     tcl.eval(f"olga::idle on -seed {seed}")
     return s, tcl
 
@@ -104,7 +104,7 @@ def test_idle_is_not_scheduled_work(body):
 
 
 def test_headless_run_finishes_with_idle_on(tmp_path):
-    from olga.app.runner import Headless
+    from olga.headless import Headless
 
     script = tmp_path / "s.tcl"
     script.write_text("olga::idle on\nolga::traj jaw_rotation {0.5 10}\n")
@@ -116,10 +116,10 @@ def test_headless_run_finishes_with_idle_on(tmp_path):
 
 def test_idle_auto_is_on_live_and_off_offline(body):
     live = Session(body, clock=RealClock())
-    assert commands.make_interp(live).eval("olga::idle") == "1"
+    assert toolkit.make_interp(live).eval("olga::idle") == "1"
     assert idle.active(live)
     offline = Session(body, clock=ManualClock())
-    assert commands.make_interp(offline).eval("olga::idle") == "0"
+    assert toolkit.make_interp(offline).eval("olga::idle") == "0"
     assert not idle.active(offline)
 
 

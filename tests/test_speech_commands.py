@@ -5,20 +5,9 @@ from __future__ import annotations
 import pytest
 from tclhelp import headless_interp, run_frames
 
-from olga import commands, paths
+from olga import paths, toolkit
 from olga.anim.clock import ManualClock
 from olga.session import Session
-
-_TABLE = commands.TABLE.copy()  # speech rows go into a copy: the standard table stays as it is
-
-
-@pytest.fixture(autouse=True)
-def speech_table(monkeypatch):
-    monkeypatch.setattr(commands, "TABLE", _TABLE)
-    from olga.speech import commands as speech_commands
-
-    speech_commands.register(_TABLE)
-    return _TABLE
 
 
 @pytest.fixture(scope="module")
@@ -146,7 +135,7 @@ def test_live_session_follows_the_audio_clock(character):
     from olga.speech.audio import AudioClock, AudioWarning
 
     s = Session(character, clock=RealClock())
-    tcl = commands.make_interp(s)
+    tcl = toolkit.make_interp(s)
     tcl.write = lambda chan, text: None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", AudioWarning)

@@ -10,12 +10,11 @@ import numpy as np
 import pytest
 from tclhelp import headless_interp, run_frames
 
-from olga import commands, paths
+from olga import paths, toolkit
 from olga.anim.clock import ManualClock
-from olga.app import timeline
 from olga.session import Session
 from olga.speech import commands as speech_commands
-from olga.speech import export, tts
+from olga.speech import export, timeline, tts
 from olga.speech.models import get_model
 from olga.speech.rules import PARAMETERS
 
@@ -239,7 +238,7 @@ def test_timeline_panel_in_the_main_window(tmp_path):
     root = open_root()
     session = Session(clock=RealClock())
     session.load(paths.default_character())
-    interp = commands.make_interp(session, root=root)
+    interp = toolkit.make_interp(session, root=root)
     window = MainWindow(root, session, interp)  # the default size: the window grows for it
     interp.context.view = window
     try:

@@ -77,7 +77,7 @@ def view_part(app, image):
 
 @pytest.fixture(scope="module")
 def app():
-    from olga import commands, paths
+    from olga import paths, toolkit
     from olga.anim.clock import RealClock
     from olga.app.window import MainWindow, open_root
     from olga.session import Session
@@ -85,7 +85,7 @@ def app():
     root = open_root()
     session = Session(clock=RealClock())
     session.load(paths.default_character())
-    interp = commands.make_interp(session, root=root)
+    interp = toolkit.make_interp(session, root=root)
     window = MainWindow(root, session, interp, size=(1100, 760))
     interp.context.view = window
     if "olga::idle" in interp.table:  # still pictures: idle life is tested on its own
@@ -323,7 +323,7 @@ def test_olga_without_arguments_opens_the_main_window():
 
 def test_offscreen_image_view_when_opengl_is_not_there():
     """The fallback view (EGL images in a Tk photo) shows the character and follows commands."""
-    from olga import commands, paths
+    from olga import paths, toolkit
     from olga.anim.clock import RealClock
     from olga.app.window import MainWindow, open_root
     from olga.session import Session
@@ -331,7 +331,7 @@ def test_offscreen_image_view_when_opengl_is_not_there():
     root = open_root()
     session = Session(clock=RealClock())
     session.load(paths.default_character())
-    interp = commands.make_interp(session, root=root)
+    interp = toolkit.make_interp(session, root=root)
     window = MainWindow(root, session, interp, view="offscreen-image", size=(900, 700))
     try:
         interp.eval("olga::idle off")

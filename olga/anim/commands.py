@@ -1,6 +1,6 @@
 """Tcl commands for gestures: arm and gaze poses (inverse kinematics), targets, idle life.
 
-Rows of the one command table (``olga.commands.TABLE``).  The gesture and expression templates
+Rows for the one command table, added by :func:`register` (called by ``olga.toolkit``).  The gesture and expression templates
 themselves are Tcl procedures in ``tcl/lib/`` built from ``olga::traj``; these commands give
 them what Tcl should not compute: where things are, and the joint values that point or look at
 them (``olga.anim.ik``).
@@ -26,10 +26,17 @@ import numpy as np
 
 from olga.anim import idle as idle_
 from olga.anim import ik
-from olga.commands import TABLE
 from olga.errors import OlgaError
+from olga.tclbridge import Rows
 
-command = TABLE.command
+ROWS = Rows()
+command = ROWS.command
+
+
+def register(table) -> None:
+    """Add the gesture rows (targets, arm and gaze poses, idle life, held values) to ``table``."""
+    ROWS.register(table)
+
 
 CAMERA_WORDS = ("camera", "viewer", "user")
 #: the eyes' distance to the camera when there is no camera yet (mm)

@@ -40,7 +40,7 @@ def main(args) -> int:
 
     offscreen.prepare_platform()  # before anything imports OpenGL
     from olga import commands
-    from olga.app.runner import Headless, character_path
+    from olga.headless import Headless, character_path
 
     out = Path(args.output)
     if out.suffix.lower() != ".png":  # the whole script, through its exporter (olga.export)

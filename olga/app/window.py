@@ -807,7 +807,7 @@ def run(character: Path | None, script: Path | None = None, argv: Sequence[str] 
         view: str = "opengl") -> int:
     """Open the main window (with ``character``), run ``script`` once it shows, and return the
     exit status when the window closes (``exit`` in Tcl closes it)."""
-    from olga import commands
+    from olga import toolkit
     from olga.anim.clock import RealClock
     from olga.session import Session
     from olga.tclbridge import quote
@@ -816,7 +816,7 @@ def run(character: Path | None, script: Path | None = None, argv: Sequence[str] 
     session = Session(clock=RealClock())
     if character is not None:
         session.load(character)
-    interp = commands.make_interp(session, root=root)
+    interp = toolkit.make_interp(session, root=root)
     words = " ".join(quote(str(a)) for a in argv)
     interp.eval(f"set ::argv [list {words}]; set ::argc {len(list(argv))}")
     window = MainWindow(root, session, interp, view=view)

@@ -42,17 +42,12 @@ def _say_ms(character) -> float | None:
     if character is None:
         return None
     try:
-        from olga import commands
+        from olga import toolkit
         from olga.anim.clock import ManualClock
         from olga.session import Session
-        from olga.speech import commands as speech_commands
 
-        table = commands.TABLE.copy()
-        speech_commands.register(table)
         session = Session(character, clock=ManualClock(fps=100))
-        from olga.tclbridge import Interp
-
-        interp = Interp(table, commands.Context(session))
+        interp = toolkit.make_interp(session, package=False)
     except Exception:  # noqa: BLE001 - no Tcl here: the figure is left out
         return None
 

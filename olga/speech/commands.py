@@ -1,7 +1,7 @@
 """Tcl commands of speech: ``olga::say`` and the speech side of ``olga::stop``.
 
-Importing this module adds its rows to the one command table (``olga.commands.TABLE``, through
-:func:`register`); an interpreter made afterwards (``olga.commands.make_interp``) has them.
+Rows for the one command table, added by :func:`register` when the composition root
+(``olga.toolkit.build_table``) calls it; importing this module adds nothing anywhere.
 
 ``olga::say text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-smoothing f?
 ?-command script? ?-mark script? ?-ssml? ?-interrupt?`` returns at once (an id).  The text is synthesised
@@ -33,7 +33,6 @@ import weakref
 from collections import deque
 from dataclasses import dataclass, field, replace
 
-from olga.commands import TABLE
 from olga.errors import OlgaError
 from olga.tclbridge import quote
 
@@ -384,6 +383,3 @@ def register(table) -> None:
     table.add("olga::stop", row.spec, stop,
               row.help + "\n\nWithout a layer, or with `speech`, it also cuts the speech "
               "(`olga::say`): the sound stops and waiting utterances are dropped.")
-
-
-register(TABLE)

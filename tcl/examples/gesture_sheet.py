@@ -47,12 +47,12 @@ FPS = 50
 
 def tile(character, script: str, at: float, camera: str) -> np.ndarray:
     """``(h, w, 3) uint8``: the character ``at`` seconds into ``script``."""
-    from olga import commands
+    from olga import toolkit
     from olga.anim.clock import ManualClock
     from olga.session import Session
 
     session = Session(character, clock=ManualClock(fps=FPS))
-    tcl = commands.make_interp(session)
+    tcl = toolkit.make_interp(session)
     tcl.eval("olga::idle off")
     tcl.eval(f"olga::camera preset {camera}")
     if camera == "body":
