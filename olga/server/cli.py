@@ -144,14 +144,14 @@ def _attach_window(window, time_limit, start, max_time) -> None:
 
 
 def _headless(character: Path, time_limit, start, max_time) -> int:
-    from olga import commands
+    from olga import toolkit
     from olga.anim.clock import RealClock
     from olga.server.host import HeadlessLoop
     from olga.session import Session
 
     session = Session(clock=RealClock())
     session.load(character)
-    interp = commands.make_interp(session)
+    interp = toolkit.make_interp(session)
     host = _make_host(interp, time_limit)
     loop = HeadlessLoop(host)
     interp.context.view = loop  # olga::stats reports the headless loop
