@@ -22,8 +22,10 @@ The gesture and expression templates (``tcl/olga.tcl``, ``tcl/lib/*.tcl``) are r
 server and evaluated in each child, so a client's gesture procedures, and anything it renames
 or redefines, live in its own interpreter only.
 
-Each evaluation runs under a time limit (``interp limit ... time``, default 0.25 s): a
-``while 1 {}`` ends with "time limit exceeded" instead of stopping the animation.
+Each evaluation runs under a time limit (``interp limit ... time``, default 1 s of the
+client's own Tcl; time spent inside the toolkit's commands, such as the first inverse
+kinematics of a gesture, moves the limit on): a ``while 1 {}`` ends with "time limit
+exceeded" instead of stopping the animation.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import dataclasses
 import functools
 import hmac
 import secrets
+import time
 from pathlib import Path
 
 from olga.errors import OlgaError
@@ -51,6 +54,8 @@ SCRIPT_WORDS = ("script", "-script", "-command", "-mark")
 #: default time limit of one evaluation (seconds; the first gesture of a kind computes its
 #: inverse kinematics, which takes a while on a loaded machine)
 TIME_LIMIT = 1.0
+#: at most this much (s) of the toolkit's own commands' time moves the limit on, per evaluation
+MAX_EXTEND = 10.0
 
 MASTER_SETUP = r"""
 namespace eval ::olga::_srv {}
@@ -70,6 +75,14 @@ proc ::olga::_srv::Eval {child ms script} {
         return [list 1 $result [dict get $opts -errorinfo] [dict get $opts -errorcode]]
     }
     return [list $code $result {} {}]
+}
+proc ::olga::_srv::Extend {child ms} {
+    # move a running time limit on by ms (the time spent in the toolkit's own commands)
+    set s [interp limit $child time -seconds]
+    if {$s ne ""} {
+        set t [expr {$s * 1000 + [interp limit $child time -milliseconds] + $ms}]
+        interp limit $child time -seconds [expr {$t / 1000}] -milliseconds [expr {$t % 1000}]
+    }
 }
 proc ::olga::_srv::Info {child args} {
     if {![llength $args]} {
@@ -243,6 +256,8 @@ class ClientInterp:
         #: output of ``puts`` during the request being run (None: none running)
         self.collect: list[str] | None = None
         self._dispatchers: dict[str, object] = {}
+        self._depth = 0  # evaluations running (nested through scheduled scripts)
+        self._extended = 0  # ms the limit was moved on in the outermost one
         mctx = master.context
         self.context = type(mctx)(getattr(mctx, "session", None), self, getattr(mctx, "view", None))
         tk = self.tk = master.tk
@@ -303,7 +318,18 @@ class ClientInterp:
             if tcl_name not in self.table.tcl_commands():
                 return (1, f'invalid command name "{tcl_name}"', "TCL LOOKUP COMMAND", "")
             fn = self._dispatchers[tcl_name] = self._dispatcher(tcl_name)
-        return fn(*argv)
+        t0 = time.perf_counter()
+        try:
+            return fn(*argv)
+        finally:
+            # the limit is for the client's Tcl: time in the toolkit's commands (inverse
+            # kinematics, synthesis) does not count against it
+            # (at most MAX_EXTEND s per evaluation: a loop over slow commands still ends)
+            ms = min(int((time.perf_counter() - t0) * 1000),
+                     int(MAX_EXTEND * 1000) - self._extended)
+            if ms > 0:
+                self._extended += ms
+                self.tk.call("::olga::_srv::Extend", self.name, ms)
 
     def write(self, chan: str, text: str) -> None:
         if self.collect is not None:
@@ -325,6 +351,16 @@ class ClientInterp:
         if not self.alive:
             return Result(1, "the client has gone", "", "OLGA Gone")
         ms = int(round(self.time_limit * 1000)) if limit else 0
+        outer = self._depth == 0
+        if outer:
+            self._extended = 0
+        self._depth += 1
+        try:
+            return self._evaluate(script, ms)
+        finally:
+            self._depth -= 1
+
+    def _evaluate(self, script: str, ms: int) -> Result:
         # (eval, not call: a string back, whatever object the result is)
         out = self.tk.eval(f"::olga::_srv::Eval {self.name} {ms} {quote(script)}")
         code, result, info, errcode = (str(x) for x in self.tk.splitlist(out))
