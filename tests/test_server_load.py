@@ -181,3 +181,22 @@ def test_olga_send(server):
                        timeout=60)
     assert r.returncode == 1 and 'invalid command name "exec"' in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_bml_over_the_server(server):
+    with server.agent(events=("bml", "gesture", "mark")) as olga:
+        olga.run_tcl("olga::target oven1 {-400 -150 650}")
+        ns = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
+        r = olga.bml(f'<bml {ns} id="srv1"><speech id="s1"><text>This <sync id="tm1"/>one.'
+                     '</text></speech><gesture id="g1" lexeme="POINT" target="oven1" '
+                     'stroke="s1:tm1"/></bml>', wait=True, timeout=60)
+        assert r["sync"]["g1:stroke"] == pytest.approx(r["sync"]["s1:tm1"], abs=1e-6)
+        events = list(olga.events(timeout=0.3))
+        names = [e["event"] for e in events]
+        assert "gesture_stroke" in names and "blockProgress" in names
+        stroke = next(e for e in events if e["event"] == "gesture_stroke")
+        mark = next(e for e in events if e["event"] == "mark" and e["name"].endswith("tm1"))
+        assert abs(stroke["time"] - mark["time"]) < 0.02  # both on the session clock
+        reply = olga.request(bml=f'<bml {ns} id="srv2"><head id="h1" lexeme="WOBBLE"/></bml>')
+        assert reply["ok"] is False
+        assert '<head id="h1">, attribute lexeme: "WOBBLE"' in reply["error"]

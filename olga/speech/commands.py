@@ -130,6 +130,9 @@ class Request:
     ssml: bool = False
     marks: dict[str, str] | None = None  # mark name -> script (-marks)
     smoothing: float | None = None  # the co-articulation control (None: the tables' default)
+    #: already synthesised parts to play instead of synthesising ``text`` (the BML realizer
+    #: computed its sync times from them: a second synthesis would drift by some ms)
+    parts: list | None = None
 
 
 class Speaker:
@@ -213,8 +216,11 @@ class Speaker:
         self.current = req
         ssml = req.ssml or req.text.lstrip().startswith("<speak")
         unit = "clause" if self.player is not None else "sentence"  # live: start sooner
-        self._stream = tts.stream(req.text, voice=req.voice, rate=req.rate, pitch=req.pitch,
-                                  ssml=ssml, unit=unit)
+        if req.parts is not None:
+            self._stream = (p for p in list(req.parts))  # (a generator: stop() closes it)
+        else:
+            self._stream = tts.stream(req.text, voice=req.voice, rate=req.rate,
+                                      pitch=req.pitch, ssml=ssml, unit=unit)
         self._next_start = self.session.now()
         self._scheduled = []
         self._ended()
