@@ -29,6 +29,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
     "serve": ("olga.server.cli", "Olga as a service: other programs drive her over TCP (JSON, Tcl, BML)"),
     "send": ("olga.server.send_cli", "send one Tcl script or BML block to a running olga serve"),
+    "demo": ("olga.demos.cli", "demonstration applications: microwave (the spoken dialogue system)"),
 }
 
 

@@ -8,8 +8,10 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-#: the entry points that may open the GUI (nothing in the core imports them)
-ENTRY_POINTS = {"olga.cli", "olga.demo"}
+#: the entry points that may open the GUI (nothing in the core imports them): the command,
+#: the greeting demo, `olga serve` (the main window) and the applications of olga/demos/
+ENTRY_POINTS = {"olga.cli", "olga.demo", "olga.server.cli"}
+APPLICATIONS = "olga.demos"
 
 
 def module_name(path: Path, root: Path = ROOT) -> str:
@@ -73,7 +75,8 @@ def violations(package: str, forbidden, *, exempt=lambda name: False, root: Path
 
 def test_the_core_never_imports_the_gui_or_the_editor():
     assert violations("olga", ["olga.app", "editor"],
-                      exempt=lambda n: under(n, "olga.app") or n in ENTRY_POINTS) == []
+                      exempt=lambda n: under(n, "olga.app") or n in ENTRY_POINTS
+                      or under(n, APPLICATIONS)) == []
 
 
 def test_the_checker_sees_lazy_relative_and_from_imports(tmp_path):

@@ -66,10 +66,14 @@ def _limits(args):
 
 
 def main(args) -> int:
-    from olga.app.runner import character_path, has_display
+    import os
+
+    from olga.headless import character_path
     from olga.server import net
     from olga.server import token as tokens
 
+    # the network thread holds the GIL at most 1 ms at a time: frames keep their rate
+    sys.setswitchinterval(0.001)
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO,
                         format="olga serve: %(message)s", stream=sys.stderr)
     if not 0 <= args.port <= 65535:
@@ -99,7 +103,7 @@ def main(args) -> int:
         signal.signal(signal.SIGINT, lambda *a: stop())
 
     try:
-        if has_display() and not args.headless:
+        if os.environ.get("DISPLAY") and not args.headless:
             from olga.app import window
 
             try:

@@ -28,15 +28,12 @@ seconds.  A client always gets its own ``output`` (``puts`` of scheduled scripts
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import logging
 import os
 import queue
 import select
 import time
 from collections import deque
-from collections.abc import Callable
 
 from olga.errors import OlgaError
 from olga.server import PROTOCOL
@@ -344,42 +341,37 @@ def viseme(phoneme: str) -> str | None:
 
 
 class HeadlessLoop:
-    """The animation loop without a window: :class:`olga.app.window.Animator` (the window's
-    own loop logic and figures) on timers run by ``select`` on the host's wake pipe, so
-    requests are handled the moment they come and frames stay on their grid."""
+    """The animation loop without a window: frames on a grid of ``1 / rate`` s while
+    something moves (as the window's loop), requests handled the moment they come (``select``
+    on the host's wake pipe), requests given only the time until the next frame is due."""
 
-    def __init__(self, host: Host, rate: float | None = None):
-        from olga.app.window import FRAME_RATE, Animator
-
+    def __init__(self, host: Host, rate: float = 60.0):
         self.host = host
         self.session = host.session
-        self._timers: list = []
-        self._seq = itertools.count(1)
-        self._cancelled: set[int] = set()
+        self.interval = 1.0 / rate
         self.stopped = False
-        self.animator = Animator(self.session, self._draw, self._schedule, self._unschedule,
-                                 rate=rate or FRAME_RATE, keep_alive=self._idle_on)
         self.kind = "headless"
+        self._starts: deque[float] = deque(maxlen=121)
+        self._ticks: deque[float] = deque(maxlen=120)
 
-    def _draw(self, vertices, values) -> dict:
-        return {}
-
-    def _idle_on(self) -> bool:
+    def _moving(self) -> bool:
         from olga.anim import idle
 
-        return idle.active(self.session)
-
-    def _schedule(self, ms: int, fn: Callable) -> int:
-        token = next(self._seq)
-        heapq.heappush(self._timers, (time.perf_counter() + ms / 1000.0, token, fn))
-        return token
-
-    def _unschedule(self, token: int) -> None:
-        self._cancelled.add(token)
+        return self.session.busy() or idle.active(self.session)
 
     def frame_stats(self) -> dict:
-        out = self.animator.stats()
-        out["view"] = "headless"
+        """``olga::stats`` of the headless loop: medians over its last 120 frames."""
+        import numpy as np
+
+        out: dict = {"frames": len(self._ticks), "view": "headless"}
+        periods = np.diff(np.asarray(self._starts))
+        periods = periods[np.isfinite(periods)]
+        if len(periods):
+            period = float(np.median(periods)) * 1000.0
+            out["period_ms"] = round(period, 2)
+            out["fps"] = round(1000.0 / period, 1) if period > 0 else 0.0
+        if self._ticks:
+            out["tick_ms"] = round(float(np.median(self._ticks)) * 1000.0, 3)
         out["load_average"] = round(os.getloadavg()[0], 2)
         return out
 
@@ -391,42 +383,43 @@ class HeadlessLoop:
             pass
 
     def run(self, until: float | None = None) -> None:
-        """Run until :meth:`stop` (or ``exit`` in the main interpreter, or ``until``
-        seconds of wall-clock time)."""
+        """Run until :meth:`stop` (or ``exit`` in the main interpreter, or ``until`` seconds
+        of wall-clock time)."""
         import _tkinter
 
         tk = self.host.interp.tk
         end = None if until is None else time.perf_counter() + until
-        self.animator.wake()
+        due = time.perf_counter()
         more = False
         while not self.stopped and self.host.interp.exit_code is None:
             now = time.perf_counter()
             if end is not None and now >= end:
                 break
-            while self._timers and self._timers[0][1] in self._cancelled:
-                self._cancelled.discard(heapq.heappop(self._timers)[1])
-            wait = 0.25
-            if self._timers:
-                wait = min(wait, max(0.0, self._timers[0][0] - now))
+            moving = self._moving()
+            if not moving:
+                nxt = self.session.next_event()
+                wait = 0.25 if nxt is None else min(0.25, max(0.0, nxt - self.session.now()))
+                due = now + wait
+                self._starts.append(float("nan"))  # no period across an idle gap
+            else:
+                if due < now - self.interval:  # more than a frame late: a new grid
+                    due = now
+                wait = max(0.0, due - now)
             if more:
                 wait = 0.0
             if end is not None:
                 wait = min(wait, max(0.0, end - now))
             select.select([self.host.wake_fd], [], [], wait)
             # requests get the time until the next frame is due (at least a little)
-            budget = PUMP_BUDGET
-            if self._timers:
-                budget = min(budget, max(0.0005, self._timers[0][0] - time.perf_counter()
-                                         - 0.001))
+            budget = min(PUMP_BUDGET, max(0.0005, due - time.perf_counter() - 0.001))
             more = self.host.pump(budget)
             while tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
                 pass
             now = time.perf_counter()
-            while self._timers and self._timers[0][0] <= now:
-                _, token, fn = heapq.heappop(self._timers)
-                if token in self._cancelled:
-                    self._cancelled.discard(token)
-                    continue
-                fn()
-            if self.session.dirty:
-                self.animator.wake()
+            if now >= due:
+                start = now
+                self.session.tick()
+                self._ticks.append(time.perf_counter() - start)
+                if self._moving():
+                    self._starts.append(start)
+                due += self.interval
