@@ -1,18 +1,33 @@
 # Olga: `make demo` sets everything up and runs the main job; `make test` sets up and runs the tests.
+#
+# Python packages come from requirements.lock (exact versions with hashes, every extra, for every
+# supported Python; docs/install.md).  After changing a dependency in pyproject.toml: `make lock`
+# and commit both files.  `make upgrade` moves the lock to the newest releases and runs the tests;
+# `make test-latest` runs the suite in a separate venv on the newest releases without the lock.
 VENV    ?= .venv
 PY      := $(VENV)/bin/python
+LOCK    := requirements.lock
 STAMP   := $(VENV)/.installed
+UV      := $(VENV)/bin/uv
 GLTFVAL := .tools/gltf/node_modules/gltf-validator/package.json
 XVFB    := xvfb-run -a -s "-screen 0 1280x1024x24"
+PYTEST  ?= -q
 export EGL_PLATFORM ?= surfaceless
+# the Pythons and options the lock is made for (keep in step with requires-python)
+LOCKOPTS := pyproject.toml --all-extras --universal --generate-hashes --python-version 3.10 \
+            --quiet --custom-compile-command "make lock"
+LATEST  := .venv-latest
 
-.PHONY: system setup demo test lint bench clean
+.PHONY: system setup demo test lint bench lock upgrade test-latest wheel doctor clean
 
-$(STAMP): pyproject.toml
-	python3 -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev]'
-	touch $@
+# The venv is (re)installed when the lock, pyproject.toml or the build step changed; else nothing
+# is done.  Exact pins with hashes first, then Olga itself (editable, no dependencies of its own).
+$(STAMP): $(LOCK) pyproject.toml setup.py
+	@test -x $(PY) || python3 -m venv $(VENV)
+	@$(PY) tools/lockcheck.py $(LOCK) pyproject.toml
+	$(PY) -m pip install -q --require-hashes -r $(LOCK)
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	@touch $@
 
 $(GLTFVAL):
 	mkdir -p .tools/gltf
@@ -26,9 +41,50 @@ setup: system $(STAMP) $(GLTFVAL)
 demo: setup
 	$(PY) -m olga.demo
 
-test: setup
+lint: setup
 	$(VENV)/bin/ruff check olga editor tests characters tools
-	$(XVFB) $(VENV)/bin/pytest -q
+
+test: lint
+	$(XVFB) $(VENV)/bin/pytest $(PYTEST)
+
+doctor: setup
+	$(VENV)/bin/olga doctor
+
+# Regenerate the lock after a dependency change in pyproject.toml; pins already in the lock are
+# kept where they still fit.
+lock: system
+	@test -x $(UV) || { test -x $(PY) || python3 -m venv $(VENV); $(PY) -m pip install -q uv; }
+	$(UV) pip compile $(LOCKOPTS) -o $(LOCK)
+	@$(PY) tools/lockcheck.py $(LOCK) pyproject.toml
+	@git diff --stat -- $(LOCK) || true
+
+# Every pin to its newest release, install, run the tests, show what moved.
+upgrade: system
+	@test -x $(UV) || { test -x $(PY) || python3 -m venv $(VENV); $(PY) -m pip install -q uv; }
+	cp $(LOCK) $(LOCK).before
+	$(UV) pip compile $(LOCKOPTS) --upgrade -o $(LOCK)
+	$(MAKE) test
+	@echo "== what moved (old -> new):"
+	@$(PY) tools/lockcheck.py --diff $(LOCK).before $(LOCK)
+	@rm -f $(LOCK).before
+
+# The newest release of every dependency and extra, in a separate venv, without the lock: drift
+# is seen here before users see it.
+test-latest: system $(GLTFVAL)
+	@test -x $(UV) || $(MAKE) setup
+	rm -rf $(LATEST)
+	python3 -m venv $(LATEST)
+	$(UV) pip compile pyproject.toml --all-extras --upgrade --quiet --python $(LATEST)/bin/python \
+	    -o $(LATEST)/latest.txt
+	$(LATEST)/bin/python -m pip install -q -r $(LATEST)/latest.txt
+	$(LATEST)/bin/python -m pip install -q --no-deps --no-build-isolation -e .
+	@$(PY) tools/lockcheck.py --diff $(LOCK) $(LATEST)/latest.txt
+	$(XVFB) $(LATEST)/bin/pytest $(PYTEST) -p no:cacheprovider
+
+# sdist and wheel in dist/ (the wheel holds the Tcl package, the characters and the tables).
+wheel: setup
+	rm -rf dist build
+	$(PY) -m build --no-isolation
 
 bench: setup
 	$(VENV)/bin/olga bench deform
@@ -36,4 +92,4 @@ bench: setup
 	$(VENV)/bin/olga bench speech
 
 clean:
-	rm -rf $(VENV) .tools build *.egg-info
+	rm -rf $(VENV) $(LATEST) .tools build dist *.egg-info

@@ -11,7 +11,8 @@ command -v xdotool >/dev/null || need+=(xdotool)
 command -v xwd >/dev/null || need+=(x11-apps)
 command -v node >/dev/null || need+=(nodejs)
 command -v npm >/dev/null || need+=(npm)
-have_lib() { ldconfig -p 2>/dev/null | grep -q "$1"; }
+# (grep without -q: with pipefail, grep -q closing the pipe early would fail ldconfig with SIGPIPE)
+have_lib() { ldconfig -p 2>/dev/null | grep -F "$1" >/dev/null; }
 have_lib libEGL_mesa.so.0 || need+=(libegl-mesa0)
 have_lib libEGL.so.1 || need+=(libegl1)
 have_lib libGL.so.1 || need+=(libgl1)

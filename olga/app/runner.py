@@ -36,6 +36,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", nargs="?", help="Tcl script to run (none: open the window)")
     parser.add_argument("script_args", nargs="*", metavar="ARG",
                         help="arguments for the script (Tcl's argv)")
+    parser.add_argument("--example", metavar="NAME", nargs="?", const="", default=None,
+                        help="run the shipped example NAME (e.g. showcase); alone: list them")
     parser.add_argument("--character", metavar="FILE", default=None,
                         help="character file (default: Olga, or the test head before she exists)")
     parser.add_argument("--headless", action="store_true",
@@ -59,7 +61,42 @@ def character_path(name: str | None) -> Path:
     return path
 
 
+def example_script(name: str) -> Path:
+    """The shipped example ``name`` (``tcl/examples/NAME.tcl``, in a checkout or the wheel)."""
+    from olga import paths
+
+    found = paths.examples()
+    path = found.get(name[:-4] if name.endswith(".tcl") else name)
+    if path is None:
+        have = ", ".join(found) or f"none in {paths.EXAMPLES}"
+        raise OlgaError(f"no example {name!r}; the examples are: {have}")
+    return path
+
+
+def list_examples() -> int:
+    from olga import paths
+
+    found = paths.examples()
+    if not found:
+        raise OlgaError(f"no examples found in {paths.EXAMPLES}")
+    for name, path in found.items():
+        first = path.read_text(encoding="utf-8").splitlines()[:1]
+        summary = first[0].lstrip("# ").split("--", 1)[-1].strip() if first else ""
+        print(f"{name:<14} {summary}")
+    print(f"\nrun one with: olga run --example NAME   (the files are in {paths.EXAMPLES})")
+    return 0
+
+
 def main(args) -> int:
+    if getattr(args, "example", None) is not None:
+        if args.example == "":
+            if args.script:
+                raise OlgaError("give either a SCRIPT or --example NAME, not both")
+            return list_examples()
+        if args.script:
+            # `olga run --example showcase arg1 ...`: the positional words are the script's argv
+            args.script_args = [args.script, *args.script_args]
+        args.script = str(example_script(args.example))
     script = Path(args.script) if args.script else None
     if script is not None and not script.is_file():
         raise OlgaError(f"{script}: no such script")
