@@ -27,6 +27,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),
     "edit": ("editor.cli", "open the graphical deformation editor"),
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
+    "doctor": ("olga.tools.doctor", "check the installation; print what a bug report needs"),
 }
 
 

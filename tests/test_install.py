@@ -157,6 +157,11 @@ def test_the_wheel_is_the_whole_product(tmp_path):
     assert "showcase" in listed
     run([olga, "run", "--example", "showcase", "--headless", "--fps", "25"], cwd=work, env=env)
 
+    doctor = subprocess.run([olga, "doctor"], cwd=work, env=env, capture_output=True, text=True,
+                            timeout=240)
+    assert doctor.returncode == 0, doctor.stdout + doctor.stderr
+    assert "from an installed wheel" in doctor.stdout and str(venv) in doctor.stdout
+
     if os.environ.get("DISPLAY"):
         script = work / "window.tcl"
         script.write_text("after 1500 {set f [open stats.json w]; "

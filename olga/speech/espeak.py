@@ -14,6 +14,7 @@ receives audio chunks (int16, mono, 22050 Hz for the bundled voices) and events;
 from __future__ import annotations
 
 import ctypes
+import os
 import queue
 import threading
 from collections.abc import Iterator
@@ -28,6 +29,7 @@ EV_LIST_TERMINATED, EV_WORD, EV_SENTENCE, EV_MARK, EV_PLAY, EV_END, EV_MSG_TERMI
 EV_PHONEME, EV_SAMPLERATE = 7, 8
 AUDIO_OUTPUT_SYNCHRONOUS = 2
 INITIALIZE_PHONEME_EVENTS = 0x0001
+INITIALIZE_DONT_EXIT = 0x8000  # report a bad data folder instead of exit(1)
 CHARS_UTF8, SSML = 0x01, 0x10
 PHONEMES = 0x100  # accept eSpeak phoneme mnemonics in [[ ]] (the VCV stimuli of olga avtest)
 POS_CHARACTER = 1
@@ -198,6 +200,35 @@ def _build(col: _Collector, part: tuple, text: str, voice: str, offset_samples: 
     )
 
 
+def data_path() -> str:
+    """eSpeak NG's data folder: ``ESPEAK_DATA_PATH`` when set (eSpeak NG's own variable: a folder
+    holding ``espeak-ng-data``, or that folder itself), else the one espeakng-loader ships.
+    Raises ``OlgaError`` naming the folder and the fix when it holds no eSpeak NG data."""
+    from pathlib import Path
+
+    chosen = os.environ.get("ESPEAK_DATA_PATH")
+    if chosen:
+        base = Path(chosen).expanduser()
+        for folder in (base / "espeak-ng-data", base):
+            if (folder / "phontab").is_file():
+                return str(folder)
+        raise OlgaError(f"no eSpeak NG data in ESPEAK_DATA_PATH={chosen} (no phontab in it or in "
+                        f"its espeak-ng-data/): unset ESPEAK_DATA_PATH to use the bundled data, "
+                        f"or point it to a folder holding espeak-ng-data")
+    try:
+        import espeakng_loader
+    except ImportError as exc:  # pragma: no cover - a declared dependency
+        raise MissingDependency("eSpeak NG", "pip install espeakng-loader") from exc
+    try:
+        folder = Path(espeakng_loader.get_data_path())
+    except RuntimeError as exc:
+        raise OlgaError(f"espeakng-loader has no data ({exc}): "
+                        "pip install --force-reinstall espeakng-loader") from None
+    if not (folder / "phontab").is_file():
+        raise OlgaError(f"no eSpeak NG data in {folder}: pip install --force-reinstall espeakng-loader")
+    return str(folder)
+
+
 class EspeakBackend:
     """The eSpeak NG backend (one per process: eSpeak itself is global)."""
 
@@ -234,8 +265,9 @@ class EspeakBackend:
         lib.espeak_Synchronize.restype = ctypes.c_int
         lib.espeak_ListVoices.argtypes = [ctypes.c_void_p]
         lib.espeak_ListVoices.restype = ctypes.POINTER(ctypes.POINTER(_Voice))
-        data = str(espeakng_loader.get_data_path()).encode()
-        sr = lib.espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 20, data, INITIALIZE_PHONEME_EVENTS)
+        data = data_path().encode()
+        sr = lib.espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 20, data,
+                                   INITIALIZE_PHONEME_EVENTS | INITIALIZE_DONT_EXIT)
         if sr <= 0:
             raise OlgaError(f"eSpeak NG failed to initialise with data at {data.decode()!r}")
         lib.espeak_SetSynthCallback(self._callback)
