@@ -75,6 +75,11 @@ class Exporter:
 
         return check_fps(self.default_fps if requested is None else requested)
 
+    def companions(self, path: Path) -> list[Path]:
+        """Files written beside ``path`` (a glb's ``.wav``): ``olga say`` refuses another
+        output of the same name."""
+        return []
+
     def speech(self, request: Speech, path: Path) -> str | None:
         raise OlgaError(f"{path}: olga say cannot write {self.suffix} files")
 

@@ -189,6 +189,9 @@ class GlbExporter(TakeExporter):
     suffix = ".glb"
     description = "glTF 2.0 binary: the mesh, one morph target per frame, a weights animation"
 
+    def companions(self, path: Path) -> list[Path]:
+        return [Path(path).with_suffix(".wav")]
+
     def write(self, take: Take, path: Path) -> str:
         path = Path(path)
         wav = path.with_suffix(".wav") if take.audio() is not None else None

@@ -8,6 +8,10 @@
 - ``-o out.glb``: the character with the speech as a morph-target animation (and ``out.wav``);
 - ``-o out.arkit.json``, ``-o out.visemes.json``: ARKit blendshape or Oculus viseme weights;
 - ``--plot out.png``: waveform, phoneme labels and the parameter curves;
+- ``-o`` may be given several times (``-o a.wav -o a.json -o a.mp4``): every file comes from the
+  one synthesis, so the timing JSON matches that WAV and the video's sound to the sample (eSpeak
+  NG's timing differs by a few ms between syntheses).  Two outputs of the same file (also a
+  glb's ``.wav`` beside it, or the ``--plot``) are refused before anything is synthesised;
 - with neither, the text is spoken through the speakers (silently, on a real-time clock, where
   there is no audio device) and the phonemes are printed.
 """
@@ -20,9 +24,10 @@ from pathlib import Path
 
 def configure(parser) -> None:
     parser.add_argument("text", help="what to say (SSML with --ssml)")
-    parser.add_argument("-o", "--output", metavar="FILE",
+    parser.add_argument("-o", "--output", metavar="FILE", action="append", default=[],
                         help="write out.wav (audio), out.json (timing), out.mp4 (video), "
-                             "out.glb (animated glTF), out.arkit.json or out.visemes.json")
+                             "out.glb (animated glTF), out.arkit.json or out.visemes.json; "
+                             "repeat for several files from the one synthesis")
     parser.add_argument("--plot", metavar="PNG", help="draw waveform, phonemes and parameter curves")
     parser.add_argument("--voice", default="en", help="eSpeak NG voice / language (default en)")
     parser.add_argument("--model", default="rules", help="co-articulation model: rules | cohen-massaro")
@@ -41,23 +46,54 @@ def configure(parser) -> None:
     parser.add_argument("--character", help="character file for mp4 and glb (default: Olga)")
 
 
+def plan_outputs(outputs, plot=None) -> list[tuple[Path, object]]:
+    """``(path, exporter)`` of each ``-o``, checked before anything is synthesised: a known
+    suffix each, and no file written twice (two ``-o`` of one file, a glb's ``.wav`` companion,
+    the ``--plot``)."""
+    import os
+
+    from olga import export as exporters
+    from olga.errors import OlgaError
+
+    plan, claimed = [], {}
+
+    def claim(path: Path, by: str) -> None:
+        key = os.path.normcase(os.path.abspath(path))
+        if key in claimed:
+            first = claimed[key]
+            what = "twice" if first == by else f"by both {first} and {by}"
+            raise OlgaError(f"{path} would be written {what}: give each output its own file name")
+        claimed[key] = by
+
+    for name in outputs:
+        path = Path(name)
+        exporter = exporters.for_path(path)
+        claim(path, f"-o {name}")
+        for extra in exporter.companions(path):
+            claim(extra, f"-o {name} (its {extra.suffix} beside it)")
+        plan.append((path, exporter))
+    if plot:
+        claim(Path(plot), f"--plot {plot}")
+    return plan
+
+
 def main(args) -> int:
     from olga import export as exporters
     from olga.speech import export, tts
     from olga.speech.models import get_model
 
-    out = Path(args.output) if args.output else None
-    exporter = exporters.for_path(out) if out is not None else None
+    outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
+    plan = plan_outputs(outputs, args.plot)
     model = get_model(args.model)
     utterance = tts.synthesize(args.text, voice=args.voice, rate=args.rate, pitch=args.pitch,
                                ssml=args.ssml)
     kw = {} if args.smoothing is None else {"smoothing": args.smoothing}
     tracks = model.tracks(utterance, rate=args.track_rate, **kw)
-    if exporter is not None:
-        request = exporters.Speech(
-            args.text, utterance, tracks, character=args.character, fps=args.fps,
-            width=args.width, height=args.height, voice=args.voice, rate=args.rate,
-            pitch=args.pitch, model=args.model, ssml=args.ssml, smoothing=args.smoothing)
+    request = exporters.Speech(
+        args.text, utterance, tracks, character=args.character, fps=args.fps,
+        width=args.width, height=args.height, voice=args.voice, rate=args.rate,
+        pitch=args.pitch, model=args.model, ssml=args.ssml, smoothing=args.smoothing)
+    for out, exporter in plan:  # every file from the one utterance
         detail = exporter.speech(request, out)
         print(f"wrote {out} ({utterance.duration:.2f} s, {len(utterance.segments)} phonemes)")
         if detail:
@@ -65,7 +101,7 @@ def main(args) -> int:
     if args.plot:
         export.plot(utterance, tracks, args.plot)
         print(f"wrote {args.plot}")
-    if out is None and not args.plot:
+    if not plan and not args.plot:
         from olga.speech.audio import Player
 
         player = Player()
