@@ -44,8 +44,12 @@ demo: setup
 lint: setup
 	$(VENV)/bin/ruff check olga editor tests characters tools
 
+# pytest's exit 5 (no test collected) fails too, with its own message: a suite that runs nothing
+# is broken, never green.
 test: lint
-	$(XVFB) $(VENV)/bin/pytest $(PYTEST)
+	@$(XVFB) $(VENV)/bin/pytest $(PYTEST); rc=$$?; \
+	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests (exit 5): failing" >&2; fi; \
+	  exit $$rc
 
 doctor: setup
 	$(VENV)/bin/olga doctor

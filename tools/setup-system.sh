@@ -19,6 +19,9 @@ have_lib libGL.so.1 || need+=(libgl1)
 [ -e /usr/lib/x86_64-linux-gnu/dri/swrast_dri.so ] || [ -e /usr/lib/aarch64-linux-gnu/dri/swrast_dri.so ] || need+=(libgl1-mesa-dri)
 have_lib libportaudio.so.2 || need+=(libportaudio2)
 have_lib libtk8.6.so || need+=(libtk8.6)
+# the Python the venv is made from needs venv/ensurepip and tkinter (Debian splits them off)
+if ! python3 -c "import ensurepip, venv" 2>/dev/null; then need+=(python3-venv); fi
+if ! python3 -c "import tkinter" 2>/dev/null; then need+=(python3-tk); fi
 if [ ${#need[@]} -eq 0 ]; then
   exit 0
 fi
