@@ -62,15 +62,18 @@ lock: system
 	@$(PY) tools/lockcheck.py $(LOCK) pyproject.toml
 	@git diff --stat -- $(LOCK) || true
 
-# Every pin to its newest release, install, run the tests, show what moved.
+# Every pin to its newest release, show what moved, install, run the tests.
 upgrade: system
 	@test -x $(UV) || { test -x $(PY) || python3 -m venv $(VENV); $(PY) -m pip install -q uv; }
-	cp $(LOCK) $(LOCK).before
+	@cp $(LOCK) $(LOCK).before
 	$(UV) pip compile $(LOCKOPTS) --upgrade -o $(LOCK)
-	$(MAKE) test
-	@echo "== what moved (old -> new):"
+	@echo "== what moved for this Python (old -> new):"
 	@$(PY) tools/lockcheck.py --diff $(LOCK).before $(LOCK)
 	@rm -f $(LOCK).before
+	@git diff --stat -- $(LOCK) || true
+	@$(MAKE) test || { echo "make upgrade: the tests fail with the new versions (see above);" \
+	    "commit nothing, or go back with: git checkout $(LOCK) && make setup" >&2; exit 1; }
+	@echo "make upgrade: the tests pass; commit $(LOCK)"
 
 # The newest release of every dependency and extra, in a separate venv, without the lock: drift
 # is seen here before users see it.

@@ -5,7 +5,7 @@
         each supported Python (3.10 ... 3.14 on Linux), inside the range pyproject.toml allows;
         else it names the package and says to run `make lock`.  Exit 1 on a problem.
     python tools/lockcheck.py --diff OLD NEW
-        the pins that differ, "name: old -> new".
+        the pins that differ for the running Python, "name: old -> new".
 
 Runs with nothing but the standard library and pip (a fresh venv), so `make setup` can call it
 before anything is installed.
@@ -91,10 +91,13 @@ def check(lock: Path, pyproject: Path) -> list[str]:
 
 
 def diff(old: Path, new: Path) -> list[str]:
+    """The pins that differ for the running Python (a universal lock's other Pythons' pins are
+    left out, so a lock compares with a plain requirements file)."""
     def versions(path):
         got: dict[str, set[str]] = {}
-        for n, v, _ in pins(path):
-            got.setdefault(n, set()).add(v)
+        for n, v, m in pins(path):
+            if m is None or Marker(m).evaluate():
+                got.setdefault(n, set()).add(v)
         return {n: ", ".join(sorted(vs, key=Version)) for n, vs in got.items()}
 
     a, b = versions(old), versions(new)
@@ -108,7 +111,8 @@ def diff(old: Path, new: Path) -> list[str]:
 def main(argv: list[str]) -> int:
     if argv[:1] == ["--diff"] and len(argv) == 3:
         lines = diff(Path(argv[1]), Path(argv[2]))
-        print("\n".join(lines) if lines else "no version changed")
+        here = ".".join(map(str, sys.version_info[:2]))
+        print("\n".join(lines) if lines else f"no version differs (Python {here})")
         return 0
     if len(argv) != 2:
         print(__doc__, file=sys.stderr)
