@@ -204,8 +204,8 @@ def test_alignment_table_by_voice():
     assert rules.voice_alignment(al, "fi") is al["voices"]["en"]
     for table in al["voices"].values():
         for rule in table.values():
-            for values in rule.values():
-                assert len(values) == len(al["rates"])
+            for values in rule.values():  # one value per rate, or one for all
+                assert isinstance(values, (int, float)) or len(values) == len(al["rates"])
 
 
 @pytest.mark.parametrize("model", MODELS)

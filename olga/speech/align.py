@@ -467,36 +467,42 @@ def measure(voice: str = "en", rates=MEASURE_RATES, texts=None) -> list[dict]:
     texts = MEASURE_TEXTS.get(lang, MEASURE_TEXTS["en"]) if texts is None else texts
     rows = []
     for rate in rates:
-        acc: dict = {}
-        for text in texts:
-            u = tts.synthesize(text, voice=voice, rate=rate)
-            segs = u.segments
-            for m in acoustic_landmarks(u.samples, u.sample_rate, segs, tuple(RULE_OF)):
-                s = segs[m.index]
-                prev = segs[m.index - 1] if m.index > 0 else None
-                nxt = segs[m.index + 1] if m.index + 1 < len(segs) else None
-                rule = acc.setdefault(RULE_OF[s.phoneme], {})
-                # a neighbour in the same lip closure (/mp/, /mb/) hides the edge
-                if m.onset_seen and prev is not None and RULE_OF.get(prev.phoneme) != \
-                        RULE_OF.get(s.phoneme) and prev.phoneme not in ("m", "p", "b"):
-                    if not _is_vowel(prev.phoneme):
-                        key = "onset_after_consonant_ms"
-                    elif s.word != prev.word and s.word >= 0:
-                        key = "onset_word_initial_ms"
-                    else:
-                        key = "onset_ms"
-                    rule.setdefault(key, []).append((m.onset - s.start) * 1000.0)
-                if m.release_seen and nxt is not None and not nxt.is_pause and \
-                        nxt.phoneme not in ("p", "b", "m", "f", "v"):
-                    key = ("release_before_next_ms" if _is_vowel(nxt.phoneme)
-                           else "release_before_consonant_ms")
-                    rule.setdefault(key, []).append((s.end - m.release) * 1000.0)
-        row = {"rate": rate}
-        for rule, keys in sorted(acc.items()):
-            row[rule] = {k: round(float(np.median(v)), 1) for k, v in sorted(keys.items())}
-            row[rule]["n"] = sum(len(v) for v in keys.values())
-        rows.append(row)
+        row = offsets([tts.synthesize(text, voice=voice, rate=rate) for text in texts])
+        rows.append({"rate": rate, **row})
     return rows
+
+
+def offsets(utterances) -> dict:
+    """:func:`measure`'s medians for one set of utterances of any source (a TTS voice at one
+    rate, or recordings aligned by PocketSphinx): ``{rule: {key: ms, "n": count}}``."""
+    acc: dict = {}
+    for u in utterances:
+        segs = u.segments
+        for m in acoustic_landmarks(u.samples, u.sample_rate, segs, tuple(RULE_OF)):
+            s = segs[m.index]
+            prev = segs[m.index - 1] if m.index > 0 else None
+            nxt = segs[m.index + 1] if m.index + 1 < len(segs) else None
+            rule = acc.setdefault(RULE_OF[s.phoneme], {})
+            # a neighbour in the same lip closure (/mp/, /mb/) hides the edge
+            if m.onset_seen and prev is not None and RULE_OF.get(prev.phoneme) != \
+                    RULE_OF.get(s.phoneme) and prev.phoneme not in ("m", "p", "b"):
+                if not _is_vowel(prev.phoneme):
+                    key = "onset_after_consonant_ms"
+                elif s.word != prev.word and s.word >= 0:
+                    key = "onset_word_initial_ms"
+                else:
+                    key = "onset_ms"
+                rule.setdefault(key, []).append((m.onset - s.start) * 1000.0)
+            if m.release_seen and nxt is not None and not nxt.is_pause and \
+                    nxt.phoneme not in ("p", "b", "m", "f", "v"):
+                key = ("release_before_next_ms" if _is_vowel(nxt.phoneme)
+                       else "release_before_consonant_ms")
+                rule.setdefault(key, []).append((s.end - m.release) * 1000.0)
+    row = {}
+    for rule, keys in sorted(acc.items()):
+        row[rule] = {k: round(float(np.median(v)), 1) for k, v in sorted(keys.items())}
+        row[rule]["n"] = sum(len(v) for v in keys.values())
+    return row
 
 
 def alignment_table(rows: list[dict]) -> dict:

@@ -168,7 +168,7 @@ class Speaker:
 
         get_model(req.model)  # bad names fail now, not when the request's turn comes
         rules.smoothing_factor(rules.config(), req.smoothing)
-        tts.get_backend().check(req.voice, req.rate, req.pitch)
+        tts.check(req.voice, req.rate, req.pitch)
         if not req.text.strip():
             raise OlgaError("nothing to say: the text is empty")
         if interrupt:

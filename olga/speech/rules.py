@@ -122,8 +122,9 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
       ``onset_after_consonant_ms`` after a consonant and ``onset_word_initial_ms`` when it
       begins a word after a vowel (``word_initial (n,) bool``; where measured), at most
       ``max_share_of_previous`` into the previous segment;
-    - a voiceless stop ends at its event (the burst: the aspiration belongs to the next
-      segment's gesture); the others release ``release_before_next_ms`` before a following
+    - a voiceless stop ends at its event (eSpeak's event is the burst: the aspiration belongs
+      to the next segment's gesture) unless its table gives ``release_before_next_ms`` (Piper,
+      whose /p/ segment holds closure, burst and aspiration); the others release ``release_before_next_ms`` before a following
       vowel's event (``release_before_consonant_ms`` before a consonant), keeping
       ``min_share`` of their duration from the moved onset, and never ending before their
       event (so the closure still covers the event, however short).
@@ -162,8 +163,8 @@ def align_boundaries(b: np.ndarray, names: list[str], kinds: list[str], cfg: dic
         if not values:
             continue
         j = np.flatnonzero(np.isin(name_arr, phonemes))
-        if rule == "voiceless_stop":
-            np.minimum.at(out, j + 1, b[j])  # released at the burst (the event)
+        if rule == "voiceless_stop" and "release_before_next_ms" not in values:
+            np.minimum.at(out, j + 1, b[j])  # released at the burst (eSpeak: the event)
             continue
         j = j[j + 1 < n]
         for key, ctx in (("release_before_next_ms", vowel), ("release_before_consonant_ms", cons)):
@@ -233,7 +234,10 @@ def acoustic_boundaries(utterance: Utterance, b: np.ndarray, cfg: dict,
     off = np.array([m.release for m in marks])
     seen_on = np.array([m.onset_seen for m in marks])
     seen_off = np.array([m.release_seen for m in marks])
-    shift = ac["max_shift_ms"] / 1000.0
+    # a source whose timing is looser than eSpeak's (Piper's durations, a recognizer's 10 ms
+    # frames) lets its edges go further to the waveform
+    timing = utterance.info.get("alignment", "")
+    shift = ac.get("max_shift_ms_by_timing", {}).get(timing, ac["max_shift_ms"]) / 1000.0
     keep = ac["min_neighbour_ms"] / 1000.0
     n = len(segs)
     prev_in = np.concatenate([[True], labial[:-1]])[i]
@@ -246,8 +250,13 @@ def acoustic_boundaries(utterance: Utterance, b: np.ndarray, cfg: dict,
     lo = np.where(ok_on, on, b[i])
     hi = np.where(ok_off, off, b[i + 1])
     ev = b if events is None else events
-    mid = 0.5 * (ev[i] + ev[i + 1])
-    bad = (hi - lo < keep) | (lo > mid) | (hi < mid)
+    if timing in ac.get("overlap_only", ()):
+        # the segment holds more than the closure (Piper's /p/: closure, burst, aspiration):
+        # the closure need only overlap it
+        bad = (hi - lo < keep) | (lo >= ev[i + 1]) | (hi <= ev[i])
+    else:
+        mid = 0.5 * (ev[i] + ev[i + 1])
+        bad = (hi - lo < keep) | (lo > mid) | (hi < mid)
     ok_on &= ~bad
     ok_off &= ~bad
     out = b.copy()
@@ -275,7 +284,10 @@ def visual_segments(utterance: Utterance, cfg: dict | None = None) -> VisualSegm
     word_initial = np.concatenate([[True], words[1:] != words[:-1]]) & (words >= 0)
     rate = float(utterance.info.get("rate", 175.0))
     events = b
-    b = align_boundaries(b, names, kinds, cfg, rate, utterance.voice or "en", word_initial)
+    # the table of the source's timing: a backend's own (``info["alignment"]``: "piper",
+    # "sphinx"), else the voice's (eSpeak)
+    timing = utterance.info.get("alignment") or utterance.voice or "en"
+    b = align_boundaries(b, names, kinds, cfg, rate, timing, word_initial)
     b = acoustic_boundaries(utterance, b, cfg, events)
     classes = [_class_of(s, p, long_pause) for s, p in zip(segs, phs, strict=True)]
     # split diphthongs into sub-segments

@@ -157,8 +157,11 @@ class Backend(Protocol):
 #: backend name -> (module, factory); the factory returns the (shared) backend instance.
 _REGISTRY: dict[str, tuple[str, str]] = {
     "espeak": ("olga.speech.espeak", "backend"),
+    "piper": ("olga.speech.backends.piper", "backend"),
 }
 DEFAULT_BACKEND = "espeak"
+#: the voice a backend speaks with when a voice names only the backend (``"piper"``)
+DEFAULT_VOICES = {"espeak": "en", "piper": "en_US-joe-medium"}
 
 
 def register(name: str, module: str, factory: str) -> None:
@@ -180,9 +183,42 @@ def get_backend(name: str = DEFAULT_BACKEND) -> Backend:
     return getattr(importlib.import_module(module), factory)()
 
 
+def parse_voice(voice: str, backend: str | None = None) -> tuple[str, str]:
+    """``(backend, voice)`` of a voice spec: ``"BACKEND:VOICE"`` names the backend
+    (``"piper:en_US-joe-medium"``, ``"piper:/voices/x.onnx"``, ``"espeak:sv"``); a bare
+    backend name (``"piper"``) its default voice; anything else is a voice of ``backend``
+    (default eSpeak NG: ``"en"``, ``"sv+f3"``)."""
+    if not isinstance(voice, str):
+        raise OlgaError(f"voice must be a string such as 'en' or 'piper:en_US-joe-medium', "
+                        f"got {voice!r}")
+    head, sep, rest = voice.partition(":")
+    if sep and head in _REGISTRY and (backend is None or backend == DEFAULT_BACKEND
+                                      or backend == head):
+        if not rest.strip():
+            raise OlgaError(f"voice {voice!r} names the backend {head!r} but no voice: "
+                            f"e.g. {head}:{DEFAULT_VOICES.get(head, '...')}")
+        return head, rest.strip()
+    if sep and head.isalpha() and len(head) > 1 and head not in _REGISTRY:
+        raise OlgaError(f"unknown speech backend {head!r} in voice {voice!r}: available are "
+                        f"{', '.join(backends())}")
+    if voice in _REGISTRY and voice not in DEFAULT_VOICES.values():
+        return voice, DEFAULT_VOICES.get(voice, "")
+    return (backend or DEFAULT_BACKEND), voice
+
+
+def check(voice: str = "en", rate: int = 175, pitch: int = 50,
+          backend: str = DEFAULT_BACKEND) -> None:
+    """Raise the error a synthesis with these settings would raise (the backend that
+    ``voice`` names, :func:`parse_voice`), without speaking."""
+    backend, voice = parse_voice(voice, backend)
+    get_backend(backend).check(voice, rate, pitch)
+
+
 def synthesize(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
                ssml: bool = False, backend: str = DEFAULT_BACKEND) -> Utterance:
-    """Speak ``text`` with the named backend; see the module docstring."""
+    """Speak ``text`` with the named backend (or the one ``voice`` names: see
+    :func:`parse_voice`); see the module docstring."""
+    backend, voice = parse_voice(voice, backend)
     return get_backend(backend).synthesize(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml)
 
 
@@ -191,5 +227,6 @@ def stream(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
            unit: str = "sentence") -> Iterator[Utterance]:
     """Per-sentence Utterances as they are ready (see the module docstring); ``unit="clause"``
     cuts at every clause end (commas too), for a shorter wait before the first part."""
+    backend, voice = parse_voice(voice, backend)
     return get_backend(backend).stream(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml,
                                        unit=unit)
