@@ -8,8 +8,15 @@
 - ``-o out.glb``: the character with the speech as a morph-target animation (and ``out.wav``);
 - ``-o out.arkit.json``, ``-o out.visemes.json``: ARKit blendshape or Oculus viseme weights;
 - ``--plot out.png``: waveform, phoneme labels and the parameter curves;
+- ``-o take.TextGrid``: words and phones as a Praat TextGrid;
+- ``-o take.rhubarb.tsv``, ``-o take.rhubarb.json``: Rhubarb Lip Sync mouth cues (A-H, X);
 - with neither, the text is spoken through the speakers (silently, on a real-time clock, where
   there is no audio device) and the phonemes are printed.
+
+The speech comes from a TTS voice (``--voice en``, ``--voice piper:en_US-joe-medium``) or from
+a recording: ``--audio take.wav --text "..."`` (aligned with its transcript),
+``--audio take.wav --textgrid take.TextGrid`` (a hand alignment), ``--audio take.wav`` alone
+(its phones decoded); ``olga.speech.sources``.
 """
 
 from __future__ import annotations
@@ -17,14 +24,28 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from olga.errors import OlgaError
+
 
 def configure(parser) -> None:
-    parser.add_argument("text", help="what to say (SSML with --ssml)")
+    parser.add_argument("text", nargs="?", default=None,
+                        help="what to say (SSML with --ssml); with --audio, its transcript")
     parser.add_argument("-o", "--output", metavar="FILE",
                         help="write out.wav (audio), out.json (timing), out.mp4 (video), "
-                             "out.glb (animated glTF), out.arkit.json or out.visemes.json")
+                             "out.glb (animated glTF), out.arkit.json, out.visemes.json, "
+                             "out.TextGrid, out.rhubarb.tsv or out.rhubarb.json")
+    parser.add_argument("--audio", metavar="FILE",
+                        help="a recording to animate (any format and rate): with --text, "
+                             "aligned with it; with --textgrid, timed by it; alone, its phones "
+                             "are decoded")
+    parser.add_argument("--text", dest="transcript", metavar="TEXT",
+                        help="the transcript of --audio")
+    parser.add_argument("--textgrid", metavar="FILE",
+                        help="a Praat TextGrid with the phones of --audio")
     parser.add_argument("--plot", metavar="PNG", help="draw waveform, phonemes and parameter curves")
-    parser.add_argument("--voice", default="en", help="eSpeak NG voice / language (default en)")
+    parser.add_argument("--voice", default="en",
+                        help="eSpeak NG voice / language (default en), or BACKEND:VOICE, e.g. "
+                             "piper:en_US-joe-medium or piper:/path/voice.onnx")
     parser.add_argument("--model", default="rules", help="co-articulation model: rules | cohen-massaro")
     parser.add_argument("--smoothing", type=float, default=None,
                         help="co-articulation control 0.25-4: scales the time constants of jaw, "
@@ -43,19 +64,30 @@ def configure(parser) -> None:
 
 def main(args) -> int:
     from olga import export as exporters
-    from olga.speech import export, tts
+    from olga.speech import export
     from olga.speech.models import get_model
 
     out = Path(args.output) if args.output else None
     exporter = exporters.for_path(out) if out is not None else None
     model = get_model(args.model)
-    utterance = tts.synthesize(args.text, voice=args.voice, rate=args.rate, pitch=args.pitch,
-                               ssml=args.ssml)
+    from olga.speech import sources
+
+    text = args.text
+    if args.audio is not None and args.transcript is not None:
+        if text is not None:
+            raise OlgaError("give the transcript once: as TEXT or with --text")
+        text = args.transcript
+    elif args.transcript is not None:
+        raise OlgaError("--text is the transcript of a recording: give --audio FILE too")
+    utterance = sources.utterance(text, audio=args.audio, textgrid=args.textgrid,
+                                  voice=args.voice, rate=args.rate, pitch=args.pitch,
+                                  ssml=args.ssml)
+    text = utterance.text if text is None else text
     kw = {} if args.smoothing is None else {"smoothing": args.smoothing}
     tracks = model.tracks(utterance, rate=args.track_rate, **kw)
     if exporter is not None:
         request = exporters.Speech(
-            args.text, utterance, tracks, character=args.character, fps=args.fps,
+            text, utterance, tracks, character=args.character, fps=args.fps,
             width=args.width, height=args.height, voice=args.voice, rate=args.rate,
             pitch=args.pitch, model=args.model, ssml=args.ssml, smoothing=args.smoothing)
         detail = exporter.speech(request, out)

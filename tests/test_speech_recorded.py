@@ -1,0 +1,267 @@
+"""Recorded speech through the lips: real human recordings (tests/data/speech, LibriVox and
+CMU's goforward.raw) aligned with their transcripts by the real PocketSphinx 5, phone
+decoding without a transcript, TextGrid in and out, Rhubarb output, and the command line."""
+
+from __future__ import annotations
+
+import json
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from olga import cli
+from olga.errors import OlgaError
+from olga.speech import measure, rhubarb, textgrid, tts
+from olga.speech.backends import phonesets, recorded, sphinx
+from olga.speech.models import get_model
+
+pytest.importorskip("pocketsphinx", reason="olga[pocketsphinx] is part of make setup")
+
+DATA = Path(__file__).parent / "data" / "speech"
+LIBRIVOX = sorted(DATA.glob("librivox-*.wav"))
+GOFORWARD = (DATA / "goforward.raw", "go forward ten meters")
+
+
+def _takes():
+    return [(f, f.with_suffix(".txt").read_text().strip()) for f in LIBRIVOX] + [GOFORWARD]
+
+
+@pytest.fixture(scope="module")
+def aligned():
+    return [(f, text, recorded.align(f, text)) for f, text in _takes()]
+
+
+def _reference_words(path: Path):
+    """The word alignment published with the recording (pocketsphinx test data)."""
+    doc = json.loads(path.with_suffix(".json").read_text())
+    return [tts.Boundary(k, w["b"], w["b"] + w["d"], w["t"].split("(")[0])
+            for k, w in enumerate(x for x in doc["w"] if not x["t"].startswith("<"))]
+
+
+def test_the_recordings_are_there():
+    assert len(LIBRIVOX) == 5 and GOFORWARD[0].stat().st_size > 50000
+    total = sum(f.stat().st_size for f in DATA.iterdir())
+    assert total < 2_000_000
+    assert "Licence" in (DATA / "README.md").read_text() or "licence" in (
+        DATA / "README.md").read_text()
+
+
+def test_every_phone_of_the_model_maps():
+    """each phone of the acoustic model and each cmudict phone has a row"""
+    paths = sphinx.model_paths()
+    phones = set()
+    for line in paths["dict"].read_text(encoding="utf-8").splitlines()[:20000]:
+        phones.update(line.split()[1:])
+    assert len(phones) == 39
+    for p in phones:
+        name = phonesets.arpabet(p)
+        from olga.speech import phonemes
+
+        assert phonemes.lookup(name).listed, (p, name)
+    assert phonesets.arpabet("SIL") == "_" and phonesets.arpabet("+NSN+") == "_"
+    with pytest.raises(OlgaError, match="not in tables/arpabet.tsv"):
+        phonesets.arpabet("QX")
+
+
+def test_alignment_of_real_recordings(aligned):
+    """the transcript's words in order; boundaries within 50 ms of the published alignment
+    (all but at most one edge per recording); every /p b m f v/ closes"""
+    errors = []
+    for f, text, u in aligned:
+        assert [w.text for w in u.words] == sphinx.words_of(text), f
+        assert u.info["alignment"] == "sphinx" and u.sample_rate == 16000
+        segs = u.segments
+        assert segs[0].start == 0.0 and abs(segs[-1].end - u.duration) < 1e-6
+        for a, b in zip(segs, segs[1:], strict=False):
+            assert abs(a.end - b.start) < 1e-9 and b.end > b.start
+        tracks = get_model("rules").tracks(u)
+        hit, total = measure.closures(u, tracks)
+        assert hit == total > 0, f
+        if f.suffix == ".wav":
+            e = measure.word_boundary_errors(u.words, _reference_words(f))
+            assert sum(x > 0.050 for x in e) <= 1, (f, e)
+            errors += e
+    errors = np.array(errors)
+    assert np.median(errors) <= 0.010 and (errors <= 0.050).mean() >= 0.98
+
+
+def test_any_rate_and_channels(tmp_path):
+    """a 44.1 kHz stereo copy aligns to the same words (resampled for PocketSphinx; the
+    Utterance keeps the file's rate)"""
+    from scipy.signal import resample_poly
+
+    f, text = LIBRIVOX[1], LIBRIVOX[1].with_suffix(".txt").read_text()
+    x, sr = recorded.read(f)
+    y = resample_poly(x.astype(np.float64), 441, 160)
+    stereo = np.stack([y, 0.5 * y], axis=1).clip(-32768, 32767).astype("<i2")
+    out = tmp_path / "stereo44.wav"
+    with wave.open(str(out), "wb") as w:
+        w.setnchannels(2)
+        w.setsampwidth(2)
+        w.setframerate(44100)
+        w.writeframes(stereo.tobytes())
+    a = recorded.align(f, text)
+    b = recorded.align(out, text)
+    assert b.sample_rate == 44100 and abs(b.duration - a.duration) < 0.01
+    for wa, wb in zip(a.words, b.words, strict=True):
+        assert abs(wa.start - wb.start) <= 0.021 and abs(wa.end - wb.end) <= 0.021
+    # and a format only PyAV reads: FLAC
+    import av
+
+    flac = tmp_path / "take.flac"
+    with av.open(str(flac), "w") as c:
+        s = c.add_stream("flac", rate=16000, layout="mono")
+        frame = av.AudioFrame.from_ndarray(x[None, :], format="s16", layout="mono")
+        frame.rate = 16000
+        for p in s.encode(frame):
+            c.mux(p)
+        for p in s.encode(None):
+            c.mux(p)
+    y, sr = recorded.read(flac)
+    assert sr == 16000 and np.array_equal(y[:x.size], x[:y.size])
+
+
+def test_words_cmudict_does_not_know(tmp_path):
+    """a word not in cmudict is pronounced by eSpeak NG's rules"""
+    f, text = GOFORWARD
+    u = recorded.align(f, "go forward ten meeters")
+    assert [w.text for w in u.words] == ["go", "forward", "ten", "meeters"]
+    assert [s.phoneme for s in u.segments if s.word == 3][:2] == ["m", "i:"]
+
+
+def test_bad_input_is_refused(tmp_path):
+    f, text = GOFORWARD
+    with pytest.raises(OlgaError, match="no such audio file"):
+        recorded.align(tmp_path / "none.wav", text)
+    with pytest.raises(OlgaError, match="has no words"):
+        recorded.align(f, " ,.; ")
+    bad = tmp_path / "bad.wav"
+    bad.write_bytes(b"RIFF\x00\x00garbage")
+    with pytest.raises(OlgaError, match="bad.wav"):
+        recorded.read(bad)
+    with pytest.raises(OlgaError, match="NaN"):
+        recorded.align((np.array([0.0, np.nan] * 8000), 16000), text)
+    with pytest.raises(OlgaError, match="too short"):
+        recorded.recognize((np.zeros(100, np.int16), 16000))
+    odd = tmp_path / "odd.raw"
+    odd.write_bytes(b"\x00\x01\x02")
+    with pytest.raises(OlgaError, match="16-bit"):
+        recorded.read(odd)
+
+
+def test_phone_decoding_of_speech_whose_phones_are_known(aligned):
+    """audio alone, against references whose phones are known (an aligned recording, Piper
+    speech): most frames show the reference's mouth shape and most /p b m/ closures are
+    reached within 40 ms.  (Floors, not the issue's goal of 85 % closures: PocketSphinx's phone
+    decoder hears many /p/ closures as silence; docs/speech.md has the figures.)"""
+    refs = [aligned[1][2], tts.synthesize("a papa, a baba, a mama. Maybe the baby bought a "
+                                          "lamp and a map.", voice="piper")]
+    hit = total = 0
+    for ref in refs:
+        dec = recorded.recognize((ref.samples, ref.sample_rate))
+        assert dec.info["backend"] == "sphinx-phones" and not dec.words
+        assert measure.class_agreement(ref, dec) >= 0.6
+        h, t = measure.closure_hits(ref, get_model("rules").tracks(dec))
+        hit, total = hit + h, total + t
+    assert total >= 17 and hit / total >= 0.6, (hit, total)
+
+
+def test_textgrid_round_trip_is_exact(aligned, tmp_path):
+    _, _, u = aligned[0]
+    path = textgrid.write(u, tmp_path / "take.TextGrid")
+    grid = textgrid.read(path)
+    assert [(s.phoneme, s.start, s.end, s.word) for s in grid.segments] == \
+        [(s.phoneme, s.start, s.end, s.word) for s in u.segments]
+    assert grid.words == u.words
+    back = recorded.from_textgrid(LIBRIVOX[0], path)
+    assert back.segments == tuple(tts.Segment(s.phoneme, s.start, s.end, 0, s.word, s.raw)
+                                  for s in grid.segments)
+    # written again from what was read: the same bytes
+    again = textgrid.write(back, tmp_path / "again.TextGrid")
+    assert again.read_bytes() == path.read_bytes()
+
+
+def test_textgrid_from_other_tools(tmp_path):
+    """ARPAbet with stress digits and MFA's silence labels; IPA; bad labels name the place"""
+    from praatio import textgrid as ptg
+
+    f, _ = GOFORWARD
+    x, sr = recorded.read(f)
+    tg = ptg.Textgrid(0.0, x.size / sr)
+    tg.addTier(ptg.IntervalTier("words", [(0.5, 0.9, "go")], 0.0, x.size / sr))
+    tg.addTier(ptg.IntervalTier("phones", [(0.3, 0.5, "sil"), (0.5, 0.6, "G"),
+                                           (0.6, 0.9, "OW1"), (0.9, 1.0, "sp"),
+                                           (1.0, 1.2, "ʃ")], 0.0, x.size / sr))
+    path = tmp_path / "mfa.TextGrid"
+    tg.save(str(path), format="short_textgrid", includeBlankSpaces=True)
+    u = recorded.from_textgrid(f, path)
+    names = [s.phoneme for s in u.segments]
+    assert names == ["_", "g", "oU", "_", "S", "_"]
+    assert [s.word for s in u.segments] == [-1, 0, 0, -1, -1, -1]
+    assert u.words[0].text == "go"
+    tg.getTier("phones").insertEntry((1.2, 1.3, "Q!"))
+    tg.save(str(path), format="short_textgrid", includeBlankSpaces=True)
+    with pytest.raises(OlgaError, match=r"tier 'phones', interval \d+ at 1.200 s: phone label "
+                                        r"'Q!'"):
+        textgrid.read(path)
+    (tmp_path / "junk.TextGrid").write_text("hello")
+    with pytest.raises(OlgaError, match="not a Praat TextGrid"):
+        textgrid.read(tmp_path / "junk.TextGrid")
+
+
+def test_rhubarb_output_follows_rhubarbs_format(aligned, tmp_path):
+    """Rhubarb's documented TSV and JSON: first cue at 0.00, contiguous, two decimals, the
+    last line the duration truncated to 0.01 s with X; shapes from A-H, X"""
+    _, _, u = aligned[1]
+    tsv = rhubarb.write(u, tmp_path / "t.rhubarb.tsv")
+    js = rhubarb.write(u, tmp_path / "t.rhubarb.json", sound_file="/x/t.wav")
+    lines = tsv.read_text().splitlines()
+    assert lines[0].startswith("0.00\t")
+    for line in lines:
+        t, shape = line.split("\t")
+        assert len(t.split(".")[1]) == 2 and shape in rhubarb.SHAPES
+    end = float(lines[-1].split("\t")[0])
+    assert lines[-1].endswith("\tX") and end == np.floor(u.duration * 100) / 100
+    doc = json.loads(js.read_text())
+    assert doc["metadata"] == {"soundFile": "/x/t.wav", "duration": end}
+    cues = doc["mouthCues"]
+    assert cues[0]["start"] == 0.0 and cues[-1]["end"] == end
+    for a, b in zip(cues, cues[1:], strict=False):
+        assert a["end"] == b["start"] and a["value"] != b["value"]
+    assert rhubarb.read(tsv) == rhubarb.read(js)
+    # "he was not an ill disposed young man": lips closed for the /p/ and the /m/s
+    shapes = {c["value"] for c in cues}
+    assert {"A", "X", "B", "C"} <= shapes
+    m = next(s for s in u.segments if s.phoneme == "m")
+    at = [c for c in cues if c["start"] <= 0.5 * (m.start + m.end) < c["end"]]
+    assert at[0]["value"] == "A"
+    bad = tmp_path / "bad.rhubarb.tsv"
+    bad.write_text("0.00\tX\n0.10\tQ\n0.20\tX\n")
+    with pytest.raises(OlgaError, match="line 2: shape 'Q'"):
+        rhubarb.read(bad)
+
+
+def test_the_command_line(tmp_path, capsys):
+    f, text = LIBRIVOX[4], LIBRIVOX[4].with_suffix(".txt").read_text()
+    tg = tmp_path / "take.TextGrid"
+    assert cli.main(["align", str(f), text, "-o", str(tg)]) == 0
+    assert "8 words" in capsys.readouterr().out
+    js = tmp_path / "take.json"
+    assert cli.main(["say", "--audio", str(f), "--textgrid", str(tg), "-o", str(js)]) == 0
+    doc = json.loads(js.read_text())
+    assert doc["sample_rate"] == 16000 and doc["phonemes"][1]["phoneme"] == "h"
+    rt = tmp_path / "take.rhubarb.tsv"
+    assert cli.main(["say", "--audio", str(f), "--text", text, "-o", str(rt)]) == 0
+    assert rt.read_text().startswith("0.00\tX\n")
+    alone = tmp_path / "alone.json"
+    assert cli.main(["say", "--audio", str(f), "-o", str(alone)]) == 0
+    assert len(json.loads(alone.read_text())["phonemes"]) > 20
+    capsys.readouterr()
+    assert cli.main(["say", "--text", "hello", "-o", str(js)]) == 2
+    assert cli.main(["say", "--audio", str(tmp_path / "no.wav"), "-o", str(js)]) == 2
+    assert cli.main(["say", "-o", str(js)]) == 2
+    err = capsys.readouterr().err
+    assert "give --audio FILE too" in err and "no such audio file" in err
+    assert "nothing to say" in err and "Traceback" not in err
