@@ -162,13 +162,20 @@ def layer(ctx, name: str, priority: float | None = None, owns: list | None = Non
 
 @command("olga::stop", "?layer?")
 def stop(ctx, layer: str | None = None) -> int:
-    """Fade out every channel of a layer (or of all layers) over 0.15 s; returns how many."""
+    """Fade out every channel of a layer (or of all layers) over 0.15 s; returns how many.
+
+    Without a layer, or with `speech`, it also cuts the speech (`olga::say`): the sound stops
+    and waiting utterances are dropped."""
+    session = ctx.require_session()
+    cut = 0
+    if layer in (None, "speech") and session.speaker is not None:
+        cut = session.speaker.stop()
     ctx.require()
-    mixer, t = ctx.session.mixer, ctx.session.now()
+    mixer, t = session.mixer, session.now()
     names = [layer] if layer is not None else list(mixer.layers)
     n = sum(mixer.stop(lay, t) for lay in names)
-    ctx.session.changed()
-    return n
+    session.changed()
+    return n + cut
 
 
 # ---------------------------------------------------------------------------- time

@@ -17,6 +17,22 @@ Other subsystems add to it: speech adds track layers (``session.mixer.add_tracks
 callbacks (``session.at``); gestures add trajectories.  Listeners
 (``change_listeners``, ``character_listeners``: plain callables) let a window know when to redraw
 or rebuild.
+
+Services.  What other subsystems keep per session lives in typed slots here, each made on first
+use by its owner (the session imports none of them):
+
+============== ==================================================== ==============================
+slot           what                                                 made by
+============== ==================================================== ==============================
+``speaker``    the speech runtime (``olga.speech.speaker.Speaker``) ``Speaker.of(session)``
+``soundtrack`` audio clips on the time line, offline (``olga.video``) the exporters, ``olga render``
+``timeline``   the last utterance's timeline (``TimelineModel``)    ``olga.speech.timeline.model``
+``idle``       idle life (``olga.anim.idle.IdleController``)        ``olga.anim.idle.attach``
+``targets``    named points of the scene, mm (``olga::target``)     (an empty dict)
+============== ==================================================== ==============================
+
+They stay when another character is loaded (the speaker, idle life and targets go on with the
+new character).
 """
 
 from __future__ import annotations
@@ -26,12 +42,19 @@ import itertools
 import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from olga.anim.clock import Clock, RealClock
 from olga.anim.mixer import SET, Mixer
 from olga.errors import OlgaError, ParameterError
+
+if TYPE_CHECKING:  # the services' types (not imported at run time: they sit above the session)
+    from olga.anim.idle import IdleController
+    from olga.speech.speaker import Speaker
+    from olga.speech.timeline import TimelineModel
+    from olga.video.soundtrack import Soundtrack
 
 
 class Session:
@@ -55,6 +78,12 @@ class Session:
         self.change_listeners: list[Callable[[], object]] = []
         self.character_listeners: list[Callable[[], object]] = []
         self.error_handler: Callable[[BaseException], object] | None = None
+        # services (see the module docstring)
+        self.speaker: Speaker | None = None
+        self.soundtrack: Soundtrack | None = None
+        self.timeline: TimelineModel | None = None
+        self.idle: IdleController | None = None
+        self.targets: dict[str, tuple[float, float, float]] = {}
         if character is not None:
             self.set_character(character, path)
 

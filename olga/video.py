@@ -533,21 +533,6 @@ def manual_session(character=None, fps: float = DEFAULT_FPS):
     return session
 
 
-def speak(session, utterance, tracks, soundtrack: Soundtrack | None = None,
-          start: float | None = None):
-    """Put ``utterance`` on stage now (or at ``start``): its ``{param: Track}`` as the speech
-    layer of the session's mixer, its audio on ``soundtrack``.  Tracks for parameters the
-    character lacks are left out (a character need not have all seven).  Returns the channels."""
-    start = session.now() if start is None else float(start)
-    known = set(session.mixer.parameters)
-    usable = {name: tr for name, tr in tracks.items() if name in known}
-    channels = session.mixer.add_tracks(usable, start, layer="speech")
-    session.changed()
-    if soundtrack is not None:
-        soundtrack.add_utterance(utterance, start)
-    return channels
-
-
 def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS, width: int = DEFAULT_SIZE[0],
                height: int = DEFAULT_SIZE[1], character=None, voice: str = "en", rate: int = 175,
                pitch: int = 50, model: str = "rules", ssml: bool = False, utterance=None,
@@ -585,9 +570,12 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS, 
         from olga.render.camera import Camera
 
         cam = Camera.preset(camera, session.character, session.tick(0.0), width / height)
-    soundtrack = getattr(session, "soundtrack", None) or Soundtrack()
-    session.soundtrack = soundtrack
-    speak(session, utterance, tracks, soundtrack, start=0.0)
+    if session.soundtrack is None:
+        session.soundtrack = Soundtrack()
+    soundtrack = session.soundtrack
+    from olga.speech.speaker import say_utterance
+
+    say_utterance(session, utterance, tracks, model)
     duration = None
     if tail:
         duration = max(utterance.duration, motion_end(session)) + float(tail)

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from olga.speech.speaker import say_utterance
+
 ROOT = Path(__file__).resolve().parents[1]
 TEXT = "a papa, five moons."
 FPS = 25.0
@@ -60,7 +62,8 @@ def session_frames(spoken, frames):
 
     utterance, tracks = spoken
     session = video.manual_session(None, FPS)
-    video.speak(session, utterance, tracks, video.Soundtrack(), start=0.0)
+    session.soundtrack = video.Soundtrack()
+    say_utterance(session, utterance, tracks)
     return session, video.SessionFrames(session, FPS, duration=frames / FPS)
 
 

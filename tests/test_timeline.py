@@ -13,8 +13,7 @@ from tclhelp import headless_interp, run_frames
 from olga import paths, toolkit
 from olga.anim.clock import ManualClock
 from olga.session import Session
-from olga.speech import commands as speech_commands
-from olga.speech import export, timeline, tts
+from olga.speech import export, speaker, timeline, tts
 from olga.speech.models import get_model
 from olga.speech.rules import PARAMETERS
 
@@ -107,7 +106,8 @@ def test_last_utterance_follows_say_and_its_queue(character):
     tcl = _interp(character)
     s = tcl.session
     heard = []
-    speech_commands.speech_listeners(s).append(lambda sp: heard.append((sp.id, sp.active)))
+    speaker.Speaker.of(s).subscribe(lambda ev: heard.append((ev.kind, ev.id)),
+                                    kinds={"start", "end"})
     first = int(tcl.eval('olga::say "a papa"'))
     second = int(tcl.eval('olga::say "mama"'))  # waits for the first
     m = timeline.model(s)
@@ -123,7 +123,7 @@ def test_last_utterance_follows_say_and_its_queue(character):
     assert not sp.active
     run(tcl, 2.0)
     assert not m.playing() and m.playhead() is None and info(tcl)["text"] == "mama"
-    assert (first, True) in heard and (first, False) in heard and heard[-1] == (second, False)
+    assert heard == [("start", first), ("end", first), ("start", second), ("end", second)]
 
 
 def test_parts_join_on_one_time_base(character):
@@ -144,7 +144,7 @@ def test_parts_join_on_one_time_base(character):
 def test_join_tracks_drops_overlap():
     from olga.anim.track import Track
 
-    joined = speech_commands.join_tracks([
+    joined = speaker.join_tracks([
         (0.0, {"a": Track([0.0, 0.5, 1.0], [0, 10, 20])}),
         (1.0, {"a": Track([0.0, 0.5], [30, 40])}),
     ])

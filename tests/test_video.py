@@ -15,6 +15,8 @@ import math
 import numpy as np
 import pytest
 
+from olga.speech.speaker import say_utterance
+
 av = pytest.importorskip("av")
 
 pytestmark = [pytest.mark.slow, pytest.mark.gl]
@@ -135,7 +137,7 @@ def _session_at(exported, t):
     from olga import video
 
     session = video.manual_session(_character(), FPS)
-    video.speak(session, exported.extra["utterance"], exported.extra["tracks"], start=0.0)
+    say_utterance(session, exported.extra["utterance"], exported.extra["tracks"])
     session.clock.set(t)
     return session.tick(t), session.character
 
@@ -331,7 +333,7 @@ def test_default_character_speaks_in_the_video(tmp_path):
     closures = acoustic_closures(utt.samples, utt.sample_rate, utt.segments, ("m",))
     assert closures
     session = video.manual_session(paths.default_character(), FPS)
-    video.speak(session, utt, info.extra["tracks"], start=0.0)
+    say_utterance(session, utt, info.extra["tracks"])
     _, a, b = closures[0]
     k_m = int(round((a + b) / 2 * FPS))
     jaw = info.extra["tracks"]["jaw_rotation"]

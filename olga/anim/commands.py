@@ -19,7 +19,6 @@ Units: millimetres, degrees.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,8 +41,6 @@ CAMERA_WORDS = ("camera", "viewer", "user")
 #: the eyes' distance to the camera when there is no camera yet (mm)
 DEFAULT_VIEWER_DISTANCE = 900.0
 
-_TARGETS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
 
 @dataclass(frozen=True)
 class Target:
@@ -64,8 +61,8 @@ class Target:
 
 
 def targets(session) -> dict[str, tuple[float, float, float]]:
-    """The named targets of a session (``olga::target``)."""
-    return _TARGETS.setdefault(session, {})
+    """The named targets of a session (``olga::target``): ``session.targets``."""
+    return session.targets
 
 
 def resolve(ctx, words: list[str]) -> Target:

@@ -30,7 +30,6 @@ Parameters the character lacks are skipped.
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -234,17 +233,14 @@ class Idle:
         return out
 
 
-_CONTROLLERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def controller(session) -> IdleController | None:
-    """The idle controller attached to ``session``, if any."""
-    return _CONTROLLERS.get(session)
+    """The idle controller attached to ``session`` (``session.idle``), if any."""
+    return session.idle
 
 
 def active(session) -> bool:
     """Whether idle life is playing on ``session`` (a window keeps redrawing while it is)."""
-    ctl = _CONTROLLERS.get(session)
+    ctl = session.idle
     return bool(ctl is not None and ctl.enabled and session.character is not None)
 
 
@@ -308,10 +304,11 @@ class IdleController:
 
 
 def attach(session, seed: int | None = None, enabled: bool = True) -> IdleController:
-    """The session's idle controller (made on first use); switched on if ``enabled``."""
-    ctl = _CONTROLLERS.get(session)
+    """The session's idle controller (``session.idle``, made on first use); switched on if
+    ``enabled``."""
+    ctl = session.idle
     if ctl is None:
-        ctl = _CONTROLLERS[session] = IdleController(session, seed)
+        ctl = session.idle = IdleController(session, seed)
     if enabled and not ctl.enabled:
         ctl.on()
     return ctl

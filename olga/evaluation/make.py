@@ -143,6 +143,7 @@ def make_set(out, *, consonants=S.CONSONANTS, vowels=tuple(S.VOWELS),
 def _render_all(out: Path, rows, tokens, characters, fps, width, height, log) -> int:
     from olga import charfile, video
     from olga.render.camera import Camera
+    from olga.speech.speaker import put_on_stage
 
     loaded, cameras = {}, {}
     black = np.zeros((height, width, 3), np.uint8)
@@ -169,7 +170,7 @@ def _render_all(out: Path, rows, tokens, characters, fps, width, height, log) ->
             if face not in cameras:
                 cameras[face] = Camera.preset("face", loaded[face], session.tick(0.0),
                                               width / height)
-            video.speak(session, tok["utt"], tok["tracks"], None, start=S.LEAD_IN)
+            put_on_stage(session, tok["utt"], tok["tracks"], S.LEAD_IN)  # sound: `sound`
             info = video.render_session(session, target, soundtrack=sound,
                                         duration=tok["duration"], fps=fps, width=width,
                                         height=height, camera=cameras[face], progress=False)

@@ -119,11 +119,12 @@ def of_speech(utterance, tracks, *, character=None, fps: float, text: str = "",
     the default), its ``tracks`` on the speech layer: the session ``olga.video.export_mp4``
     films."""
     from olga import video
+    from olga.speech.speaker import say_utterance
 
     session = video.manual_session(character, fps)
     sound = SpeechRecord()
     session.soundtrack = sound
-    video.speak(session, utterance, tracks, sound, start=0.0)
+    say_utterance(session, utterance, tracks)
     take = sample(session, fps, sound, text=text)
     take.smoothing = smoothing
     return take

@@ -4,7 +4,7 @@ playhead, scrubbing; and the ``olga::timeline`` Tcl commands.
 The picture is ``olga.speech.export.plot_image`` -- the one plotter, the same as ``olga say
 --plot`` -- drawn at the panel's size; time and pixel columns are mapped by the
 :class:`~olga.speech.export.PlotLayout` that placed the drawing.  "The last utterance" is the
-speech's own record (``olga.speech.commands.last_spoken``): the request playing now, else the
+speech's own record (``olga.speech.speaker.last_spoken``): the request playing now, else the
 one played last; a new ``olga::say`` replaces it when it starts.
 
 :class:`TimelineModel`, one per session (:func:`model`): which utterance is shown, the time <-> x
@@ -28,7 +28,7 @@ import weakref
 from pathlib import Path
 
 from olga.errors import OlgaError
-from olga.speech import commands as speech_commands
+from olga.speech.speaker import Speaker, SpeechEvent, Spoken, last_spoken
 
 #: the mixer layer that holds scrubbed values (below speech, 50; above expressions, 20)
 LAYER = "timeline"
@@ -55,17 +55,16 @@ class TimelineModel:
         #: ``(utterance id, t)`` of the last scrub, or None
         self.scrubbed: tuple[int, float] | None = None
         self._channels: list = []
-        self._seen: int | None = None
-        speech_commands.speech_listeners(session).append(self._spoken)
+        Speaker.of(session).subscribe(self._started, kinds={"start"})
 
     @property
     def session(self):
         return self._session()
 
     @property
-    def spoken(self):
-        """The last utterance (``olga.speech.commands.Spoken``) or None before any."""
-        return speech_commands.last_spoken(self.session)
+    def spoken(self) -> Spoken | None:
+        """The last utterance (``olga.speech.speaker.Spoken``) or None before any."""
+        return last_spoken(self.session)
 
     def has_sound(self) -> bool:
         sp = self.spoken
@@ -180,25 +179,20 @@ class TimelineModel:
             session.changed()
         self._channels = []
 
-    def _spoken(self, spoken) -> None:
-        if spoken is not None and spoken.id != self._seen:  # a new olga::say begins
-            self._seen = spoken.id
-            self.scrubbed = None
-            if self._channels:
-                self.release()
-
-
-_models: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+    def _started(self, event: SpeechEvent) -> None:
+        """A new ``olga::say`` begins: the scrubbed values let go, the speech takes over."""
+        self.scrubbed = None
+        if self._channels:
+            self.release()
 
 
 def model(session) -> TimelineModel:
-    """The session's :class:`TimelineModel` (made on first use)."""
+    """The session's :class:`TimelineModel` (``session.timeline``, made on first use)."""
     if session is None:
         raise OlgaError("no session: this interpreter only documents the commands")
-    m = _models.get(session)
-    if m is None:
-        m = _models[session] = TimelineModel(session)
-    return m
+    if session.timeline is None:
+        session.timeline = TimelineModel(session)
+    return session.timeline
 
 
 # ---------------------------------------------------------------------------- Tcl commands
