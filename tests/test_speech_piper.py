@@ -208,3 +208,24 @@ def test_fresh_process_says_it_the_same_way(tmp_path):
         assert r.returncode == 0, r.stderr
         outs.append(out.read_bytes())
     assert outs[0] == outs[1] and len(outs[0]) > 10000
+
+
+def test_olga_say_with_a_piper_voice(piper):
+    """olga::say -voice piper:...: Piper's sound on the time line; a bad Piper setting is a
+    Tcl error at once"""
+    from tclhelp import headless_interp
+
+    from olga import paths
+    from olga.anim.clock import ManualClock
+    from olga.session import Session
+    from olga.speech.speaker import last_spoken
+
+    s = Session(clock=ManualClock(fps=50))
+    s.load(paths.default_character())
+    tcl = headless_interp(s.character, soundtrack=True)
+    tcl.eval('olga::say "A papa. A mama." -voice piper:en_US-joe-medium')
+    u = last_spoken(tcl.session).utterance()
+    assert u.info["backend"] == "piper" and u.sample_rate == 22050
+    assert [x.phoneme for x in u.segments if not x.is_pause][:5] == ["a#", "p", "A:", "p", "@"]
+    with pytest.raises(Exception, match="no pitch"):
+        tcl.eval('olga::say "hi" -voice piper -pitch 80')

@@ -265,3 +265,37 @@ def test_the_command_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "give --audio FILE too" in err and "no such audio file" in err
     assert "nothing to say" in err and "Traceback" not in err
+
+
+def test_olga_say_with_a_recording_in_tcl():
+    """olga::say -audio FILE -text ...: the recording is what plays, the lips close on its
+    /m/ and /b/; -audio alone and -textgrid too; bad combinations are Tcl errors"""
+    from tclhelp import headless_interp, run_frames
+
+    from olga import paths
+    from olga.anim.clock import ManualClock
+    from olga.session import Session
+    from olga.speech.speaker import last_spoken
+
+    s = Session(clock=ManualClock(fps=50))
+    s.load(paths.default_character())
+    tcl = headless_interp(s.character, soundtrack=True)
+    f, text = LIBRIVOX[4], LIBRIVOX[4].with_suffix(".txt").read_text().strip()
+    tcl.eval(f'olga::say -audio "{f}" -text "{text}"')
+    spoken = last_spoken(tcl.session)
+    u = spoken.utterance()
+    assert u.info["backend"] == "sphinx-align" and u.sample_rate == 16000
+    x, _ = recorded.read(f)
+    assert np.array_equal(u.samples, x)  # the recording itself is the sound
+    m = next(seg for seg in u.segments if seg.phoneme == "m")
+    bil = run_frames(tcl, m.end + 0.05, each=lambda ses: (
+        ses.now() - spoken.start, ses.values["bilabial_occlusion"]))
+    assert max(v for t, v in bil if m.start - 0.02 <= t <= m.end + 0.02) >= 90
+    tcl.eval("olga::stop speech")
+    tcl.eval(f'olga::say -audio "{f}" -interrupt')
+    assert last_spoken(tcl.session).utterance().info["backend"] == "sphinx-phones"
+    for bad, msg in ((f'olga::say -textgrid x.TextGrid', "give -audio FILE too"),
+                     ("olga::say", "nothing to say"),
+                     (f'olga::say -audio "{DATA}/none.wav" -text hi', "no such audio file")):
+        with pytest.raises(Exception, match=msg):
+            tcl.eval(bad)
