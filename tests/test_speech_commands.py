@@ -93,7 +93,9 @@ def test_errors_read_like_tcl(character):
     assert r.code == 1 and "xx-nowhere" in r.result and "available voices" in r.result
     r = tcl.evaluate("olga::say hello -model nope")
     assert r.code == 1 and "nope" in r.result
-    r = tcl.evaluate("olga::say")
+    r = tcl.evaluate("olga::say")  # the text is optional (-audio FILE), never silent
+    assert r.code == 1 and "nothing to say" in r.result
+    r = tcl.evaluate("olga::say hello there")
     assert r.code == 1 and "wrong # args" in r.result
     r = tcl.evaluate("olga::say hello -rate 9999")
     assert r.code == 1 and "rate" in r.result

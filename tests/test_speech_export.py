@@ -105,7 +105,7 @@ def test_say_mp4(tmp_path, capsys):
 def test_bench_speech_targets():
     from olga.speech import bench
 
-    r = bench.run(as_json=True)
+    r = bench.run(as_json=True, sources=False)
     for key in ("tts_s", "rules_s", "audio_s", "first_frame_ms"):
         assert key in r
     assert r["words"] == 100

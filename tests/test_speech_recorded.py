@@ -294,7 +294,7 @@ def test_olga_say_with_a_recording_in_tcl():
     tcl.eval("olga::stop speech")
     tcl.eval(f'olga::say -audio "{f}" -interrupt')
     assert last_spoken(tcl.session).utterance().info["backend"] == "sphinx-phones"
-    for bad, msg in ((f'olga::say -textgrid x.TextGrid', "give -audio FILE too"),
+    for bad, msg in (('olga::say -textgrid x.TextGrid', "give -audio FILE too"),
                      ("olga::say", "nothing to say"),
                      (f'olga::say -audio "{DATA}/none.wav" -text hi', "no such audio file")):
         with pytest.raises(Exception, match=msg):

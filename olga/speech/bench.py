@@ -14,6 +14,8 @@ For a 100-word English text:
 - ``audio_s``: the duration of the speech.
 
 Each figure is the median of several runs (the first, which loads eSpeak, is not counted).
+With ``sources`` (the default) the figures of :mod:`olga.speech.bench_sources` follow (Piper,
+alignment of real recordings, audio alone; keys ``piper_*``, ``align_*``, ``phones_*``).
 """
 
 from __future__ import annotations
@@ -78,7 +80,7 @@ def _character():
         return None
 
 
-def run(as_json: bool = False) -> dict:
+def run(as_json: bool = False, sources: bool = True) -> dict:
     from olga.speech import tts
     from olga.speech.models import get_model
 
@@ -126,6 +128,14 @@ def run(as_json: bool = False) -> dict:
         "character": getattr(character, "name", None),
         "targets": {"rules_realtime_factor_min": 1000, "first_frame_ms_max": 50},
     }
+    if sources:  # Piper, recordings, audio alone (olga.speech.bench_sources)
+        from olga.speech import bench_sources
+
+        result.update(bench_sources.run())
+        result["targets"].update({"piper_closures_min": 0.95, "piper_p_within_15ms_min": 1.0,
+                                  "align_realtime_factor_min": 10,
+                                  "align_word_within_50ms_min": 1.0, "align_closures_min": 0.95,
+                                  "phones_closure_hits_min": 0.85})
     if not as_json:
         print(f"speech: {words} words, {audio_s:.2f} s of audio")
         print(f"  synthesis (eSpeak NG)   {tts_s * 1000:9.2f} ms   {result['tts_realtime_factor']:8.0f}x real time")
@@ -140,4 +150,7 @@ def run(as_json: bool = False) -> dict:
         if say_ms is not None:
             print(f"  olga::say, 20 words     {say_ms:9.2f} ms   to the first frame drawn"
                   "   (target <= 50 ms)")
+        for key, value in result.items():
+            if key.startswith(("piper_", "align_", "phones_", "listen_")):
+                print(f"  {key:34s} {value}")
     return result

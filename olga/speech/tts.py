@@ -17,7 +17,12 @@ A backend is an object with
   (``unit="clause"``: one per clause).
 
 Adding a backend is adding a module that calls :func:`register` (lazily: the registry stores a
-module path and a factory name, so ``import olga.speech`` loads no TTS engine).
+module path and a factory name, so ``import olga.speech`` loads no TTS engine).  Backends:
+``espeak`` (default), ``piper`` (``olga.speech.backends.piper``, extra ``olga[piper]``).  A
+voice spec ``BACKEND:VOICE`` (:func:`parse_voice`) picks the backend wherever a voice is named.
+An Utterance names the timing table its segments need in ``info["alignment"]`` (rules.json
+``"alignment"`` ``"voices"``; eSpeak: the voice's own).  Recordings are the other kind of
+source (``olga.speech.backends.recorded``); docs/speech.md, "Speech sources".
 """
 
 from __future__ import annotations

@@ -1,0 +1,208 @@
+"""``olga bench speech`` figures of the speech sources beyond eSpeak NG (docs/speech.md,
+"Speech sources"): Piper, alignment of real recordings, phone decoding (audio alone).
+
+Keys (None where the extra is not installed):
+
+- ``piper_*``: voice load time; synthesis real-time factor (wall clock, and CPU time of this
+  process, which the shared machine's load does not inflate); first frame of a stream (the
+  first sentence synthesised and its tracks computed); the share of /p b m f v/ that close
+  (>= 95 % inside the segment); the /p/ closure onset (after a vowel) and release (before a
+  vowel) against the waveform: count, share within 15 ms, largest error;
+- ``align_*``: the recordings of tests/data/speech aligned with their transcripts: seconds of
+  audio, alignment real-time factor (wall, CPU; the decoder loaded once, ``align_load_s``), the
+  share of word edges within 50 ms of the published alignment and the largest error, the
+  share of /p b m f v/ that close;
+- ``phones_*``: audio alone (phone decoding) against references whose phones are known (the
+  aligned recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches
+  the reference's, per kind of reference, and the share of /p b m/ closures reached within 40 ms;
+- ``listen_*``: the live chain (:func:`live`).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: 34 /p/ in varied contexts (after and before vowels, in clusters, word-initial and -final)
+PIPER_TEXTS = (
+    "A papa, a baba, a mama. Happy puppy, stop it.",
+    "The upper apple is a pipe. Keep the map up, Pam.",
+    "Ample lamps, simple hoops, a tip, a cup of pepper, spin the top, apart, deep pool.",
+    "Peter picked a peck of pickled peppers; a pair of pink pigs sleep in the park.",
+    "Please pass the paper, pay the porter, and open the pale purple parcel.",
+    "Five vivid violets survived the fever of February, if a fine view appears.",
+)
+PHONE_TEXT = "A papa, a baba, a mama. Maybe the baby bought a lamp and a map."
+DATA = Path(__file__).resolve().parents[2] / "tests" / "data" / "speech"
+
+
+def _timed(fn):
+    w, c = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w, time.process_time() - c
+
+
+def piper() -> dict:
+    from olga.speech import measure, tts
+    from olga.speech.backends import piper as pmod
+    from olga.speech.models import get_model
+
+    try:
+        pmod._import()
+        pmod.voice_path(pmod.BUNDLED)
+    except Exception:  # noqa: BLE001 - no extra: no figures
+        return {}
+    backend = tts.get_backend("piper")
+    _, load_s, _ = _timed(lambda: backend.load())
+    rules = get_model("rules")
+    utts, wall, cpu = [], 0.0, 0.0
+    for text in PIPER_TEXTS:
+        u, w, c = _timed(lambda text=text: tts.synthesize(text, voice="piper"))
+        utts.append(u)
+        wall, cpu = wall + w, cpu + c
+    audio = sum(u.duration for u in utts)
+    hit = total = 0
+    on, off = [], []
+    for u in utts:
+        tr = rules.tracks(u)
+        h, t = measure.closures(u, tr)
+        hit, total = hit + h, total + t
+        a, b = measure.p_sync_errors(u, tr)
+        on, off = on + a, off + b
+
+    def first():
+        gen = tts.stream(PIPER_TEXTS[0] + " " + PIPER_TEXTS[1], voice="piper")
+        part = next(gen)
+        rules.tracks(part)
+        gen.close()
+
+    firsts = [_timed(first)[1] for _ in range(3)]
+    errs = np.abs(np.array(on + off)) if on + off else np.zeros(0)
+    return {
+        "piper_load_s": round(load_s, 2),
+        "piper_audio_s": round(audio, 2),
+        "piper_realtime_factor": round(audio / wall, 2),
+        "piper_realtime_factor_cpu": round(audio / max(cpu, 1e-9), 2),
+        "piper_first_frame_ms": round(1000 * float(np.median(firsts)), 1),
+        "piper_closures": round(hit / total, 4) if total else None,
+        "piper_closures_n": total,
+        "piper_p_onsets_n": len(on),
+        "piper_p_releases_n": len(off),
+        "piper_p_within_15ms": round(float(np.mean(errs <= 0.015)), 4) if errs.size else None,
+        "piper_p_max_error_ms": round(1000 * float(errs.max()), 1) if errs.size else None,
+    }
+
+
+def _takes():
+    takes = [(f, f.with_suffix(".txt").read_text().strip())
+             for f in sorted(DATA.glob("librivox-*.wav"))]
+    if (DATA / "goforward.raw").exists():
+        takes.append((DATA / "goforward.raw", "go forward ten meters"))
+    return takes
+
+
+def recordings() -> dict:
+    import json
+
+    from olga.speech import measure, tts
+    from olga.speech.backends import recorded, sphinx
+    from olga.speech.models import get_model
+
+    if not sphinx.available() or not DATA.exists():
+        return {}
+    takes = _takes()
+    _, load_s, _ = _timed(lambda: sphinx.preload("align"))
+    rules = get_model("rules")
+    utts, wall, cpu, errs = [], 0.0, 0.0, []
+    hit = total = 0
+    for f, text in takes:
+        u, w, c = _timed(lambda f=f, text=text: recorded.align(f, text))
+        utts.append(u)
+        wall, cpu = wall + w, cpu + c
+        h, t = measure.closures(u, rules.tracks(u))
+        hit, total = hit + h, total + t
+        ref = f.with_suffix(".json")
+        if ref.exists():
+            doc = json.loads(ref.read_text())
+            words = [tts.Boundary(k, x["b"], x["b"] + x["d"], x["t"])
+                     for k, x in enumerate(x for x in doc["w"] if not x["t"].startswith("<"))]
+            errs += measure.word_boundary_errors(u.words, words)
+    audio = sum(u.duration for u in utts)
+    e = np.array(errs)
+    out = {
+        "align_recordings": len(utts),
+        "align_audio_s": round(audio, 2),
+        "align_load_s": round(load_s, 2),
+        "align_realtime_factor": round(audio / wall, 2),
+        "align_realtime_factor_cpu": round(audio / max(cpu, 1e-9), 2),
+        "align_word_edges_n": int(e.size),
+        "align_word_within_50ms": round(float(np.mean(e <= 0.050)), 4) if e.size else None,
+        "align_word_median_error_ms": round(1000 * float(np.median(e)), 1) if e.size else None,
+        "align_word_max_error_ms": round(1000 * float(e.max()), 1) if e.size else None,
+        "align_closures": round(hit / total, 4) if total else None,
+        "align_closures_n": total,
+    }
+    # audio alone, against references whose phones are known
+    refs = {"recordings": utts[:5]}
+    refs["espeak"] = [tts.synthesize(PHONE_TEXT, voice="en-us")]
+    if piper_available():
+        refs["piper"] = [tts.synthesize(PHONE_TEXT, voice="piper")]
+    hit = total = 0
+    wall = audio = 0.0
+    for kind, us in refs.items():
+        agree = []
+        for ref in us:
+            dec, w, _ = _timed(lambda ref=ref: recorded.recognize((ref.samples,
+                                                                  ref.sample_rate)))
+            wall, audio = wall + w, audio + ref.duration
+            agree.append(measure.class_agreement(ref, dec))
+            h, t = measure.closure_hits(ref, rules.tracks(dec))
+            hit, total = hit + h, total + t
+            out[f"phones_closure_hits_{kind}"] = out.get(f"phones_closure_hits_{kind}", 0) + h
+            out[f"phones_closures_{kind}"] = out.get(f"phones_closures_{kind}", 0) + t
+        out[f"phones_frame_agreement_{kind}"] = round(float(np.mean(agree)), 4)
+    out["phones_closure_hits"] = round(hit / total, 4) if total else None
+    out["phones_closures_n"] = total
+    out["phones_realtime_factor"] = round(audio / wall, 2)
+    return out
+
+
+def piper_available() -> bool:
+    try:
+        from olga.speech.backends import piper as pmod
+
+        pmod._import()
+        pmod.voice_path(pmod.BUNDLED)
+        return True
+    except Exception:  # noqa: BLE001
+        return False
+
+
+def live() -> dict:
+    """``listen_*``: the streaming chain (olga.speech.listen) on Piper speech (eSpeak's where
+    Piper is missing) at the default latency: closures reached, sound-to-lip-frame latency
+    (wall clock on this machine, and the CPU-bound figure: set latency + a block + the CPU time
+    of a block), CPU time per 20 ms block."""
+    from olga.speech import listen, tts
+    from olga.speech.backends import sphinx
+
+    if not sphinx.available():
+        return {}
+    ref = tts.synthesize(PHONE_TEXT, voice="piper" if piper_available() else "en-us")
+    r = listen.measure_latency(ref)
+    return {"listen_closures_reached": r["reached"], "listen_closures_n": r["closures"],
+            "listen_latency_ms": r["latency_ms_median"],
+            "listen_latency_ms_max": r["latency_ms_max"],
+            "listen_latency_ms_cpu_bound": r["latency_ms_cpu_bound"],
+            "listen_block_cpu_ms": r["block_cpu_ms_median"],
+            "listen_set_latency_ms": r["set_latency_ms"]}
+
+
+def run() -> dict:
+    out = {}
+    out.update(piper())
+    out.update(recordings())
+    out.update(live())
+    return out
