@@ -573,7 +573,7 @@ def weights_get(ctx, vertex: int | None = None):
     """The weight of one vertex, or `vertex weight ...` of the whole influence."""
     w = ctx.e.weights()
     if vertex is not None:
-        return float(w[ctx.e._vertex(vertex)])
+        return float(w[ctx.e.check_vertex(vertex)])
     d = ctx.e.deformator()
     return {int(i): round(float(x), 6) for i, x in zip(d.indices, d.weights, strict=True)}
 
@@ -704,7 +704,7 @@ def view_project(ctx, vertex: int) -> list:
     """The pixel (x y) where a vertex of the shown pose appears."""
     e = ctx.e
     w, h = e.view_size
-    px = e.require_camera().project(e.vertices()[e._vertex(vertex)], w, h)[0]
+    px = e.require_camera().project(e.vertices()[e.check_vertex(vertex)], w, h)[0]
     return [round(float(px[0]), 2), round(float(px[1]), 2)]
 
 

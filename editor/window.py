@@ -696,7 +696,7 @@ class ToolPanel:
         self.only = tk.BooleanVar(self.frame, value=e.brush.selection_only)
         self.surface = tk.BooleanVar(self.frame, value=e.brush.distance == "surface")
         ttk.Label(box, text="radius (mm)").pack(anchor="w")
-        self.radius_scale = tk.Scale(box, from_=1, to=max(10.0, round(e._size() / 3)),
+        self.radius_scale = tk.Scale(box, from_=1, to=max(10.0, round(e.size() / 3)),
                                      resolution=0.5, orient="horizontal", variable=self.radius,
                                      length=140, highlightthickness=0, background=PANEL,
                                      command=lambda v: self._brush("radius", v))

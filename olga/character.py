@@ -100,10 +100,12 @@ class Character:
         joints: list[Joint] | None = None,
         vertex_colors=None,
         metadata: Mapping | None = None,
+        *,
+        _checked: frozenset[int] = frozenset(),
     ):
         self.name = name
-        self.rest_vertices = np.ascontiguousarray(rest_vertices, dtype=np.float32).reshape(-1, 3)
-        self.triangles = np.ascontiguousarray(triangles, dtype=np.uint32).reshape(-1, 3)
+        self.rest_vertices = _rows(rest_vertices, np.float32, 3)
+        self.triangles = _rows(triangles, np.uint32, 3)
         self.parts = list(parts)
         self.parameters = list(parameters or [])
         self.landmarks = dict(landmarks or {})
@@ -114,12 +116,59 @@ class Character:
             else np.ascontiguousarray(vertex_colors, dtype=np.float32).reshape(-1, 4)
         )
         self.metadata = dict(metadata or {})
-        problem = self.problem()
+        problem = self.problem(_checked)
         if problem:
             raise ValueError(problem)
         self._by_name = {p.name: p for p in self.parameters}
         self._normals: NormalSolver | None = None
         self._rest4: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ changed copies
+
+    def replace(self, **changes) -> Character:
+        """A new character equal to this one with ``changes`` (any constructor argument:
+        ``name``, ``parameters``, ``landmarks``, ``parts``, ``joints``, ``vertex_colors``,
+        ``metadata``, ``rest_vertices``, ``triangles``); checked like a new one (ValueError).
+
+        Nothing of this character is modified (its lists and dicts are copied, arrays shared:
+        no one writes them in place).  The derived data (normal solver, homogeneous rest
+        positions) is kept when the mesh it depends on is unchanged, so an editor that makes a
+        new character per edit does not rebuild it."""
+        fields = {"name": self.name, "rest_vertices": self.rest_vertices,
+                  "triangles": self.triangles, "parts": self.parts,
+                  "parameters": self.parameters, "landmarks": self.landmarks,
+                  "joints": self.joints, "vertex_colors": self.vertex_colors,
+                  "metadata": self.metadata}
+        unknown = set(changes) - set(fields)
+        if unknown:
+            raise TypeError(f"Character.replace: unknown field(s) {', '.join(sorted(unknown))}")
+        fields.update(changes)
+        # a deformator of this character was checked when it was made; its vertices are
+        # checked again against the (maybe new) mesh
+        checked = frozenset(id(d) for p in self.parameters for d in p.deformators)
+        new = Character(**fields, _checked=checked)
+        if new.triangles is self.triangles:
+            new._normals = self._normals  # it depends on the triangles only
+        if new.rest_vertices is self.rest_vertices:
+            new._rest4 = self._rest4
+        return new
+
+    def with_parameters(self, parameters: list[Parameter],
+                        landmarks: Mapping[str, int] | None = None) -> Character:
+        """This character with other parameters (and landmarks): what an edit of the rig makes."""
+        if landmarks is None:
+            return self.replace(parameters=parameters)
+        return self.replace(parameters=parameters, landmarks=landmarks)
+
+    def with_parameter(self, parameter: Parameter) -> Character:
+        """This character with the parameter of the same name replaced by ``parameter``."""
+        self.param(parameter.name)
+        return self.replace(parameters=[parameter if p.name == parameter.name else p
+                                        for p in self.parameters])
+
+    def with_parts(self, parts: list[Part]) -> Character:
+        """This character with other parts (names, colours, materials; same triangles)."""
+        return self.replace(parts=parts)
 
     # ------------------------------------------------------------------ files
 
@@ -136,9 +185,10 @@ class Character:
 
     # ------------------------------------------------------------------ validation
 
-    def problem(self) -> str | None:
+    def problem(self, checked: frozenset[int] = frozenset()) -> str | None:
         """The first inconsistency as ``"where: what"``, or None.  The file loader reports the
-        same checks with the file's name."""
+        same checks with the file's name.  ``checked``: ids of deformators already checked
+        (by :meth:`replace`, from the character they come from), whose own check is skipped."""
         n = len(self.rest_vertices)
         if not np.all(np.isfinite(self.rest_vertices)):
             return "vertices: coordinates must be finite"
@@ -171,7 +221,7 @@ class Character:
                 return f"{where}.joint: no joint named {p.joint!r}"
             for j, d in enumerate(p.deformators):
                 dw = f"{where}.deformators[{j}]"
-                problem = deform.check(d)
+                problem = None if id(d) in checked else deform.check(d)
                 if problem:
                     return f"{dw}: {problem}"
                 if d.indices.size and d.indices[-1] >= n:
@@ -298,6 +348,13 @@ class Character:
                 for p in self.parameters
             ],
         }
+
+
+def _rows(a, dtype, width: int) -> np.ndarray:
+    """``a`` as C-contiguous ``(k, width)`` rows of ``dtype``: the same array object when it
+    already is one (so changed copies of a character share their mesh, see ``replace``)."""
+    a = np.ascontiguousarray(a, dtype=dtype)
+    return a if a.ndim == 2 and a.shape[1] == width else a.reshape(-1, width)
 
 
 def _suggest(name: str, known) -> str:
