@@ -714,8 +714,10 @@ def test_the_brush_does_not_paint_across_a_closed_mouth(editor):
     assert (editor.weights()[lower] > 0).any()
 
 
-def test_a_surface_dab_on_olga_is_fast():
-    """Interactive strokes: a dab of a 15 mm brush on Olga's lips (12,867 vertices)."""
+def test_a_surface_dab_on_olga_paints_what_the_brush_reaches():
+    """A dab of a 15 mm brush on Olga's nose (12,867 vertices) gives each vertex strength x
+    falloff(surface distance / radius) and nothing beyond the radius.  How fast it is:
+    ``python -m editor.bench`` (speed is measured by benchmarks, not asserted here)."""
     path = Path(__file__).resolve().parents[1] / "characters" / "olga.glb"
     e = EditorSession(charfile.load(path), path)
     v = e.character.rest_vertices
@@ -723,15 +725,17 @@ def test_a_surface_dab_on_olga_is_fast():
     e.create_parameter("paint")
     e.select_all()
     e.add_deformator("translation")
+    e.set_weights(0.0)
     e.configure_brush(radius=15, strength=0.2)
-    e.begin_stroke()
-    e.dab(centre)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        e.dab(centre)
-    per_dab = (time.perf_counter() - t0) / 20
-    e.end_stroke()
-    assert per_dab < 0.025, f"{per_dab * 1000:.1f} ms per dab"
+    dist = e.brush_distance(centre)
+    touched = e.dab(centre)
+    w = e.weights()
+    expect = meshops.falloff(np.minimum(dist / 15.0, 1.0), "smooth") * np.float32(0.2)
+    expect[expect < 1e-4] = 0.0
+    assert touched == int((dist < 15.0).sum()) > 50
+    assert np.allclose(w, expect, atol=1e-6)
+    assert (w[dist >= 15.0] == 0).all() and w.max() == pytest.approx(0.2, abs=1e-3)
+    assert e.history()["undo"][-1] == "brush stroke"
 
 
 def test_weight_colours_are_viridis_and_zero_is_uncoloured():
