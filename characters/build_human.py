@@ -4,7 +4,7 @@ The paper compares Olga with a more human-like face (the extended Parke model) d
 same articulation rules.  This head has human proportions (an oval head with a narrower jaw, a
 nose, brow ridge, cheekbones and chin shaped into the skin, smaller eyes in sockets, ears, short
 hair, a neck and shoulders) and the same mouth anatomy as Olga (lips, teeth, tongue, hard palate,
-cavity), built by the same code (characters/parts.py), with every speech and face parameter and
+cavity), built by the same code (characters/parts/), with every speech and face parameter and
 the neck under the same names, units and ranges (docs/parameters.md).  No arms.
 
     python characters/build_human.py [-o characters/human.glb]

@@ -175,8 +175,7 @@ def build() -> Character:
     b.add_part("chest_light", *heart_on_torso(fy, frx, frz, center_y=-200.0, size=1.25,
                                               torso_z=-14.0), color=ACCENT, roughness=0.2)
     arms = {side: parts.build_arm(b, side, ARMS) for side in ("left", "right")}
-    for stage in ("fingers", "wrists", "elbows", "shoulders"):
-        parts.arm_parameters(b, arms, stage)
+    parts.arm_parameters(b, arms)  # fingers, wrists, elbows, shoulders: leaves first
     parts.neck_parameters(b, head_stop, neck_pivot)
     return b.build()
 
