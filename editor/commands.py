@@ -1,7 +1,8 @@
-"""The editor's Tcl commands (``olga::edit::...``): one command table, ``TABLE``, made of the
-rows of the modules of ``editor.cmds`` (one per area: files, parameters, deformators,
-selection, weights, view; its docstring says where a new command goes), and the interpreter
-that runs them on an editor session.
+"""The editor's Tcl commands (``olga::edit::...``) and the interpreter that runs them on an
+editor session.  The rows live in the modules of ``editor.cmds`` (one per area: files,
+parameters, deformators, selection, weights, view; its docstring says where a new command
+goes); :func:`full_table` adds them after the toolkit's (``olga.toolkit.build_table``), so
+nothing is registered by importing a module.
 
 The window adds nothing of its own: clicks, drags, menus, sliders and the console all run these
 commands, so whatever the mouse does can be scripted.  Each function takes the
@@ -16,24 +17,20 @@ from __future__ import annotations
 from editor import cmds
 from editor.cmds.files import edit_open
 from editor.cmds.view import apply_view_state, markers, overlay_colors
-from olga import commands as toolkit
-from olga.commands import Context
+from olga import toolkit
+from olga.context import Context
 from olga.errors import OlgaError
 from olga.tclbridge import CommandTable, Interp
 
-__all__ = ["TABLE", "EditContext", "apply_view_state", "full_table", "make_interp",
+__all__ = ["EditContext", "apply_view_state", "editor_table", "full_table", "make_interp",
            "markdown_table", "markers", "overlay_colors"]
-
-#: the editor's rows, in the order of ``editor.cmds.MODULES``
-TABLE = CommandTable()
-cmds.register(TABLE)
 
 
 class EditContext(Context):
     """What a command acts on: the editor session, the interpreter, the window (None
     headless).  ``editor`` may be replaced (``olga::edit::open``).
 
-    It is also the toolkit's :class:`olga.commands.Context`: ``session`` is the editor's
+    It is also the toolkit's :class:`olga.context.Context`: ``session`` is the editor's
     session on the character being edited, so ``olga::param``, ``olga::traj``, ``olga::say``,
     gestures ... act on the live edited character."""
 
@@ -58,13 +55,20 @@ class EditContext(Context):
         return self.editor
 
 
+def editor_table() -> CommandTable:
+    """A new table with the editor's commands only (after the builtins), module by module in
+    the order of ``editor.cmds.MODULES``."""
+    table = CommandTable()
+    cmds.register(table)
+    return table
+
+
 def full_table() -> CommandTable:
-    """The toolkit's commands (``olga.commands.TABLE``) plus the editor's; the toolkit's
-    ``olga::character load`` opens the file for editing (``olga::edit::open``)."""
-    table = toolkit.TABLE.copy()
-    for row in TABLE:
-        if row.func is not None and row.name not in table:
-            table.add(row.name, row.spec, row.func, row.help, row.source)
+    """The toolkit's commands (``olga.toolkit.build_table``) plus the editor's after them
+    (``editor.cmds.register``); the toolkit's ``olga::character load`` opens the file for
+    editing (``olga::edit::open``)."""
+    table = toolkit.build_table()
+    cmds.register(table)
     load = table.get("olga::character load")
     table.add(load.name, load.spec, character_load,
               "Open a character file for editing (as `olga::edit::open path`); returns the "
@@ -93,7 +97,7 @@ def make_interp(editor, root=None, window=None, package: bool = True) -> Interp:
 def markdown_table() -> str:
     """The command list of ``docs/editor.md`` (a test checks that the doc has every command)."""
     lines = ["| command | what it does |", "|---|---|"]
-    for r in TABLE:
+    for r in editor_table():
         if r.source == "python" and r.name.startswith("olga::edit"):
             usage = r.usage.replace("|", "\\|")
             lines.append(f"| `{usage}` | {r.summary.replace('|', chr(92) + '|')} |")

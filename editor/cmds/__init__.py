@@ -19,9 +19,11 @@ module                     commands                                           mo
 A new command goes in the module of its area (a new area: a new module, added to
 :data:`MODULES`): a function taking the :class:`~editor.commands.EditContext` first, decorated
 with that module's ``@command(name, spec)``, calling a method of the editor session
-(``ctx.e``).  Each module's rows are in its own ``TABLE``; nothing reaches the editor's table
-until :func:`register` adds them, in the order of :data:`MODULES` (that order is the order of
-``olga::help`` and of the table in docs/editor.md: ``python -m editor.commands`` prints it).
+(``ctx.e``).  Each module records its rows in its own ``ROWS`` (``olga.tclbridge.Rows``);
+nothing reaches a table until :func:`register` adds them, in the order of :data:`MODULES`
+(that order is the order of ``olga::help`` and of the table in docs/editor.md:
+``python -m editor.commands`` prints it; ``editor.commands.full_table`` puts them after the
+toolkit's).
 """
 
 from __future__ import annotations
@@ -30,14 +32,6 @@ import importlib
 
 #: the modules whose rows :func:`register` adds, in this order
 MODULES: tuple[str, ...] = ("files", "parameters", "deformators", "selection", "weights", "view")
-
-
-def add_rows(source, table) -> None:
-    """Add the rows of table ``source`` with a Python function to ``table`` (those it does
-    not have yet)."""
-    for row in source:
-        if row.func is not None and row.name not in table:
-            table.add(row.name, row.spec, row.func, row.help, row.source)
 
 
 def register(table) -> None:

@@ -6,17 +6,16 @@ A command that changes the current parameter's deformators or their control poin
 
 from __future__ import annotations
 
-from editor.cmds import add_rows
 from olga.errors import OlgaError
-from olga.tclbridge import CommandTable
+from olga.tclbridge import CommandTable, Rows
 
-TABLE = CommandTable()
-command = TABLE.command
+ROWS = Rows()
+command = ROWS.command
 
 
 def register(table: CommandTable) -> None:
     """Add this module's rows to ``table``, in order."""
-    add_rows(TABLE, table)
+    ROWS.register(table)
 
 
 @command("olga::edit::deformator add", "rotation|scaling|translation|pull ?-name text?")
@@ -115,6 +114,10 @@ def edit_axes(ctx, x: bool, y: bool, z: bool) -> None:
 # ---------------------------------------------------------------------------- control points
 
 
+def _add(name: str, spec: str, func, help: str) -> None:
+    ROWS.command(name, spec, help)(func)
+
+
 def _point_command(role: str) -> None:
     tcl = f"olga::edit::{role}"
 
@@ -157,18 +160,18 @@ def _point_command(role: str) -> None:
     what = {"pivot": "the point of no movement of rotations and scalings",
             "prototype": "the vertex that acts as role model: it is moved onto the target",
             "target": "where the prototype goes at full activation (target mode)"}[role]
-    TABLE.add(f"{tcl} vertex", "index", vertex, f"Set the {role} ({what}) to a vertex.")
-    TABLE.add(f"{tcl} point", "x y z", point, f"Set the {role} to a fixed point (mm).")
-    TABLE.add(f"{tcl} landmark", "name", landmark,
+    _add(f"{tcl} vertex", "index", vertex, f"Set the {role} ({what}) to a vertex.")
+    _add(f"{tcl} point", "x y z", point, f"Set the {role} to a fixed point (mm).")
+    _add(f"{tcl} landmark", "name", landmark,
               f"Set the {role} to a landmark's vertex (it follows the landmark).")
-    TABLE.add(f"{tcl} pick", "px py ?-inside? ?-surface?", pick,
+    _add(f"{tcl} pick", "px py ?-inside? ?-surface?", pick,
               f"Set the {role} to the vertex under pixel (px, py); `-surface`: the surface point "
               "there; `-inside`: the point half-way through the mesh along that ray.  Returns "
               "the vertex or point.")
-    TABLE.add(f"{tcl} clear", "", clear,
+    _add(f"{tcl} clear", "", clear,
               f"Remove the {role}" + (" (direct mode: the amount the target gave is kept)."
                                       if role == "target" else "."))
-    TABLE.add(f"{tcl} get", "", get, f"The {role}: vertex, landmark or point, and its position "
+    _add(f"{tcl} get", "", get, f"The {role}: vertex, landmark or point, and its position "
               "on the shown pose.")
 
 

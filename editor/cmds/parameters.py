@@ -5,16 +5,15 @@ A command that creates, changes or orders parameters, or sets preview values, go
 
 from __future__ import annotations
 
-from editor.cmds import add_rows
-from olga.tclbridge import CommandTable
+from olga.tclbridge import CommandTable, Rows
 
-TABLE = CommandTable()
-command = TABLE.command
+ROWS = Rows()
+command = ROWS.command
 
 
 def register(table: CommandTable) -> None:
     """Add this module's rows to ``table``, in order."""
-    add_rows(TABLE, table)
+    ROWS.register(table)
 
 
 @command("olga::edit::param create",

@@ -5,18 +5,17 @@ goes here; the model side is ``editor.selection``."""
 
 from __future__ import annotations
 
-from editor.cmds import add_rows
-from olga.tclbridge import CommandTable
+from olga.tclbridge import CommandTable, Rows
 
-TABLE = CommandTable()
-command = TABLE.command
+ROWS = Rows()
+command = ROWS.command
 
 MODE = "?-mode replace|add|remove?"
 
 
 def register(table: CommandTable) -> None:
     """Add this module's rows to ``table``, in order."""
-    add_rows(TABLE, table)
+    ROWS.register(table)
 
 
 @command("olga::edit::select pick", f"px py {MODE}")

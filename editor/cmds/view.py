@@ -8,17 +8,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from editor.cmds import add_rows
 from olga.errors import OlgaError
-from olga.tclbridge import CommandTable
+from olga.tclbridge import CommandTable, Rows
 
-TABLE = CommandTable()
-command = TABLE.command
+ROWS = Rows()
+command = ROWS.command
 
 
 def register(table: CommandTable) -> None:
     """Add this module's rows to ``table``, in order."""
-    add_rows(TABLE, table)
+    ROWS.register(table)
 
 
 @command("olga::edit::view size", "?width? ?height?")
