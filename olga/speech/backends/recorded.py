@@ -224,7 +224,13 @@ def _utterance(samples, sr, items, text, info) -> Utterance:
     if t < duration - 1e-6:
         _pause(segs, t, duration)
     return Utterance(samples, sr, tuple(segs), tuple(words),
-                     (Boundary(0, 0.0, duration, text),), (), text, "", 0.0, info)
+                     (Boundary(0, 0.0, duration, text),), (), text, _voice(info), 0.0, info)
+
+
+def _voice(info: dict) -> str:
+    """What the Utterance's ``voice`` says for a recording: its file's name (or "recording")."""
+    src = info.get("source") or ""
+    return Path(src).name if src else "recording"
 
 
 def _pause(segs: list, a: float, b: float) -> None:
@@ -262,7 +268,7 @@ def recognize(audio, info: dict | None = None) -> Utterance:
         items.append(("phones", run))
     base = {"backend": "sphinx-phones", "alignment": "sphinx", "rate": 175, "source": where}
     u = _utterance(samples, sr, items, "", dict(base, **(info or {})))
-    return Utterance(u.samples, u.sample_rate, u.segments, (), u.sentences, (), "", "", 0.0,
+    return Utterance(u.samples, u.sample_rate, u.segments, (), u.sentences, (), "", u.voice, 0.0,
                      u.info)
 
 
@@ -283,5 +289,6 @@ def from_textgrid(audio, textgrid, info: dict | None = None) -> Utterance:
                  for s in grid.segments if s.start < duration)
     base = {"backend": "textgrid", "alignment": "textgrid", "rate": 175, "source": where}
     text = " ".join(w.text for w in grid.words)
+    info = dict(base, **(info or {}))
     return Utterance(samples, sr, segs, grid.words, (Boundary(0, 0.0, duration, text),), (),
-                     text, "", 0.0, dict(base, **(info or {})))
+                     text, _voice(info), 0.0, info)
