@@ -136,6 +136,22 @@ def test_stream_by_sentence(piper):
     assert abs(whole.duration - off) < 1e-6
 
 
+def test_stream_by_clause(piper):
+    """unit="clause" (the live olga::say): each sentence cut after its commas, so the first
+    part is the first clause; the parts still tile the text"""
+    parts = list(tts.stream("A papa, a baba, a mama. Stop it.", voice="piper", unit="clause"))
+    assert len(parts) == 4
+    assert [s.phoneme for s in parts[0].segments if not s.is_pause] == ["a#", "p", "A:", "p",
+                                                                          "@"]
+    assert parts[0].segments[-1].phoneme == "_:"  # the comma's pause ends the clause
+    off = 0.0
+    for p in parts:
+        assert abs(p.offset - off) < 1e-6
+        off += p.duration
+    whole = tts.concatenate(parts)
+    assert sum(s.phoneme == "p" for s in whole.segments) == 3
+
+
 def test_rate_and_errors(piper):
     slow = tts.synthesize("a papa", voice="piper", rate=100)
     fast = tts.synthesize("a papa", voice="piper", rate=300)

@@ -72,13 +72,14 @@ def piper() -> dict:
         a, b = measure.p_sync_errors(u, tr)
         on, off = on + a, off + b
 
-    def first():
-        gen = tts.stream(PIPER_TEXTS[0] + " " + PIPER_TEXTS[1], voice="piper")
+    def first(unit="sentence"):
+        gen = tts.stream(PIPER_TEXTS[0] + " " + PIPER_TEXTS[1], voice="piper", unit=unit)
         part = next(gen)
         rules.tracks(part)
         gen.close()
 
     firsts = [_timed(first)[1] for _ in range(3)]
+    firsts_clause = [_timed(lambda: first("clause"))[1] for _ in range(3)]
     errs = np.abs(np.array(on + off)) if on + off else np.zeros(0)
     return {
         "piper_load_s": round(load_s, 2),
@@ -86,6 +87,7 @@ def piper() -> dict:
         "piper_realtime_factor": round(audio / wall, 2),
         "piper_realtime_factor_cpu": round(audio / max(cpu, 1e-9), 2),
         "piper_first_frame_ms": round(1000 * float(np.median(firsts)), 1),
+        "piper_first_frame_clause_ms": round(1000 * float(np.median(firsts_clause)), 1),
         "piper_closures": round(hit / total, 4) if total else None,
         "piper_closures_n": total,
         "piper_p_onsets_n": len(on),

@@ -18,7 +18,8 @@ Rate: words per minute as for eSpeak (175 = the voice's own speed); it sets Pipe
 ``length_scale`` = 175 / rate (90-350 wpm).  Pitch: Piper voices have none to set (50 only).
 No SSML.  Within one process, successive syntheses of a text differ slightly (the seeded noise runs on).
 Streaming: Piper synthesises sentence by sentence; :meth:`PiperBackend.stream` yields each as
-soon as it is made.
+soon as it is made (``unit="clause"``, what the live ``olga::say`` asks for: clause by clause,
+each sentence cut after its commas, so the first sound comes sooner).
 """
 
 from __future__ import annotations
@@ -118,7 +119,8 @@ class PiperBackend:
 
     def stream(self, text: str, voice: str = BUNDLED, rate: int = 175, pitch: int = 50,
                ssml: bool = False, unit: str = "sentence") -> Iterator[Utterance]:
-        """One Utterance per sentence, each made when the consumer asks for it."""
+        """One Utterance per sentence (``unit="clause"``: per clause), each made when the
+        consumer asks for it."""
         if not isinstance(text, str):
             raise OlgaError(f"text to speak must be a string, got {type(text).__name__}")
         if not text.strip():
@@ -131,15 +133,18 @@ class PiperBackend:
         pv = self.load(voice)
         _, SynthesisConfig = _import()
         config = SynthesisConfig(length_scale=NOMINAL_RATE / float(rate))
-        return self._parts(pv, text, voice, rate, pitch, config)
+        return self._parts(pv, text, voice, rate, pitch, config, unit)
 
-    def _parts(self, pv, text, voice, rate, pitch, config) -> Iterator[Utterance]:
+    def _parts(self, pv, text, voice, rate, pitch, config, unit) -> Iterator[Utterance]:
         from olga.speech.backends.phonesets import ipa_segments
 
         info = {"rate": rate, "pitch": pitch, "backend": self.name, "alignment": "piper"}
         offset = 0
-        # Piper phonemizes the text into sentences and speaks one per step of its generator
-        for chunk in pv.synthesize(text, syn_config=config, include_alignments=True):
+        # Piper phonemizes the text into sentences; each sentence (or clause) is spoken when
+        # the consumer asks for it
+        chunks = (pv.synthesize(text, syn_config=config, include_alignments=True)
+                  if unit == "sentence" else _clauses(pv, text, config))
+        for chunk in chunks:
             sr = int(chunk.sample_rate)
             audio = chunk.audio_int16_array
             ipa = "".join(chunk.phonemes)
@@ -156,6 +161,42 @@ class PiperBackend:
                             _words(segments, ipa), (Boundary(0, 0.0, n, ipa),), (), ipa, voice,
                             offset / sr, dict(info))
             offset += audio.size
+
+
+#: Piper tokens a sentence is cut after for ``unit="clause"``
+CLAUSE_ENDS = frozenset({",", ";", ":", "—", "–"})
+
+
+def _clauses(pv, text: str, config):
+    """``AudioChunk``s clause by clause: each sentence's phonemes cut after its commas (and
+    semicolons, colons, dashes), each piece spoken on its own, so a long first sentence does
+    not hold the first sound (each clause is normalised on its own, as Piper does sentences)."""
+    import piper.voice as pvmod
+
+    for phonemes in pv.phonemize(text):
+        pieces, cur = [], []
+        for tok in phonemes:
+            cur.append(tok)
+            if tok in CLAUSE_ENDS:
+                pieces.append(cur)
+                cur = []
+        if any(t.strip() for t in cur):
+            pieces.append(cur)
+        elif cur and pieces:
+            pieces[-1] += cur
+        for piece in pieces:
+            while piece and piece[0] == " ":
+                piece = piece[1:]
+            if not piece:
+                continue
+            ids = pv.phonemes_to_ids(piece)
+            audio, id_samples = pv.phoneme_ids_to_audio(ids, config, include_alignments=True)
+            peak = float(np.max(np.abs(audio))) if audio.size else 0.0
+            audio = audio / peak if (config.normalize_audio and peak > 1e-8) else audio
+            audio = np.clip(audio * config.volume, -1.0, 1.0).astype(np.float32)
+            yield pvmod.AudioChunk(sample_rate=pv.config.sample_rate, sample_width=2,
+                                   sample_channels=1, audio_float_array=audio, phonemes=piece,
+                                   phoneme_ids=ids, phoneme_id_samples=id_samples)
 
 
 def _load_voice(PiperVoice, path: Path):
