@@ -121,7 +121,17 @@ class CharacterBuilder:
         return idx[nz], w[nz]
 
     def deformator(self, parameter: Parameter, kind, indices, weights=None, **kw) -> Deformator:
-        idx, w = self.influence(indices, weights)
+        offsets = kw.pop("offsets", None)
+        if offsets is not None:  # a morph: its offsets follow the influence's order
+            raw = np.asarray(indices, dtype=np.int64).reshape(-1)
+            off = np.asarray(offsets, np.float32).reshape(-1, 3)
+            if len(off) != raw.size:
+                raise ValueError(f"{raw.size} indices but {len(off)} offsets")
+            idx, w = self.influence(indices, weights)
+            first = {int(i): k for k, i in reversed(list(enumerate(raw)))}
+            kw["offsets"] = off[[first[int(i)] for i in idx]]
+        else:
+            idx, w = self.influence(indices, weights)
         for role in ("pivot", "prototype", "target"):
             ref = kw.get(role)
             if ref is None or isinstance(ref, PointRef):

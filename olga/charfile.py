@@ -216,6 +216,8 @@ def to_gltf(character: Character) -> tuple[dict, bytes]:
                 entry["axis"] = [float(c) for c in d.axis]
             if tuple(d.axes) != (True, True, True):
                 entry["axes"] = [bool(c) for c in d.axes]
+            if d.offsets is not None:
+                entry["offsets"] = b.add(d.offsets.astype(np.float32), "VEC3")
             if d.amount is not None:
                 entry["amount"] = (
                     float(np.asarray(d.amount).reshape(-1)[0])
@@ -373,6 +375,29 @@ class _Reader:
             self.fail(aw, "data is not aligned to its component size")
         data = np.frombuffer(self.blob, dtype=dtype, count=n, offset=voff + offset)
         return data.reshape(count, _COMPONENTS[kind]) if kind != "SCALAR" else data.copy()
+
+
+def _morph_offsets(r, dd, dw, kind, count):
+    """A morph's ``offsets``: a VEC3 float accessor, one finite offset (mm) per influenced
+    vertex.  (The checks of the ``morph`` kind, in one place.)"""
+    if kind != "morph":
+        r.fail(f"{dw}.offsets", f"only a morph has offsets (this is a {kind})")
+    if "offsets" not in dd:
+        r.fail(dw, "a morph needs 'offsets' (an accessor of one [dx, dy, dz] mm per influenced "
+                   "vertex)")
+    off = r.accessor(r.get(dd, "offsets", int, dw), f"{dw}.offsets", ("VEC3",), (_FLOAT,))
+    if len(off) != count:
+        r.fail(f"{dw}.offsets", f"{len(off)} offsets for {count} influenced vertices")
+    if not np.all(np.isfinite(off)):
+        bad = int(np.argwhere(~np.isfinite(off))[0][0])
+        r.fail(f"{dw}.offsets", f"offset {bad} is not finite")
+    if off.size and np.abs(off).max() > 1e5:
+        r.fail(f"{dw}.offsets", "offsets larger than 100 m")
+    for role in ("pivot", "axis", "amount"):
+        if role in dd:
+            r.fail(f"{dw}.{role}", "a morph has no pivot, axis or amount (its offsets are the "
+                                   "amount)")
+    return off.copy()
 
 
 def _as_tuple(t):
@@ -606,6 +631,9 @@ def from_gltf(path, doc: dict, blob: bytes) -> Character:
             axes = dd.get("axes", [True, True, True])
             if not (isinstance(axes, list) and len(axes) == 3 and all(isinstance(c, bool) for c in axes)):
                 r.fail(f"{dw}.axes", f"expected three booleans, got {_short(axes)}")
+            offsets = None
+            if kind == "morph" or "offsets" in dd:
+                offsets = _morph_offsets(r, dd, dw, kind, indices.size)
             amount = None
             if "amount" in dd:
                 amount = (r.number(dd, "amount", dw) if kind == "rotation"
@@ -613,7 +641,7 @@ def from_gltf(path, doc: dict, blob: bytes) -> Character:
             try:
                 defs.append(Deformator(
                     kind=kind, indices=indices.astype(np.int64), weights=weights,
-                    axis=axis, axes=tuple(axes), amount=amount,
+                    axis=axis, axes=tuple(axes), amount=amount, offsets=offsets,
                     drive=(float(drive[0]), float(drive[1])),
                     name=r.get(dd, "name", str, dw, ""), **refs,
                 ))

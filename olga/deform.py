@@ -1,7 +1,8 @@
 """Deformators: the central entity of the parametric surface-deformation scheme.
 
 A deformator transforms its own vertices (an influence list of vertex indices with weights in
-[0, 1]) by one of four transformation types.  Its *amount* Xp is computed from control points so
+[0, 1]) by one of four transformation types, or (the fifth kind, ``morph``) by its own offset per
+vertex, as a blendshape does.  Its *amount* Xp is computed from control points so
 that the prototype point comes as close to the target point as the transformation allows
 (**target mode**), or is given per unit of the parameter (**direct mode**, e.g. jaw rotation in
 degrees).  Each influenced vertex i is then transformed by Xi = Xp * A * wi, where A is the
@@ -24,9 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-KINDS = ("rotation", "scaling", "translation", "pull")
+KINDS = ("rotation", "scaling", "translation", "pull", "morph")
 
 _EPS = 1e-9
+#: the largest multiple of its offsets a morph takes in target mode
+MORPH_MAX = 1.5
 
 
 @dataclass(frozen=True)
@@ -65,7 +68,9 @@ class Deformator:
     kind
         ``rotation`` (about ``axis`` through ``pivot``), ``scaling`` (per axis about ``pivot``,
         only the axes in ``axes``), ``translation`` (optionally along ``axis`` only) or ``pull``
-        (towards the target, optionally along ``axis`` only).
+        (towards the target, optionally along ``axis`` only); ``morph``: each vertex moves by
+        its ``offsets`` row times A * wi (in target mode times the multiple of the offsets that
+        brings the prototype closest to the target).
     indices, weights
         The influence: ``(k,) int64`` sorted unique vertex indices, ``(k,) float32`` in [0, 1].
     pivot, prototype, target
@@ -73,6 +78,8 @@ class Deformator:
     amount
         Direct mode only: degrees (rotation), ``(3,)`` mm (translation) or ``(3,)`` factors
         (scaling) at activation 1.
+    offsets
+        Morph only: ``(k, 3) float32`` mm, one per influenced vertex (a blendshape's deltas).
     drive
         The parameter interval ``(v0, v1)`` mapped to activation 0..1: A = (v - v0) / (v1 - v0),
         clamped to [0, 1] in target mode (a target cannot be passed) and free in direct mode.
@@ -89,16 +96,21 @@ class Deformator:
     amount: float | tuple[float, float, float] | None = None
     drive: tuple[float, float] = (0.0, 100.0)
     name: str = ""
+    offsets: np.ndarray | None = None
     # derived, rebuilt by prepare(): never saved
     _index: object = field(default=None, init=False, repr=False, compare=False)
     _w1: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _w4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _rigid: bool = field(default=False, init=False, repr=False, compare=False)
     _direct_xp: object = field(default=None, init=False, repr=False, compare=False)
+    _off4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _proto_row: int = field(default=-1, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.indices = np.asarray(self.indices, dtype=np.int64).reshape(-1)
         self.weights = np.asarray(self.weights, dtype=np.float32).reshape(-1)
+        if self.offsets is not None:
+            self.offsets = np.asarray(self.offsets, dtype=np.float32).reshape(-1, 3)
         problem = check(self)
         if problem:
             raise ValueError(problem)
@@ -119,6 +131,13 @@ class Deformator:
         self._w4 = np.zeros((idx.size, 4), dtype=np.float32)
         self._w4[:, :3] = self._w1[:, None]
         self._rigid = bool(np.all(self.weights == 1.0))
+        if self.kind == "morph":
+            self._off4 = np.zeros((idx.size, 4), dtype=np.float32)
+            self._off4[:, :3] = self.offsets * self._w1[:, None]
+            if self.prototype is not None and self.prototype.vertex is not None:
+                k = int(np.searchsorted(idx, self.prototype.vertex))
+                self._proto_row = k if k < idx.size and idx[k] == self.prototype.vertex else -1
+            return
         if self.direct and self.kind == "rotation":
             angle = math.radians(float(np.asarray(self.amount).reshape(-1)[0]))
             self._direct_xp = (_unit(self.axis), angle)
@@ -151,6 +170,10 @@ def check(d: Deformator) -> str | None:
         ax = np.asarray(d.axis, dtype=np.float64)
         if ax.shape != (3,) or not np.all(np.isfinite(ax)) or np.linalg.norm(ax) < 1e-12:
             return f"axis {d.axis} must be a non-zero 3-vector"
+    if d.kind == "morph":
+        return _check_morph(d)
+    if d.offsets is not None:
+        return f"only a morph has offsets (this is a {d.kind})"
     if d.kind in ("rotation", "scaling") and d.pivot is None:
         return f"a {d.kind} needs a pivot"
     if d.direct:
@@ -167,6 +190,31 @@ def check(d: Deformator) -> str | None:
             return f"a {d.kind} amount is a 3-vector"
     elif d.prototype is None and d.kind != "pull":
         return f"a {d.kind} with a target needs a prototype point"
+    return None
+
+
+def _check_morph(d: Deformator) -> str | None:
+    """A morph: one offset (mm) per influenced vertex; in target mode the prototype is one of
+    its vertices with a non-zero offset."""
+    if d.offsets is None:
+        return "a morph needs offsets (one [dx, dy, dz] in mm per influenced vertex)"
+    if d.offsets.shape != (d.indices.size, 3):
+        return (f"a morph needs one offset per influenced vertex: {d.indices.size} vertices, "
+                f"{d.offsets.shape[0]} offsets")
+    if not np.all(np.isfinite(d.offsets)) or (d.offsets.size and np.abs(d.offsets).max() > 1e5):
+        return "morph offsets must be finite and under 100 m"
+    if d.pivot is not None or d.axis is not None or d.amount is not None:
+        return "a morph has no pivot, axis or amount (its offsets are the amount)"
+    if d.target is not None:
+        if d.prototype is None or d.prototype.vertex is None:
+            return "a morph with a target needs a prototype vertex"
+        k = int(np.searchsorted(d.indices, d.prototype.vertex))
+        if k >= d.indices.size or d.indices[k] != d.prototype.vertex:
+            return "a morph's prototype must be one of its influenced vertices"
+        if float(np.linalg.norm(d.offsets[k])) * float(d.weights[k]) < 1e-9:
+            return "a morph's prototype must have a non-zero (weighted) offset"
+    elif d.prototype is not None:
+        return "a morph with a prototype needs a target"
     return None
 
 
@@ -280,6 +328,8 @@ def amount(d: Deformator, pos: np.ndarray):
     """Xp: the full amount of transformation at activation 1, from the current positions
     ``pos (n, 3 or 4)``.  Rotation: (unit axis, radians); scaling: per-axis factors;
     translation: mm; pull: the target point."""
+    if d.kind == "morph":
+        return morph_scale(d, pos)
     if d.direct:
         return d._direct_xp
     target = d.target.resolve(pos)
@@ -295,6 +345,31 @@ def amount(d: Deformator, pos: np.ndarray):
         k = _unit(d.axis)
         delta = _scale(k, _dot(k, delta))
     return delta
+
+
+def morph_scale(d: Deformator, pos: np.ndarray) -> float:
+    """Xp of a morph: 1 in direct mode; in target mode the multiple s of its offsets that brings
+    the prototype closest to the target (its weighted offset o: s = (t - p) . o / |o|^2), from
+    the current positions, limited to [0, MORPH_MAX] (a shape that earlier parameters enlarged
+    a little is still matched; a far target does not blow the shape up)."""
+    if d.target is None:
+        return 1.0
+    o = d._off4[d._proto_row]
+    t = d.target.resolve(pos)
+    p = d.prototype.resolve(pos)
+    oo = float(o[0]) ** 2 + float(o[1]) ** 2 + float(o[2]) ** 2
+    s = ((t[0] - p[0]) * float(o[0]) + (t[1] - p[1]) * float(o[1])
+         + (t[2] - p[2]) * float(o[2])) / oo
+    return min(max(s, 0.0), MORPH_MAX)
+
+
+def _apply_morph(pos4: np.ndarray, d: Deformator, activation: float) -> None:
+    """A morph: every influenced row moves by its weighted offset times A * Xp (one gather, one
+    multiply-add, one scatter; the separate, small path of this kind)."""
+    k = activation * morph_scale(d, pos4)
+    if k == 0.0:
+        return
+    pos4[d._index] += d._off4 * np.float32(k)  # a slice, or unique sorted indices
 
 
 def full_transform(d: Deformator, xp, activation: float, pos: np.ndarray) -> np.ndarray | None:
@@ -338,6 +413,9 @@ def apply(pos4: np.ndarray, d: Deformator, activation: float) -> None:
     bit-for-bit unchanged.
     """
     if activation == 0.0 or d.indices.size == 0:
+        return
+    if d.kind == "morph":
+        _apply_morph(pos4, d, activation)
         return
     xp = amount(d, pos4)
     weighted_rotation = d.kind == "rotation" and not d._rigid

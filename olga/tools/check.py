@@ -8,6 +8,11 @@ import json
 def configure(parser) -> None:
     parser.add_argument("file", help="a character file (.glb)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--rig", action="store_true",
+                        help="also run the rig checks (lip closure at every jaw, no interpenetration, "
+                             "each parameter in its region; docs/rigging.md)")
+    parser.add_argument("--sheet", help="with --rig: write a contact sheet PNG of every parameter "
+                                        "at its extremes")
 
 
 def main(args) -> int:
@@ -17,7 +22,7 @@ def main(args) -> int:
     summary = character.summary()
     if args.json:
         print(json.dumps(summary, indent=2))
-        return 0
+        return _rig_checks(character, args)
     print(f"{args.file}: valid Olga character {summary['name']!r}")
     sx, sy, sz = summary["size_mm"]
     print(f"  {summary['vertices']} vertices, {summary['triangles']} triangles, "
@@ -37,4 +42,17 @@ def main(args) -> int:
         for d in p["deformators"]:
             label = f" {d['name']!r}" if "name" in d else ""
             print(f"      {d['type']:<11} {d['mode']:<6} {d['influence']:>6} vertices{label}")
-    return 0
+    return _rig_checks(character, args)
+
+
+def _rig_checks(character, args) -> int:
+    if not getattr(args, "rig", False):
+        return 0
+    from olga.rig import checks
+
+    result = checks.run(character)
+    print(checks.report(result))
+    if args.sheet:
+        checks.contact_sheet(character, args.sheet)
+        print(f"wrote {args.sheet}")
+    return 0 if all(c.ok for c in result) else 1

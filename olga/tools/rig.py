@@ -1,0 +1,81 @@
+"""``olga rig MESH -o face.glb [--landmarks L.json]``: rig a static head mesh with the standard
+parameter set, a mouth inside and the checks (docs/rigging.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+#: a face narrower or wider than this (mm) is probably in other units
+FACE_MM = (50.0, 500.0)
+#: units tried when guessing: factor to mm, name
+UNITS = ((1.0, "mm"), (10.0, "cm"), (1000.0, "m"), (25.4, "inches"))
+
+
+def configure(parser) -> None:
+    parser.add_argument("mesh", help="a mesh (OBJ, PLY, STL, OFF, glTF/GLB, ...) looking along +Z, "
+                                     "+Y up")
+    parser.add_argument("-o", "--output", required=True, help="the character file to write (.glb)")
+    parser.add_argument("--landmarks", help="JSON file of landmarks in mm (they win over the "
+                                            "automatic ones)")
+    parser.add_argument("--scale", type=float, help="factor from the mesh's units to mm "
+                                                    "(default: guessed from the head's width)")
+    parser.add_argument("--name", help="character name (default: the mesh file's name)")
+    parser.add_argument("--sheet", help="also write a contact sheet PNG of every parameter at "
+                                        "its extremes")
+    parser.add_argument("--write-landmarks", metavar="JSON",
+                        help="write the landmarks used (given and found) to this file")
+
+
+def guess_scale(width: float) -> tuple[float, str | None]:
+    """(factor, warning) for a head ``width`` wide in file units: 1 when it looks like mm,
+    else the unit that makes it a plausible face (100..300 mm), with a warning."""
+    lo, hi = FACE_MM
+    if lo <= width <= hi:
+        return 1.0, None
+    for factor, unit in UNITS[1:]:
+        if 100.0 <= width * factor <= 300.0:
+            return factor, (f"the head is {width:g} units wide: taken as {unit} (x{factor:g} to "
+                            f"mm, {width * factor:.0f} mm); give --scale if that is wrong")
+    return 1.0, (f"the head is {width:g} mm wide, outside {lo:g}..{hi:g} mm: are the units mm? "
+                 "(give --scale)")
+
+
+def main(args) -> int:
+    import numpy as np
+
+    from olga.errors import OlgaError
+    from olga.importer import import_mesh
+    from olga.rig import checks
+    from olga.rig import landmarks as lmk
+    from olga.rig.rigger import rig
+
+    scale = args.scale
+    if scale is not None and not (np.isfinite(scale) and scale > 0):
+        raise OlgaError(f"--scale {scale}: expected a positive number")
+    character, imp = import_mesh(args.mesh, scale=scale,
+                                 name=args.name or Path(args.mesh).stem)
+    if scale is None:
+        width = float(np.ptp(character.rest_vertices[:, 0]))
+        factor, warning = guess_scale(width)
+        if warning:
+            print(f"warning: {warning}")
+        if factor != 1.0:
+            character, imp = import_mesh(args.mesh, scale=imp.scale * factor,
+                                         name=args.name or Path(args.mesh).stem)
+    for line in imp.lines():
+        print(line)
+    given = lmk.read(args.landmarks, character.rest_vertices) if args.landmarks else {}
+    rigged, report = rig(character, given, name=args.name or Path(args.mesh).stem)
+    for line in report.lines():
+        print(line)
+    rigged.save(args.output)
+    print(f"wrote {args.output}: {rigged.n_vertices} vertices, {len(rigged.parameters)} parameters")
+    if args.write_landmarks:
+        lmk.write(args.write_landmarks, report.landmarks)
+        print(f"wrote {args.write_landmarks}")
+    result = checks.run(rigged)
+    print(checks.report(result))
+    if args.sheet:
+        checks.contact_sheet(rigged, args.sheet)
+        print(f"wrote {args.sheet}")
+    return 0 if all(c.ok for c in result) else 1
