@@ -141,6 +141,12 @@ CASES = [
      "olga import"),
     ("bad range", lambda p, o: edit_json(p, o, lambda d: params(d)[0].update(min=50)),
      "extras.olga.parameters[0]", "increasing"),
+    ("morph without offsets", lambda p, o: edit_json(
+        p, o, lambda d: params(d)[1]["deformators"][0].update(type="morph")),
+     "extras.olga.parameters[1].deformators[0]", "a morph needs 'offsets'"),
+    ("offsets on a rotation", lambda p, o: edit_json(
+        p, o, lambda d: params(d)[1]["deformators"][0].update(offsets=0)),
+     "extras.olga.parameters[1].deformators[0].offsets", "only a morph has offsets"),
 ]
 
 
@@ -214,3 +220,37 @@ def test_random_corruption_never_gives_another_exception(tmp_path_factory, data)
         charfile.load(path)
     except CharacterFileError:
         pass
+
+
+def test_morph_round_trip_and_bad_offsets(tmp_path):
+    """A morph saves and loads bit for bit; offsets of the wrong count or not finite are refused
+    with the place."""
+    from olga.build import CharacterBuilder
+
+    b = CharacterBuilder("m")
+    rng = np.random.default_rng(0)
+    b.add_part("skin", rng.normal(size=(30, 3)) * 10, np.array([[0, 1, 2], [2, 3, 4]]))
+    p = b.parameter("x")
+    b.deformator(p, "morph", np.arange(4, 24), np.full(20, 0.5), offsets=rng.normal(size=(20, 3)))
+    c = b.build()
+    path = tmp_path / "m.glb"
+    c.save(path)
+    c2 = charfile.load(path)
+    assert np.array_equal(c2.evaluate({"x": 70}), c.evaluate({"x": 70}))
+    assert np.array_equal(c2.param("x").deformators[0].offsets, c.param("x").deformators[0].offsets)
+    doc, blob = charfile.parse_glb(path, path.read_bytes())
+    acc = params(doc)[0]["deformators"][0]["offsets"]
+    bad = tmp_path / "bad.glb"
+    edit_json(path, bad, lambda d: d["accessors"][acc].update(count=19))
+    with pytest.raises(CharacterFileError) as err:
+        charfile.load(bad)
+    assert err.value.where == "extras.olga.parameters[0].deformators[0].offsets"
+    assert "19 offsets for 20 influenced vertices" in err.value.message
+    view = doc["bufferViews"][doc["accessors"][acc]["bufferView"]]
+    data = bytearray(path.read_bytes())
+    blob_at = len(data) - len(blob)
+    off = blob_at + view.get("byteOffset", 0)
+    data[off:off + 4] = struct.pack("<f", float("nan"))
+    bad.write_bytes(bytes(data))
+    with pytest.raises(CharacterFileError, match="offset 0 is not finite"):
+        charfile.load(bad)

@@ -191,3 +191,69 @@ def test_vectorised_matches_per_vertex_definition(kind, a, weights):
             axis, angle = xp
             exp = pivot + deform.rotation_matrix(axis, angle * s) @ (x - pivot)
         np.testing.assert_allclose(out[i], exp, atol=2e-3, rtol=1e-4)
+
+
+# ----------------------------------------------------------------- morph (the fifth kind)
+
+
+def _morph(target=None, weights=None, n=20):
+    rng = np.random.default_rng(5)
+    off = rng.normal(size=(n, 3)).astype(np.float32) * 4
+    w = np.linspace(0.2, 1.0, n).astype(np.float32) if weights is None else weights
+    kw = {} if target is None else dict(prototype=PointRef(vertex=14), target=PointRef.at(target))
+    return Deformator("morph", np.arange(5, 5 + n), w, offsets=off, **kw), off, w
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-2, 2), st.lists(st.floats(0, 1), min_size=20, max_size=20))
+def test_morph_direct_mode_is_the_blendshape_sum(a, weights):
+    """x_i + o_i * w_i * A, checked against the plain definition; other vertices untouched."""
+    v = np.random.default_rng(1).uniform(-20, 20, (40, 3)).astype(np.float32)
+    d, off, w = _morph(weights=np.asarray(weights, np.float32))
+    out = run(v, d, a)
+    exp = v.astype(np.float64).copy()
+    exp[5:25] += off * w[:, None] * a
+    np.testing.assert_allclose(out, exp, atol=1e-4)
+    assert np.array_equal(out[:5], v[:5]) and np.array_equal(out[25:], v[25:])
+
+
+def test_morph_target_mode_brings_the_prototype_closest_to_the_target():
+    v = np.random.default_rng(2).uniform(-20, 20, (40, 3)).astype(np.float32)
+    d0, off, w = _morph()
+    o = off[9] * w[9]  # the prototype's weighted offset (vertex 14 is row 9)
+    for share in (0.3, 1.0, 1.4):
+        target = v[14] + share * o
+        d, _, _ = _morph(target=target)
+        out = run(v, d, 1.0)
+        np.testing.assert_allclose(out[14], target, atol=1e-4)
+        exp = v[5:25] + off * w[:, None] * share
+        np.testing.assert_allclose(out[5:25], exp, atol=1e-4)
+        assert deform.morph_scale(d, deform.homogeneous(v)) == pytest.approx(share, abs=1e-5)
+    # a far target: the shape is not blown up (at most MORPH_MAX of its offsets); behind: none
+    d, _, _ = _morph(target=v[14] + 50 * o)
+    assert deform.morph_scale(d, deform.homogeneous(v)) == deform.MORPH_MAX
+    d, _, _ = _morph(target=v[14] - 3 * o)
+    assert np.array_equal(run(v, d, 1.0), v)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(kind="morph", indices=[0, 1], weights=[1, 1]), "needs offsets"),
+        (dict(kind="morph", indices=[0, 1], weights=[1, 1], offsets=[[1, 0, 0]]),
+         "2 vertices, 1 offsets"),
+        (dict(kind="morph", indices=[0], weights=[1], offsets=[[np.nan, 0, 0]]), "finite"),
+        (dict(kind="morph", indices=[0], weights=[1], offsets=[[1, 0, 0]], amount=(1, 0, 0)),
+         "no pivot, axis or amount"),
+        (dict(kind="morph", indices=[0], weights=[1], offsets=[[1, 0, 0]],
+              prototype=PointRef(vertex=3), target=PointRef.at((0, 0, 0))),
+         "one of its influenced vertices"),
+        (dict(kind="morph", indices=[0], weights=[1], offsets=[[0, 0, 0]],
+              prototype=PointRef(vertex=0), target=PointRef.at((0, 0, 0))), "non-zero"),
+        (dict(kind="translation", indices=[0], weights=[1], amount=(1, 0, 0),
+              offsets=[[1, 0, 0]]), "only a morph has offsets"),
+    ],
+)
+def test_bad_morphs_are_refused_with_a_reason(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Deformator(**kwargs)
