@@ -147,7 +147,7 @@ class Deformator:
     def activation(self, value: float) -> float:
         v0, v1 = self.drive
         a = (value - v0) / (v1 - v0)
-        if not self.direct:
+        if not self.direct or self.kind == "morph":  # a blendshape's weight is 0..1
             a = min(max(a, 0.0), 1.0)
         return a
 

@@ -97,6 +97,27 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
     except Exception as exc:  # trimesh raises many kinds; report them as one
         raise CharacterFileError(path, "", f"trimesh cannot read it: {exc}") from None
     suffix = path.suffix.lower()
+    if suffix == ".glb":  # a blendshape avatar: its morph targets become morph deformators
+        from olga.avatar import import_avatar
+
+        try:
+            got = import_avatar(path, name)
+        except (ValueError, KeyError, IndexError, TypeError) as exc:
+            raise CharacterFileError(path, "meshes", f"cannot read its morph targets: {exc}") \
+                from None
+        if got is not None:
+            character, notes = got
+            if scale not in (None, 1000.0):
+                raise CharacterFileError(path, "", "--scale is not supported for avatars with "
+                                                   "morph targets (glTF is in metres)")
+            report = ImportReport(source=str(path), scale=1000.0, notes=notes,
+                                  parts=[p.name for p in character.parts],
+                                  vertices=character.n_vertices,
+                                  triangles=len(character.triangles))
+            report.notes.append(f"{sum(len(p.deformators) for p in character.parameters)} "
+                                "morph deformators in "
+                                f"{len(character.parameters)} parameters")
+            return character, report
     if scale is None:
         scale = 1000.0 if suffix in (".gltf", ".glb") else 1.0
     report = ImportReport(source=str(path), scale=scale)
