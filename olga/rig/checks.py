@@ -10,8 +10,8 @@ Printed by ``olga rig`` after rigging and by ``olga check --rig FILE``:
   between paired lip points at ``bilabial_occlusion`` 100 % (limit 1.5 mm, :data:`CLOSED`);
 - **labiodental** (lower lip centre to the upper incisor edge) and **tongue** (tip to palate)
   at 100 % for every jaw value (0.5 mm);
-- **mouth inside behind the skin**: at rest, no vertex of the cavity, teeth, tongue or palate
-  in front of the skin that covers it;
+- **mouth inside behind the skin**: at rest and with the lips closed at every jaw value, no
+  vertex of the cavity, teeth, tongue or palate in front of the skin that covers it;
 - **regions**: each parameter, at its extremes, moves something (> 0.5 mm) and nothing outside
   its region (parts and heights recorded by the rigger in ``metadata.rig.regions``);
 - a **contact sheet** PNG of every parameter at its extremes (:func:`contact_sheet`).
@@ -126,20 +126,22 @@ def _inside_behind_skin(c) -> Check:
         ("eye", "iris", "pupil", "eyelid", "upper_teeth", "lower_teeth"))]
     if not all(n in names for n in MOUTH_PARTS):
         return Check("mouth inside behind the skin", 0.0, 0.0, True, "(no mouth parts)")
-    v = c.evaluate({}).astype(np.float64)
     sf = np.concatenate([c.triangles[p.first:p.first + p.count] for p in skin]).astype(np.int64)
-    worst = -np.inf
-    for p in c.parts:
-        if p.name not in MOUTH_PARTS:
-            continue
-        ids = c.part_vertices(p.name)
-        z, _ = height_field(v, sf, v[ids, :2], front_only=True)
-        d = v[ids, 2] - z
-        d = d[np.isfinite(d)]
-        if d.size:
-            worst = max(worst, float(d.max()))
-    return Check("mouth inside behind the skin at rest (mm in front)", max(worst, 0.0), 0.0,
-                 worst <= 1e-3)
+    worst, where = -np.inf, ""
+    poses = [{}] + [{"jaw_rotation": j, "bilabial_occlusion": 100.0} for j in jaw_values(c)[1:]]
+    for pose in poses:
+        v = c.evaluate(pose).astype(np.float64)
+        for p in c.parts:
+            if p.name not in MOUTH_PARTS:
+                continue
+            ids = c.part_vertices(p.name)
+            z, _ = height_field(v, sf, v[ids, :2], front_only=True)
+            d = v[ids, 2] - z
+            d = d[np.isfinite(d)]
+            if d.size and d.max() > worst:
+                worst, where = float(d.max()), f"({p.name}, jaw {pose.get('jaw_rotation', 0):g})"
+    return Check("mouth inside behind the skin, lips closed at any jaw (mm in front)",
+                 max(worst, 0.0), 0.0, worst <= 1e-3, where)
 
 
 def _region_of(name: str) -> str | None:

@@ -528,8 +528,13 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     w_undo[face_ids] *= (1.0 - smoothstep(0.8 * wh, 2.0 * wh, np.minimum(dl, 1e9)))[face_ids]
     w_undo[lt_ids] = 0.0
     w_undo[tg_ids] = 0.0
+    # closing the lips closes the teeth too (over a wide-open jaw they would otherwise come out
+    # through the skin the lips pull up); the tongue goes with them
+    w_close = w_undo.copy()
+    w_close[lt_ids] = 1.0
+    w_close[tg_ids] = 1.0
     lie = v_all[lm["lower_incisor_edge"]]
-    D(p, "rotation", w_undo, pivot=hinge, prototype="lower_incisor_edge", target=tuple(lie),
+    D(p, "rotation", w_close, pivot=hinge, prototype="lower_incisor_edge", target=tuple(lie),
       axis=X_AXIS, name="undo the jaw")
     lower_side = np.zeros(n)
     lower_side[face_ids] = (core * falloff(np.where(np.isfinite(d_low), d_low, np.inf),
