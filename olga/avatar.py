@@ -65,6 +65,11 @@ def _sample_poses(c, rng, count=160) -> list[dict]:
                 if c.has_param(occ):
                     for o in (50.0, 100.0):
                         poses.append({"jaw_rotation": j, occ: o})
+            for _ in range(4):  # closed lips over random lip shapes
+                poses.append({"jaw_rotation": j, "bilabial_occlusion": 100.0,
+                              **{n: float(rng.uniform(0, 100)) for n in
+                                 ("mouth_width", "lip_rounding", "lip_protrusion", "smile")
+                                 if c.has_param(n) and rng.random() < 0.5}})
     speech = [n for n in ("jaw_rotation", "mouth_width", "lip_rounding", "lip_protrusion",
                           "smile", "bilabial_occlusion", "labiodental_occlusion")
               if c.has_param(n)]
@@ -99,7 +104,11 @@ def bake_arkit(c, seed: int = 0) -> tuple[np.ndarray, dict]:
     D = np.stack([c.evaluate(p).astype(np.float64) - rest for p in poses])  # (S, n, 3)
     active = np.flatnonzero(np.abs(W).sum(axis=0) > 0)
     T = np.zeros((len(names), c.n_vertices, 3))
-    sol, *_ = np.linalg.lstsq(W[:, active], D.reshape(len(poses), -1), rcond=None)
+    # closed lips matter most (a viewer must see /p b m/ closed): those poses weigh 10 times
+    # as much; a closure is representable exactly (mouthClose = -jawOpen on the lips)
+    rows = np.array([10.0 if p.get("bilabial_occlusion", 0.0) >= 99.0 else 1.0 for p in poses])
+    sol, *_ = np.linalg.lstsq(W[:, active] * rows[:, None],
+                              D.reshape(len(poses), -1) * rows[:, None], rcond=None)
     T[active] = sol.reshape(len(active), c.n_vertices, 3)
     # left/right pairs driven alike: each half of the face to its own side
     x = rest[:, 0]
