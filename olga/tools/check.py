@@ -1,4 +1,5 @@
-"""``olga check [FILE ...] [--json]``: validate character files and print a summary of each.
+"""``olga check [FILE ...] [--json] [--rig [--sheet PNG]]``: validate character files and print a
+summary of each.
 
 With no FILE, every character shipped with Olga (``olga.paths.CHARACTERS``) is checked.  A bare
 name that is not a file here (``olga check human.glb``) is looked up among the shipped ones.
@@ -15,6 +16,11 @@ from olga.errors import OlgaError
 def configure(parser) -> None:
     parser.add_argument("file", nargs="*", help="character files (.glb); none: the shipped ones")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--rig", action="store_true",
+                        help="also run the rig checks (lip closure at every jaw, no interpenetration, "
+                             "each parameter in its region; docs/rigging.md)")
+    parser.add_argument("--sheet", help="with --rig: write a contact sheet PNG of every parameter "
+                                        "at its extremes")
 
 
 def resolve(name: str) -> Path:
@@ -34,20 +40,29 @@ def main(args) -> int:
         files = sorted(paths.CHARACTERS.glob("*.glb"))
         if not files:
             raise OlgaError(f"no character files in {paths.CHARACTERS}")
-    summaries = [check_one(path, args.json) for path in files]
-    if args.json:
-        print(json.dumps(summaries[0] if len(args.file) == 1 else summaries, indent=2))
-    return 0
+    if getattr(args, "sheet", None) and len(files) != 1:
+        raise OlgaError("--sheet writes one contact sheet: give one FILE")
+    status, summaries = 0, []
+    for path in files:
+        summary, code = check_one(path, args)
+        summaries.append(summary)
+        status = max(status, code)
+    if args.json and len(args.file) != 1:
+        print(json.dumps(summaries, indent=2))
+    return status
 
 
-def check_one(path: Path, as_json: bool) -> dict:
+def check_one(path: Path, args) -> tuple[dict, int]:
     from olga import charfile
 
     character = charfile.load(path)
     summary = character.summary()
-    if not as_json:
+    if args.json:
+        if len(args.file) == 1:
+            print(json.dumps(summary, indent=2))
+    else:
         print_summary(path, summary)
-    return summary
+    return summary, _rig_checks(character, args)
 
 
 def print_summary(file, summary: dict) -> None:
@@ -70,4 +85,16 @@ def print_summary(file, summary: dict) -> None:
         for d in p["deformators"]:
             label = f" {d['name']!r}" if "name" in d else ""
             print(f"      {d['type']:<11} {d['mode']:<6} {d['influence']:>6} vertices{label}")
-    return 0
+
+
+def _rig_checks(character, args) -> int:
+    if not getattr(args, "rig", False):
+        return 0
+    from olga.rig import checks
+
+    result = checks.run(character)
+    print(checks.report(result))
+    if args.sheet:
+        checks.contact_sheet(character, args.sheet)
+        print(f"wrote {args.sheet}")
+    return 0 if all(c.ok for c in result) else 1
