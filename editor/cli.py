@@ -30,6 +30,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--autosave-delay", type=float, default=None, metavar="SECONDS",
                         help="write the recovery file this long after the last edit (default 2)")
     parser.add_argument("--size", default="1280x800", metavar="WxH", help="window size")
+    parser.add_argument("--scale", type=float, default=None, metavar="FACTOR",
+                        help="an imported mesh's units to mm (default: guessed from its width; a "
+                             "warning when a face would be under 50 or over 500 mm wide)")
 
 
 def main(args) -> int:
@@ -42,14 +45,16 @@ def main(args) -> int:
         if not args.script:
             raise OlgaError("no display to open the editor on: give --script FILE.tcl to run "
                             "headless (or run under xvfb-run)")
-        editor = EditorSession.open(path, recover=bool(args.recover))
+        if args.scale is not None and not (0 < args.scale < 1e9):
+            raise OlgaError(f"--scale {args.scale}: expected a positive number")
+        editor = EditorSession.open(path, recover=bool(args.recover), scale=args.scale)
         for line in editor.messages:
             print(line, file=sys.stderr)
         return run_script(editor, Path(args.script))
     from editor import window
 
     return window.run(path, recover=args.recover, script=Path(args.script) if args.script else None,
-                      autosave_delay=args.autosave_delay, size=args.size)
+                      autosave_delay=args.autosave_delay, size=args.size, scale=args.scale)
 
 
 def run_script(editor, script: Path) -> int:

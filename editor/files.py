@@ -195,16 +195,20 @@ def recovery_for(path) -> Path | None:
     return None
 
 
-def open_character(path: Path) -> tuple[Character, bool, list[str]]:
+def open_character(path: Path, scale: float | None = None) -> tuple[Character, bool, list[str]]:
     """Read ``path``: ``(character, is_character_file, messages)``; a .glb that is an Olga
-    character is loaded, anything else imported as a mesh (``olga.importer``)."""
+    character is loaded, anything else imported as a mesh (``olga.importer``) at ``scale`` to
+    mm (default: the unit guessed from the width, with a warning when it is not mm)."""
     from olga import charfile
 
     if path.suffix.lower() == ".glb" and _is_olga_file(path):
+        if scale not in (None, 1.0):
+            raise EditorError(f"{path}: --scale is for importing meshes; a character file is "
+                              "in mm already")
         return charfile.load(path), True, []
-    from olga.importer import import_mesh
+    from olga.importer import import_guessing_scale
 
-    character, report = import_mesh(path)
+    character, report = import_guessing_scale(path, scale=scale)
     return character, False, report.lines()
 
 

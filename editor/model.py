@@ -104,17 +104,19 @@ class EditorSession:
     # ------------------------------------------------------------------ opening
 
     @classmethod
-    def open(cls, path, recover: bool | None = False, session: Session | None = None) -> EditorSession:
+    def open(cls, path, recover: bool | None = False, session: Session | None = None,
+             scale: float | None = None) -> EditorSession:
         """Open a character file (.glb) or import any mesh trimesh reads; ``session``: the
         toolkit session to put it on stage in (default: a new one).
 
         A recovery file left by a crash is restored when ``recover`` is True, ignored (and
         overwritten by the next autosave) when False; with None the caller asks first:
-        :func:`recovery_for` tells whether there is one."""
+        :func:`recovery_for` tells whether there is one.  ``scale``: the factor from an
+        imported mesh's units to mm (default: guessed from its width, with a warning)."""
         path = Path(path).expanduser()
         if not path.exists():
             raise EditorError(f"{path}: no such file")
-        character, is_character_file, messages = open_character(path)
+        character, is_character_file, messages = open_character(path, scale)
         editor = cls(character, path if is_character_file else None, path, session)
         editor.messages += messages
         rec = recovery_for(path)

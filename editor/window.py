@@ -1065,7 +1065,8 @@ def _ref_text(ref) -> str:
 
 
 def run(path: Path, recover: bool | None = None, script: Path | None = None,
-        autosave_delay: float | None = None, size: str = "1280x800") -> int:
+        autosave_delay: float | None = None, size: str = "1280x800",
+        scale: float | None = None) -> int:
     """Open the editor on ``path``; returns the exit status when the window closes."""
     import tkinter
 
@@ -1091,7 +1092,7 @@ def run(path: Path, recover: bool | None = None, script: Path | None = None,
                 "time.)", parent=root):
             discard_recovery_for(path)
         root.deiconify()
-    editor = EditorSession.open(path, recover=bool(recover))
+    editor = EditorSession.open(path, recover=bool(recover), scale=scale)
     interp = make_interp(editor, root=root)
     try:
         w, h = (int(x) for x in size.lower().split("x"))

@@ -162,3 +162,40 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
     report.vertices = character.n_vertices
     report.triangles = len(character.triangles)
     return character, report
+
+
+#: a face narrower or wider than this (mm) is probably in other units
+FACE_MM = (50.0, 500.0)
+#: units tried when guessing: factor to mm, name
+UNITS = ((1.0, "mm"), (10.0, "cm"), (1000.0, "m"), (25.4, "inches"))
+
+
+def guess_scale(width: float) -> tuple[float, str | None]:
+    """(factor, warning) for a head ``width`` wide in the file's units (after any scale already
+    applied): 1 when it looks like mm, else the unit that makes it a plausible face
+    (100..300 mm), with a warning; a warning alone when no unit fits."""
+    lo, hi = FACE_MM
+    if lo <= width <= hi:
+        return 1.0, None
+    for factor, unit in UNITS[1:]:
+        if 100.0 <= width * factor <= 300.0:
+            return factor, (f"the model is {width:g} units wide: taken as {unit} (x{factor:g} to "
+                            f"mm, {width * factor:.0f} mm); give --scale if that is wrong")
+    return 1.0, (f"the model is {width:g} mm wide, outside {lo:g}..{hi:g} mm for a face: are the "
+                 "units mm? (give --scale)")
+
+
+def import_guessing_scale(path, scale: float | None = None, name: str | None = None):
+    """:func:`import_mesh`, and without ``scale`` the unit guessed from the width
+    (:func:`guess_scale`): ``(character, report)``, the guess and its warning in the notes."""
+    character, report = import_mesh(path, scale=scale, name=name)
+    if scale is not None:
+        return character, report
+    width = float(np.ptp(character.rest_vertices[:, 0])) if character.n_vertices else 0.0
+    factor, warning = guess_scale(width)
+    if factor != 1.0:
+        character, report = import_mesh(path, scale=report.scale * factor, name=name)
+    if warning:
+        report.notes.insert(0, f"warning: {warning}")
+    return character, report
+

@@ -306,6 +306,13 @@ def _converter(tp, interp) -> Callable[[str], object]:
         return tcl_int
     if tp is bool:
         return tcl_bool
+    if tp is dict:
+        def as_dict(s):
+            items = interp.splitlist(s)
+            if len(items) % 2:
+                raise TclArgError(f'missing value to go with key "{items[-1]}"')
+            return dict(zip(items[::2], items[1::2], strict=True))
+        return as_dict
     if tp is list or typing.get_origin(tp) is list:
         item = (typing.get_args(tp) or (str,))[0]
         conv = _converter(item, interp)
@@ -339,11 +346,11 @@ def to_tcl(value):
 
 
 def _add_builtins(table: CommandTable) -> None:
-    table.add("olga::help", "?command?", _help, """
+    table.add("olga::help", "?command ...?", _help, """
         List the commands with their usage, or show one command's usage and help.
 
-        `command` may omit the `olga::` namespace and may name a subcommand
-        (`olga::help camera orbit`).
+        `command` may omit the `olga::` namespace and may name a subcommand, as one word or
+        several (`olga::help camera orbit`, `olga::help edit::weights falloff`).
     """)
     table.add("olga::doc", "name usage help", _doc, """
         Document a command written in Tcl so that `olga::help` and the docs show it.
@@ -353,8 +360,9 @@ def _add_builtins(table: CommandTable) -> None:
     """)
 
 
-def _help(ctx, command: str | None = None) -> str:
+def _help(ctx, command: list[str] | None = None) -> str:
     table = ctx.interp.table
+    command = " ".join(command) if command else None
     if command is None:
         rows = list(table)
         width = min(48, max(len(r.usage) for r in rows))

@@ -132,7 +132,7 @@ def test_landmark_file_errors_are_clear(tmp_path):
 
 
 def test_unit_guess_warns(capsys):
-    from olga.tools.rig import guess_scale
+    from olga.importer import guess_scale
 
     assert guess_scale(150.0) == (1.0, None)
     f, warning = guess_scale(15.0)

@@ -86,3 +86,87 @@ def select_invert(ctx) -> int:
 def select_get(ctx) -> list:
     """The selected vertex numbers."""
     return [int(i) for i in ctx.e.selected()]
+
+
+# ------------------------------------------------------------ by geometry (mm, rest positions)
+
+
+def _geometry(ctx, label: str, mask, mode: str, part: str | None) -> int:
+    import numpy as np
+
+    e = ctx.e
+    mask = np.asarray(mask, bool)
+    if part is not None:
+        if part not in {p.name for p in e.character.parts}:
+            from editor.checks import EditorError
+
+            raise EditorError(f"no part named {part!r}")
+        inside = np.zeros(e.n, bool)
+        inside[e.character.part_vertices(part)] = True
+        mask = mask & inside
+    return e.selecting.apply(label, mask, mode)
+
+
+def _finite(*values) -> None:
+    import math
+
+    from editor.checks import EditorError
+
+    for v in values:
+        if not math.isfinite(v) or abs(v) > 1e7:
+            raise EditorError(f"expected a finite coordinate in mm, got {v!r}")
+
+
+@command("olga::edit::select box", f"x0 y0 z0 x1 y1 z1 {MODE} ?-part name?")
+def select_box(ctx, x0: float, y0: float, z0: float, x1: float, y1: float, z1: float,
+               mode: str = "replace", part: str | None = None) -> int:
+    """Select the vertices whose rest position lies in the box between two corners (mm), of
+    one part with `-part`; returns how many are selected."""
+    import numpy as np
+
+    _finite(x0, y0, z0, x1, y1, z1)
+    v = ctx.e.character.rest_vertices
+    lo, hi = np.minimum((x0, y0, z0), (x1, y1, z1)), np.maximum((x0, y0, z0), (x1, y1, z1))
+    return _geometry(ctx, "select box", np.all((v >= lo) & (v <= hi), axis=1), mode, part)
+
+
+@command("olga::edit::select sphere", f"x y z -radius mm {MODE} ?-part name?")
+def select_sphere(ctx, x: float, y: float, z: float, radius: float, mode: str = "replace",
+                  part: str | None = None) -> int:
+    """Select the vertices within `radius` mm of a point (rest positions)."""
+    import numpy as np
+
+    from editor import checks
+
+    _finite(x, y, z)
+    r = checks.positive(radius, "radius")
+    v = ctx.e.character.rest_vertices
+    return _geometry(ctx, "select sphere", np.linalg.norm(v - (x, y, z), axis=1) <= r, mode,
+                     part)
+
+
+@command("olga::edit::select plane", f"x y z nx ny nz {MODE} ?-part name?")
+def select_plane(ctx, x: float, y: float, z: float, nx: float, ny: float, nz: float,
+                 mode: str = "replace", part: str | None = None) -> int:
+    """Select the vertices on the side of the plane through (x, y, z) mm that its normal
+    (nx, ny, nz) points to (rest positions), e.g. below a lip line:
+    `select plane 0 -37 0 0 -1 0 -part skin`."""
+    import numpy as np
+
+    from editor.checks import EditorError
+
+    _finite(x, y, z, nx, ny, nz)
+    n = np.array([nx, ny, nz], float)
+    if np.linalg.norm(n) < 1e-12:
+        raise EditorError("the plane's normal must not be zero")
+    v = ctx.e.character.rest_vertices.astype(np.float64)
+    return _geometry(ctx, "select plane", (v - (x, y, z)) @ n >= 0.0, mode, part)
+
+
+@command("olga::edit::vertex get", "index ?-pose?")
+def vertex_get(ctx, index: int, pose: bool = False) -> list:
+    """A vertex's position in mm: at rest, or with `-pose` in the pose shown."""
+    e = ctx.e
+    i = e.check_vertex(index)
+    v = e.character.evaluate(e.values) if pose else e.character.rest_vertices
+    return [round(float(c), 4) for c in v[i]]

@@ -105,3 +105,52 @@ def mirror_parameter(ctx, newname: str) -> str:
     """A new parameter after the current one with every deformator mirrored (x -> -x)."""
     ctx.e.mirror_parameter(newname)
     return newname
+
+
+@command("olga::edit::weights put", "pairs")
+def weights_put(ctx, pairs: dict) -> int:
+    """Set the current deformator's weights from a dict `{vertex weight ...}` (weights in
+    [0, 1]; 0 removes a vertex; the others keep theirs), as one edit; e.g. weights computed
+    by a script from `vertex get`.  Returns how many were set."""
+    import math
+
+    from editor.checks import EditorError
+
+    out = {}
+    for k, x in pairs.items():
+        try:
+            vi, w = int(k), float(x)
+        except (TypeError, ValueError):
+            raise EditorError(f"expected vertex weight pairs, got {k!r} {x!r}") from None
+        if not math.isfinite(w) or not 0.0 <= w <= 1.0:
+            raise EditorError(f"vertex {vi}: a weight lies in [0, 1], got {x!r}")
+        out[vi] = w
+    ctx.e.set_weight_list(out)
+    return len(out)
+
+
+@command("olga::edit::weights copy", "parameter ?index? ?-scale s?")
+def weights_copy(ctx, parameter: str, index: int = 0, scale: float = 1.0) -> int:
+    """Give the current deformator the weights of deformator `index` of `parameter` (times
+    `scale`, clipped to [0, 1]), e.g. an "undo the jaw" rotation with the jaw's own weights:
+    `weights copy jaw_rotation 0`.  Returns how many vertices it influences."""
+    import math
+
+    import numpy as np
+
+    from editor.checks import EditorError
+
+    e = ctx.e
+    if not e.character.has_param(parameter):
+        raise EditorError(f"no parameter named {parameter!r}")
+    defs = e.character.param(parameter).deformators
+    if not 0 <= index < len(defs):
+        raise EditorError(f"parameter {parameter} has {len(defs)} deformator(s), no index {index}")
+    if not math.isfinite(scale) or scale < 0:
+        raise EditorError(f"-scale must be a finite number >= 0, got {scale!r}")
+    src = defs[index]
+    w = np.zeros(e.n, np.float32)
+    w[src.indices] = src.weights * np.float32(scale)
+    with e.edits.edit(f"weights copy {parameter} {index}"):
+        e.painting.put(w)
+    return int(np.count_nonzero(e.weights()))

@@ -5,11 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-#: a face narrower or wider than this (mm) is probably in other units
-FACE_MM = (50.0, 500.0)
-#: units tried when guessing: factor to mm, name
-UNITS = ((1.0, "mm"), (10.0, "cm"), (1000.0, "m"), (25.4, "inches"))
-
 
 def configure(parser) -> None:
     parser.add_argument("mesh", help="a mesh (OBJ, PLY, STL, OFF, glTF/GLB, ...) looking along +Z, "
@@ -26,25 +21,11 @@ def configure(parser) -> None:
                         help="write the landmarks used (given and found) to this file")
 
 
-def guess_scale(width: float) -> tuple[float, str | None]:
-    """(factor, warning) for a head ``width`` wide in file units: 1 when it looks like mm,
-    else the unit that makes it a plausible face (100..300 mm), with a warning."""
-    lo, hi = FACE_MM
-    if lo <= width <= hi:
-        return 1.0, None
-    for factor, unit in UNITS[1:]:
-        if 100.0 <= width * factor <= 300.0:
-            return factor, (f"the head is {width:g} units wide: taken as {unit} (x{factor:g} to "
-                            f"mm, {width * factor:.0f} mm); give --scale if that is wrong")
-    return 1.0, (f"the head is {width:g} mm wide, outside {lo:g}..{hi:g} mm: are the units mm? "
-                 "(give --scale)")
-
-
 def main(args) -> int:
     import numpy as np
 
     from olga.errors import OlgaError
-    from olga.importer import import_mesh
+    from olga.importer import import_guessing_scale
     from olga.rig import checks
     from olga.rig import landmarks as lmk
     from olga.rig.rigger import rig
@@ -52,16 +33,8 @@ def main(args) -> int:
     scale = args.scale
     if scale is not None and not (np.isfinite(scale) and scale > 0):
         raise OlgaError(f"--scale {scale}: expected a positive number")
-    character, imp = import_mesh(args.mesh, scale=scale,
-                                 name=args.name or Path(args.mesh).stem)
-    if scale is None:
-        width = float(np.ptp(character.rest_vertices[:, 0]))
-        factor, warning = guess_scale(width)
-        if warning:
-            print(f"warning: {warning}")
-        if factor != 1.0:
-            character, imp = import_mesh(args.mesh, scale=imp.scale * factor,
-                                         name=args.name or Path(args.mesh).stem)
+    character, imp = import_guessing_scale(args.mesh, scale=scale,
+                                           name=args.name or Path(args.mesh).stem)
     for line in imp.lines():
         print(line)
     given = lmk.read(args.landmarks, character.rest_vertices) if args.landmarks else {}
