@@ -696,7 +696,7 @@ class ToolPanel:
         self.only = tk.BooleanVar(self.frame, value=e.brush.selection_only)
         self.surface = tk.BooleanVar(self.frame, value=e.brush.distance == "surface")
         ttk.Label(box, text="radius (mm)").pack(anchor="w")
-        self.radius_scale = tk.Scale(box, from_=1, to=max(10.0, round(e._size() / 3)),
+        self.radius_scale = tk.Scale(box, from_=1, to=max(10.0, round(e.size() / 3)),
                                      resolution=0.5, orient="horizontal", variable=self.radius,
                                      length=140, highlightthickness=0, background=PANEL,
                                      command=lambda v: self._brush("radius", v))
@@ -1065,7 +1065,8 @@ def _ref_text(ref) -> str:
 
 
 def run(path: Path, recover: bool | None = None, script: Path | None = None,
-        autosave_delay: float | None = None, size: str = "1280x800") -> int:
+        autosave_delay: float | None = None, size: str = "1280x800",
+        scale: float | None = None) -> int:
     """Open the editor on ``path``; returns the exit status when the window closes."""
     import tkinter
 
@@ -1091,7 +1092,7 @@ def run(path: Path, recover: bool | None = None, script: Path | None = None,
                 "time.)", parent=root):
             discard_recovery_for(path)
         root.deiconify()
-    editor = EditorSession.open(path, recover=bool(recover))
+    editor = EditorSession.open(path, recover=bool(recover), scale=scale)
     interp = make_interp(editor, root=root)
     try:
         w, h = (int(x) for x in size.lower().split("x"))

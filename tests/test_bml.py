@@ -34,9 +34,7 @@ def stage(olga_character):
 
 def spoken_marks(interp) -> dict[str, float]:
     """The session times at which the speech actually said its marks."""
-    from olga.speech.commands import last_spoken
-
-    sp = last_spoken(interp.session)
+    sp = interp.session.speaker.last
     return {m.name.rsplit(":", 1)[-1]: sp.start + off + m.time
             for off, part, _ in sp.parts for m in part.marks}
 
@@ -131,9 +129,7 @@ def test_append_waits_and_replace_cuts(stage):
                              '<text>Four.</text></speech><head id="h1" lexeme="SHAKE"/></bml>')
     assert second["start"] == pytest.approx(first["end"], abs=1e-6)
     run_frames(interp, first["end"] - interp.session.now() + 0.3)
-    from olga.speech.commands import last_spoken
-
-    assert last_spoken(interp.session).text.find("Four") >= 0  # the second block speaks now
+    assert interp.session.speaker.last.text.find("Four") >= 0  # the second block speaks now
     third = rz.submit(None, f'<bml {NS} id="a3" composition="REPLACE"><head id="h1" '
                             'lexeme="NOD"/></bml>')
     assert third["start"] == pytest.approx(interp.session.now(), abs=1e-6)

@@ -138,14 +138,14 @@ class Realizer:
         raise BMLError(f"{b.where()}: not a behaviour Olga realises")  # parse() prevents it
 
     def _speech_plan(self, b) -> lexemes.Plan:
+        from olga.anim.clock import ManualClock
         from olga.speech import tts
-        from olga.speech.commands import speaker
 
-        ctx = self.interp.context
         voice = b.attrs.get("voice", "en")
+        session = self.session
         try:
-            tts.get_backend().check(voice, 175, 50)
-            live = speaker(ctx).player is not None
+            tts.check(voice, 175, 50)
+            live = session.soundtrack is None and not isinstance(session.clock, ManualClock)
             ssml = f"<speak>{b.text}</speak>"
             parts = list(tts.stream(ssml, voice=voice, ssml=True,
                                     unit="clause" if live else "sentence"))
@@ -190,13 +190,10 @@ class Realizer:
 
     def _play(self, sch: Scheduled, plan: lexemes.Plan, target) -> None:
         if plan.speech is not None:
-            from olga.speech import commands as speech
+            from olga.speech.speaker import Request, Speaker
 
-            ctx = getattr(target, "context", self.interp.context)
-            sp = speech.speaker(ctx)
-            req = speech.Request(next(speech._ids), plan.speech["text"], plan.speech["voice"],
-                                 ssml=True, parts=plan.speech["parts"])
-            sp.say(req)
+            Speaker.of(self.session).say(Request(PartsSource(plan.speech["text"],
+                                                             plan.speech["parts"])))
             return
         if not plan.script:
             return
@@ -236,13 +233,28 @@ class Realizer:
         self._tidy()
 
     def _speaking(self) -> bool:
-        from olga.speech.commands import saying
-
-        return saying(self.interp.context)
+        sp = self.session.speaker
+        return bool(sp is not None and sp.saying)
 
     def _tidy(self) -> None:
         for bid in [k for k, s in self.blocks.items() if s.done]:
             del self.blocks[bid]
+
+
+class PartsSource:
+    """A speech source (``olga.speech.speaker``) of parts synthesised before: the schedule's
+    sync times are their mark times (a second synthesis would drift by some ms)."""
+
+    def __init__(self, text: str, parts: list):
+        self.text = text
+        self._parts = list(parts)
+
+    def check(self) -> None:
+        if not self._parts:
+            raise OlgaError("nothing to say: no parts")
+
+    def parts(self, live: bool):
+        yield from self._parts
 
 
 def _q(s: str) -> str:

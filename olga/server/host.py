@@ -67,12 +67,13 @@ class Host:
         self.subs: dict[int, set[str]] = {}
         self.handled = 0
         self.latencies: list[float] = []  # seconds from delivery to reply (last 20000)
-        self._spoken: dict[int, dict] = {}
         #: BML realizer (made on the first ``bml`` request)
         self.bml = None
-        from olga.speech.commands import speech_listeners
+        from olga.speech.speaker import Speaker
 
-        speech_listeners(self.session).append(self._on_spoken)
+        self.speaker = Speaker.of(self.session)
+        self.speaker.subscribe(self._on_speech, ("start", "mark", "end", "cut"))
+        self._phonemes = None  # the phoneme subscription, while some client wants them
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -158,6 +159,7 @@ class Host:
         elif kind == "close":
             self.registry.remove(cid)
             self.subs.pop(cid, None)
+            self._update_phonemes()
             if self.bml is not None:
                 self.bml.forget(cid)
         elif kind == "request":
@@ -236,6 +238,7 @@ class Host:
             subs.update(names)
         else:
             subs.difference_update(names)
+        self._update_phonemes()
 
     def _realizer(self):
         if self.bml is None:
@@ -265,47 +268,31 @@ class Host:
             event.setdefault("time", round(self.session.now(), 4))
             self.server.send(cid, event, reply=False)
 
-    def _on_spoken(self, spoken) -> None:
-        state = self._spoken.get(spoken.id)
-        if state is None:
-            if not spoken.active:
-                return
-            state = self._spoken[spoken.id] = {"parts": 0, "at": []}
-            if len(self._spoken) > 64:
-                for old in list(self._spoken)[:-64]:
-                    del self._spoken[old]
-            self.emit("speech", {"event": "speech_start", "utterance": spoken.id,
-                                 "text": spoken.text, "time": round(spoken.start, 4)})
-        phonemes, marks = self.wants("phoneme"), self.wants("mark")
-        while state["parts"] < len(spoken.parts):
-            offset, part, _ = spoken.parts[state["parts"]]
-            state["parts"] += 1
-            t0 = spoken.start + offset
-            if phonemes:
-                for seg in part.segments:
-                    self._later(state, t0 + seg.start, "phoneme", {
-                        "event": "phoneme", "utterance": spoken.id, "phoneme": seg.phoneme,
-                        "viseme": viseme(seg.phoneme),
-                        "duration": round(seg.end - seg.start, 4)})
-            for m in part.marks:
-                if marks:
-                    self._later(state, t0 + m.time, "mark", {
-                        "event": "mark", "utterance": spoken.id, "name": m.name})
-        if not spoken.active and not state.get("ended"):
-            state["ended"] = True
-            now = self.session.now()
-            for ident, due in state["at"]:
-                if due > now + 1e-6:
-                    self.session.cancel_at(ident)
-            self.emit("speech", {"event": "speech_end", "utterance": spoken.id})
+    def _on_speech(self, event) -> None:
+        """The speaker's events (on the session clock) as server events."""
+        if event.kind == "start":
+            self.emit("speech", {"event": "speech_start", "utterance": event.id,
+                                 "text": event.spoken.text if event.spoken else "",
+                                 "time": round(event.time, 4)})
+        elif event.kind == "mark":
+            self.emit("mark", {"event": "mark", "utterance": event.id, "name": event.name,
+                               "time": round(event.time, 4)})
+        elif event.kind == "phoneme":
+            self.emit("phoneme", {"event": "phoneme", "utterance": event.id,
+                                  "phoneme": event.name, "viseme": viseme(event.name),
+                                  "time": round(event.time, 4)})
+        elif event.kind in ("end", "cut"):
+            self.emit("speech", {"event": "speech_end", "utterance": event.id,
+                                 "cut": event.kind == "cut", "time": round(event.time, 4)})
 
-    def _later(self, state: dict, due: float, kind: str, event: dict) -> None:
-        delay = max(0.0, due - self.session.now())
-
-        def fire(e=event, k=kind):
-            self.emit(k, e)
-
-        state["at"].append((self.session.at(delay, fire), due))
+    def _update_phonemes(self) -> None:
+        """Phoneme events are scheduled only while some client subscribes to them."""
+        want = self.wants("phoneme")
+        if want and self._phonemes is None:
+            self._phonemes = self.speaker.subscribe(self._on_speech, ("phoneme",))
+        elif not want and self._phonemes is not None:
+            self._phonemes()
+            self._phonemes = None
 
     # ------------------------------------------------------------------ figures
 

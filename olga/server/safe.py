@@ -172,9 +172,34 @@ proc {%(name)s} args {
 _TAIL = '\n    invoked from within\n"interp eval $child $script"'
 
 
+#: options that name files to read (``olga::say -audio FILE -textgrid FILE``): refused for
+#: clients, the rest of the command stays
+FILE_OPTIONS = frozenset({"audio", "textgrid"}) | FILE_ARGS
+
+
 def touches_files(row) -> bool:
-    """Whether a row of the table reads or writes files (then clients do not get it)."""
-    return any(a.name in FILE_ARGS for a in row.args)
+    """Whether a row of the table reads or writes files through a positional argument (then
+    clients do not get it; file options are refused one by one: :func:`file_options`)."""
+    return any(a.name in FILE_ARGS for a in row.args
+               if a.kind in ("required", "optional", "rest"))
+
+
+def file_options(row) -> list:
+    return [a for a in row.args if a.kind in ("option", "reqoption") and a.name in FILE_OPTIONS]
+
+
+def _refuse_files(func, options):
+    names = {a.name: a.word for a in options}
+
+    @functools.wraps(func)
+    def call(ctx, **kw):
+        for name, word in names.items():
+            if kw.get(name) is not None:
+                raise OlgaError(f"{word}: a client of olga serve cannot name files on the "
+                                "server")
+        return func(ctx, **kw)
+
+    return call
 
 
 def script_wrapper(cid: int, seal: str, script: str) -> str:
@@ -215,6 +240,9 @@ def client_table(table, cid: int, seal: str):
         names, marks_too = _script_args(row) if row.func is not None else ([], False)
         if names or marks_too:
             row = dataclasses.replace(row, func=_wrap(row.func, cid, seal, names, marks_too))
+        files = file_options(row) if row.func is not None else []
+        if files:
+            row = dataclasses.replace(row, func=_refuse_files(row.func, files))
         out._rows[row.name] = row
     return out
 
