@@ -49,6 +49,7 @@ MENUS = [
               ("Mirror parameter as…", ":mirror_parameter", ""),
               None, ("Weights: falloff from the pivot (brush radius)", ":falloff_from_pivot", ""),
               ("Name a landmark at the selected vertex…", ":landmark_at_selection", "")]),
+    ("Rig", [("Rig wizard: landmarks → standard parameters…", ":open_rig_wizard", "")]),
     ("View", [("Face", "olga::edit::view preset face", "F1"),
               ("From the left side", "olga::edit::view preset face -yaw 90", "F2"),
               ("Body", "olga::edit::view preset body", "F3"), None,
@@ -238,6 +239,17 @@ class EditorWindow:
 
     # ------------------------------------------------------------------ commands
 
+    def open_rig_wizard(self):
+        """Open the Rig wizard (:mod:`editor.rigwizard`): clicks on the model place landmarks
+        while it is open."""
+        from editor.rigwizard import RigWizard
+
+        if getattr(self, "rig_wizard", None) is not None:
+            self.rig_wizard.top.lift()
+            return self.rig_wizard
+        self.rig_wizard = RigWizard(self)
+        return self.rig_wizard
+
     def do(self, what: str):
         """Run a menu or key action: a Tcl command, ``:method`` of the window, ``!tool``."""
         if what.startswith(":"):
@@ -363,6 +375,11 @@ class EditorWindow:
                 self.command("olga::edit::stroke end", echo=False)
                 self.echo("% (brush stroke: olga::edit::stroke begin, pixel ..., end)\n")
             return
+        wizard = getattr(self, "rig_wizard", None)
+        if wizard is not None and not d["moved"] and tool == "select":
+            self._hide_rect()
+            wizard.click(ev.x, ev.y)
+            return
         if tool == "select":
             self._hide_rect()
             if d["moved"]:
@@ -374,6 +391,9 @@ class EditorWindow:
         if d["moved"]:
             return
         x, y = ev.x, ev.y
+        wizard = getattr(self, "rig_wizard", None)
+        if wizard is not None and wizard.click(x, y):
+            return
         if tool == "landmark":
             name = self.ask_name("Landmark", "Name of the landmark at this vertex:")
             if name:

@@ -14,6 +14,7 @@ module                     commands                                           mo
                                                                               ``editor.mirror``
 ``editor.cmds.view``        view ..., part ..., wireframe, overlay,            (the view state of
                            screenshot, bench slider, render                   ``editor.model``)
+``editor.cmds.rig``         rig names, mark, point, clear, auto, list, run     ``olga.rig``
 =========================  =================================================  ====================
 
 A new command goes in the module of its area (a new area: a new module, added to
@@ -31,7 +32,8 @@ from __future__ import annotations
 import importlib
 
 #: the modules whose rows :func:`register` adds, in this order
-MODULES: tuple[str, ...] = ("files", "parameters", "deformators", "selection", "weights", "view")
+MODULES: tuple[str, ...] = ("files", "parameters", "deformators", "selection", "weights", "view",
+                            "rig")
 
 
 def register(table) -> None:

@@ -93,6 +93,37 @@ class _Model:
                 pf = pf[(pf[:, 0] != pf[:, 1]) & (pf[:, 1] != pf[:, 2]) & (pf[:, 0] != pf[:, 2])]
             self.parts.append(_Part(p.name, pv, pf, p.color, p.two_sided, p.roughness, vc=vc))
 
+    def split_pieces(self, share: float = 0.25) -> list[str]:
+        """Detached pieces of a part (eyeballs exported in one mesh with the skin) smaller than
+        ``share`` of its vertices become parts of their own; returns their names."""
+        out = []
+        for part in list(self.parts):
+            labels = components(len(part.v), part.f)
+            counts = np.bincount(labels)
+            if len(counts) < 2:
+                continue
+            main = int(np.argmax(counts))
+            for k in np.flatnonzero((counts < share * len(part.v)) & (counts >= 4)):
+                keep = labels == k
+                remap = np.full(len(part.v), -1, np.int64)
+                remap[keep] = np.arange(int(keep.sum()))
+                fk = keep[part.f].all(axis=1)
+                piece = _Part(f"{part.name}_piece{len(out) + 1}", part.v[keep], remap[part.f[fk]],
+                              part.color, part.two_sided, part.roughness,
+                              vc=None if part.vc is None else part.vc[keep])
+                self.add(piece)
+                out.append(piece.name)
+            rest = labels == main
+            rest |= ~np.isin(labels, np.flatnonzero((counts < share * len(part.v))
+                                                    & (counts >= 4)))
+            remap = np.full(len(part.v), -1, np.int64)
+            remap[rest] = np.arange(int(rest.sum()))
+            fr = rest[part.f].all(axis=1)
+            part.f = remap[part.f[fr]]
+            part.v = part.v[rest]
+            part.vc = None if part.vc is None else part.vc[rest]
+        return out
+
     def add(self, part: _Part) -> _Part:
         names = {p.name for p in self.parts}
         base, k = part.name, 2
@@ -161,6 +192,10 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     if not model.parts:
         raise RigError("the mesh has no parts")
     report = RigReport()
+    pieces = model.split_pieces()
+    if pieces:
+        report.notes.append(f"{len(pieces)} detached piece(s) made parts of their own (eyes?): "
+                            + ", ".join(pieces))
     # the skin: the part with the most faces (named "skin" unless another part is)
     skin = max(model.parts, key=lambda p: len(p.f))
     if skin.name != "skin" and all(p.name != "skin" for p in model.parts):
