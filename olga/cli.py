@@ -31,6 +31,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "listen": ("olga.speech.listen_cli", "lips from the microphone (or a file played live)"),
     "edit": ("editor.cli", "open the graphical deformation editor"),
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
+    "doctor": ("olga.tools.doctor", "check the installation; print what a bug report needs"),
 }
 
 
