@@ -87,3 +87,26 @@ def test_import_scale_is_guessed_with_a_warning(tmp_path):
     assert np.ptp(e.character.rest_vertices[:, 0]) == pytest.approx(150.0, rel=0.01)
     e2 = EditorSession.open(path, scale=1.0)  # the user's scale wins
     assert np.ptp(e2.character.rest_vertices[:, 0]) == pytest.approx(15.0, rel=0.01)
+
+
+def test_part_colour_split_and_delete_faces(interp, editor):
+    c = editor.character
+    n_tri = len(c.triangles)
+    interp.eval("olga::edit::part color [lindex [dict keys [olga::edit::part list]] 0] 0.2 0.1 0.1")
+    assert editor.character.parts[0].color == (0.2, 0.1, 0.1, 1.0)
+    with pytest.raises(Exception, match=r"in \[0, 1\]"):
+        interp.eval("olga::edit::part color [lindex [dict keys [olga::edit::part list]] 0] 2 0 0")
+    interp.eval("olga::edit::select box -30 -30 60 30 30 100")
+    moved = int(interp.eval("olga::edit::part split lips -color {0.6 0.15 0.15}"))
+    c2 = editor.character
+    assert moved > 0 and c2.parts[-1].name == "lips" and c2.parts[-1].count == moved
+    assert len(c2.triangles) == n_tri and c2.parts[-1].color == (0.6, 0.15, 0.15, 1.0)
+    assert np.array_equal(np.sort(c2.triangles, axis=None), np.sort(c.triangles, axis=None))
+    interp.eval("olga::edit::select sphere 0 0 80 -radius 15")
+    gone = int(interp.eval("olga::edit::faces delete"))
+    assert gone > 0 and len(editor.character.triangles) == n_tri - gone
+    assert editor.character.n_vertices == c.n_vertices
+    interp.eval("olga::edit::undo")
+    assert len(editor.character.triangles) == n_tri
+    with pytest.raises(Exception, match="exists already"):
+        interp.eval("olga::edit::part split lips")

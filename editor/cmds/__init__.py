@@ -14,6 +14,7 @@ module                     commands                                           mo
                                                                               ``editor.mirror``
 ``editor.cmds.view``        view ..., part ..., wireframe, overlay,            (the view state of
                            screenshot, bench slider, render                   ``editor.model``)
+``editor.cmds.mesh``        part color, part split, faces delete               (``Character.replace``)
 ``editor.cmds.rig``         rig names, mark, point, clear, auto, list, run     ``olga.rig``
 =========================  =================================================  ====================
 
@@ -33,7 +34,7 @@ import importlib
 
 #: the modules whose rows :func:`register` adds, in this order
 MODULES: tuple[str, ...] = ("files", "parameters", "deformators", "selection", "weights", "view",
-                            "rig")
+                            "mesh", "rig")
 
 
 def register(table) -> None:
