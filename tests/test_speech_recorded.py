@@ -241,6 +241,12 @@ def test_rhubarb_output_follows_rhubarbs_format(aligned, tmp_path):
     bad.write_text("0.00\tX\n0.10\tQ\n0.20\tX\n")
     with pytest.raises(OlgaError, match="line 2: shape 'Q'"):
         rhubarb.read(bad)
+    bad.write_text("0.05\tX\n0.10\tA\n0.20\tX\n")
+    with pytest.raises(OlgaError, match="first line must be at 0.00"):
+        rhubarb.read(bad)
+    bad.write_text("0.00\tX\n0.10\tA\n0.20\tC\n")
+    with pytest.raises(OlgaError, match="must be a closed mouth"):
+        rhubarb.read(bad)
 
 
 def test_the_command_line(tmp_path, capsys):

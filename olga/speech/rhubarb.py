@@ -167,6 +167,8 @@ def read(path) -> list[Cue]:
             out = [Cue(float(c["start"]), float(c["end"]), str(c["value"])) for c in items]
         except (ValueError, KeyError, TypeError) as exc:
             raise OlgaError(f"{p}: not Rhubarb JSON ({exc})") from exc
+        if out and out[0].start != 0.0:
+            raise OlgaError(f"{p}: the first cue must start at 0.00, not {out[0].start}")
         for k, c in enumerate(out):
             _check_cue(p, f"cue {k}", c)
             if k and abs(c.start - out[k - 1].end) > 1e-9:
@@ -187,6 +189,11 @@ def read(path) -> list[Cue]:
         rows.append((n, t, parts[1].strip()))
     if len(rows) < 2:
         raise OlgaError(f"{p}: a Rhubarb TSV needs at least a cue and the end line")
+    if rows[0][1] != 0.0:
+        raise OlgaError(f"{p}:{rows[0][0]}: the first line must be at 0.00, not {rows[0][1]}")
+    if rows[-1][2] not in ("X", "A"):
+        raise OlgaError(f"{p}:{rows[-1][0]}: the last line (the end) must be a closed mouth, "
+                        f"X or A, not {rows[-1][2]!r}")
     out = [Cue(t, rows[k + 1][1], s) for k, (_, t, s) in enumerate(rows[:-1])]
     for (n, _, _), c in zip(rows, out, strict=False):
         _check_cue(p, f"line {n}", c)
