@@ -183,3 +183,37 @@ def test_take_as_arkit_weights(exported, tmp_path):
     report = json.loads(run.stdout)
     assert report["issues"]["numErrors"] == 0 and report["issues"]["numWarnings"] == 0
     assert report["info"]["animationCount"] == 1
+
+
+def test_an_oculus_viseme_avatar_imports_and_closes_its_lips(exported, tmp_path):
+    """An avatar with the 15 Oculus visemes as morph targets (made here from the rigged face's
+    own poses) imports with Olga's parameters driving them; bilabial closure in target mode
+    closes the lips over any opening of viseme_aa."""
+    from olga import charfile as cf
+    from olga.fileio import atomic_write
+
+    face, _, _ = exported
+    names = avatar.avatar_table()["oculus"]["names"]
+    rest = face.evaluate({}).astype(np.float64)
+    poses = {"viseme_aa": {"jaw_rotation": 25.0},
+             "viseme_PP": {"jaw_rotation": 25.0, "bilabial_occlusion": 100.0},
+             "viseme_I": {"mouth_width": 100.0}, "viseme_U": {"lip_rounding": 100.0}}
+    T = np.zeros((len(names), face.n_vertices, 3), np.float32)
+    for k, n in enumerate(names):
+        if n in poses:
+            T[k] = face.evaluate(poses[n]) - rest
+    T[names.index("viseme_PP")] -= T[names.index("viseme_aa")]  # closing relative to the jaw
+    doc, blob = avatar.avatar_gltf(face, T, names)
+    doc["extras"] = {}  # no landmarks named: they are guessed
+    path = tmp_path / "oculus.glb"
+    atomic_write(path, cf.glb_bytes(doc, blob))
+    c, notes = avatar.import_avatar(path)
+    assert any("oculus" in n for n in notes), notes
+    assert {"jaw_rotation", "bilabial_occlusion", "mouth_width", "lip_rounding"} <= set(
+        c.parameter_names)
+    lm = c.landmarks
+    for jaw in (0.0, 6.25, 12.5, 25.0):
+        v = c.evaluate({"jaw_rotation": jaw, "bilabial_occlusion": 100.0})
+        assert np.linalg.norm(v[lm["upper_lip_center"]] - v[lm["lower_lip_center"]]) <= 0.5
+    v = c.evaluate({"jaw_rotation": 25.0})
+    assert np.linalg.norm(v[lm["upper_lip_center"]] - v[lm["lower_lip_center"]]) > 10.0
