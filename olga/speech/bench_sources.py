@@ -21,9 +21,10 @@ Keys (None where the extra is not installed):
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
+
+from olga import paths
 
 #: 34 /p/ in varied contexts (after and before vowels, in clusters, word-initial and -final)
 PIPER_TEXTS = (
@@ -35,7 +36,8 @@ PIPER_TEXTS = (
     "Five vivid violets survived the fever of February, if a fine view appears.",
 )
 PHONE_TEXT = "A papa, a baba, a mama. Maybe the baby bought a lamp and a map."
-DATA = Path(__file__).resolve().parents[2] / "tests" / "data" / "speech"
+#: the real recordings of the tests (a checkout only: the figures are left out elsewhere)
+DATA = paths.ROOT / "tests" / "data" / "speech"
 
 
 def _timed(fn):
