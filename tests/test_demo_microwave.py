@@ -55,6 +55,8 @@ def test_spoken_questions_closed_loop(tmp_path):
     for rec, (text, intent, ovens) in zip(records, questions, strict=True):
         f = dialogue.understand(rec["heard"])
         right += (f.intent, f.ovens) == (intent, ovens)
+        if len(set(rec["ovens"])) != 1:
+            continue  # an answer about one oven (a comparison moves on to the next at once)
         for c in rec["checks"]:
             assert c["gaze_inside"] and c["point_inside"], (text, c)
             pointed += 1

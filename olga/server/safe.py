@@ -181,7 +181,7 @@ def touches_files(row) -> bool:
     """Whether a row of the table reads or writes files through a positional argument (then
     clients do not get it; file options are refused one by one: :func:`file_options`)."""
     return any(a.name in FILE_ARGS for a in row.args
-               if a.kind in ("required", "optional", "rest"))
+               if a.kind in ("required", "optional", "rest", "reqoption"))
 
 
 def file_options(row) -> list:
