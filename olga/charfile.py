@@ -376,7 +376,8 @@ class _Reader:
 
     def check_number(self, v, where, lo, hi):
         if not math.isfinite(v):
-            self.fail(where, f"expected a finite number, got {_short(v)}")
+            self.fail(where, f"expected a finite number, got {_short(v)}"
+                             + (" (or a number beyond float range)" if math.isinf(v) else ""))
         if not lo <= v <= hi:
             self.fail(where, f"{_short(v)} is outside [{lo:g}, {hi:g}]")
         return float(v)
@@ -486,7 +487,7 @@ class _Reader:
                     continue
                 with np.errstate(invalid="ignore"):
                     actual = fn(data.reshape(len(data), width), axis=0)
-                if not np.array_equal(np.asarray(declared, dtype=data.dtype), actual):
+                if not np.array_equal(np.asarray(declared), actual.astype(np.float64)):
                     self.fail(f"{aw}.{key}", f"{_short(list(declared))} is not the "
                                              f"{'minimum' if key == 'min' else 'maximum'} of the data")
 

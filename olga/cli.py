@@ -4,15 +4,20 @@ One table lists the subcommands.  Each row names a module that provides
 ``configure(parser)`` (adds its arguments) and ``main(args) -> int``; modules are imported only
 when their subcommand runs, so ``olga check`` never loads Tk, OpenGL or eSpeak.
 
-Errors of the ``OlgaError`` family end the command with their message and exit status 2, never
-with a traceback.
+Errors of the ``OlgaError`` family (and operating-system errors such as a file that cannot be
+written) end the command with their message and exit status 2, never with a traceback.  Any
+other exception is a bug: one line naming it, a hint to run again with ``--debug`` and to report
+it, exit status 1.  ``olga --debug ...`` (or ``--debug`` after the subcommand, or the
+environment variable ``OLGA_DEBUG=1``) prints the Python traceback as well.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import traceback
 
 from olga.errors import OlgaError
 
@@ -35,9 +40,13 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         prog="olga",
         description="Olga: build and animate talking agents. With no subcommand, opens the main window.",
     )
+    parser.add_argument("--debug", action="store_true",
+                        help="print the Python traceback of an error (for bug reports)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module_name, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="print the Python traceback of an error (for bug reports)")
         p.set_defaults(_module=module_name)
         if only is None or name == only:
             module = importlib.import_module(module_name)
@@ -47,27 +56,54 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    debug = os.environ.get("OLGA_DEBUG", "") not in ("", "0")
+    if argv[:1] == ["--debug"]:
+        debug, argv = True, argv[1:]
     if not argv:
         argv = ["run"]  # the main window with the default character
     first = argv[0]
     only = first if first in SUBCOMMANDS else "__none__"
     if first in ("-h", "--help"):
         only = "__none__"
-    parser = build_parser(only=only)
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 0
-    module = importlib.import_module(args._module)
+    name = f"olga {first}" if first in SUBCOMMANDS else "olga"
     try:
+        parser = build_parser(only=only)
+        args = parser.parse_args(argv)
+        debug = debug or getattr(args, "debug", False)
+        if args.command is None:
+            parser.print_help()
+            return 0
+        module = importlib.import_module(args._module)
         return int(module.main(args) or 0)
     except OlgaError as exc:
-        print(f"olga {args.command}: {exc}", file=sys.stderr)
+        _traceback(debug)
+        print(f"{name}: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:  # e.g. piped into head
         return 0
+    except OSError as exc:  # a file or device the user named: their error, not a bug
+        _traceback(debug)
+        what = f"{exc.strerror or exc}" + (f": {exc.filename}" if exc.filename else "")
+        print(f"{name}: {what}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        _traceback(debug)
+        print(f"{name}: out of memory (an input too large for this machine?)", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: one line, the traceback only with --debug
+        _traceback(debug)
+        print(f"{name}: internal error: {type(exc).__name__}: {str(exc)[:300]}", file=sys.stderr)
+        if not debug:
+            print(f"{name}: this is a bug; run it again with --debug for the details and "
+                  "please report it with them", file=sys.stderr)
+        return 1
+
+
+def _traceback(debug: bool) -> None:
+    if debug:
+        traceback.print_exc()
 
 
 if __name__ == "__main__":  # pragma: no cover

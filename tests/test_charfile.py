@@ -7,6 +7,7 @@ import struct
 import subprocess
 from pathlib import Path
 
+import corrupt
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -192,9 +193,43 @@ def test_weights_outside_unit_interval_are_reported(tmp_path):
     assert "[0, 1]" in err.value.message
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_the_corrupted_file_corpus_is_refused_at_a_place_or_valid(tmp_path):
+    """Issue 11: ≥ 2,000 seeded variants (every named case, hostile values anywhere in the JSON,
+    NaN/Inf/huge values in the binary chunk, byte flips and truncations): each is refused with one
+    CharacterFileError naming the file and the place, or accepted and then valid (finite over the
+    parameters' ranges, saves and loads again).  The named cases must all be refused."""
+    items = corrupt.corpus()
+    assert len(items) >= 2000
+    assert sum(kind == "case" for _, kind, _ in items) >= 140
+    result = corrupt.run(items, tmp_path)
+    assert result["failures"] == []
+    assert result["counts"]["refused"] > 0.9 * len(items)
+
+
+@pytest.mark.parametrize("label", ["JSON nested 1000 deep in metadata", "5000-digit integer as min",
+                                   "landmark given as a list in a control point",
+                                   "axis [1e+308, 1e+308, 1e+308]", "joint parent cycle",
+                                   "unit 'cm'", "COLOR_0 value nan", "buffer byteLength 2^31"])
+def test_named_cases_name_their_place(tmp_path, label):
+    doc, blob = corrupt.base_files()
+    cases = {name: (d, b) for name, d, b in corrupt.named_cases(doc, blob)}
+    path = tmp_path / "bad.glb"
+    path.write_bytes(corrupt.glb(*cases[label]))
+    with pytest.raises(CharacterFileError) as err:
+        charfile.load(path)
+    assert err.value.where, str(err.value)
+    assert str(err.value).startswith(f"{path} at {err.value.where}: ")
+
+
+def test_the_base_of_the_corpus_loads(tmp_path):
+    path = tmp_path / "base.glb"
+    path.write_bytes(corrupt.glb(*corrupt.base_files()))
+    assert corrupt.check("base", "value", path.read_bytes(), tmp_path) == "accepted"
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.data())
-def test_random_corruption_never_gives_another_exception(tmp_path_factory, data):
+def test_random_corruption_of_the_test_head_is_refused_at_a_place_or_valid(tmp_path_factory, data):
     raw = bytearray(HEAD.read_bytes())
     how = data.draw(st.sampled_from(["flip", "truncate", "json"]))
     if how == "flip":
@@ -208,9 +243,5 @@ def test_random_corruption_never_gives_another_exception(tmp_path_factory, data)
         for _ in range(data.draw(st.integers(1, 10))):
             i = data.draw(st.integers(20, 20 + jlen - 1))
             raw[i] = ord(data.draw(st.sampled_from(list('0123456789{}[]",:-.eE tfn'))))
-    path = Path(tmp_path_factory.mktemp("c")) / "x.glb"
-    path.write_bytes(bytes(raw))
-    try:
-        charfile.load(path)
-    except CharacterFileError:
-        pass
+    outcome = corrupt.check(how, "bytes", bytes(raw), Path(tmp_path_factory.mktemp("c")))
+    assert outcome in ("refused", "accepted")

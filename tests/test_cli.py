@@ -1,0 +1,68 @@
+"""The ``olga`` command's error policy: messages, exit status, tracebacks only with --debug."""
+
+import subprocess
+import sys
+import types
+
+import pytest
+
+from olga import cli
+from olga.errors import OlgaError
+
+
+def run(*argv, env=None):
+    return subprocess.run([sys.executable, "-m", "olga.cli", *argv], capture_output=True,
+                          text=True, timeout=120, env=env)
+
+
+def test_a_bad_file_is_one_line_and_exit_status_2(tmp_path):
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(b"garbage")
+    r = run("check", str(bad))
+    assert r.returncode == 2
+    assert r.stderr == f"olga check: {bad}: truncated: 7 bytes, not even a GLB header\n"
+
+
+def test_debug_adds_the_traceback(tmp_path):
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(b"garbage")
+    for argv in (("--debug", "check", str(bad)), ("check", "--debug", str(bad))):
+        r = run(*argv)
+        assert r.returncode == 2
+        assert "Traceback (most recent call last)" in r.stderr
+        assert r.stderr.rstrip().endswith("truncated: 7 bytes, not even a GLB header")
+
+
+def _fake(monkeypatch, raise_what):
+    module = types.ModuleType("olga_fake_sub")
+    module.configure = lambda parser: None
+
+    def main(args):
+        raise raise_what
+
+    module.main = main
+    monkeypatch.setitem(sys.modules, "olga_fake_sub", module)
+    monkeypatch.setitem(cli.SUBCOMMANDS, "fake", ("olga_fake_sub", "a subcommand with a bug"))
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_a_bug_is_one_line_and_a_hint_without_debug(monkeypatch, capsys, debug):
+    _fake(monkeypatch, TypeError("unsupported operand"))
+    code = cli.main(["--debug", "fake"] if debug else ["fake"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "olga fake: internal error: TypeError: unsupported operand" in err
+    assert ("Traceback" in err) is debug
+    assert ("run it again with --debug" in err) is not debug
+
+
+def test_os_errors_are_the_users_not_bugs(monkeypatch, capsys):
+    _fake(monkeypatch, PermissionError(13, "Permission denied", "/sys/x.wav"))
+    assert cli.main(["fake"]) == 2
+    assert capsys.readouterr().err == "olga fake: Permission denied: /sys/x.wav\n"
+
+
+def test_olga_errors_keep_their_message(monkeypatch, capsys):
+    _fake(monkeypatch, OlgaError("no voice named 'xx'"))
+    assert cli.main(["fake"]) == 2
+    assert capsys.readouterr().err == "olga fake: no voice named 'xx'\n"
