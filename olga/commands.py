@@ -186,7 +186,9 @@ def layer(ctx, name: str, priority: float | None = None, owns: list | None = Non
 
     Higher priority wins among `set` channels; a layer's owned parameters ignore the other
     layers while it plays on them (speech owns the occlusions)."""
-    ctx.require()
+    character = ctx.require()
+    for param_name in owns or ():
+        character.param(param_name)  # a ParameterError naming the unknown one
     lay = ctx.session.mixer.layer(name, priority, owns)
     return {"name": lay.name, "priority": lay.priority, "owns": sorted(lay.owns)}
 
@@ -302,21 +304,23 @@ def camera_set(ctx, target: list[float] | None = None, distance: float | None = 
     import numpy as np
 
     cam = ctx.camera()
+    # every field is checked before any is set
+    if target is not None and len(target) != 3:
+        raise OlgaError(f"a camera target is {{x y z}}, got {len(target)} numbers")
+    if distance is not None and not cam.min_distance <= distance <= cam.max_distance:
+        raise OlgaError(f"camera distance must be within {cam.min_distance:g}.."
+                        f"{cam.max_distance:g} mm for this character, got {distance:g}")
+    if fov is not None and not 1.0 <= fov <= 170.0:
+        raise OlgaError(f"camera fov must be within 1..170 degrees, got {fov:g}")
     if target is not None:
-        if len(target) != 3:
-            raise OlgaError(f"a camera target is {{x y z}}, got {len(target)} numbers")
         cam.target = np.array(target, dtype=np.float64)
     if distance is not None:
-        if not distance > 0:
-            raise OlgaError(f"camera distance must be positive, got {distance:g}")
         cam.distance = distance
     if yaw is not None:
         cam.yaw = yaw
     if pitch is not None:
         cam.pitch = max(-89.0, min(89.0, pitch))
     if fov is not None:
-        if not 1.0 <= fov <= 170.0:
-            raise OlgaError(f"camera fov must be within 1..170 degrees, got {fov:g}")
         cam.fov = fov
     ctx.session.changed()
     return cam.as_dict()

@@ -36,6 +36,7 @@ tkinter is imported only when an :class:`Interp` is made.
 from __future__ import annotations
 
 import inspect
+import math
 import re
 import sys
 import traceback
@@ -117,6 +118,12 @@ class TclArgError(OlgaError):
     """Arguments that do not fit a command's spec; the message is Tcl's wording."""
 
     errorcode = "TCL WRONGARGS"
+
+
+class TclValueError(TclArgError):
+    """An argument that is not a value of its type (a number, a finite one, within range)."""
+
+    errorcode = "TCL VALUE"
 
 
 # ---------------------------------------------------------------------------- the table
@@ -235,23 +242,68 @@ def _check_signature(row: Command) -> None:
 
 # ---------------------------------------------------------------------------- conversions
 
+# Every number that enters through a Tcl argument is checked here, once for all commands: NaN
+# and infinities are refused (Tcl reads "Inf" and "NaN" as doubles; nothing in the toolkit
+# means them), and so are magnitudes beyond MAX_NUMBER (1e308 mm, degrees or seconds is a typo
+# or an attack, and it overflows later).  Per-argument ranges: annotate the parameter
+# ``Annotated[float, Range(lo, hi)]``.  Lists hold at most MAX_ITEMS words.
+
+#: the largest magnitude of a number argument
+MAX_NUMBER = 1.0e12
+#: the largest magnitude of an integer argument (exact in a double)
+MAX_INTEGER = 2**53
+#: the most items in a list argument
+MAX_ITEMS = 100_000
+
 _FLOAT = re.compile(r"\s*[-+]?(\d+\.?\d*([eE][-+]?\d+)?|\.\d+([eE][-+]?\d+)?|inf|infinity|nan)\s*",
-                    re.IGNORECASE)
-_INT = re.compile(r"\s*[-+]?(0x[0-9a-f]+|\d+)\s*", re.IGNORECASE)
+                    re.IGNORECASE | re.ASCII)  # ASCII: Tcl reads no other digits (nor "\u0663")
+_INT = re.compile(r"\s*[-+]?(0x[0-9a-f]+|\d+)\s*", re.IGNORECASE | re.ASCII)
 _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
 
 
+def _shown(s: str) -> str:
+    """An argument as quoted in an error message (long ones cut)."""
+    return s if len(s) <= 60 else s[:57] + "..."
+
+
 def tcl_float(s: str) -> float:
-    if not _FLOAT.fullmatch(s):
-        raise TclArgError(f'expected floating-point number but got "{s}"')
-    return float(s)
+    if len(s) > 400 or not _FLOAT.fullmatch(s):
+        raise TclValueError(f'expected floating-point number but got "{_shown(s)}"')
+    x = float(s)
+    if not math.isfinite(x):
+        raise TclValueError(f'expected a finite number but got "{_shown(s)}"')
+    if abs(x) > MAX_NUMBER:
+        raise TclValueError(f'number "{_shown(s)}" is too large: at most {MAX_NUMBER:g} either way')
+    return x
 
 
 def tcl_int(s: str) -> int:
-    if not _INT.fullmatch(s):
-        raise TclArgError(f'expected integer but got "{s}"')
-    return int(s, 0) if s.strip().lower().lstrip("+-").startswith("0x") else int(s)
+    if not _INT.fullmatch(s[:400]) or len(s) > 400:
+        raise TclValueError(f'expected integer but got "{_shown(s)}"')
+    digits = s.strip().lower().lstrip("+-")
+    if len(digits) > 20:
+        raise TclValueError(f'integer "{_shown(s)}" is too large: at most {MAX_INTEGER} either way')
+    n = int(s, 0) if digits.startswith("0x") else int(s)
+    if abs(n) > MAX_INTEGER:
+        raise TclValueError(f'integer "{_shown(s)}" is too large: at most {MAX_INTEGER} either way')
+    return n
+
+
+@dataclass(frozen=True)
+class Range:
+    """A per-argument range, ``Annotated[float, Range(0, 1)]`` (or ``int``): refused outside
+    ``[lo, hi]`` with the argument's name in the message."""
+
+    lo: float
+    hi: float
+    what: str = ""
+
+    def check(self, name: str, value):
+        if not self.lo <= value <= self.hi:
+            what = self.what or name
+            raise TclValueError(f"{what} must be within {self.lo:g}..{self.hi:g}, got {value:g}")
+        return value
 
 
 def tcl_bool(s: str) -> bool:
@@ -272,8 +324,15 @@ def _unwrap_optional(tp):
     return tp
 
 
-def _converter(tp, interp) -> Callable[[str], object]:
+def _converter(tp, interp, name: str = "") -> Callable[[str], object]:
     tp = _unwrap_optional(tp)
+    if typing.get_origin(tp) is typing.Annotated:
+        base, *extra = typing.get_args(tp)
+        conv = _converter(base, interp, name)
+        ranges = [x for x in extra if isinstance(x, Range)]
+        if not ranges:
+            return conv
+        return lambda s: ranges[0].check(name, conv(s))
     if tp is float:
         return tcl_float
     if tp is int:
@@ -282,9 +341,15 @@ def _converter(tp, interp) -> Callable[[str], object]:
         return tcl_bool
     if tp is list or typing.get_origin(tp) is list:
         item = (typing.get_args(tp) or (str,))[0]
-        conv = _converter(item, interp)
-        return lambda s: [conv(x) for x in interp.splitlist(s)]
+        conv = _converter(item, interp, name)
+        return lambda s: [conv(x) for x in _items(interp.splitlist(s))]
     return str
+
+
+def _items(words: list) -> list:
+    if len(words) > MAX_ITEMS:
+        raise TclArgError(f"a list of {len(words)} items is too long: at most {MAX_ITEMS}")
+    return words
 
 
 def to_tcl(value):
@@ -296,7 +361,9 @@ def to_tcl(value):
     if isinstance(value, int | str):
         return value
     if isinstance(value, float):
-        return repr(value) if value != int(value) or abs(value) >= 1e16 else f"{value:.1f}"
+        if not math.isfinite(value):  # only a bug makes one (arguments are finite): Tcl's words
+            return "NaN" if value != value else ("Inf" if value > 0 else "-Inf")
+        return repr(value) if abs(value) >= 1e16 or value != int(value) else f"{value:.1f}"
     if isinstance(value, dict):
         out = []
         for k, v in value.items():
@@ -342,7 +409,22 @@ def _help(ctx, command: str | None = None) -> str:
 
 
 def _doc(ctx, name: str, usage: str, help: str) -> None:
-    ctx.interp.table.add(name, usage, None, help, source="tcl")
+    name = " ".join(name.split())
+    if not name:
+        raise TclArgError('olga::doc: the command name must not be empty')
+    if len(name) > 200 or len(usage) > 2000 or len(help) > 100_000:
+        raise TclArgError("olga::doc: name, usage or help too long")
+    table = ctx.interp.table
+    if name in table and table.get(name).source != "tcl":
+        raise OlgaError(f'olga::doc: "{name}" is a built-in command; its documentation comes '
+                        "from the command table and cannot be replaced")
+    if any(r.tcl_name == name.split()[0] and r.source != "tcl" for r in table):
+        raise OlgaError(f'olga::doc: "{name.split()[0]}" is a built-in command; Tcl procedures '
+                        "cannot document subcommands of it")
+    try:
+        table.add(name, usage, None, help, source="tcl")
+    except ValueError as exc:
+        raise TclArgError(f'olga::doc: bad usage "{usage}": {exc}') from None
 
 
 def _indent(text: str, pad: str = "    ") -> str:
@@ -428,10 +510,10 @@ def bind(row: Command, argv: list[str], interp) -> dict[str, object]:
             out[name] = value
         elif isinstance(value, list):  # the rest of the words
             args = typing.get_args(tp) if typing.get_origin(tp) is list else ()
-            conv = _converter(args[0] if args else str, interp)
-            out[name] = [conv(v) for v in value]
+            conv = _converter(args[0] if args else str, interp, name)
+            out[name] = [conv(v) for v in _items(value)]
         else:
-            out[name] = _converter(tp, interp)(value)
+            out[name] = _converter(tp, interp, name)(value)
     return out
 
 
@@ -440,7 +522,7 @@ _HINTS: dict[Callable, dict] = {}
 
 def _hints(func) -> dict:
     if func not in _HINTS:
-        _HINTS[func] = typing.get_type_hints(func)
+        _HINTS[func] = typing.get_type_hints(func, include_extras=True)
     return _HINTS[func]
 
 
@@ -772,9 +854,10 @@ def standard_markdown() -> str:
 
 def write_docs(path: str | Path | None = None) -> Path:
     from olga import paths
+    from olga.fileio import atomic_write
 
     path = Path(path) if path is not None else paths.DOCS / "tcl-commands.md"
-    path.write_text(standard_markdown(), encoding="utf-8")
+    atomic_write(path, standard_markdown().encode("utf-8"))
     return path
 
 

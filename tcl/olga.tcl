@@ -40,8 +40,43 @@ proc ::olga::options {arglist defaults} {
             return -code error -errorcode [list TCL LOOKUP INDEX option $name] \
                 "bad option \"$name\": must be [::olga::Either $names]"
         }
-        uplevel 1 [list set [string range [lindex $matches 0] 1 end] $value]
+        set option [lindex $matches 0]
+        if {[::olga::IsNumber [dict get $defaults $option]] && ![::olga::IsNumber $value]} {
+            # an option whose default is a number takes a finite number of sensible size
+            return -code error -errorcode [list TCL VALUE NUMBER $option] \
+                "expected a finite number for $option but got \"[::olga::Shown $value]\""
+        }
+        uplevel 1 [list set [string range $option 1 end] $value]
     }
+}
+
+proc ::olga::IsNumber {value} {
+    # 1 if value is a finite number of magnitude at most 1e12 (what olga commands take).
+    if {![string is double -strict $value]} {
+        return 0
+    }
+    if {[catch {expr {abs(double($value))}} m] || $m ne $m || $m > 1e12} {
+        return 0
+    }
+    return 1
+}
+
+proc ::olga::Shown {value} {
+    # A value as quoted in an error message: long ones cut.
+    if {[string length $value] > 60} {
+        return "[string range $value 0 56]..."
+    }
+    return $value
+}
+
+proc ::olga::Count {option value {min 0} {max 100}} {
+    # An integer min..max for a repeat count such as -times; an error in Tcl's words otherwise.
+    if {![string is integer -strict $value] || [catch {expr {int($value)}} n]
+            || $n < $min || $n > $max} {
+        return -code error -errorcode [list TCL VALUE NUMBER $option] \
+            "expected an integer $min..$max for $option but got \"[::olga::Shown $value]\""
+    }
+    return $n
 }
 olga::doc olga::options "arglist defaults" {
 Parse the `-option value` arguments of a procedure into variables of the caller.
@@ -108,11 +143,17 @@ The range `{min max}` of a parameter, in its unit.
 proc ::olga::moveto {name value args} {
     # Move a parameter smoothly to a value over some seconds.
     olga::options $args {-duration 0.3 -interp smooth -layer gesture}
+    lassign [olga::range $name] lo hi
+    if {![::olga::IsNumber $value] || $value < $lo || $value > $hi} {
+        return -code error -errorcode [list OLGA ParameterError $name] \
+            "parameter $name: \"[::olga::Shown $value]\" is outside its range \[$lo, $hi\]"
+    }
     olga::traj $name [list $duration $value] -interp $interp -layer $layer
 }
 olga::doc olga::moveto "name value ?-duration seconds? ?-interp linear|smooth|step? ?-layer L?" {
 Move a parameter from where it is to `value` over `-duration` seconds (default 0.3),
-eased in and out; it stays there.  A shorthand for `olga::traj name [list $duration $value]`.
+eased in and out; it stays there.  `value` must lie in the parameter's range, as for
+`olga::param` (`olga::traj` clamps instead).  A shorthand for `olga::traj name [list $duration $value]`.
 }
 
 proc ::olga::sequence {steps} {

@@ -81,11 +81,15 @@ def resolve(ctx, words: list[str]) -> Target:
         raise OlgaError(f'bad target "{word}": must be a direction ({", ".join(known)}), '
                         "{azimuth elevation}, {x y z}, a named target (olga::target) "
                         f"or a landmark of {character.name!r} ({', '.join(sorted(character.landmarks))})")
+    from olga.tclbridge import TclArgError, tcl_float
+
+    if len(words) not in (2, 3):
+        raise OlgaError(f"bad target: {len(words)} words, expected one word, 2 numbers "
+                        "(azimuth elevation) or 3 (x y z)")
     try:
-        numbers = [float(w) for w in words]
-    except ValueError:
-        raise OlgaError(f'bad target "{" ".join(words)}": expected {{azimuth elevation}} or '
-                        "{x y z} numbers, or one word") from None
+        numbers = [tcl_float(w) for w in words]
+    except TclArgError as exc:
+        raise OlgaError(f'bad target "{" ".join(words)[:60]}": {exc}') from None
     if len(numbers) == 2:
         return Target(ik.direction(*numbers), False)
     if len(numbers) == 3:

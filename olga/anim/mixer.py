@@ -60,7 +60,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
-from olga.anim.trajectory import INTERPOLATIONS, smoothstep, takeover
+from olga.anim.trajectory import INTERPOLATIONS, parse_keys, smoothstep, takeover
 from olga.errors import OlgaError, ParameterError
 
 SET, ADD = "set", "add"
@@ -263,6 +263,7 @@ class Mixer:
             raise MixerError(f'bad interpolation "{interp}": must be {_either(INTERPOLATIONS)}')
         if mode not in MODES:
             raise MixerError(f'bad mode "{mode}": must be {_either(MODES)}')
+        parse_keys(keys)  # bad keys are refused before the layer or any channel changes
         lay = self.layer(layer, priority)
         self._retire(t)
         mine = [c for c in self.channels(name) if c.layer is lay and c.mode == mode

@@ -22,7 +22,7 @@ character with fewer parameters (the test head has only jaw, lips and eyelids).
 
 proc ::olga::effort {effort} {
     # How effort shapes a movement: {speed s amplitude a overshoot o}.
-    if {![string is double -strict $effort]} {
+    if {![::olga::IsNumber $effort]} {
         return -code error -errorcode [list OLGA BadEffort $effort] \
             "expected an effort between 0 and 1 but got \"$effort\""
     }

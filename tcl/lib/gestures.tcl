@@ -91,6 +91,7 @@ they are.  Idle life blinks by itself as well (`olga::idle`).
 
 proc ::olga::nod args {
     olga::options $args {-times 2 -amplitude 10 -duration 0.45 -effort 0.5}
+    set times [olga::Count -times $times 1 100]
     set ef [olga::effort $effort]
     set a [expr {$amplitude * [dict get $ef amplitude]}]
     set p [expr {$duration / [dict get $ef speed]}]
@@ -114,6 +115,7 @@ deeper and rebound more.
 
 proc ::olga::shake args {
     olga::options $args {-times 2 -amplitude 12 -duration 0.5 -effort 0.5}
+    set times [olga::Count -times $times 1 100]
     set ef [olga::effort $effort]
     set a [expr {$amplitude * [dict get $ef amplitude]}]
     set p [expr {$duration / [dict get $ef speed]}]
@@ -138,12 +140,13 @@ pair; the brows frown a little meanwhile.  Additive.
 
 proc ::olga::beat args {
     olga::options $args {-effort 0.7 -arm right -duration 0.35}
+    set arms [olga::Arms $arm]
     set ef [olga::effort $effort]
     set amp [dict get $ef amplitude]
     set ts [expr {$duration / 0.35 / [dict get $ef speed]}]
     olga::pulse neck_pitch {0.1 -5 0.22 1 0.35 0} -scale $amp -timescale $ts
     olga::pulse eyebrow_raise {0.08 35 0.2 30 0.4 0} -scale $amp -timescale $ts
-    foreach side [olga::Arms $arm] {
+    foreach side $arms {
         olga::pulse elbow_$side {0.12 14 0.35 0} -scale $amp -timescale $ts
         olga::pulse wrist_${side}_pitch {0.1 12 0.3 0} -scale $amp -timescale $ts
         olga::pulse shoulder_${side}_pitch {0.12 5 0.35 0} -scale $amp -timescale $ts
@@ -186,6 +189,10 @@ proc ::olga::HandShape {side rise hold back {index 0} {fingers 85} {thumb 55}} {
 
 proc ::olga::point {target args} {
     olga::options $args {-arm auto -duration 0.6 -effort 0.5 -hold 1.0 -look 1}
+    if {$arm ni {left right auto}} {
+        return -code error -errorcode [list OLGA BadArm $arm] \
+            "bad arm \"[olga::Shown $arm]\": must be left, right, or auto"
+    }
     set ef [olga::effort $effort]
     set rise [expr {max(0.1, $duration / [dict get $ef speed])}]
     set back [expr {1.2 * $duration}]
@@ -237,6 +244,7 @@ proc ::olga::WavePoses {side extend} {
 
 proc ::olga::wave args {
     olga::options $args {-arm right -times 3 -duration 0.5 -effort 0.5 -period 0.32}
+    set times [olga::Count -times $times 1 100]
     set ef [olga::effort $effort]
     set rise [expr {$duration / [dict get $ef speed]}]
     set period [expr {$period / sqrt([dict get $ef speed])}]

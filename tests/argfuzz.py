@@ -1,0 +1,344 @@
+"""The Tcl argument fuzzer: every command of a command table, with arguments made from its spec.
+
+For each row of the table (Python commands and the Tcl procedures documented with
+``olga::doc``) a baseline call is made from its argument spec (a plausible value for each
+required word), then variants: each argument word and each option value replaced by each of
+:data:`HOSTILE` (NaN, infinities, 1e308, huge integers, words, the empty string, unicode, lists,
+unbalanced braces, a long string), no arguments, an extra argument, an unknown option, an
+option without its value.
+
+Each call runs in a worker process (:func:`worker`) so that a hang is caught: the parent
+(:func:`run`) gives each call ``timeout`` seconds, kills a worker that overruns and goes on with
+the next call in a new one.  The outcome of a call is
+
+- ``ok`` / ``error``: a result, or a Tcl error with a message;
+- ``traceback``: an error carrying a Python traceback (a bug in a command);
+- ``foreign``: a Python exception out of the interpreter itself;
+- ``state``: an error that changed the session (mixer channels, base values, layers, camera,
+  targets, scheduled scripts, idle life, the character, the command table) or the edited model;
+- ``accepted``: a number argument given NaN, an infinity, a huge value or not a number at all,
+  and the command succeeded;
+- ``hang``: no answer within the timeout.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+#: hostile values for any argument word
+HOSTILE = ["nan", "NaN", "inf", "-inf", "Infinity", "1e308", "-1e308", "1e400", "1e13",
+           "99999999999999999999999999", "1000000000", "-1", "0", "abc", "", "\u00e9\u4e2d\U0001f600",
+           "1 2", "nan nan nan", "{", "[exit 7]", "$x", "x" * 2000, "0x7fffffffffffffff", "\u0663"]
+#: the ones a number argument must refuse (besides the empty string and lists)
+NOT_A_NUMBER = {"nan", "NaN", "inf", "-inf", "Infinity", "1e308", "-1e308", "1e400", "1e13",
+                "99999999999999999999999999", "abc", "", "\u00e9\u4e2d\U0001f600", "1 2",
+                "nan nan nan", "{", "[exit 7]", "$x", "x" * 2000, "\u0663"}
+
+#: spec words (metavariables) of Tcl procedures that stand for numbers
+NUMERIC_WORDS = {"s", "seconds", "deg", "n", "e", "f", "share", "percent", "fraction", "mm",
+                 "pixels", "P", "value", "effort", "factor", "yaw", "pitch", "dx", "dy", "delay",
+                 "id", "r", "p", "x", "y", "radius", "mm", "amount", "weight", "strength"}
+
+#: plausible values of argument words, by name
+BASELINE = {
+    "name": "jaw_rotation", "path": "fuzz.glb", "file": "fuzz.png", "o": "fuzz.png",
+    "script": "set ::fuzz 1", "text": "hello", "layer": "gesture", "keys": "0.2 5",
+    "target": "left", "xyz": "10 20 30", "values": "jaw_rotation 5", "steps": "0.1 {set ::fuzz 1}",
+    "arglist": "-a 2", "defaults": "-a 1", "pattern": "jaw*", "offsets": "jaw_rotation 3",
+    "usage": "?x?", "help": "help text", "command": "olga::param", "effort": "0.5",
+    "state": "on", "params": "jaw_rotation", "dict": "m1 {set ::fuzz 1}", "seconds": "0.5",
+}
+
+
+def _arg_type(row, arg):
+    """``"number"``, ``"numbers"`` (a list of them), ``"flag"`` or ``"text"``."""
+    if arg.kind == "flag":
+        return "flag"
+    if arg.choices:
+        return "text"
+    if row.func is not None:
+        import typing
+
+        from olga.tclbridge import _hints, _unwrap_optional
+
+        tp = _unwrap_optional(_hints(row.func).get(arg.name, str))
+        if typing.get_origin(tp) is typing.Annotated:
+            tp = typing.get_args(tp)[0]
+        if tp in (float, int):
+            return "number"
+        if typing.get_origin(tp) is list and typing.get_args(tp) and typing.get_args(tp)[0] in (float, int):
+            return "numbers"
+        return "text"
+    word = arg.metavar if arg.kind in ("option", "reqoption") else arg.word
+    return "number" if word in NUMERIC_WORDS or arg.name in NUMERIC_WORDS else "text"
+
+
+def _baseline(row, arg, kind: str) -> str:
+    if arg.choices:
+        return arg.choices[-1] if arg.choices[-1] != "auto" else arg.choices[0]
+    if arg.name in BASELINE:
+        return BASELINE[arg.name]
+    return {"number": "1", "numbers": "1 2 3"}.get(kind, "x")
+
+
+def cases(table) -> list[tuple[str, list[str], str]]:
+    """``(row name, words after the command name, "number"|"any")``: the calls to make; the
+    last item says whether the variant put a hostile value into a number argument."""
+    out = []
+    for row in table:
+        prefix = row.name.split()
+        slots = []  # (index in the words, type)
+        words: list[str] = list(prefix)
+        for arg in row.args:
+            kind = _arg_type(row, arg)
+            if arg.kind == "required":
+                slots.append((len(words), kind))
+                words.append(_baseline(row, arg, kind))
+            elif arg.kind == "reqoption":
+                words.append(arg.word)
+                slots.append((len(words), kind))
+                words.append(_baseline(row, arg, kind))
+        out.append((row.name, words, "any"))
+        out.append((row.name, list(prefix), "any"))
+        out.append((row.name, [*words, "extra", "words"], "any"))
+        if any(a.kind in ("option", "flag", "reqoption") for a in row.args):
+            out.append((row.name, [*words, "-nosuch", "1"], "any"))
+        for index, kind in slots:
+            for value in HOSTILE:
+                variant = list(words)
+                variant[index] = value
+                out.append((row.name, variant, _hostile_kind(kind, value)))
+        for arg in row.args:
+            kind = _arg_type(row, arg)
+            if arg.kind == "optional":
+                for value in HOSTILE:
+                    out.append((row.name, [*words, value], _hostile_kind(kind, value)))
+            elif arg.kind == "option":
+                out.append((row.name, [*words, arg.word], "any"))
+                for value in HOSTILE:
+                    out.append((row.name, [*words, arg.word, value], _hostile_kind(kind, value)))
+            elif arg.kind == "flag":
+                out.append((row.name, [*words, arg.word], "any"))
+            elif arg.kind == "rest":
+                for value in HOSTILE[:8]:
+                    out.append((row.name, [*words, value, value], "any"))
+    return out
+
+
+def _hostile_kind(kind: str, value: str) -> str:
+    if kind == "number" and value in NOT_A_NUMBER:
+        return "number"
+    if kind == "numbers" and value in NOT_A_NUMBER - {"1 2"}:
+        return "number"
+    return "any"
+
+
+# ---------------------------------------------------------------------------- the worker
+
+
+def toolkit_setup(folder: Path):
+    """An interpreter on the test humanoid (arms, gaze, face) with a camera, in ``folder``."""
+    sys.path.insert(0, str(HERE))
+    from rigs import humanoid
+    from tclhelp import headless_interp
+
+    from olga import charfile
+
+    character = humanoid()
+    charfile.save(character, folder / "fuzz.glb")
+    interp = headless_interp(character)
+    interp.eval("olga::camera preset face")
+    return interp
+
+
+def toolkit_state(interp) -> str:
+    from olga.anim import idle
+    from olga.anim.commands import targets
+
+    s = interp.session
+    m = s.mixer
+    return repr((
+        id(s.character), str(s.path),
+        sorted((c.param, c.layer.name, c.mode, c.kind, c.id) for c in m.channels()),
+        sorted(m.base.items()),
+        sorted((lay.name, lay.priority, sorted(lay.owns)) for lay in m.layers.values()),
+        repr(s.camera.as_dict()) if s.camera is not None else None,
+        sorted(targets(s).items()), s.pending(), idle.active(s),
+        [(r.name, r.spec, r.help, r.source) for r in interp.table],
+    ))
+
+
+def editor_setup(folder: Path):
+    sys.path.insert(0, str(HERE))
+    from rigs import humanoid
+
+    from editor.commands import make_interp
+    from editor.model import EditorSession
+    from olga import charfile
+
+    charfile.save(humanoid(), folder / "fuzz.glb")
+    editor = EditorSession.open(folder / "fuzz.glb")
+    interp = make_interp(editor)
+    interp.write = lambda chan, text: None
+    interp.eval("olga::edit::param create fuzzp; olga::edit::select sphere 0 1650 0 200")
+    return interp
+
+
+def editor_state(interp) -> str:
+    from olga import charfile
+
+    e = interp.context.editor
+    if e is None:
+        return "none"
+    return repr((charfile.to_bytes(e.character), e.selection.tobytes(), e.current_param,
+                 e.current_def, len(e.undo_stack), toolkit_state_of_session(interp)))
+
+
+def toolkit_state_of_session(interp) -> str:
+    s = interp.context.session
+    if s is None:
+        return ""
+    m = s.mixer
+    return repr((sorted((c.param, c.layer.name, c.mode, c.id) for c in m.channels()),
+                 sorted(m.base.items()),
+                 sorted((lay.name, lay.priority, sorted(lay.owns)) for lay in m.layers.values())))
+
+
+SETUPS = {"toolkit": (toolkit_setup, toolkit_state), "editor": (editor_setup, editor_state)}
+
+
+def table_of(interp):
+    return interp.table
+
+
+def worker(which: str, folder: str, start: int) -> None:
+    """Run the calls from ``start`` on, one JSON line per call on stdout."""
+    from olga.tclbridge import quote
+
+    setup, state = SETUPS[which]
+    os.chdir(folder)
+    interp = setup(Path(folder))
+    interp.write = lambda chan, text: None
+    all_cases = cases(interp.table)
+    emit = sys.__stdout__
+    for i in range(start, len(all_cases)):
+        name, words, kind = all_cases[i]
+        emit.write(json.dumps([i, "start"]) + "\n")
+        emit.flush()
+        before = state(interp)
+        try:
+            r = interp.evaluate(" ".join(quote(w) for w in words))
+        except Exception as exc:  # noqa: BLE001 - what the fuzzer looks for
+            outcome, detail = "foreign", f"{type(exc).__name__}: {exc}"
+        else:
+            if r.code == 1:
+                detail = r.result[:300]
+                if r.errorcode.startswith("PYTHON") or "(Python traceback of" in r.errorinfo:
+                    outcome = "traceback"
+                elif not r.result.strip():
+                    outcome, detail = "traceback", "an error without a message"
+                elif state(interp) != before:
+                    outcome = "state"
+                else:
+                    outcome = "error"
+            else:
+                outcome, detail = ("accepted" if kind == "number" else "ok"), r.result[:200]
+        emit.write(json.dumps([i, outcome, detail]) + "\n")
+        emit.flush()
+        if interp.exit_code is not None:  # a script ran `exit`: a fresh interpreter
+            emit.write(json.dumps([i, "restart"]) + "\n")
+            emit.flush()
+            return
+
+
+def run(which: str, folder: Path, timeout: float = 20.0) -> dict:
+    """Every call of :func:`cases` for ``which`` (``toolkit`` or ``editor``) through workers;
+    ``{"cases": n, "counts": {outcome: n}, "problems": [(words, outcome, detail)]}``."""
+    counts: dict[str, int] = {}
+    problems = []
+    start, total = 0, None
+    names = None
+    while total is None or start < total:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", f"import sys; sys.path.insert(0, {str(HERE)!r}); import argfuzz; "
+                                   f"argfuzz.worker({which!r}, {str(folder)!r}, {start})"],
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, bufsize=1)
+        if names is None:
+            names = _case_list(which)
+            total = len(names)
+        current, deadline = None, time.monotonic() + 120.0  # start-up may be slow under load
+        try:
+            while True:
+                wait = deadline - time.monotonic()
+                ready, _, _ = select.select([proc.stdout], [], [], max(0.0, wait))
+                if not ready:  # a hang: count it, go on after it in a new worker
+                    if current is None:
+                        raise RuntimeError(f"the {which} fuzz worker did not start")
+                    counts["hang"] = counts.get("hang", 0) + 1
+                    problems.append((names[current], "hang", f"no answer in {timeout:g} s"))
+                    start = current + 1
+                    break
+                line = proc.stdout.readline()
+                if not line:  # the worker ended
+                    start = total if current is None else current + 1
+                    if current is not None and not done_current:
+                        counts["foreign"] = counts.get("foreign", 0) + 1
+                        problems.append((names[current], "foreign", "the worker died"))
+                    break
+                i, outcome, *detail = json.loads(line)
+                if outcome == "start":
+                    current, done_current = i, False
+                    deadline = time.monotonic() + timeout
+                    continue
+                if outcome == "restart":
+                    start = i + 1
+                    break
+                done_current = True
+                counts[outcome] = counts.get(outcome, 0) + 1
+                if outcome not in ("ok", "error"):
+                    problems.append((names[i], outcome, detail[0] if detail else ""))
+                if i == total - 1:
+                    start = total
+        finally:
+            proc.kill()
+            proc.wait()
+    return {"cases": total, "counts": counts, "problems": problems}
+
+
+_CASES: dict[str, list] = {}
+
+
+def _case_list(which: str) -> list:
+    """The calls the worker makes, computed here from the same table (without a session)."""
+    if which not in _CASES:
+        if which == "toolkit":
+            from olga import commands
+
+            table = commands.make_interp(None).table
+        else:
+            from editor.commands import make_interp
+
+            table = make_interp(None).table
+        _CASES[which] = [" ".join(words) for _, words, _ in cases(table)]
+    return _CASES[which]
+
+
+if __name__ == "__main__":  # figures for docs/reliability.md: python tests/argfuzz.py toolkit
+    import tempfile
+
+    for which in sys.argv[1:] or ["toolkit", "editor"]:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            result = run(which, Path(tmp))
+            print(f"{which}: {result['cases']} calls in {time.perf_counter() - t0:.1f} s: "
+                  f"{result['counts']}")
+            for words, outcome, detail in result["problems"]:
+                print(f"  {outcome}: {words[:100]!r}: {detail[:160]}")
