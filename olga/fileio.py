@@ -4,6 +4,7 @@ Every file Olga writes goes through a temporary file in the same folder, which i
 fsync'ed and then renamed over the target (and the folder fsync'ed).  A crash or a kill at any
 moment leaves either the old file or the new one, never a mixture.
 
+- :func:`check_output` to refuse an unwritable output before any work is done;
 - :func:`atomic_write` for data in memory;
 - :class:`AtomicOutput` for writers that stream into a file of their own (the video encoder):
   they write to ``out.tmp``, then ``out.commit()``; on failure ``out.discard()``.
@@ -84,6 +85,35 @@ class AtomicOutput:
             self.commit()
         else:
             self.discard()
+
+
+def check_output(path, suffixes: tuple[str, ...] = ()) -> Path:
+    """Refuse, before any work is done, an output file that cannot be written: a wrong suffix
+    (``suffixes``, lower case with the dot), a folder that does not exist or cannot be written
+    to, a path that is a folder.  Returns the path.  (The write itself is still atomic, so a
+    failure later leaves nothing half-written.)"""
+    path = Path(path)
+    text = str(path)
+    if not text or text.endswith(("/", os.sep)) or path.name in ("", ".", ".."):
+        raise OlgaError(f"cannot write {text!r}: that is a folder, not a file name")
+    if suffixes and not any(path.name.lower().endswith(s) for s in suffixes):
+        raise OlgaError(f"cannot write {path}: expected a name ending in "
+                        f"{' or '.join(suffixes)}")
+    if path.is_dir():
+        raise OlgaError(f"cannot write {path}: it is a folder")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise OlgaError(f"cannot write {path}: folder {folder} {what}")
+    try:  # the real test: a temporary file where the atomic write will put its own
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name[:100]}.", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OlgaError(f"cannot write {path}: {exc.strerror or exc} (folder {folder})") from None
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OlgaError(f"cannot write {path}: the file is read-only")
+    return path
 
 
 def atomic_write(path, data: bytes) -> Path:

@@ -12,13 +12,16 @@ by 1000; for other formats the numbers are taken as millimetres unless ``scale``
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from olga import charfile
 from olga.build import CharacterBuilder
-from olga.errors import CharacterFileError
+from olga.errors import CharacterFileError, OlgaError
 
 FORMATS = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb", ".dae", ".3mf")
 
@@ -85,18 +88,73 @@ def _material_color(visual, notes: list[str], name: str):
     return tuple(float(np.clip(c, 0, 1)) for c in color[:4]), None
 
 
+#: the largest input file read (bytes)
+MAX_INPUT_BYTES = 2 << 30
+#: the largest ``scale`` (and the smallest is its inverse)
+MAX_SCALE = 1.0e6
+
+_OBJ_FACE = re.compile(rb"^[ \t]*f[ \t]+(.*)$", re.MULTILINE)
+
+
+def check_scale(scale) -> float:
+    """A factor to millimetres: finite, positive, within 1e-6..1e6."""
+    try:
+        value = float(scale)
+    except (TypeError, ValueError):
+        raise OlgaError(f"--scale: expected a number, got {scale!r}") from None
+    if not math.isfinite(value) or not 1.0 / MAX_SCALE <= value <= MAX_SCALE:
+        raise OlgaError(f"--scale must be a finite factor within {1 / MAX_SCALE:g}.."
+                        f"{MAX_SCALE:g}, got {scale!r}")
+    return value
+
+
+def _check_obj_faces(path: Path, data: bytes) -> None:
+    """OBJ indices count from 1 (negative ones from the end): a 0 is invalid, and trimesh
+    would silently read it as another vertex."""
+    for m in _OBJ_FACE.finditer(data):
+        for word in m[1].split():
+            ref = word.split(b"/")[0]
+            digits = ref.lstrip(b"+-")
+            if digits and not digits.strip(b"0"):  # "0", "-0", "00"
+                line = data.count(b"\n", 0, m.start()) + 1
+                raise CharacterFileError(path, f"line {line}", f"face index {ref.decode(errors='replace')}: "
+                                         "OBJ vertex indices start at 1 (0 is invalid)")
+
+
 def import_mesh(path, scale: float | None = None, name: str | None = None):
-    """Read ``path`` with trimesh and return ``(Character, ImportReport)``."""
+    """Read ``path`` with trimesh and return ``(Character, ImportReport)``.
+
+    Checked before anything is built: the scale, the file's size, finite coordinates within
+    the character file's limits (``charfile.MAX_COORD`` mm after scaling), face indices in
+    range (and no index 0 in an OBJ file)."""
     import trimesh
 
     path = Path(path)
+    if scale is not None:
+        scale = check_scale(scale)
     if not path.exists():
         raise CharacterFileError(path, "", "no such file")
-    try:
-        scene = trimesh.load(str(path), force="scene", process=False)
-    except Exception as exc:  # trimesh raises many kinds; report them as one
-        raise CharacterFileError(path, "", f"trimesh cannot read it: {exc}") from None
+    if not path.is_file():
+        raise CharacterFileError(path, "", "not a file")
+    size = path.stat().st_size
+    if size > MAX_INPUT_BYTES:
+        raise CharacterFileError(path, "", f"{size} bytes: larger than the {MAX_INPUT_BYTES} "
+                                           "bytes olga import reads")
     suffix = path.suffix.lower()
+    if suffix == ".obj":
+        try:
+            _check_obj_faces(path, path.read_bytes())
+        except OSError as exc:
+            raise CharacterFileError(path, "", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        with np.errstate(all="ignore"):
+            scene = trimesh.load(str(path), force="scene", process=False)
+    except ImportError as exc:  # an optional reader of trimesh that is not installed
+        raise CharacterFileError(path, "", f"cannot read it: trimesh needs {exc.name or exc} "
+                                           "for this file, which is not installed") from None
+    except Exception as exc:  # trimesh raises many kinds; report them as one
+        raise CharacterFileError(path, "", f"trimesh cannot read it: {type(exc).__name__}: "
+                                           f"{str(exc)[:200]}") from None
     if scale is None:
         scale = 1000.0 if suffix in (".gltf", ".glb") else 1.0
     report = ImportReport(source=str(path), scale=scale)
@@ -111,8 +169,24 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
         if len(geom.faces) == 0:
             report.notes.append(f"{geom_name}: no faces, skipped")
             continue
+        faces = np.asarray(geom.faces)
+        if faces.size and (faces.min() < 0 or faces.max() >= len(geom.vertices)):
+            bad = int(faces.min()) if faces.min() < 0 else int(faces.max())
+            raise CharacterFileError(path, f"mesh {geom_name!r}", f"face vertex index {bad} out of range "
+                                     f"(the mesh has {len(geom.vertices)} vertices)")
+        if not np.all(np.isfinite(np.asarray(geom.vertices, dtype=np.float64))):
+            raise CharacterFileError(path, f"mesh {geom_name!r}", "vertex coordinates that are not finite")
+        if not np.all(np.isfinite(np.asarray(transform, dtype=np.float64))):
+            raise CharacterFileError(path, f"mesh {geom_name!r}", "a scene transform that is not finite")
         mesh = geom.copy()
-        mesh.apply_transform(transform)
+        with np.errstate(all="ignore"):
+            mesh.apply_transform(transform)
+            scaled = np.asarray(mesh.vertices, dtype=np.float64) * scale
+        if not np.all(np.isfinite(scaled)) or (scaled.size and np.abs(scaled).max() > charfile.MAX_COORD):
+            raise CharacterFileError(
+                path, f"mesh {geom_name!r}",
+                f"coordinates beyond {charfile.MAX_COORD:g} mm after the scene transform and "
+                f"scale x{scale:g}: give a smaller --scale (the numbers are taken as mm)")
         part = str(node if node not in used else f"{node}_{len(used)}")
         used.add(part)
         color, vcolors = _material_color(mesh.visual, report.notes, part)
@@ -126,7 +200,7 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
             vcolors = (acc / np.maximum(cnt, 1)[:, None]).astype(np.float32)
         builder.add_part(
             part,
-            np.asarray(mesh.vertices, dtype=np.float64) * scale,
+            scaled,
             mesh.faces,
             color=color or (0.8, 0.8, 0.8, 1.0),
             vertex_colors=vcolors,

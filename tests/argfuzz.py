@@ -45,7 +45,7 @@ NOT_A_NUMBER = {"nan", "NaN", "inf", "-inf", "Infinity", "1e308", "-1e308", "1e4
 #: spec words (metavariables) of Tcl procedures that stand for numbers
 NUMERIC_WORDS = {"s", "seconds", "deg", "n", "e", "f", "share", "percent", "fraction", "mm",
                  "pixels", "P", "value", "effort", "factor", "yaw", "pitch", "dx", "dy", "delay",
-                 "id", "r", "p", "x", "y", "radius", "mm", "amount", "weight", "strength"}
+                 "id", "r", "p", "x", "y", "radius", "amount", "weight", "strength"}
 
 #: plausible values of argument words, by name
 BASELINE = {
@@ -188,7 +188,8 @@ def editor_setup(folder: Path):
     editor = EditorSession.open(folder / "fuzz.glb")
     interp = make_interp(editor)
     interp.write = lambda chan, text: None
-    interp.eval("olga::edit::param create fuzzp; olga::edit::select sphere 0 1650 0 200")
+    interp.eval("olga::edit::param create fuzzp; olga::edit::select part head; "
+                "olga::edit::deformator add translation")
     return interp
 
 
@@ -270,11 +271,13 @@ def run(which: str, folder: Path, timeout: float = 20.0) -> dict:
         proc = subprocess.Popen(
             [sys.executable, "-c", f"import sys; sys.path.insert(0, {str(HERE)!r}); import argfuzz; "
                                    f"argfuzz.worker({which!r}, {str(folder)!r}, {start})"],
-            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, bufsize=1)
+            stdout=subprocess.PIPE, stderr=open(folder / "worker.err", "w"), text=True,
+            bufsize=1)
         if names is None:
             names = _case_list(which)
             total = len(names)
         current, deadline = None, time.monotonic() + 120.0  # start-up may be slow under load
+        done_current = True
         try:
             while True:
                 wait = deadline - time.monotonic()
@@ -288,7 +291,10 @@ def run(which: str, folder: Path, timeout: float = 20.0) -> dict:
                     break
                 line = proc.stdout.readline()
                 if not line:  # the worker ended
-                    start = total if current is None else current + 1
+                    if current is None:
+                        raise RuntimeError(f"the {which} fuzz worker failed to start: "
+                                           + (folder / "worker.err").read_text()[-2000:])
+                    start = current + 1
                     if current is not None and not done_current:
                         counts["foreign"] = counts.get("foreign", 0) + 1
                         problems.append((names[current], "foreign", "the worker died"))
@@ -320,9 +326,9 @@ def _case_list(which: str) -> list:
     """The calls the worker makes, computed here from the same table (without a session)."""
     if which not in _CASES:
         if which == "toolkit":
-            from olga import commands
+            from olga import toolkit
 
-            table = commands.make_interp(None).table
+            table = toolkit.make_interp(None).table
         else:
             from editor.commands import make_interp
 

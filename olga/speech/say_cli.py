@@ -41,10 +41,48 @@ def configure(parser) -> None:
     parser.add_argument("--character", help="character file for mp4 and glb (default: Olga)")
 
 
+#: (argument, lowest, highest) of the numeric options, checked before anything is spoken
+LIMITS = (("rate", 80, 450), ("pitch", 0, 100), ("smoothing", 0.25, 4.0),
+          ("track_rate", 1.0, 2000.0), ("fps", 1.0, 240.0), ("width", 16, 8192),
+          ("height", 16, 8192))
+
+
+def check_args(args) -> None:
+    """Refuse bad arguments before anything is spoken or written: numbers out of range (NaN
+    and infinities too), text that cannot be spoken (``olga.speech.ssml``), outputs that
+    cannot be written or have no exporter, a plot that is not a .png, a character file that
+    is not there."""
+    import math
+
+    from olga import export as exporters
+    from olga.errors import OlgaError
+    from olga.fileio import check_output
+    from olga.speech.ssml import check_text
+
+    for name, lo, hi in LIMITS:
+        value = getattr(args, name, None)
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise OlgaError(f"--{name.replace('_', '-')} must be within {lo:g}..{hi:g}, "
+                            f"got {value:g}")
+    check_text(args.text, args.ssml)
+    outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
+    for out in outputs:
+        exporters.for_path(out)
+        check_output(out)
+    if args.plot:
+        check_output(args.plot, (".png",))
+    if args.character:
+        path = Path(args.character)
+        if not path.is_file():
+            raise OlgaError(f"--character {path}: no such file")
+
+
 def main(args) -> int:
     from olga import export as exporters
     from olga.speech import export, tts
     from olga.speech.models import get_model
+
+    check_args(args)
 
     out = Path(args.output) if args.output else None
     exporter = exporters.for_path(out) if out is not None else None

@@ -182,7 +182,11 @@ def get_backend(name: str = DEFAULT_BACKEND) -> Backend:
 
 def synthesize(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
                ssml: bool = False, backend: str = DEFAULT_BACKEND) -> Utterance:
-    """Speak ``text`` with the named backend; see the module docstring."""
+    """Speak ``text`` with the named backend; see the module docstring.  The text (and SSML)
+    is checked first (``olga.speech.ssml.check_text``)."""
+    from olga.speech.ssml import check_text
+
+    check_text(text, ssml)
     return get_backend(backend).synthesize(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml)
 
 
@@ -191,5 +195,8 @@ def stream(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
            unit: str = "sentence") -> Iterator[Utterance]:
     """Per-sentence Utterances as they are ready (see the module docstring); ``unit="clause"``
     cuts at every clause end (commas too), for a shorter wait before the first part."""
+    from olga.speech.ssml import check_text
+
+    check_text(text, ssml)
     return get_backend(backend).stream(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml,
                                        unit=unit)

@@ -16,9 +16,13 @@ def configure(parser) -> None:
 
 def main(args) -> int:
     from olga import charfile
-    from olga.importer import import_mesh
+    from olga.fileio import check_output
+    from olga.importer import check_scale, import_mesh
 
-    character, report = import_mesh(args.mesh, scale=args.scale, name=args.name)
+    # refused before the (possibly long) import: a bad scale, an output that cannot be written
+    scale = check_scale(args.scale) if args.scale is not None else None
+    check_output(args.output, (".glb",))
+    character, report = import_mesh(args.mesh, scale=scale, name=args.name)
     charfile.save(character, Path(args.output))
     for line in report.lines():
         print(line)
