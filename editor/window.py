@@ -602,7 +602,9 @@ class EditorWindow:
         x, y = self.root.winfo_rootx(), self.root.winfo_rooty()
         w, h = self.root.winfo_width(), self.root.winfo_height()
         image = ImageGrab.grab(bbox=(x, y, x + w, y + h), xdisplay=None)
-        image.save(path)
+        from olga.fileio import write_png
+
+        write_png(path, image)
         return path
 
     def measure_slider(self, name: str, frames: int = 120) -> float:

@@ -304,26 +304,28 @@ def render(ctx, o: str, width: int = 800, height: int = 600) -> str:
     Returns the file name."""
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
         raise OlgaError(f"image size {width}x{height}: each side must be within 16..8192 pixels")
+    from olga.fileio import check_output
+
     path = Path(o).expanduser()
     if path.suffix.lower() != ".png":
         raise OlgaError(f"{o}: olga::render writes PNG files (name ending in .png)")
+    check_output(path)  # a missing folder is refused (as by olga say -o), before rendering
     render_png(ctx.session, path, width, height, ctx.view)
     return str(path)
 
 
 def render_png(session, path: Path, width: int, height: int, view=None) -> Path:
-    """Render the session's character with its camera and save a PNG: through ``view`` (the
-    main window, which renders in its own GL context) if given, else offscreen (EGL)."""
-    from PIL import Image
+    """Render the session's character with its camera and save a PNG (atomically, through
+    ``olga.fileio``): through ``view`` (the main window, which renders in its own GL context)
+    if given, else offscreen (EGL)."""
+    from olga.fileio import write_png
 
     if view is not None and hasattr(view, "render_image"):
         session.require_character()
         image = view.render_image(width, height)
     else:
         image = render_image(session, width, height)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(path)
-    return path
+    return write_png(path, image)
 
 
 _OFFSCREEN: dict = {}

@@ -5,7 +5,7 @@ fsync'ed and then renamed over the target (and the folder fsync'ed).  A crash or
 moment leaves either the old file or the new one, never a mixture.
 
 - :func:`check_output` to refuse an unwritable output before any work is done;
-- :func:`atomic_write` for data in memory;
+- :func:`atomic_write` for data in memory, :func:`write_png` for images;
 - :class:`AtomicOutput` for writers that stream into a file of their own (the video encoder):
   they write to ``out.tmp``, then ``out.commit()``; on failure ``out.discard()``.
 """
@@ -122,3 +122,19 @@ def atomic_write(path, data: bytes) -> Path:
         with open(out.tmp, "wb") as f:
             f.write(data)
     return out.path
+
+
+def write_png(path, image) -> Path:
+    """Write ``image`` (a PIL image, or an ``(h, w, 3|4) uint8`` array, top row first) as a PNG
+    file, atomically; returns the path."""
+    import io
+
+    from PIL import Image
+
+    if not isinstance(image, Image.Image):
+        import numpy as np
+
+        image = Image.fromarray(np.ascontiguousarray(image))
+    buf = io.BytesIO()
+    image.save(buf, format="PNG")
+    return atomic_write(path, buf.getvalue())

@@ -42,7 +42,9 @@ def main(args) -> int:
     from olga import commands
     from olga.headless import Headless, character_path
 
-    out = Path(args.output)
+    from olga.fileio import check_output
+
+    out = check_output(Path(args.output))  # refused before the script runs
     if out.suffix.lower() != ".png":  # the whole script, through its exporter (olga.export)
         from olga import export
 

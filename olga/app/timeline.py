@@ -138,5 +138,7 @@ class TimelinePanel:
             x = float(lay.x(t))
             ImageDraw.Draw(image).line([(x, lay.top), (x, lay.bottom)], fill=(214, 39, 40),
                                        width=2)
-        image.save(path)
+        from olga.fileio import write_png
+
+        write_png(path, image)
         return path

@@ -256,10 +256,10 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
 
 
 def save_png(image: np.ndarray, path) -> None:
-    """Write an ``(h, w, 3|4) uint8`` image (top row first) as PNG."""
-    from PIL import Image
+    """Write an ``(h, w, 3|4) uint8`` image (top row first) as PNG, atomically."""
+    from olga.fileio import write_png
 
-    Image.fromarray(np.ascontiguousarray(image)).save(str(path), format="PNG")
+    write_png(path, image)
 
 
 def uv_sphere(center, radii, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
