@@ -40,9 +40,8 @@ def main(args) -> int:
 
     offscreen.prepare_platform()  # before anything imports OpenGL
     from olga import commands
-    from olga.headless import Headless, character_path
-
     from olga.fileio import check_output
+    from olga.headless import Headless, character_path
 
     out = check_output(Path(args.output))  # refused before the script runs
     if out.suffix.lower() != ".png":  # the whole script, through its exporter (olga.export)
