@@ -758,6 +758,9 @@ def edit_overlay(ctx, what: str | None = None) -> str:
 @command("olga::edit::screenshot", "path")
 def edit_screenshot(ctx, path: str) -> str:
     """Write the window (view, panels and console) as a PNG (needs the window)."""
+    from olga.fileio import check_output
+
+    check_output(path, (".png",))
     if ctx.window is None:
         raise OlgaError("olga::edit::screenshot needs the editor window")
     return str(ctx.window.screenshot(Path(path)))
@@ -775,9 +778,13 @@ def bench_slider(ctx, name: str, frames: int = 120) -> float:
 @command("olga::edit::render", "path ?-width px? ?-height px?")
 def edit_render(ctx, path: str, width: int = 800, height: int = 600) -> str:
     """Render the shown pose offscreen (EGL) to a PNG, with the view's camera and overlays."""
+    from olga.fileio import check_output
     from olga.render.offscreen import OffscreenView
     from olga.render.renderer import Renderer
 
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise OlgaError(f"image size {width}x{height}: each side must be within 16..8192 pixels")
+    check_output(path, (".png",))  # before rendering: a missing folder, a folder, no .png
     e = ctx.e
     with OffscreenView(width, height) as view:
         r = Renderer(e.character)

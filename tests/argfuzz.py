@@ -89,11 +89,27 @@ def _baseline(row, arg, kind: str) -> str:
     return {"number": "1", "numbers": "1 2 3"}.get(kind, "x")
 
 
-def cases(table) -> list[tuple[str, list[str], str]]:
-    """``(row name, words after the command name, "number"|"any")``: the calls to make; the
-    last item says whether the variant put a hostile value into a number argument."""
+#: the hostile values of the quick run (the test suite); the full run uses all of HOSTILE
+QUICK = ["nan", "inf", "1e308", "99999999999999999999999999", "abc", "", "\u00e9\u4e2d\U0001f600",
+         "1 2", "{"]
+
+
+#: variants of the quick run (besides every row's baseline), sampled with a fixed seed
+QUICK_SAMPLE = {"toolkit": 700, "editor": 350}
+
+
+def cases(table, which: str = "toolkit", quick: bool = False) -> list[tuple[str, list[str], str]]:
+    """``(row name, words, "number"|"any")``: the calls to make (the words start with the
+    command's name); the last item says whether the variant put a hostile value into a number
+    argument.  ``which="editor"``: only the editor's own rows (the toolkit's are fuzzed with
+    ``which="toolkit"``)."""
+    hostile = QUICK if quick else HOSTILE
     out = []
+    first = []  # the baseline call of each row: always made
     for row in table:
+        if which == "editor" and not (row.name.startswith("olga::edit") or
+                                      row.name == "olga::character load"):
+            continue
         prefix = row.name.split()
         slots = []  # (index in the words, type)
         words: list[str] = list(prefix)
@@ -106,37 +122,51 @@ def cases(table) -> list[tuple[str, list[str], str]]:
                 words.append(arg.word)
                 slots.append((len(words), kind))
                 words.append(_baseline(row, arg, kind))
+        first.append(len(out))
         out.append((row.name, words, "any"))
         out.append((row.name, list(prefix), "any"))
         out.append((row.name, [*words, "extra", "words"], "any"))
         if any(a.kind in ("option", "flag", "reqoption") for a in row.args):
             out.append((row.name, [*words, "-nosuch", "1"], "any"))
         for index, kind in slots:
-            for value in HOSTILE:
+            for value in hostile:
                 variant = list(words)
                 variant[index] = value
                 out.append((row.name, variant, _hostile_kind(kind, value)))
         for arg in row.args:
             kind = _arg_type(row, arg)
             if arg.kind == "optional":
-                for value in HOSTILE:
+                for value in hostile:
                     out.append((row.name, [*words, value], _hostile_kind(kind, value)))
             elif arg.kind == "option":
                 out.append((row.name, [*words, arg.word], "any"))
-                for value in HOSTILE:
-                    out.append((row.name, [*words, arg.word, value], _hostile_kind(kind, value)))
+                for value in hostile:
+                    hostile_kind = _hostile_kind(kind, value)
+                    if (row.name, arg.word, value) in EMPTY_MEANS_DEFAULT:
+                        hostile_kind = "any"
+                    out.append((row.name, [*words, arg.word, value], hostile_kind))
             elif arg.kind == "flag":
                 out.append((row.name, [*words, arg.word], "any"))
             elif arg.kind == "rest":
-                for value in HOSTILE[:8]:
+                for value in hostile[:8]:
                     out.append((row.name, [*words, value, value], "any"))
+    if quick:  # the suite's run: every row's baseline and a seeded sample of the variants
+        import random
+
+        keep = set(first) | set(random.Random(11).sample(range(len(out)), QUICK_SAMPLE[which]))
+        out = [case for i, case in enumerate(out) if i in keep]
     return out
+
+
+#: options documented to take the empty string as "the default" (olga::stroke -rest {}: back
+#: to where the parameter was set before)
+EMPTY_MEANS_DEFAULT = {("olga::stroke", "-rest", "")}
 
 
 def _hostile_kind(kind: str, value: str) -> str:
     if kind == "number" and value in NOT_A_NUMBER:
         return "number"
-    if kind == "numbers" and value in NOT_A_NUMBER - {"1 2"}:
+    if kind == "numbers" and value in NOT_A_NUMBER - {"1 2", ""}:  # "": the empty list
         return "number"
     return "any"
 
@@ -172,7 +202,7 @@ def toolkit_state(interp) -> str:
         sorted((lay.name, lay.priority, sorted(lay.owns)) for lay in m.layers.values()),
         repr(s.camera.as_dict()) if s.camera is not None else None,
         sorted(targets(s).items()), s.pending(), idle.active(s),
-        [(r.name, r.spec, r.help, r.source) for r in interp.table],
+        [id(r) for r in interp.table],
     ))
 
 
@@ -220,21 +250,23 @@ def table_of(interp):
     return interp.table
 
 
-def worker(which: str, folder: str, start: int) -> None:
+def worker(which: str, folder: str, start: int, quick: bool = False) -> None:
     """Run the calls from ``start`` on, one JSON line per call on stdout."""
     from olga.tclbridge import quote
 
     setup, state = SETUPS[which]
+    reset = "olga::reset; olga::camera preset face" if which == "toolkit" else None
     os.chdir(folder)
     interp = setup(Path(folder))
     interp.write = lambda chan, text: None
-    all_cases = cases(interp.table)
+    all_cases = cases(interp.table, which, quick)
     emit = sys.__stdout__
     for i in range(start, len(all_cases)):
         name, words, kind = all_cases[i]
         emit.write(json.dumps([i, "start"]) + "\n")
         emit.flush()
         before = state(interp)
+        t0 = time.perf_counter()
         try:
             r = interp.evaluate(" ".join(quote(w) for w in words))
         except Exception as exc:  # noqa: BLE001 - what the fuzzer looks for
@@ -252,7 +284,9 @@ def worker(which: str, folder: str, start: int) -> None:
                     outcome = "error"
             else:
                 outcome, detail = ("accepted" if kind == "number" else "ok"), r.result[:200]
-        emit.write(json.dumps([i, outcome, detail]) + "\n")
+                if reset is not None:  # back to the start, so the next call sees the same stage
+                    interp.evaluate(reset)
+        emit.write(json.dumps([i, outcome, detail, time.perf_counter() - t0]) + "\n")
         emit.flush()
         if interp.exit_code is not None:  # a script ran `exit`: a fresh interpreter
             emit.write(json.dumps([i, "restart"]) + "\n")
@@ -260,21 +294,22 @@ def worker(which: str, folder: str, start: int) -> None:
             return
 
 
-def run(which: str, folder: Path, timeout: float = 20.0) -> dict:
+def run(which: str, folder: Path, timeout: float = 20.0, quick: bool = False) -> dict:
     """Every call of :func:`cases` for ``which`` (``toolkit`` or ``editor``) through workers;
     ``{"cases": n, "counts": {outcome: n}, "problems": [(words, outcome, detail)]}``."""
     counts: dict[str, int] = {}
+    seconds: dict[str, float] = {}
     problems = []
     start, total = 0, None
     names = None
     while total is None or start < total:
         proc = subprocess.Popen(
             [sys.executable, "-c", f"import sys; sys.path.insert(0, {str(HERE)!r}); import argfuzz; "
-                                   f"argfuzz.worker({which!r}, {str(folder)!r}, {start})"],
+                                   f"argfuzz.worker({which!r}, {str(folder)!r}, {start}, {quick})"],
             stdout=subprocess.PIPE, stderr=open(folder / "worker.err", "w"), text=True,
             bufsize=1)
         if names is None:
-            names = _case_list(which)
+            names = _case_list(which, quick)
             total = len(names)
         current, deadline = None, time.monotonic() + 120.0  # start-up may be slow under load
         done_current = True
@@ -309,6 +344,8 @@ def run(which: str, folder: Path, timeout: float = 20.0) -> dict:
                     break
                 done_current = True
                 counts[outcome] = counts.get(outcome, 0) + 1
+                command = names[i].split(" -")[0].split(" ")[0]
+                seconds[command] = seconds.get(command, 0.0) + (detail[1] if len(detail) > 1 else 0)
                 if outcome not in ("ok", "error"):
                     problems.append((names[i], outcome, detail[0] if detail else ""))
                 if i == total - 1:
@@ -316,15 +353,16 @@ def run(which: str, folder: Path, timeout: float = 20.0) -> dict:
         finally:
             proc.kill()
             proc.wait()
-    return {"cases": total, "counts": counts, "problems": problems}
+    return {"cases": total, "counts": counts, "problems": problems, "seconds": seconds}
 
 
 _CASES: dict[str, list] = {}
 
 
-def _case_list(which: str) -> list:
+def _case_list(which: str, quick: bool) -> list:
     """The calls the worker makes, computed here from the same table (without a session)."""
-    if which not in _CASES:
+    key = f"{which} {quick}"
+    if key not in _CASES:
         if which == "toolkit":
             from olga import toolkit
 
@@ -333,18 +371,20 @@ def _case_list(which: str) -> list:
             from editor.commands import make_interp
 
             table = make_interp(None).table
-        _CASES[which] = [" ".join(words) for _, words, _ in cases(table)]
-    return _CASES[which]
+        _CASES[key] = [" ".join(words) for _, words, _ in cases(table, which, quick)]
+    return _CASES[key]
 
 
 if __name__ == "__main__":  # figures for docs/reliability.md: python tests/argfuzz.py toolkit
     import tempfile
 
-    for which in sys.argv[1:] or ["toolkit", "editor"]:
+    for which in [a for a in sys.argv[1:] if not a.startswith("--")] or ["toolkit", "editor"]:
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            result = run(which, Path(tmp))
+            result = run(which, Path(tmp), quick="--quick" in sys.argv)
             print(f"{which}: {result['cases']} calls in {time.perf_counter() - t0:.1f} s: "
                   f"{result['counts']}")
+            slow = sorted(result["seconds"].items(), key=lambda kv: -kv[1])[:8]
+            print("  slowest commands (s):", ", ".join(f"{k} {v:.1f}" for k, v in slow))
             for words, outcome, detail in result["problems"]:
                 print(f"  {outcome}: {words[:100]!r}: {detail[:160]}")

@@ -108,3 +108,75 @@ def test_cli_pose_writes_meshes_and_landmarks(tmp_path):
     marks = json.loads(r.stdout)
     gap = np.linalg.norm(np.subtract(marks["upper_lip_center"], marks["lower_lip_center"]))
     assert gap <= 0.5
+
+
+# ---------------------------------------------------------------------------- bad inputs (issue 11)
+
+_PLY = ("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        "{v}\n1 0 0\n0 1 0\n3 {f}\n")
+_OBJ = "v {v}\nv 1 0 0\nv 0 1 0\nf {f}\n"
+_OFF = "OFF\n3 1 0\n{v}\n1 0 0\n0 1 0\n3 {f}\n"
+
+#: (label, file name, content, extra arguments, what the one-line message says)
+BAD_IMPORTS = [
+    ("OBJ NaN", "m.obj", _OBJ.format(v="0 0 nan", f="1 2 3"), [], "not finite"),
+    ("OBJ Inf", "m.obj", _OBJ.format(v="0 inf 0", f="1 2 3"), [], "not finite"),
+    ("OBJ 1e40", "m.obj", _OBJ.format(v="0 0 1e40", f="1 2 3"), [], "beyond 1e+06 mm"),
+    ("OBJ 1e400", "m.obj", _OBJ.format(v="1e400 0 0", f="1 2 3"), [], "not finite"),
+    ("OBJ index 0", "m.obj", _OBJ.format(v="0 0 0", f="0 1 2"), [], "at line 4: face index 0"),
+    ("OBJ index -0", "m.obj", _OBJ.format(v="0 0 0", f="1 -0 2"), [], "face index -0"),
+    ("OBJ index 0 with normals", "m.obj", _OBJ.format(v="0 0 0", f="0//1 1//1 2//1"), [],
+     "face index 0"),
+    ("PLY NaN", "m.ply", _PLY.format(v="nan 0 0", f="0 1 2"), [], "not finite"),
+    ("PLY index out of range", "m.ply", _PLY.format(v="0 0 0", f="0 1 7"), [],
+     "face vertex index 7 out of range"),
+    ("PLY negative index", "m.ply", _PLY.format(v="0 0 0", f="0 -1 2"), [],
+     "face vertex index -1 out of range"),
+    ("OFF Inf", "m.off", _OFF.format(v="0 0 inf", f="0 1 2"), [], "not finite"),
+    ("OFF 1e308", "m.off", _OFF.format(v="0 0 1e308", f="0 1 2"), [], "beyond 1e+06 mm"),
+    ("scale nan", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["--scale", "nan"], "--scale must be"),
+    ("scale inf", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["--scale", "inf"], "--scale must be"),
+    ("scale 1e40", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["--scale", "1e40"], "--scale must be"),
+    ("scale 0", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["--scale", "0"], "--scale must be"),
+    ("scale -2", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["--scale=-2"], "--scale must be"),
+    ("scale that overflows", "m.obj", _OBJ.format(v="0 0 5000", f="1 2 3"), ["--scale", "1e5"],
+     "beyond 1e+06 mm"),
+    ("not UTF-8", "m.obj", "v 0 0 0\xff\xfe\nv 1 0 0\nf 1 2 3\n\xff\xfd", [], "trimesh cannot read"),
+    ("random bytes PLY", "m.ply", None, [], "trimesh cannot read"),
+    ("random bytes OBJ", "m.obj", None, [], "no triangle mesh"),
+    ("random bytes STL", "m.stl", None, [], "no triangle mesh"),
+    ("empty OFF", "m.off", "", [], ""),
+    ("a folder", "dir.obj", "DIR", [], "not a file"),
+    ("no such file", "missing.obj", "MISSING", [], "no such file"),
+    ("output in a missing folder", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"),
+     ["-o", "nodir/out.glb"], "folder nodir does not exist"),
+    ("output not .glb", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["-o", "out.txt"],
+     "ending in .glb"),
+    ("output is a folder", "m.obj", _OBJ.format(v="0 0 0", f="1 2 3"), ["-o", "."],
+     "folder"),
+]
+
+
+@pytest.mark.parametrize("label,name,content,extra,message", BAD_IMPORTS,
+                         ids=[case[0] for case in BAD_IMPORTS])
+def test_bad_imports_are_one_line_exit_2_and_write_nothing(tmp_path, monkeypatch, capsys, label,
+                                                           name, content, extra, message):
+    from olga import cli
+
+    monkeypatch.chdir(tmp_path)
+    src = tmp_path / name
+    if content == "DIR":
+        src.mkdir()
+    elif content is None:
+        src.write_bytes(np.random.default_rng(11).integers(0, 256, 3000, dtype=np.uint8).tobytes())
+    elif content != "MISSING":
+        src.write_bytes(content.encode("latin-1") if "\xff" in content else content.encode())
+    args = ["import", str(src)] + (extra if "-o" in extra else ["-o", "out.glb", *extra])
+    code = cli.main(args)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.count("\n") == 1 and err.startswith("olga import: ") and message in err
+    assert "Traceback" not in err and "charset_normalizer" not in err
+    assert not (tmp_path / "out.glb").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []

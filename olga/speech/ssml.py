@@ -31,7 +31,7 @@ MAX_PERCENT = 400.0
 
 STRENGTHS = ("none", "x-weak", "weak", "medium", "strong", "x-strong")
 _TIME = re.compile(r"\s*(\d+(?:\.\d+)?|\.\d+)\s*(ms|s)\s*", re.ASCII)
-_PERCENT = re.compile(r"\s*([-+]?(?:\d+(?:\.\d+)?|\.\d+))\s*%\s*", re.ASCII)
+_PERCENT = re.compile(r"\s*([-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*%\s*", re.ASCII)
 _WORDS = {"rate": ("x-slow", "slow", "medium", "fast", "x-fast", "default"),
           "pitch": ("x-low", "low", "medium", "high", "x-high", "default"),
           "volume": ("silent", "x-soft", "soft", "medium", "loud", "x-loud", "default")}
