@@ -8,8 +8,9 @@ unbalanced braces, a long string), no arguments, an extra argument, an unknown o
 option without its value.
 
 Each call runs in a worker process (:func:`worker`) so that a hang is caught: the parent
-(:func:`run`) gives each call ``timeout`` seconds, kills a worker that overruns and goes on with
-the next call in a new one.  The outcome of a call is
+(:func:`run`) gives each call ``timeout`` seconds of CPU time (or ten times that of wall-clock
+time, whatever the load), kills a worker that overruns and goes on with the next call in a new
+one.  The outcome of a call is
 
 - ``ok`` / ``error``: a result, or a Tcl error with a message;
 - ``traceback``: an error carrying a Python traceback (a bug in a command);
@@ -250,8 +251,11 @@ def table_of(interp):
     return interp.table
 
 
-def worker(which: str, folder: str, start: int, quick: bool = False) -> None:
-    """Run the calls from ``start`` on, one JSON line per call on stdout."""
+def worker(which: str, folder: str, start: int, quick: bool = False, extra: str = "",
+           only: str = "", limit: int = 0) -> None:
+    """Run the calls from ``start`` on, one JSON line per call on stdout (first the number of
+    calls).  ``extra``: a Tcl script run after the setup; ``only``: fuzz the rows whose name
+    starts with it."""
     from olga.tclbridge import quote
 
     setup, state = SETUPS[which]
@@ -259,11 +263,15 @@ def worker(which: str, folder: str, start: int, quick: bool = False) -> None:
     os.chdir(folder)
     interp = setup(Path(folder))
     interp.write = lambda chan, text: None
-    all_cases = cases(interp.table, which, quick)
+    if extra:
+        interp.eval(extra)
+    all_cases = [c for c in cases(interp.table, which, quick) if c[0].startswith(only)]
+    all_cases = all_cases[:limit] if limit else all_cases
     emit = sys.__stdout__
+    emit.write(json.dumps([-1, "total", len(all_cases)]) + "\n")
     for i in range(start, len(all_cases)):
         name, words, kind = all_cases[i]
-        emit.write(json.dumps([i, "start"]) + "\n")
+        emit.write(json.dumps([i, "start", " ".join(words)]) + "\n")
         emit.flush()
         before = state(interp)
         t0 = time.perf_counter()
@@ -294,7 +302,8 @@ def worker(which: str, folder: str, start: int, quick: bool = False) -> None:
             return
 
 
-def run(which: str, folder: Path, timeout: float = 20.0, quick: bool = False) -> dict:
+def run(which: str, folder: Path, timeout: float = 10.0, quick: bool = False, extra: str = "",
+        only: str = "", limit: int = 0) -> dict:
     """Every call of :func:`cases` for ``which`` (``toolkit`` or ``editor``) through workers;
     ``{"cases": n, "counts": {outcome: n}, "problems": [(words, outcome, detail)]}``."""
     counts: dict[str, int] = {}
@@ -305,26 +314,45 @@ def run(which: str, folder: Path, timeout: float = 20.0, quick: bool = False) ->
     while total is None or start < total:
         proc = subprocess.Popen(
             [sys.executable, "-c", f"import sys; sys.path.insert(0, {str(HERE)!r}); import argfuzz; "
-                                   f"argfuzz.worker({which!r}, {str(folder)!r}, {start}, {quick})"],
-            stdout=subprocess.PIPE, stderr=open(folder / "worker.err", "w"), text=True,
-            bufsize=1)
-        if names is None:
-            names = _case_list(which, quick)
-            total = len(names)
-        current, deadline = None, time.monotonic() + 120.0  # start-up may be slow under load
+                                   f"argfuzz.worker({which!r}, {str(folder)!r}, {start}, {quick}, "
+                                   f"{extra!r}, {only!r}, {limit})"],
+            stdout=subprocess.PIPE, stderr=open(folder / "worker.err", "w"), bufsize=0)
+        pending = b""  # bytes read but not yet a whole line (select sees only the pipe)
+        names = names if names is not None else {}
+        current, deadline = None, time.monotonic() + 600.0  # start-up may be slow under load
         done_current = True
+        cpu0 = 0.0
         try:
             while True:
-                wait = deadline - time.monotonic()
-                ready, _, _ = select.select([proc.stdout], [], [], max(0.0, wait))
-                if not ready:  # a hang: count it, go on after it in a new worker
-                    if current is None:
-                        raise RuntimeError(f"the {which} fuzz worker did not start")
+                ready = b"\n" in pending
+                if not ready:
+                    ready = bool(select.select([proc.stdout], [], [], 0.5)[0])
+                    if ready:
+                        chunk = os.read(proc.stdout.fileno(), 1 << 16)
+                        pending += chunk
+                        if chunk:
+                            continue  # (an empty read: the pipe closed, handled below)
+                if not ready:
+                    # A hang is a call that keeps the CPU busy for `timeout` seconds (or waits
+                    # ten times that): CPU time, so that a machine busy with other work (a
+                    # starved worker) is not taken for a hang.
+                    busy = _cpu_seconds(proc.pid) - cpu0
+                    waiting = current is None or done_current  # starting up, or between calls
+                    if time.monotonic() < deadline and (waiting or busy < timeout):
+                        continue
+                    if waiting:
+                        raise RuntimeError(f"the {which} fuzz worker stopped answering: "
+                                           + (folder / "worker.err").read_text()[-2000:])
                     counts["hang"] = counts.get("hang", 0) + 1
-                    problems.append((names[current], "hang", f"no answer in {timeout:g} s"))
+                    problems.append((names[current], "hang", f"no answer after {busy:.0f} s of "
+                                                             "CPU time"))
                     start = current + 1
                     break
-                line = proc.stdout.readline()
+                if b"\n" in pending:
+                    line, pending = pending.split(b"\n", 1)
+                    line = line.decode()
+                else:  # the pipe closed: the worker ended
+                    line = ""
                 if not line:  # the worker ended
                     if current is None:
                         raise RuntimeError(f"the {which} fuzz worker failed to start: "
@@ -335,14 +363,22 @@ def run(which: str, folder: Path, timeout: float = 20.0, quick: bool = False) ->
                         problems.append((names[current], "foreign", "the worker died"))
                     break
                 i, outcome, *detail = json.loads(line)
+                if outcome == "total":
+                    total = detail[0]
+                    if start >= total:
+                        break
+                    continue
                 if outcome == "start":
+                    names[i] = detail[0]
                     current, done_current = i, False
-                    deadline = time.monotonic() + timeout
+                    deadline = time.monotonic() + 10 * timeout
+                    cpu0 = _cpu_seconds(proc.pid)
                     continue
                 if outcome == "restart":
                     start = i + 1
                     break
                 done_current = True
+                deadline = time.monotonic() + 600.0
                 counts[outcome] = counts.get(outcome, 0) + 1
                 command = names[i].split(" -")[0].split(" ")[0]
                 seconds[command] = seconds.get(command, 0.0) + (detail[1] if len(detail) > 1 else 0)
@@ -356,23 +392,13 @@ def run(which: str, folder: Path, timeout: float = 20.0, quick: bool = False) ->
     return {"cases": total, "counts": counts, "problems": problems, "seconds": seconds}
 
 
-_CASES: dict[str, list] = {}
-
-
-def _case_list(which: str, quick: bool) -> list:
-    """The calls the worker makes, computed here from the same table (without a session)."""
-    key = f"{which} {quick}"
-    if key not in _CASES:
-        if which == "toolkit":
-            from olga import toolkit
-
-            table = toolkit.make_interp(None).table
-        else:
-            from editor.commands import make_interp
-
-            table = make_interp(None).table
-        _CASES[key] = [" ".join(words) for _, words, _ in cases(table, which, quick)]
-    return _CASES[key]
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far (Linux /proc)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
 
 
 if __name__ == "__main__":  # figures for docs/reliability.md: python tests/argfuzz.py toolkit

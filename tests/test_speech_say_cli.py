@@ -23,14 +23,14 @@ BAD_SAYS = [
     ("plot .txt here", ["hello", "--plot", "p.txt"], "ending in .png"),
     ("text not UTF-8", ["\udcff\udcfe hello", "-o", "x.wav"], "not valid UTF-8 (byte 0xff"),
     ("text too long", ["a" * (ssml.MAX_TEXT + 1), "-o", "x.wav"], "characters; at most"),
-    ("track rate 1e9", ["hello", "-o", "x.json", "--track-rate", "1e9"], "--track-rate must be"),
-    ("track rate nan", ["hello", "-o", "x.json", "--track-rate", "nan"], "--track-rate must be"),
-    ("track rate 0", ["hello", "-o", "x.json", "--track-rate", "0"], "--track-rate must be"),
-    ("rate 10000", ["hello", "--rate", "10000", "-o", "x.wav"], "--rate must be"),
-    ("pitch -5", ["hello", "--pitch=-5", "-o", "x.wav"], "--pitch must be"),
-    ("smoothing inf", ["hello", "--smoothing", "inf", "-o", "x.wav"], "--smoothing must be"),
-    ("fps nan", ["hello", "--fps", "nan", "-o", "x.mp4"], "--fps must be"),
-    ("width 1e6", ["hello", "--width", "1000000", "-o", "x.mp4"], "--width must be"),
+    ("track rate 1e9", ["hello", "-o", "x.json", "--track-rate", "1e9"], "--track-rate 1e+09 is outside 1..2000"),
+    ("track rate nan", ["hello", "-o", "x.json", "--track-rate", "nan"], "--track-rate nan is outside 1..2000"),
+    ("track rate 0", ["hello", "-o", "x.json", "--track-rate", "0"], "--track-rate 0 is outside 1..2000"),
+    ("rate 10000", ["hello", "--rate", "10000", "-o", "x.wav"], "--rate 10000 is outside 80..450"),
+    ("pitch -5", ["hello", "--pitch=-5", "-o", "x.wav"], "--pitch -5 is outside 0..100"),
+    ("smoothing inf", ["hello", "--smoothing", "inf", "-o", "x.wav"], "--smoothing inf is outside 0.25..4"),
+    ("fps nan", ["hello", "--fps", "nan", "-o", "x.mp4"], "--fps nan is outside 1..240"),
+    ("width 1e6", ["hello", "--width", "1000000", "-o", "x.mp4"], "--width 1e+06 is outside 16..8192"),
     ("character missing", ["hello", "--character", "none.glb", "-o", "x.glb"], "no such file"),
     ("break of 99999999999 s", ["--ssml", "<speak>a<break time='99999999999s'/>b</speak>", "-o",
                                 "x.wav"], "at most 10 s"),
@@ -47,7 +47,8 @@ BAD_SAYS = [
                        "x.wav"], "entities are not allowed"),
     ("SSML nested 1000 deep", ["--ssml", "<speak>" + "<s>" * 1000 + "a" + "</s>" * 1000 +
                                "</speak>", "-o", "x.wav"], "nested deeper than 32"),
-    ("SSML without speak", ["--ssml", "<p>hello</p>", "-o", "x.wav"], "must be <speak>"),
+    ("SSML fragment not XML", ["--ssml", "one <mark name='a'> two", "-o", "x.wav"],
+     "not well-formed XML"),
 ]
 
 

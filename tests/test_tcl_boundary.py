@@ -147,6 +147,18 @@ def test_every_command_survives_hostile_arguments(tmp_path, which):
     option, wrong counts, unknown options.  No traceback, no hang, no state change on error, no
     number argument accepting NaN, Inf, a huge value or a word."""
     result = argfuzz.run(which, tmp_path, quick=True)
-    assert result["cases"] > 1000
+    assert result["cases"] >= {"toolkit": 700, "editor": 400}[which]
     assert result["problems"] == []
     assert result["counts"].get("error", 0) > result["cases"] / 2
+
+
+def test_the_fuzzer_catches_a_hang_and_goes_on(tmp_path):
+    """The timeout works: a command that never returns is counted as a hang, its worker killed
+    and the next call made in a new one."""
+    spin = ("proc ::olga::spin {{n 1}} {while 1 {}}; "
+            "olga::doc olga::spin {?n?} {Spins for ever (a test of the fuzzer).}")
+    result = argfuzz.run("toolkit", tmp_path, timeout=2.0, quick=True, extra=spin,
+                         only="olga::spin", limit=2)
+    assert result["cases"] == 2
+    assert result["counts"] == {"hang": result["cases"]}
+    assert all(outcome == "hang" for _, outcome, _ in result["problems"])

@@ -62,8 +62,7 @@ def check_args(args) -> None:
     for name, lo, hi in LIMITS:
         value = getattr(args, name, None)
         if value is not None and not (math.isfinite(value) and lo <= value <= hi):
-            raise OlgaError(f"--{name.replace('_', '-')} must be within {lo:g}..{hi:g}, "
-                            f"got {value:g}")
+            raise OlgaError(f"--{name.replace('_', '-')} {value:g} is outside {lo:g}..{hi:g}")
     check_text(args.text, args.ssml)
     outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
     for out in outputs:

@@ -3,8 +3,8 @@
 Plain text: valid Unicode that encodes as UTF-8 (a command line may carry bytes that are not,
 which Python keeps as lone surrogates), at most :data:`MAX_TEXT` characters.  SSML (``ssml=True``)
 besides: well-formed XML without a document type (no entities to expand), at most
-:data:`MAX_DEPTH` levels of elements and :data:`MAX_ELEMENTS` elements, a ``<speak>`` root,
-and bounded sizes where SSML gives them: ``<break time>`` at most :data:`MAX_BREAK` seconds
+:data:`MAX_DEPTH` levels of elements and :data:`MAX_ELEMENTS` elements (a fragment without a
+``<speak>`` root is read as its content), and bounded sizes where SSML gives them: ``<break time>`` at most :data:`MAX_BREAK` seconds
 (and a known ``strength``), ``<prosody>`` rates and pitches within sensible percentages.  Every
 problem is a :class:`SpeechInputError` naming the place (line and column for SSML).
 
@@ -63,14 +63,16 @@ def check_text(text: str, ssml: bool = False) -> str:
 def check_ssml(text: str) -> None:
     if re.search(r"<!\s*(DOCTYPE|ENTITY)", text, re.IGNORECASE):
         raise SpeechInputError("SSML: document types and entities are not allowed")
+    # a fragment ("one <mark name='a'/> two") is read as the content of a <speak> element
+    whole = re.match(r"\s*(<\?xml[^>]*\?>\s*)?<speak[\s>/]", text) is not None
     try:
-        root = ET.fromstring(text)
+        root = ET.fromstring(text if whole else f"<speak>{text}</speak>")
     except ET.ParseError as exc:
         line, column = exc.position
-        raise SpeechInputError(f"SSML line {line}, column {column + 1}: not well-formed XML "
-                               f"({str(exc).split(':')[0]})") from None
-    if _local(root.tag) != "speak":
-        raise SpeechInputError(f"SSML: the root element must be <speak>, got <{_local(root.tag)}>")
+        if not whole and line == 1:
+            column -= len("<speak>")
+        raise SpeechInputError(f"SSML line {line}, column {max(column, 0) + 1}: not well-formed "
+                               f"XML ({str(exc).split(':')[0]})") from None
     count = 0
     stack = [(root, 1)]
     while stack:
