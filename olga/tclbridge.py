@@ -21,8 +21,9 @@ annotations: ``str``, ``float``, ``int``, ``bool``, ``list`` / ``list[str]`` / `
 (``key value ...``), ``list``/``tuple`` a Tcl list, ``None`` the empty string, ``bool`` 0/1.
 
 Errors.  A Python exception inside a command becomes a Tcl error: ``OlgaError`` and ``TclError``
-with their message (error code ``OLGA <ClassName>``), anything else (a bug) as ``ClassName:
-message`` with the Python traceback in ``errorInfo``.  Nothing is swallowed.
+with their message (error code ``OLGA <ClassName>``), ``OSError`` (a file the user named) as
+Tcl words it (``couldn't open "x": no such file or directory``, error code ``POSIX ...``),
+anything else (a bug) as ``ClassName: message`` with the Python traceback in ``errorInfo``.  Nothing is swallowed.
 
 Each Tcl command is a small Tcl proc that calls the Python dispatcher ``::olga::_py::<name>``
 and turns its answer into a result or ``return -code error``, so ``errorInfo`` reads exactly as
@@ -712,6 +713,14 @@ class Interp:
                 code = getattr(exc, "errorcode", "") or f"OLGA {kind}"
                 info = getattr(exc, "errorinfo", "") if isinstance(exc, TclError) else ""
                 return (1, message, code, info)
+            except OSError as exc:  # a file the user named: their error, in Tcl's words
+                name = f'"{str(exc.filename)[:80]}": ' if exc.filename else ""
+                reason = (exc.strerror or str(exc)).lower()
+                import errno
+
+                symbol = errno.errorcode.get(exc.errno or 0, "EIO")
+                return (1, f"couldn't open {name}{reason}" if name else reason,
+                        f"POSIX {symbol} {{{reason}}}", "")
             except Exception as exc:  # a bug: keep the Python traceback in errorInfo
                 message = f"{type(exc).__name__}: {exc}"
                 tb = "".join(traceback.format_exception(exc)).rstrip()

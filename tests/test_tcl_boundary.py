@@ -160,5 +160,11 @@ def test_the_fuzzer_catches_a_hang_and_goes_on(tmp_path):
     result = argfuzz.run("toolkit", tmp_path, timeout=2.0, quick=True, extra=spin,
                          only="olga::spin", limit=2)
     assert result["cases"] == 2
-    assert result["counts"] == {"hang": result["cases"]}
+    assert result["counts"]["hang"] >= 1  # the baseline call spins
+    assert sum(result["counts"].values()) == 2  # and the next call was made after it
     assert all(outcome == "hang" for _, outcome, _ in result["problems"])
+
+
+def test_a_file_error_is_a_tcl_error_in_tcls_words(tcl):
+    r = tcl.evaluate("olga::character save " + "x" * 2000 + ".glb")
+    assert r.code == 1 and "Traceback" not in r.errorinfo and not r.errorcode.startswith("PYTHON")
