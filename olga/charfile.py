@@ -217,6 +217,8 @@ def to_gltf(character: Character) -> tuple[dict, bytes]:
                 entry["axis"] = [float(c) for c in d.axis]
             if tuple(d.axes) != (True, True, True):
                 entry["axes"] = [bool(c) for c in d.axes]
+            if d.offsets is not None:
+                entry["offsets"] = b.add(d.offsets.astype(np.float32), "VEC3")
             if d.amount is not None:
                 entry["amount"] = (
                     float(np.asarray(d.amount).reshape(-1)[0])
@@ -613,6 +615,29 @@ def _obj(r: _Reader, value, where) -> dict:
     return value
 
 
+def _morph_offsets(r, dd, dw, kind, count):
+    """A morph's ``offsets``: a VEC3 float accessor, one finite offset (mm) per influenced
+    vertex.  (The checks of the ``morph`` kind, in one place.)"""
+    if kind != "morph":
+        r.fail(f"{dw}.offsets", f"only a morph has offsets (this is a {kind})")
+    if "offsets" not in dd:
+        r.fail(dw, "a morph needs 'offsets' (an accessor of one [dx, dy, dz] mm per influenced "
+                   "vertex)")
+    off = r.accessor(r.get(dd, "offsets", int, dw), f"{dw}.offsets", ("VEC3",), (_FLOAT,))
+    if len(off) != count:
+        r.fail(f"{dw}.offsets", f"{len(off)} offsets for {count} influenced vertices")
+    if not np.all(np.isfinite(off)):
+        bad = int(np.argwhere(~np.isfinite(off))[0][0])
+        r.fail(f"{dw}.offsets", f"offset {bad} is not finite")
+    if off.size and np.abs(off).max() > 1e5:
+        r.fail(f"{dw}.offsets", "offsets larger than 100 m")
+    for role in ("pivot", "axis", "amount"):
+        if role in dd:
+            r.fail(f"{dw}.{role}", "a morph has no pivot, axis or amount (its offsets are the "
+                                   "amount)")
+    return off.copy()
+
+
 def _as_tuple(t):
     return t if isinstance(t, tuple) else (t,)
 
@@ -738,6 +763,8 @@ def load(path) -> Character:
 
 def _read_points(r: _Reader, dd: dict, dw: str, point) -> dict:
     """Control points, axis and axes: what rotation, scaling, translation and pull share."""
+    if "offsets" in dd:
+        r.fail(f"{dw}.offsets", f"only a morph has offsets (this is a {dd.get('type')})")
     out = {role: point(dd[role], f"{dw}.{role}") for role in ("pivot", "prototype", "target")
            if role in dd}
     if "axis" in dd:
@@ -749,33 +776,43 @@ def _read_points(r: _Reader, dd: dict, dw: str, point) -> dict:
     return out
 
 
-def _read_rotation(r, dd, dw, point) -> dict:
+def _read_rotation(r, dd, dw, point, count) -> dict:
     out = _read_points(r, dd, dw, point)
     if "amount" in dd:
         out["amount"] = r.number(dd, "amount", dw, -MAX_ANGLE, MAX_ANGLE)
     return out
 
 
-def _read_scaling(r, dd, dw, point) -> dict:
+def _read_scaling(r, dd, dw, point, count) -> dict:
     out = _read_points(r, dd, dw, point)
     if "amount" in dd:
         out["amount"] = r.numbers(dd["amount"], f"{dw}.amount", 3, -MAX_FACTOR, MAX_FACTOR)
     return out
 
 
-def _read_translation(r, dd, dw, point) -> dict:
+def _read_translation(r, dd, dw, point, count) -> dict:
     out = _read_points(r, dd, dw, point)
     if "amount" in dd:
         out["amount"] = r.vec3(dd["amount"], f"{dw}.amount")
     return out
 
 
-#: deformator kind -> reader(reader, json object, where, point) -> Deformator keywords
+def _read_morph(r, dd, dw, point, count) -> dict:
+    """Per-vertex offsets (see :func:`_morph_offsets`); no control points."""
+    for role in ("prototype", "target"):
+        if role in dd:
+            r.fail(f"{dw}.{role}", "a morph has no control points (its offsets are the amount)")
+    return {"offsets": _morph_offsets(r, dd, dw, "morph", count)}
+
+
+#: deformator kind -> reader(reader, json object, where, point, influence count) -> Deformator
+#: keywords
 DEFORMATOR_READERS = {
     "rotation": _read_rotation,
     "scaling": _read_scaling,
     "translation": _read_translation,
     "pull": _read_translation,
+    "morph": _read_morph,
 }
 
 
@@ -805,7 +842,7 @@ def _read_deformator(r: _Reader, dd, dw: str, n: int, point) -> Deformator:
     dname = r.get(dd, "name", str, dw, "")
     if dname:
         r.check_name(dname, f"{dw}.name")
-    fields = reader(r, dd, dw, point)
+    fields = reader(r, dd, dw, point, int(indices.size))
     try:
         return Deformator(kind=kind, indices=indices.astype(np.int64), weights=weights.copy(),
                           drive=drive, name=dname, **fields)
