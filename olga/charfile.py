@@ -798,11 +798,12 @@ def _read_translation(r, dd, dw, point, count) -> dict:
 
 
 def _read_morph(r, dd, dw, point, count) -> dict:
-    """Per-vertex offsets (see :func:`_morph_offsets`); no control points."""
+    """Per-vertex offsets (see :func:`_morph_offsets`), optional prototype and target points."""
+    out = {"offsets": _morph_offsets(r, dd, dw, "morph", count)}
     for role in ("prototype", "target"):
         if role in dd:
-            r.fail(f"{dw}.{role}", "a morph has no control points (its offsets are the amount)")
-    return {"offsets": _morph_offsets(r, dd, dw, "morph", count)}
+            out[role] = point(dd[role], f"{dw}.{role}")
+    return out
 
 
 #: deformator kind -> reader(reader, json object, where, point, influence count) -> Deformator
