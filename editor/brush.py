@@ -190,6 +190,7 @@ class Weights:
             e.edits.end_stroke()
         else:
             e.notify("weights")
+        e.files.changed()  # a long stroke is autosaved as it goes
         return int(touched.sum())
 
     def dab_pixel(self, x: float, y: float) -> int:

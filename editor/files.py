@@ -1,20 +1,37 @@
 """Files of an editor session: opening, saving, and the recovery file that keeps unsaved edits.
 
-Nothing is lost: :meth:`Files.save` is atomic (``olga.charfile.save``); :meth:`Files.autosave`
-keeps a recovery file (``FILE.olga-recovery`` next to the file, or under
-``~/.cache/olga/recovery/`` where that folder cannot be written), written atomically a short
-time after edits, removed by a save and by a clean quit; :meth:`Files.restore_recovery`
-restores it (``EditorSession.open(path, recover=True)``).
+Nothing is lost:
+
+- :meth:`Files.save` is atomic (a temporary file, fsync, rename: ``olga.fileio``).  It refuses
+  to overwrite a file that changed on disk since it was opened or last saved (another editor,
+  another program): :class:`FileChangedError` names the choices (save ``-force``, save as,
+  reload).
+- The *recovery file* keeps the unsaved state: :meth:`Files.autosave` writes it (atomically) a
+  short pause after the last edit (``delay``, 2 s), and while edits keep coming at least every
+  ``interval`` seconds (5 s): no edit stays out of it longer than that.  It is removed by a save
+  and by a clean quit; :meth:`Files.restore_recovery` restores one left by a crash.
+- One recovery file per editor instance: ``FILE.<instance>.olga-recovery`` next to the file
+  (``~/.cache/olga/recovery/`` where that folder cannot be written), ``<instance>`` being the
+  process id, its start time and a session number.  Two editors on one file never touch each
+  other's; a recovery file whose editor still runs is not offered as a crash's leftover.
+- The temporary files of the editor's writes carry the instance too
+  (``.FILE.XXXXXXXX.<instance>.olga-tmp``): when a file is opened, those its editor left when
+  it was killed during a write (its process is gone) are removed; nobody else's are touched.
 
 The recovery file is a character file whose metadata holds ``olga_editor``: the source and
-save path, the current parameter and deformator, the time it was written.
+save path, the current parameter and deformator, the time it was written.  Times: seconds
+(``time.monotonic`` for the autosave clock).
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
 import os
+import threading
 import time
+import weakref
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,22 +39,127 @@ import numpy as np
 
 from editor.checks import EditorError
 from olga.character import Character
+from olga.fileio import AtomicOutput
 
 if TYPE_CHECKING:
     from editor.model import EditorSession
 
 RECOVERY_SUFFIX = ".olga-recovery"
-#: seconds after the last edit at which the recovery file is written
+TMP_SUFFIX = ".olga-tmp"
+#: seconds of pause after the last edit at which the recovery file is written
 AUTOSAVE_DELAY = 2.0
+#: at most this many seconds between an edit and the recovery file that holds it
+AUTOSAVE_INTERVAL = 5.0
+#: how often the window (and a headless script's event loop) checks whether a write is due
+AUTOSAVE_POLL = 0.25
+
+_sessions = itertools.count(1)
+#: the sessions the autosave thread looks after
+_AUTOSAVING: weakref.WeakSet = weakref.WeakSet()
+_THREAD: threading.Thread | None = None
+#: instances of this process whose editor session is open (not replaced by olga::edit::open)
+_LIVE: set[str] = set()
+
+
+class FileChangedError(EditorError):
+    """The file changed on disk since the editor opened or last saved it."""
+
+
+# ---------------------------------------------------------------------------- instances
+
+
+def _start_thread() -> None:
+    global _THREAD
+    if _THREAD is None or not _THREAD.is_alive():
+        _THREAD = threading.Thread(target=_autosave_loop, name="olga-autosave", daemon=True)
+        _THREAD.start()
+
+
+def _autosave_loop() -> None:
+    """The autosave thread: every ``AUTOSAVE_POLL`` seconds, each session that autosaves."""
+    while True:
+        time.sleep(AUTOSAVE_POLL)
+        for files in list(_AUTOSAVING):
+            try:
+                files._tick()
+            except Exception as exc:  # never let the thread die: the window shows it
+                files.last_error = f"{type(exc).__name__}: {exc}"
+
+
+def _start_ticks(pid: int) -> str | None:
+    """The start time of process ``pid`` (clock ticks since boot, Linux), or None."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[19]
+
+
+def new_instance() -> str:
+    """A name for a new editor instance: ``PID-START-N``, unique on this machine."""
+    pid = os.getpid()
+    token = f"{pid}-{_start_ticks(pid) or int(time.time())}-{next(_sessions)}"
+    _LIVE.add(token)
+    return token
+
+
+def is_instance(token: str) -> bool:
+    """Whether ``token`` is the name of an editor instance (``PID-START-N``)."""
+    parts = token.split("-")
+    return len(parts) == 3 and all(x.isdigit() for x in parts)
+
+
+def instance_alive(token: str) -> bool:
+    """Whether the editor instance ``token`` still runs (its process, and in this process its
+    session)."""
+    if not is_instance(token):
+        return False
+    parts = token.split("-")
+    pid = int(parts[0])
+    if pid == os.getpid():
+        return token in _LIVE
+    return _start_ticks(pid) == parts[1]
+
+
+def _stat(path: Path | None) -> tuple | None:
+    """What tells whether a file changed: ``(inode, size, mtime ns)``, None when missing."""
+    if path is None:
+        return None
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+# ---------------------------------------------------------------------------- the part
 
 
 class Files:
-    """Saving an editor session's character and keeping its recovery file."""
+    """Saving an editor session's character and keeping its recovery file.
 
-    def __init__(self, editor: EditorSession):
+    ``delay`` and ``interval``: the autosave's pause and longest wait, seconds."""
+
+    def __init__(self, editor: EditorSession, delay: float = AUTOSAVE_DELAY,
+                 interval: float = AUTOSAVE_INTERVAL):
         self.editor = editor
-        #: the document id the recovery file holds (or the saved one: nothing to keep)
-        self.recovered_doc_id = editor.edits.doc_id
+        self.instance = new_instance()
+        self.delay = delay
+        self.interval = interval
+        #: changes of the character so far (edits, dabs, undo, redo), and how many of them
+        #: the recovery file (or the saved file) holds
+        self.version = 0
+        self.recovered_version = 0
+        #: ``time.monotonic()`` of the oldest change not in the recovery file (None: none)
+        self.pending_since: float | None = None
+        #: seconds the last recovery write took (the autosave starts that much earlier)
+        self.write_seconds = 0.0
+        #: where the last recovery file went, and the last autosave failure (None: none)
+        self.last_recovery: Path | None = None
+        self.last_error: str | None = None
+        self.disk = _stat(editor.path)
+        self._lock = threading.RLock()
+        self._running = False
 
     @property
     def _key_path(self) -> Path:
@@ -46,11 +168,82 @@ class Files:
         assert path is not None
         return path
 
+    def configure(self, delay: float | None = None, interval: float | None = None) -> dict:
+        """Set the autosave's pause (``delay``) and longest wait (``interval``), seconds."""
+        for name, value in (("delay", delay), ("interval", interval)):
+            if value is None:
+                continue
+            x = float(value)
+            if not (0.0 <= x <= 3600.0):
+                raise EditorError(f"autosave {name} {value!r}: seconds from 0 to 3600")
+            setattr(self, name, x)
+        return {"delay": self.delay, "interval": self.interval}
+
+    # ------------------------------------------------------------------ the autosave thread
+
+    def start_autosave(self) -> None:
+        """Autosave from now on: a background thread checks every ``AUTOSAVE_POLL`` seconds
+        and writes the recovery file when due (:meth:`autosave_due`), so it is written even
+        while the editor's own thread is busy (a slow redraw, a script that sleeps)."""
+        if self.editor.path is None and self.editor.source is None:
+            return  # nowhere to keep it
+        self._running = True
+        _AUTOSAVING.add(self)
+        _start_thread()
+
+    @property
+    def autosaving(self) -> bool:
+        """Whether :meth:`start_autosave` was called (and not stopped)."""
+        return self._running
+
+    def stop_autosave(self) -> None:
+        self._running = False
+        _AUTOSAVING.discard(self)
+
+    def release(self) -> None:
+        """This session is no longer open (another took its place): its recovery file is
+        now a leftover that may be offered; its autosave stops."""
+        _LIVE.discard(self.instance)
+        _AUTOSAVING.discard(self)
+
+    def hold(self) -> None:
+        """This session is open again (:meth:`release` undone)."""
+        _LIVE.add(self.instance)
+        if self._running:
+            _AUTOSAVING.add(self)
+
+    def _tick(self) -> None:
+        """One check of the autosave thread."""
+        if not self._running:
+            return
+        now = time.monotonic()
+        if self.version == self.recovered_version:
+            return
+        if not self.editor.edits.dirty:
+            with self._lock:  # undone back to the saved state: nothing to keep
+                self.discard_recovery()
+            return
+        if self.autosave_due(now):
+            try:
+                self.write_recovery(background=True)
+            except EditorError as exc:
+                self.last_error = str(exc)
+
     # ------------------------------------------------------------------ saving
 
-    def save(self, path: str | Path | None = None) -> Path:
-        """Save to ``path`` (or the file it came from), atomically; the recovery file goes."""
+    def changed_on_disk(self) -> bool:
+        """Whether the character file changed on disk since it was opened or last saved."""
+        e = self.editor
+        if e.path is None or self.disk is None:
+            return False
+        now = _stat(e.path)
+        return now is not None and now != self.disk
+
+    def save(self, path: str | Path | None = None, force: bool = False) -> Path:
+        """Save to ``path`` (or the file it came from), atomically; this editor's recovery
+        file goes.  Saving over a file that changed on disk since it was opened needs ``force``."""
         from olga import charfile
+        from olga.errors import OlgaError
 
         e = self.editor
         e.edits.end_stroke()
@@ -62,137 +255,342 @@ class Files:
         path = Path(path).expanduser()
         if path.suffix.lower() != ".glb":
             raise EditorError(f"{path}: a character file is glTF binary: use the .glb suffix")
-        old_recovery = self.recovery_path()
-        charfile.save(e.character, path)
-        e.path = path
-        e.edits.mark_saved()
-        for rec in {old_recovery, self.recovery_path()}:
-            _unlink(rec)
-        self.recovered_doc_id = e.edits.doc_id
+        same = e.path is not None and path.absolute() == e.path.absolute()
+        if same and not force and self.changed_on_disk():
+            raise FileChangedError(
+                f"{path} changed on disk since it was opened (another editor or program saved "
+                "it): olga::edit::save -force overwrites it, olga::edit::save OTHER.glb saves "
+                "as another file, olga::edit::reload loads it (your edits stay undoable)")
+        data = charfile.to_bytes(e.character)
+        with self._lock:
+            old_recovery = self.recovery_paths()
+            try:
+                with AtomicOutput(path, suffix=f".{self.instance}{TMP_SUFFIX}") as out:
+                    with open(out.tmp, "wb") as f:
+                        f.write(data)
+            except (OSError, OlgaError) as exc:
+                reason = getattr(exc, "strerror", None) or exc
+                raise EditorError(f"{path}: cannot write: {reason}") from None
+            e.path = path
+            self.disk = _stat(path)
+            e.edits.mark_saved()
+            for rec in {*old_recovery, *self.recovery_paths()}:
+                _unlink(rec)
+            self.recovered_version = self.version
+            self.pending_since = None
         e.notify("file")
         return path
+
+    def reloaded(self) -> None:
+        """The file on disk was loaded again: it is the saved state now."""
+        self.disk = _stat(self.editor.path)
 
     # ------------------------------------------------------------------ the recovery file
 
     def recovery_path(self) -> Path:
-        return recovery_path(self._key_path)
+        """This editor's recovery file next to the file."""
+        return recovery_path(self._key_path, self.instance)
 
-    def autosave_due(self, now: float | None = None, delay: float = AUTOSAVE_DELAY) -> bool:
-        """Whether the recovery file should be written now: unsaved edits not yet in it, the
-        last one at least ``delay`` seconds ago (no stroke under way)."""
+    def recovery_paths(self) -> tuple[Path, Path]:
+        """This editor's recovery file next to the file and in the cache."""
+        return (recovery_path(self._key_path, self.instance),
+                cache_recovery_path(self._key_path, self.instance))
+
+    def up_to_date(self) -> bool:
+        """Whether the recovery file (or the saved file) holds every change."""
+        return self.recovered_version == self.version
+
+    def changed(self, now: float | None = None) -> None:
+        """The character changed (an edit, a dab, undo, redo): the autosave clock starts if it
+        was not running."""
+        self.version += 1
+        if self.pending_since is None:
+            self.pending_since = time.monotonic() if now is None else now
+
+    def _overdue(self, now: float) -> bool:
+        # start early enough that the write is done within the interval
+        margin = min(AUTOSAVE_POLL + self.write_seconds, 0.5 * self.interval)
+        since = self.pending_since
+        return since is not None and now - since >= self.interval - margin
+
+    def autosave_due(self, now: float | None = None, delay: float | None = None) -> bool:
+        """Whether the recovery file should be written now: unsaved changes not yet in it, and
+        either the last one ``delay`` seconds ago (a pause; default :attr:`delay`) or the
+        oldest one about to wait longer than :attr:`interval`."""
         h = self.editor.edits
-        if h.stroke is not None or self.recovered_doc_id == h.doc_id:
-            return False
-        if not h.dirty:
+        if self.up_to_date() or not h.dirty:
             return False
         now = time.monotonic() if now is None else now
+        if self._overdue(now):
+            return True
+        if h.stroke is not None:
+            return False  # a stroke under way is a pause only when it is overdue
+        delay = self.delay if delay is None else delay
         return h.last_edit is None or now - h.last_edit >= delay
 
-    def autosave(self, now: float | None = None, delay: float = AUTOSAVE_DELAY) -> Path | None:
-        """What the window's timer calls: write the recovery file when due (returns its path);
-        when the edits were undone back to the saved state, remove the stale one instead."""
-        h = self.editor.edits
-        if h.stroke is not None or self.recovered_doc_id == h.doc_id:
+    def autosave(self, now: float | None = None, delay: float | None = None) -> Path | None:
+        """Write the recovery file when due (returns its path); when the edits were undone
+        back to the saved state, remove the stale one instead.  (The autosave thread does
+        this by itself: :meth:`start_autosave`.)"""
+        if self.up_to_date():
             return None
-        now = time.monotonic() if now is None else now
-        if h.last_edit is not None and now - h.last_edit < delay:
+        if not self.editor.edits.dirty:
+            with self._lock:
+                self.discard_recovery()
             return None
-        if not h.dirty:
-            self.discard_recovery()
-            self.recovered_doc_id = h.doc_id
+        if not self.autosave_due(now, delay):
             return None
         return self.write_recovery()
 
-    def write_recovery(self) -> Path:
-        """Write the unsaved state to the recovery file (atomically)."""
+    def write_recovery(self, background: bool = False) -> Path:
+        """Write the unsaved state to this editor's recovery file (atomically).
+        ``background``: called from the autosave thread (the character is written from a copy
+        without its derived data, and not if a save or a newer write came first)."""
         from olga import charfile
+        from olga.errors import OlgaError
 
+        t0 = time.monotonic()
+        version = self.version  # read before the character: never claims more than it has
         e = self.editor
         c = e.character
         meta = dict(c.metadata)
         meta["olga_editor"] = {"source": str(e.source) if e.source else None,
                                "path": str(e.path) if e.path else None,
                                "current_param": e.current_param, "current_def": e.current_def,
-                               "time": time.time()}
-        data = charfile.to_bytes(c.replace(metadata=meta))
-        rec = self.recovery_path()
-        try:
-            charfile.atomic_write(rec, data)
-        except OSError:
-            rec = cache_recovery_path(self._key_path)
-            rec.parent.mkdir(parents=True, exist_ok=True)
-            charfile.atomic_write(rec, data)
-        self.recovered_doc_id = e.edits.doc_id
+                               "instance": self.instance, "time": time.time()}
+        kept = c.detached().replace(metadata=meta) if background else c.replace(metadata=meta)
+        data = charfile.to_bytes(kept)
+        suffix = f".{self.instance}{TMP_SUFFIX}"
+        with self._lock:
+            rec, cached = self.recovery_paths()
+            if background and (version <= self.recovered_version or not self._running):
+                return rec  # a save or a newer write came first
+            try:
+                try:
+                    _write_quick(rec, data, suffix)
+                except (OSError, OlgaError):
+                    rec = cached
+                    rec.parent.mkdir(parents=True, exist_ok=True)
+                    _write_quick(rec, data, suffix)
+            except (OSError, OlgaError) as exc:
+                reason = getattr(exc, "strerror", None) or exc
+                raise EditorError(f"cannot write the recovery file {rec}: {reason}") from None
+            self.recovered_version = max(self.recovered_version, version)
+            self.pending_since = None if self.version == version else t0
+            self.last_recovery = rec
+            self.last_error = None
+            self.write_seconds = time.monotonic() - t0
         return rec
 
     def discard_recovery(self) -> None:
-        """Remove the recovery file (a clean quit: the user chose not to keep the edits)."""
-        _unlink(self.recovery_path())
-        _unlink(cache_recovery_path(self._key_path))
+        """Remove this editor's recovery file (a clean quit, or the edits undone back to the
+        saved state); other editors' stay."""
+        with self._lock:
+            for rec in self.recovery_paths():
+                _unlink(rec)
+            self.recovered_version = self.version
+            self.pending_since = None
+
+    def recover_leftovers(self, path) -> Path | None:
+        """Restore the newest recovery file crashed editors left for ``path`` that can be
+        read; returns it (None: none could).  The restored edits go into this editor's own
+        recovery file at once, then the leftover is removed (so they are never in no file, and
+        leftovers do not pile up); one that cannot be read is kept and reported in
+        ``EditorSession.recovery_problem`` and ``messages``."""
+        e = self.editor
+        problems = []
+        for r in recovery_files(path):
+            if r.alive:
+                continue
+            try:
+                self.restore_recovery(r.path)
+            except EditorError as exc:
+                problems.append(str(exc))
+                continue
+            self.write_recovery()
+            _unlink(r.path)
+            break
+        else:
+            r = None
+        if problems:
+            e.recovery_problem = "\n".join(problems)
+            e.messages.extend(problems)
+        return r.path if r is not None else None
 
     def restore_recovery(self, rec: Path) -> None:
-        """Replace the character by the recovery file's (an undoable edit; dirty)."""
+        """Replace the character by the recovery file's (an undoable edit; dirty).  A recovery
+        file that cannot be read (truncated, hostile, of another mesh) raises
+        :class:`EditorError` and is left where it is."""
         from olga import charfile
 
         e = self.editor
-        recovered = charfile.load(rec)
+        try:
+            recovered = charfile.load(rec)
+        except Exception as exc:  # any failure of a damaged file: reported, never fatal
+            raise EditorError(f"the recovery file {rec} cannot be read ({_short(exc)}): not "
+                              "restored; it is kept as it was") from None
         if (recovered.n_vertices != e.character.n_vertices
                 or not np.array_equal(recovered.triangles, e.character.triangles)):
-            raise EditorError(f"{rec}: its mesh is not the mesh of {e.source}; not restored")
+            raise EditorError(f"{rec}: its mesh is not the mesh of {e.source}; not restored "
+                              "(the file is kept as it was)")
         meta = dict(recovered.metadata)
         info = meta.pop("olga_editor", {})
+        if not isinstance(info, dict):
+            info = {}
         with e.edits.edit("restore recovery file"):
             e.put_character(e.character.replace(
                 parameters=recovered.parameters, landmarks=recovered.landmarks,
                 name=recovered.name, metadata=meta))
-            e.current_param = info.get("current_param")
-            if e.current_param is not None and not e.character.has_param(e.current_param):
-                e.current_param = None
+            current = info.get("current_param")
+            e.current_param = current if isinstance(current, str) and e.character.has_param(
+                current) else None
             e.current_def = None
             if e.current_param is not None:
                 k = len(e.character.param(e.current_param).deformators)
                 cd = info.get("current_def")
                 e.current_def = cd if isinstance(cd, int) and 0 <= cd < k else (0 if k else None)
         save_path = info.get("path")
-        if e.path is None and save_path:
+        if e.path is None and isinstance(save_path, str) and save_path:
             e.path = Path(save_path)
+            self.disk = _stat(e.path)
         e.messages.append(f"restored unsaved edits from {rec}")
 
 
-# ---------------------------------------------------------------------------- helpers
+class QuickOutput(AtomicOutput):
+    """An ``olga.fileio.AtomicOutput`` whose commit renames without waiting for the disk (no
+    fsync): for recovery files.  A killed editor loses nothing that was renamed into place (the
+    system still writes it), and autosaving never stalls the editor while other programs keep
+    the disk busy (an fsync took 4 s on a loaded machine).  Saves of the character file do wait
+    (``olga.fileio`` as it is)."""
+
+    def commit(self) -> Path:
+        try:
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(self.tmp, 0o666 & ~mask)
+            os.replace(self.tmp, self.path)
+        except BaseException:
+            self.discard()
+            raise
+        self.done = True
+        return self.path
 
 
-def recovery_path(path) -> Path:
-    """Where the recovery file of ``path`` lives: next to it."""
+def _write_quick(path: Path, data: bytes, suffix: str) -> None:
+    """Write a recovery file atomically (never half-written), without fsync."""
+    with QuickOutput(path, suffix=suffix) as out:
+        with open(out.tmp, "wb") as f:
+            f.write(data)
+
+
+def _short(exc: BaseException) -> str:
+    text = str(exc) or type(exc).__name__
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+# ---------------------------------------------------------------------------- finding files
+
+
+def recovery_path(path, instance: str | None = None) -> Path:
+    """Where the recovery file of editor ``instance`` on ``path`` lives: next to it (without an
+    instance: the name editors before per-instance files used)."""
     path = Path(path).expanduser().absolute()
-    return path.with_name(path.name + RECOVERY_SUFFIX)
+    middle = f".{instance}" if instance else ""
+    return path.with_name(f"{path.name}{middle}{RECOVERY_SUFFIX}")
 
 
-def cache_recovery_path(path) -> Path:
-    """The fallback place of the recovery file: ``~/.cache/olga/recovery/``."""
+def _cache_dir() -> Path:
+    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "olga" / "recovery"
+
+
+def _cache_stem(path) -> str:
     path = Path(path).expanduser().absolute()
     key = hashlib.sha1(str(path).encode()).hexdigest()[:16]
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "olga" / "recovery"
-    return base / f"{path.name}.{key}{RECOVERY_SUFFIX}"
+    return f"{path.name}.{key}"
 
 
-def discard_recovery_for(path) -> list[Path]:
-    """Remove the recovery files left for ``path`` (the user declined to restore them);
-    returns those removed."""
-    removed = []
-    for rec in (recovery_path(path), cache_recovery_path(path)):
-        if rec.exists():
-            _unlink(rec)
-            removed.append(rec)
-    return removed
+def cache_recovery_path(path, instance: str | None = None) -> Path:
+    """The fallback place of the recovery file: ``~/.cache/olga/recovery/``."""
+    middle = f".{instance}" if instance else ""
+    return _cache_dir() / f"{_cache_stem(path)}{middle}{RECOVERY_SUFFIX}"
+
+
+@dataclass
+class Leftover:
+    """A recovery file found for a path: where, which editor instance wrote it (None: an
+    editor before per-instance files), whether that editor still runs, when it was written."""
+
+    path: Path
+    instance: str | None
+    alive: bool
+    mtime: float
+
+
+def recovery_files(path) -> list[Leftover]:
+    """Every recovery file for ``path`` (next to it and in the cache), newest first."""
+    path = Path(path).expanduser().absolute()
+    found = []
+    for folder, stem in ((path.parent, path.name), (_cache_dir(), _cache_stem(path))):
+        try:
+            names = [p for p in folder.glob(f"{_glob_escape(stem)}*{RECOVERY_SUFFIX}")]
+        except OSError:
+            continue
+        for p in names:
+            middle = p.name[len(stem):-len(RECOVERY_SUFFIX)]
+            if middle and not middle.startswith("."):
+                continue  # another file whose name starts like this one
+            instance = middle[1:] or None
+            if instance is not None and not is_instance(instance):
+                continue  # the recovery file of another file (``t.glb.bak``)
+            try:
+                mtime = p.stat().st_mtime
+            except OSError:
+                continue
+            found.append(Leftover(p, instance, bool(instance) and instance_alive(instance), mtime))
+    return sorted(found, key=lambda r: -r.mtime)
+
+
+def _glob_escape(name: str) -> str:
+    return "".join(f"[{c}]" if c in "*?[]" else c for c in name)
 
 
 def recovery_for(path) -> Path | None:
-    """The recovery file left for ``path`` (next to it, or in the cache), or None."""
-    for rec in (recovery_path(path), cache_recovery_path(path)):
-        if rec.exists():
-            return rec
+    """The newest recovery file a crashed (or killed) editor left for ``path``, or None
+    (recovery files of editors that still run are not leftovers)."""
+    for r in recovery_files(path):
+        if not r.alive:
+            return r.path
     return None
+
+
+def discard_recovery_for(path) -> list[Path]:
+    """Remove the recovery files crashed editors left for ``path`` (the user declined to
+    restore them); returns those removed.  Those of running editors stay."""
+    removed = []
+    for r in recovery_files(path):
+        if not r.alive:
+            _unlink(r.path)
+            removed.append(r.path)
+    return removed
+
+
+def clean_stale_temporaries(path) -> list[Path]:
+    """Remove the temporary files editors killed during a write left next to ``path`` (and
+    next to its recovery files): only the editor's own (named with its instance), only those
+    whose editor no longer runs.  Returns those removed."""
+    path = Path(path).expanduser().absolute()
+    removed = []
+    for folder, stem in ((path.parent, path.name), (_cache_dir(), _cache_stem(path))):
+        try:
+            names = list(folder.glob(f".{_glob_escape(stem)}*{TMP_SUFFIX}"))
+        except OSError:
+            continue
+        for p in names:
+            instance = p.name[:-len(TMP_SUFFIX)].rsplit(".", 1)[-1]
+            if is_instance(instance) and not instance_alive(instance):
+                _unlink(p)
+                removed.append(p)
+    return removed
 
 
 def open_character(path: Path) -> tuple[Character, bool, list[str]]:
@@ -222,5 +620,5 @@ def _is_olga_file(path: Path) -> bool:
 def _unlink(path: Path) -> None:
     try:
         path.unlink()
-    except FileNotFoundError:
+    except OSError:
         pass

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from editor.checks import EditorError
-from olga.character import Parameter, Part
+from olga.character import Joint, Parameter, Part
 from olga.deform import Deformator
 
 if TYPE_CHECKING:
@@ -59,6 +59,7 @@ class State:
     parts: list[Part] = dataclasses.field(default_factory=list)
     #: the mesh: ``rest_vertices``, ``triangles``, ``vertex_colors`` (shared arrays)
     mesh: tuple = ()
+    joints: list[Joint] = dataclasses.field(default_factory=list)
 
 
 class History:
@@ -97,7 +98,8 @@ class History:
         return State([copy_parameter(p) for p in c.parameters], dict(c.landmarks),
                      e.selection.copy(), e.current_param, e.current_def, self.doc_id,
                      c.name, copy.deepcopy(c.metadata), [dataclasses.replace(p) for p in c.parts],
-                     (c.rest_vertices, c.triangles, c.vertex_colors))
+                     (c.rest_vertices, c.triangles, c.vertex_colors),
+                     [dataclasses.replace(j) for j in c.joints])
 
     def restore(self, s: State) -> None:
         e = self.editor
@@ -107,6 +109,7 @@ class History:
             name=s.name, parameters=[copy_parameter(p) for p in s.parameters],
             landmarks=dict(s.landmarks), metadata=copy.deepcopy(s.metadata),
             parts=[dataclasses.replace(p) for p in s.parts] or c.parts,
+            joints=[dataclasses.replace(j) for j in s.joints] if s.mesh else c.joints,
             rest_vertices=rest, triangles=triangles, vertex_colors=colors))
         e.selection = s.selection.copy()
         e.current_param, e.current_def = s.current_param, s.current_def
@@ -131,6 +134,8 @@ class History:
         self.undo_stack.append((label, before))
         self.redo_stack.clear()
         self.editor.notify("character" if document else "selection")
+        if document:
+            self.editor.files.changed()
 
     def undo(self) -> str:
         """Undo the last step; returns its label."""
@@ -149,6 +154,7 @@ class History:
         self.restore(state)
         self.last_edit = time.monotonic()
         self.editor.notify("character")
+        self.editor.files.changed()
         return label
 
     def labels(self) -> dict:

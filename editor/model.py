@@ -40,8 +40,11 @@ from editor.checks import EditorError
 from editor.deformators import ROLES, Deformators
 from editor.files import (
     AUTOSAVE_DELAY,
+    AUTOSAVE_INTERVAL,
     RECOVERY_SUFFIX,
+    FileChangedError,
     Files,
+    clean_stale_temporaries,
     discard_recovery_for,
     open_character,
     recovery_for,
@@ -56,7 +59,7 @@ from olga.character import Character, Parameter
 from olga.deform import Deformator
 from olga.session import Session
 
-__all__ = ["AUTOSAVE_DELAY", "BRUSH_MODES", "DISTANCES", "MODES", "RECOVERY_SUFFIX", "ROLES",
+__all__ = ["AUTOSAVE_DELAY", "AUTOSAVE_INTERVAL", "BRUSH_MODES", "FileChangedError", "DISTANCES", "MODES", "RECOVERY_SUFFIX", "ROLES",
            "Brush", "EditorError", "EditorSession", "State", "copy_deformator", "copy_parameter",
            "discard_recovery_for", "recovery_for", "recovery_path"]
 
@@ -88,6 +91,8 @@ class EditorSession:
         self.view_size = (800, 600)
         self.listeners: list[Callable[[str], object]] = []
         self.messages: list[str] = []
+        #: why a recovery file asked for could not be restored (None: no problem)
+        self.recovery_problem: str | None = None
         self._edges: np.ndarray | None = None
         self._eval_key: tuple | None = None
         self._eval: np.ndarray | None = None
@@ -108,20 +113,30 @@ class EditorSession:
         """Open a character file (.glb) or import any mesh trimesh reads; ``session``: the
         toolkit session to put it on stage in (default: a new one).
 
-        A recovery file left by a crash is restored when ``recover`` is True, ignored (and
-        overwritten by the next autosave) when False; with None the caller asks first:
-        :func:`recovery_for` tells whether there is one."""
+        A recovery file a crashed editor left is restored when ``recover`` is True (one that
+        cannot be read is reported in ``messages`` and ``recovery_problem`` and kept: the file
+        opens as saved), left alone when False; with None the caller asks first
+        (:func:`recovery_for` finds it) and ``messages`` say how to restore it.  Temporary
+        files that killed editors left next to the file are removed."""
         path = Path(path).expanduser()
         if not path.exists():
             raise EditorError(f"{path}: no such file")
         character, is_character_file, messages = open_character(path)
         editor = cls(character, path if is_character_file else None, path, session)
         editor.messages += messages
+        # the normal solver (scipy) is what writing a character file needs first: load it now,
+        # not in the middle of the first autosave
+        character.normals(character.rest_vertices)
+        for tmp in clean_stale_temporaries(path):
+            editor.messages.append(f"removed {tmp.name}, left by an editor killed while writing")
         rec = recovery_for(path)
         if rec is not None and recover:
-            editor.restore_recovery(rec)
+            editor.files.recover_leftovers(path)
         elif rec is not None and recover is None:
-            editor.messages.append(f"a recovery file exists: {rec}")
+            editor.messages.append(
+                f"a recovery file exists: {rec} (unsaved edits of an editor that did not close "
+                f"properly): restore it with olga edit {path} --recover (or olga::edit::open "
+                "FILE -recover), ignore it with --no-recover")
         return editor
 
     # ------------------------------------------------------------------ the session and listeners
@@ -133,9 +148,11 @@ class EditorSession:
         """Stop listening to the session (another editor session takes it over)."""
         if self._session_changed in self.session.change_listeners:
             self.session.change_listeners.remove(self._session_changed)
+        self.files.release()
 
     def attach(self) -> None:
         """Put this character back on stage and listen to the session again."""
+        self.files.hold()
         if self.session.character is not self.character:
             self.session.set_character(self.character, self.path)
         if self._session_changed not in self.session.change_listeners:
@@ -488,16 +505,48 @@ class EditorSession:
 
     # ------------------------------------------------------------------ files (editor.files)
 
-    def save(self, path: str | Path | None = None) -> Path:
-        return self.files.save(path)
+    def save(self, path: str | Path | None = None, force: bool = False) -> Path:
+        return self.files.save(path, force)
+
+    def changed_on_disk(self) -> bool:
+        return self.files.changed_on_disk()
+
+    def reload(self) -> None:
+        """Load the file from disk again as one undoable edit (the edits before it stay in the
+        history); the file's state is the saved state then.  A file whose mesh changed cannot
+        be reloaded so: :class:`EditorError` (open it again)."""
+        if self.path is None:
+            raise EditorError(f"{self.source} was imported: there is no character file to reload")
+        disk, is_character_file, _ = open_character(self.path)
+        if (not is_character_file or disk.n_vertices != self.n
+                or not np.array_equal(disk.triangles, self.character.triangles)
+                or not np.array_equal(disk.rest_vertices, self.character.rest_vertices)):
+            raise EditorError(f"{self.path}: its mesh changed on disk: open it again "
+                              "(olga::edit::open -force FILE; your edits stay in the recovery file)")
+        with self.edits.edit("reload from disk"):
+            self.put_character(self.character.replace(
+                name=disk.name, parameters=disk.parameters, landmarks=disk.landmarks,
+                parts=disk.parts, joints=disk.joints, vertex_colors=disk.vertex_colors,
+                metadata=disk.metadata))
+            if self.current_param is not None and not self.character.has_param(self.current_param):
+                self.current_param = None
+            if self.current_param is None:
+                self.current_def = None
+            else:
+                k = len(self.character.param(self.current_param).deformators)
+                self.current_def = None if not k else min(self.current_def or 0, k - 1)
+        self.edits.mark_saved()
+        self.files.reloaded()
+        self.files.autosave(delay=0.0)  # saved state: this editor's recovery file goes
+        self.notify("file")
 
     def recovery_path(self) -> Path:
         return self.files.recovery_path()
 
-    def autosave_due(self, now: float | None = None, delay: float = AUTOSAVE_DELAY) -> bool:
+    def autosave_due(self, now: float | None = None, delay: float | None = None) -> bool:
         return self.files.autosave_due(now, delay)
 
-    def autosave(self, now: float | None = None, delay: float = AUTOSAVE_DELAY) -> Path | None:
+    def autosave(self, now: float | None = None, delay: float | None = None) -> Path | None:
         return self.files.autosave(now, delay)
 
     def write_recovery(self) -> Path:

@@ -24,6 +24,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from editor.files import AUTOSAVE_POLL
 from olga.errors import OlgaError
 
 TOOLS = (("select", "Select", "S"), ("brush", "Brush", "B"), ("pivot", "Pivot", "P"),
@@ -72,7 +73,7 @@ VIEW_KEYS = {"w": ":toggle_wireframe", "plus": "olga::edit::select grow",
              "o": "!prototype", "t": "!target", "l": "!landmark"}
 
 #: how often the window checks whether the recovery file is due (ms)
-AUTOSAVE_POLL_MS = 250
+AUTOSAVE_POLL_MS = int(AUTOSAVE_POLL * 1000)
 CLICK_PIXELS = 4
 
 #: the most pixels the parameter sliders take before they scroll
@@ -86,11 +87,10 @@ class EditorWindow:
     """The window over an :class:`~editor.model.EditorSession` and its interpreter."""
 
     def __init__(self, root, interp, *, autosave_delay: float | None = None,
-                 size: tuple[int, int] = (1280, 800)):
+                 autosave_interval: float | None = None, size: tuple[int, int] = (1280, 800)):
         import tkinter as tk
         from tkinter import ttk
 
-        from editor.model import AUTOSAVE_DELAY
         from olga.app.console import ConsoleModel, ConsoleView
 
         self.root = root
@@ -98,8 +98,9 @@ class EditorWindow:
         self.ctx = interp.context
         self.ctx.window = self
         self.ctx.open_listeners.append(lambda e: self._opened())
-        self.autosave_delay = AUTOSAVE_DELAY if autosave_delay is None else float(autosave_delay)
+        self.ctx.editor.files.configure(autosave_delay, autosave_interval)
         self.ask = _ask_save  # replaced by tests
+        self.ask_conflict = _ask_conflict  # replaced by tests
         self.closed = False
         self.frames_at_value: list[float] = []
         root.geometry(f"{size[0]}x{size[1]}")
@@ -154,6 +155,8 @@ class EditorWindow:
                                           "toolkit's (olga::param, olga::say ...)\n")
         for line in self.ctx.editor.messages:
             self.console_model.sink("stdout", line + "\n")
+        self._autosave_failed: str | None = None
+        self._autosave_shown: Path | None = None
         self._autosave_job = self.root.after(AUTOSAVE_POLL_MS, self._autosave_tick)
 
     # ------------------------------------------------------------------ building
@@ -210,6 +213,7 @@ class EditorWindow:
     def _attach(self, e) -> None:
         """Show editor session ``e`` (at start and after olga::edit::open)."""
         e.listeners.append(self._changed)
+        e.files.start_autosave()
         self.view.update_idletasks()
         w, h = self.view.winfo_width(), self.view.winfo_height()
         if w > 1 and h > 1:
@@ -493,6 +497,15 @@ class EditorWindow:
         e = self.ctx.editor
         if e.path is None:
             return self.save_as()
+        if e.changed_on_disk():
+            choice = self.ask_conflict(self.root, e)
+            if choice == "overwrite":
+                return self.command("olga::edit::save -force") is not None
+            if choice == "reload":
+                return self.command("olga::edit::reload") is not None
+            if choice == "save as":
+                return self.save_as()
+            return False
         return self.command("olga::edit::save") is not None
 
     def save_as(self) -> bool:
@@ -529,6 +542,7 @@ class EditorWindow:
         e = self.ctx.editor
         if not force and not self._may_drop_edits():
             return
+        e.files.stop_autosave()
         e.discard_recovery()
         self.closed = True
         self.animator.stop()
@@ -579,16 +593,28 @@ class EditorWindow:
         self.command(f"olga::edit::wireframe {int(not e.wireframe)}")
 
     def _autosave_tick(self) -> None:
+        """Show what the autosave thread did (it writes the recovery file by itself)."""
         if self.closed:
             return
         e = self.ctx.editor
-        try:
-            rec = e.autosave(delay=self.autosave_delay)
-            if rec is not None:
-                self.status.configure(text=f"unsaved edits kept in {rec.name}")
-        except OlgaError as exc:
-            self.console.append("error", f"autosave failed: {exc}\n")
+        failed = e.files.last_error
+        rec = e.files.last_recovery
+        if failed is not None and failed != self._autosave_failed:
+            self.console.append("error", f"autosave failed: {failed}\n")
+        elif rec is not None and e.dirty and e.files.up_to_date() and rec != self._autosave_shown:
+            self.status.configure(text=f"unsaved edits kept in {rec.name}")
+            self._autosave_shown = rec
+        self._autosave_failed = failed
         self._autosave_job = self.root.after(AUTOSAVE_POLL_MS, self._autosave_tick)
+
+    @property
+    def autosave_delay(self) -> float:
+        """Seconds after the last edit at which the recovery file is written."""
+        return self.ctx.editor.files.delay
+
+    @autosave_delay.setter
+    def autosave_delay(self, seconds: float) -> None:
+        self.ctx.editor.files.configure(delay=seconds)
 
     # ------------------------------------------------------------------ pictures and timing
 
@@ -627,6 +653,37 @@ def _ask_save(root, e) -> bool | None:
 
     name = e.path.name if e.path else e.source.name
     return messagebox.askyesnocancel("Unsaved edits", f"Save the edits of {name}?", parent=root)
+
+
+def _ask_conflict(root, e) -> str | None:
+    """The file changed on disk since it was opened: ``"reload"``, ``"overwrite"``,
+    ``"save as"`` or None (cancel)."""
+    import tkinter as tk
+    from tkinter import ttk
+
+    top = tk.Toplevel(root)
+    top.title("File changed on disk")
+    top.transient(root)
+    choice: list[str | None] = [None]
+    text = (f"{e.path.name} changed on disk since you opened it (another editor or program "
+            "saved it).\n\nReload it (your edits stay in the history: Undo brings them back), "
+            "overwrite it with your version, or save yours as another file?")
+    ttk.Label(top, text=text, wraplength=420, justify="left", padding=12).pack(fill="x")
+    row = ttk.Frame(top, padding=(12, 0, 12, 12))
+    row.pack(fill="x")
+
+    def pick(value):
+        choice[0] = value
+        top.destroy()
+
+    for label, value in (("Reload", "reload"), ("Overwrite", "overwrite"),
+                         ("Save as…", "save as"), ("Cancel", None)):
+        ttk.Button(row, text=label, command=lambda v=value: pick(v)).pack(side="left", padx=3)
+    top.protocol("WM_DELETE_WINDOW", lambda: pick(None))
+    top.geometry(f"+{root.winfo_rootx() + 120}+{root.winfo_rooty() + 120}")  # over the window
+    top.grab_set()
+    root.wait_window(top)
+    return choice[0]
 
 
 def _quote(s: str) -> str:
@@ -1065,7 +1122,8 @@ def _ref_text(ref) -> str:
 
 
 def run(path: Path, recover: bool | None = None, script: Path | None = None,
-        autosave_delay: float | None = None, size: str = "1280x800") -> int:
+        autosave_delay: float | None = None, autosave_interval: float | None = None,
+        size: str = "1280x800") -> int:
     """Open the editor on ``path``; returns the exit status when the window closes."""
     import tkinter
 
@@ -1092,12 +1150,17 @@ def run(path: Path, recover: bool | None = None, script: Path | None = None,
             discard_recovery_for(path)
         root.deiconify()
     editor = EditorSession.open(path, recover=bool(recover))
+    if editor.recovery_problem:  # the file opens as saved; the recovery file stays
+        from tkinter import messagebox
+
+        messagebox.showwarning("Unsaved edits not restored", editor.recovery_problem, parent=root)
     interp = make_interp(editor, root=root)
     try:
         w, h = (int(x) for x in size.lower().split("x"))
     except ValueError:
         raise OlgaError(f"--size {size!r}: expected WIDTHxHEIGHT, e.g. 1280x800") from None
-    window = EditorWindow(root, interp, autosave_delay=autosave_delay, size=(w, h))
+    window = EditorWindow(root, interp, autosave_delay=autosave_delay,
+                          autosave_interval=autosave_interval, size=(w, h))
     if script is not None:
         def run_script():
             r = interp.evaluate(f"source {quote(str(script))}")

@@ -153,6 +153,15 @@ class Character:
             new._rest4 = self._rest4
         return new
 
+    def detached(self) -> Character:
+        """A copy sharing this character's stored data (arrays, parameters) but none of its
+        derived data (normal solver, caches): for work on another thread, e.g. writing a file
+        while the editor goes on (the normal solver keeps state between calls)."""
+        return Character(self.name, self.rest_vertices, self.triangles, self.parts,
+                         self.parameters, self.landmarks, self.joints, self.vertex_colors,
+                         self.metadata,
+                         _checked=frozenset(id(d) for p in self.parameters for d in p.deformators))
+
     def with_parameters(self, parameters: list[Parameter],
                         landmarks: Mapping[str, int] | None = None) -> Character:
         """This character with other parameters (and landmarks): what an edit of the rig makes."""

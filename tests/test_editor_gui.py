@@ -473,6 +473,7 @@ def test_the_window_offers_the_recovery_file_at_start(blob, tmp_path, monkeypatc
     e = EditorSession.open(blob)
     e.create_parameter("kept")
     e.write_recovery()
+    e.files.release()  # as if that editor had crashed
     asked = []
     monkeypatch.setattr(messagebox, "askyesno", lambda *a, **k: asked.append(a) or True)
     script = tmp_path / "q.tcl"
@@ -562,6 +563,7 @@ def test_declining_the_recovery_offer_can_discard_it(blob, tmp_path, monkeypatch
     e = EditorSession.open(blob)
     e.create_parameter("dropped")
     e.write_recovery()
+    e.files.release()  # as if that editor had crashed
     answers = [False, True]  # restore? no; discard? yes
     asked = []
     monkeypatch.setattr(messagebox, "askyesno",
@@ -590,3 +592,74 @@ def test_speech_plays_on_the_edited_character(app):
     assert abs(w.side.vars["jaw"].get() - 20.0) < 0.2  # the slider followed
     assert w.ctx.editor.value("jaw") == 20.0  # and did not set the value back
     assert not np.allclose(w.view.renderer.vertices, w.ctx.editor.character.rest_vertices)
+
+
+def test_saving_a_file_changed_on_disk_asks_reload_overwrite_or_save_as(tmp_path):
+    """Another editor saved the file: the window's Save offers reload / overwrite / save as
+    (the real dialog, answered with a click), and each does what it says."""
+    import tkinter
+
+    from editor.commands import make_interp
+    from editor.model import EditorSession
+    from editor.window import EditorWindow, _ask_conflict
+    from olga import charfile
+
+    path = tmp_path / "head.glb"
+    path.write_bytes((ROOT / "characters" / "testhead.glb").read_bytes())
+    root = tkinter.Tk(className="OlgaEditorTest")
+    w = EditorWindow(root, make_interp(EditorSession.open(path), root=root), size=(1100, 760))
+    try:
+        pump(root, 0.5)
+        e = w.ctx.editor
+        other = EditorSession.open(path)
+        w.command("olga::edit::param create mine")
+        other.create_parameter("theirs")
+        other.save()
+        # the real dialog: press its Reload button
+        shot = tmp_path / "conflict.png"
+
+        def press(name):
+            def run():
+                pump(root, 0.4)
+                top = [c for c in root.winfo_children() if isinstance(c, tkinter.Toplevel)][-1]
+                if name == "Reload":
+                    w.screenshot(shot)
+                buttons = [b for f in top.winfo_children() for b in f.winfo_children()
+                           if getattr(b, "cget", None) and b.winfo_class() == "TButton"]
+                next(b for b in buttons if b.cget("text") == name).invoke()
+            root.after(300, run)
+
+        press("Reload")
+        assert _ask_conflict(root, e) == "reload"
+        assert shot.exists()
+        w.ask_conflict = lambda root, editor: "reload"
+        assert w.save()
+        assert e.character.parameter_names[-1] == "theirs" and not e.dirty
+        w.command("olga::edit::undo")  # the own edits come back
+        assert e.character.parameter_names[-1] == "mine"
+        other.create_parameter("theirs_again")
+        other.save(force=True)
+        w.ask_conflict = lambda root, editor: None  # Cancel: nothing written
+        assert not w.save() and charfile.load(path).parameter_names[-1] == "theirs_again"
+        w.ask_conflict = lambda root, editor: "overwrite"
+        assert w.save() and charfile.load(path).parameter_names[-1] == "mine"
+    finally:
+        w.quit(force=True)
+
+
+def test_yes_recover_with_a_broken_recovery_file_keeps_the_editor_open(blob, tmp_path,
+                                                                       monkeypatch):
+    from tkinter import messagebox
+
+    from editor import window
+    from editor.files import recovery_path
+
+    rec = recovery_path(blob, "999999-1-1")  # left by an editor that no longer runs
+    rec.write_bytes(b"glTF\x02\x00\x00\x00\xff\xff")  # truncated
+    warned = []
+    monkeypatch.setattr(messagebox, "askyesno", lambda *a, **k: True)  # "Yes, recover"
+    monkeypatch.setattr(messagebox, "showwarning", lambda title, text, **k: warned.append(text))
+    script = tmp_path / "q.tcl"
+    script.write_text("after 300 {olga::edit::param create still_here; olga::edit::quit -force}\n")
+    assert window.run(blob, recover=None, script=script) == 0
+    assert warned and "cannot be read" in warned[0] and rec.exists()

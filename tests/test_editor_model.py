@@ -350,23 +350,33 @@ def test_recovery_file_is_written_restored_and_removed(blob, tmp_path):
     make_jaw(e)
     assert e.autosave_due(now=time.monotonic() + 10)
     rec = e.write_recovery()
-    assert rec == recovery_path(blob) and rec.exists()
+    assert rec == e.recovery_path() == recovery_path(blob, e.files.instance) and rec.exists()
+    assert rec.name.startswith("blob.obj.") and rec.name.endswith(".olga-recovery")
     assert not e.autosave_due(now=time.monotonic() + 10)
+    assert recovery_for(blob) is None  # its editor still runs: not a crash's leftover
+    e.files.release()  # as if that editor had crashed
+    assert recovery_for(blob) == rec
     again = EditorSession.open(blob, recover=True)
     assert again.character.parameter_names == ["jaw"] and again.dirty
     assert charfile.to_bytes(again.character) == charfile.to_bytes(e.character)
     assert again.current_param == "jaw"
+    # the restored edits moved into the new editor's own recovery file
+    assert not rec.exists() and again.recovery_path().exists() and recovery_for(blob) is None
+    again.files.release()
     fresh = EditorSession.open(blob, recover=False)
     assert fresh.character.parameter_names == []
-    assert EditorSession.open(blob, recover=None).messages[-1].startswith("a recovery file exists")
+    notice = EditorSession.open(blob, recover=None).messages[-1]
+    assert notice.startswith("a recovery file exists") and "--recover" in notice
+    again.files.hold()
     out = again.save(tmp_path / "face.glb")
     assert recovery_for(blob) is None and recovery_for(out) is None
+    assert not again.recovery_path().exists()
     # edits undone back to the saved state: the stale recovery file goes
     again.create_parameter("x")
     later = time.monotonic() + 10
-    assert again.autosave(now=later) == recovery_path(out)
+    assert again.autosave(now=later) == again.recovery_path() == recovery_path(out, again.files.instance)
     again.undo()
-    assert again.autosave(now=later) is None and recovery_for(out) is None
+    assert again.autosave(now=later) is None and not again.recovery_path().exists()
 
 
 # ---------------------------------------------------------------------------- saving is atomic
@@ -390,7 +400,7 @@ def test_a_failing_save_leaves_the_old_file(editor, tmp_path, monkeypatch):
                 e.save()
         assert path.read_bytes() == good
         assert e.dirty
-    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith("tmp")] == []
 
 
 SAVER = textwrap.dedent("""
@@ -671,6 +681,7 @@ def test_discard_recovery_removes_it(blob):
     e = EditorSession.open(blob)
     e.create_parameter("kept")
     rec = e.write_recovery()
+    e.files.release()  # as if that editor had crashed
     assert recovery_for(blob) == rec
     assert discard_recovery_for(blob) == [rec]
     assert recovery_for(blob) is None and not rec.exists()
