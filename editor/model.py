@@ -109,7 +109,8 @@ class EditorSession:
     # ------------------------------------------------------------------ opening
 
     @classmethod
-    def open(cls, path, recover: bool | None = False, session: Session | None = None) -> EditorSession:
+    def open(cls, path, recover: bool | None = False, session: Session | None = None,
+             scale: float | None = None) -> EditorSession:
         """Open a character file (.glb) or import any mesh trimesh reads; ``session``: the
         toolkit session to put it on stage in (default: a new one).
 
@@ -117,11 +118,12 @@ class EditorSession:
         cannot be read is reported in ``messages`` and ``recovery_problem`` and kept: the file
         opens as saved), left alone when False; with None the caller asks first
         (:func:`recovery_for` finds it) and ``messages`` say how to restore it.  Temporary
-        files that killed editors left next to the file are removed."""
+        files that killed editors left next to the file are removed.  ``scale``: the factor
+        from an imported mesh's units to mm (default: guessed from its width, with a warning)."""
         path = Path(path).expanduser()
         if not path.exists():
             raise EditorError(f"{path}: no such file")
-        character, is_character_file, messages = open_character(path)
+        character, is_character_file, messages = open_character(path, scale)
         editor = cls(character, path if is_character_file else None, path, session)
         editor.messages += messages
         # the normal solver (scipy) is what writing a character file needs first: load it now,

@@ -1123,7 +1123,7 @@ def _ref_text(ref) -> str:
 
 def run(path: Path, recover: bool | None = None, script: Path | None = None,
         autosave_delay: float | None = None, autosave_interval: float | None = None,
-        size: str = "1280x800") -> int:
+        size: str = "1280x800", scale: float | None = None) -> int:
     """Open the editor on ``path``; returns the exit status when the window closes."""
     import tkinter
 
@@ -1149,7 +1149,7 @@ def run(path: Path, recover: bool | None = None, script: Path | None = None,
                 "time.)", parent=root):
             discard_recovery_for(path)
         root.deiconify()
-    editor = EditorSession.open(path, recover=bool(recover))
+    editor = EditorSession.open(path, recover=bool(recover), scale=scale)
     if editor.recovery_problem:  # the file opens as saved; the recovery file stays
         from tkinter import messagebox
 

@@ -21,6 +21,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "check": ("olga.tools.check", "validate a character file and print a summary"),
     "pose": ("olga.tools.pose", "write a posed mesh, or print posed landmarks"),
     "import": ("olga.tools.import_", "turn any static mesh into a character file"),
+    "export": ("olga.tools.export_avatar", "bake a character into a blendshape avatar (ARKit)"),
+    "rig": ("olga.tools.rig", "rig a head mesh from landmarks: the standard parameters, a mouth"),
     "bench": ("olga.tools.bench", "benchmarks: deform, render, speech"),
     "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),
     "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
@@ -29,6 +31,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "listen": ("olga.speech.listen_cli", "lips from the microphone (or a file played live)"),
     "edit": ("editor.cli", "open the graphical deformation editor"),
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
+    "doctor": ("olga.tools.doctor", "check the installation; print what a bug report needs"),
 }
 
 
