@@ -155,7 +155,9 @@ def layer(ctx, name: str, priority: float | None = None, owns: list | None = Non
 
     Higher priority wins among `set` channels; a layer's owned parameters ignore the other
     layers while it plays on them (speech owns the occlusions)."""
-    ctx.require()
+    character = ctx.require()
+    for param_name in owns or ():
+        character.param(param_name)  # a ParameterError naming the unknown one
     lay = ctx.session.mixer.layer(name, priority, owns)
     return {"name": lay.name, "priority": lay.priority, "owns": sorted(lay.owns)}
 
@@ -278,21 +280,23 @@ def camera_set(ctx, target: list[float] | None = None, distance: float | None = 
     import numpy as np
 
     cam = ctx.camera()
+    # every field is checked before any is set
+    if target is not None and len(target) != 3:
+        raise OlgaError(f"a camera target is {{x y z}}, got {len(target)} numbers")
+    if distance is not None and not cam.min_distance <= distance <= cam.max_distance:
+        raise OlgaError(f"camera distance must be within {cam.min_distance:g}.."
+                        f"{cam.max_distance:g} mm for this character, got {distance:g}")
+    if fov is not None and not 1.0 <= fov <= 170.0:
+        raise OlgaError(f"camera fov must be within 1..170 degrees, got {fov:g}")
     if target is not None:
-        if len(target) != 3:
-            raise OlgaError(f"a camera target is {{x y z}}, got {len(target)} numbers")
         cam.target = np.array(target, dtype=np.float64)
     if distance is not None:
-        if not distance > 0:
-            raise OlgaError(f"camera distance must be positive, got {distance:g}")
         cam.distance = distance
     if yaw is not None:
         cam.yaw = yaw
     if pitch is not None:
         cam.pitch = max(-89.0, min(89.0, pitch))
     if fov is not None:
-        if not 1.0 <= fov <= 170.0:
-            raise OlgaError(f"camera fov must be within 1..170 degrees, got {fov:g}")
         cam.fov = fov
     ctx.session.changed()
     return cam.as_dict()
@@ -307,26 +311,28 @@ def render(ctx, o: str, width: int = 800, height: int = 600) -> str:
     Returns the file name."""
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
         raise OlgaError(f"image size {width}x{height}: each side must be within 16..8192 pixels")
+    from olga.fileio import check_output
+
     path = Path(o).expanduser()
     if path.suffix.lower() != ".png":
         raise OlgaError(f"{o}: olga::render writes PNG files (name ending in .png)")
+    check_output(path)  # a missing folder is refused (as by olga say -o), before rendering
     render_png(ctx.session, path, width, height, ctx.view)
     return str(path)
 
 
 def render_png(session, path: Path, width: int, height: int, view=None) -> Path:
-    """Render the session's character with its camera and save a PNG: through ``view`` (the
-    main window, which renders in its own GL context) if given, else offscreen (EGL)."""
-    from PIL import Image
+    """Render the session's character with its camera and save a PNG (atomically, through
+    ``olga.fileio``): through ``view`` (the main window, which renders in its own GL context)
+    if given, else offscreen (EGL)."""
+    from olga.fileio import write_png
 
     if view is not None and hasattr(view, "render_image"):
         session.require_character()
         image = view.render_image(width, height)
     else:
         image = render_image(session, width, height)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(path)
-    return path
+    return write_png(path, image)
 
 
 _OFFSCREEN: dict = {}
