@@ -198,7 +198,8 @@ def test_autosave_timing_is_configurable_and_checked(head):
     assert (e.files.delay, e.files.interval) == (1.0, 3.0)
     for bad in ("nan", "-1", "1e9", "inf"):
         r = interp.evaluate(f"olga::edit::autosave -interval {bad}")
-        assert r.code == 1 and "seconds from 0 to 3600" in r.result
+        # NaN and Inf stop at the Tcl boundary, the others at the editor's range check
+        assert r.code == 1 and ("seconds from 0 to 3600" in r.result or "finite" in r.result)
     assert e.files.interval == 3.0
     with pytest.raises(EditorError):
         e.files.configure(delay=float("nan"))
