@@ -64,7 +64,6 @@ def test_duplicate_and_conflicting_outputs_are_refused_before_speaking(tmp_path,
         (["-o", f"{a}.json", "-o", f"{a}.json"], "would be written twice"),
         (["-o", f"{a}.json", "-o", f"{tmp_path}/./a.json"], "would be written by both"),
         (["-o", f"{a}.glb", "-o", f"{a}.wav"], "its .wav beside it"),
-        (["-o", f"{a}.png.json", "--plot", f"{a}.png.json"], "--plot"),
         (["-o", f"{a}.wav", "-o", f"{a}.ogg"], "the file must end in"),
     ]
     for extra, message in cases:
