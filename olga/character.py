@@ -120,6 +120,7 @@ class Character:
         self._by_name = {p.name: p for p in self.parameters}
         self._normals: NormalSolver | None = None
         self._rest4: np.ndarray | None = None
+        self._plan = None  # (deformator ids, olga.deformplan.Plan)
 
     # ------------------------------------------------------------------ files
 
@@ -242,7 +243,20 @@ class Character:
     def evaluate_homogeneous(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """The same as :meth:`evaluate` in the working layout of the evaluation: homogeneous
         rows ``(n, 4) float32`` with w = 1.  The renderer uploads this array as it is (vertex
-        stride 16 bytes), which saves the copy into ``(n, 3)``."""
+        stride 16 bytes), which saves the copy into ``(n, 3)``.
+
+        Runs the evaluation plan (:mod:`olga.deformplan`: a vertex order in which influences
+        are contiguous, built on first use and rebuilt when the deformators change); the
+        result equals :meth:`evaluate_reference` to float32 rounding."""
+        full = self.check_values(values or {})
+        plan = self.plan()
+        activations = [d.activation(full[p.name]) for p in self.parameters for d in p.deformators]
+        return plan.evaluate(activations)
+
+    def evaluate_reference(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """:meth:`evaluate_homogeneous` by the reference path: :func:`olga.deform.apply` per
+        deformator in the file's vertex order (the baseline of ``olga bench deform`` and what
+        the plan is tested against)."""
         full = self.check_values(values or {})
         if self._rest4 is None:
             self._rest4 = deform.homogeneous(self.rest_vertices)
@@ -254,6 +268,17 @@ class Character:
                 if a != 0.0:
                     deform.apply(pos4, d, a)
         return pos4
+
+    def plan(self):
+        """The evaluation plan of the current deformators (derived data, cached; a new plan
+        when a parameter or deformator object was replaced)."""
+        key = tuple(id(d) for p in self.parameters for d in p.deformators)
+        if self._plan is None or self._plan[0] != key:
+            from olga.deformplan import Plan
+
+            deformators = [d for p in self.parameters for d in p.deformators]
+            self._plan = (key, Plan(self.rest_vertices, deformators))
+        return self._plan[1]
 
     def normals(self, vertices: np.ndarray) -> np.ndarray:
         """Smooth vertex normals ``(n, 3) float32`` of a deformed state."""

@@ -4,7 +4,11 @@
 vertices, all active; (b) the dense scheme, where every parameter modifies every vertex (zero
 weights elsewhere); (c) the memory floor: a plain numpy copy of the bytes olga's evaluation must
 read and write.  Also the full rig of the default character (Olga) with every parameter active.
-All measured in the same run; medians.
+All measured side by side in the same run (each round times every path in turn, so they see
+the same load): the reference path (`deform.apply` per deformator in the file order), the
+evaluation plan (:mod:`olga.deformplan`, what ``Character.evaluate`` runs); medians, the
+fastest tenth, and the process's CPU time (on a busy machine the wall-clock figures include the
+time spent waiting for a core).
 """
 
 from __future__ import annotations
@@ -90,6 +94,31 @@ def median_ms(fn, repeat: int) -> float:
     return 1000.0 * float(np.median(times))
 
 
+def side_by_side(fns: dict, rounds: int, every: dict | None = None) -> dict:
+    """Time every function of ``fns`` in turn, ``rounds`` times (so each sees the same load);
+    ``every[name] = k`` times that one only every k-th round.  Returns ``{name: {"ms": median
+    wall-clock ms, "p10_ms": fastest tenth, "cpu_ms": median CPU time of the process}}``.  On a
+    busy machine the CPU time is what the wall-clock figure would be with the cores to
+    ourselves (the process is not counted while it waits for a core)."""
+    every = every or {}
+    for fn in fns.values():
+        fn()
+    wall = {name: [] for name in fns}
+    cpu = {name: [] for name in fns}
+    for r in range(rounds):
+        for name, fn in fns.items():
+            if r % every.get(name, 1):
+                continue
+            c = time.process_time()
+            t = time.perf_counter()
+            fn()
+            wall[name].append(time.perf_counter() - t)
+            cpu[name].append(time.process_time() - c)
+    return {name: {"ms": 1000.0 * float(np.median(wall[name])),
+                   "p10_ms": 1000.0 * float(np.percentile(wall[name], 10)),
+                   "cpu_ms": 1000.0 * float(np.median(cpu[name]))} for name in fns}
+
+
 def floor_bytes(character: Character) -> int:
     """Bytes one evaluation must read and write: the rest copy (read + write) and, per
     deformator, its vertices (read + write), indices and weights (read)."""
@@ -110,51 +139,120 @@ def full_rig_values(character: Character) -> dict[str, float]:
 
 
 def run(as_json: bool = False) -> dict:
+    import os
+
+    from olga.deformplan import Plan
+
     c = bench_character()
     values = {p.name: 80.0 for p in c.parameters}
-    olga_ms = median_ms(lambda: c.evaluate_homogeneous(values), 50)
-    olga3_ms = median_ms(lambda: c.evaluate(values), 50)
+    deformators = [d for p in c.parameters for d in p.deformators]
+    activations = [d.activation(80.0) for d in deformators]
+    t0 = time.perf_counter()
+    plan = Plan(c.rest_vertices, deformators)
+    plan_s = time.perf_counter() - t0
     dense = densify(c)
-    dense_ms = median_ms(lambda: dense_evaluate(c.rest_vertices, dense, 0.8), 7)
     nbytes = floor_bytes(c)
     src = np.ones(nbytes // 4, np.float32)
     dst = np.empty_like(src)
-    floor_ms = median_ms(lambda: np.copyto(dst, src), 50)
+    fns = {
+        "reference": lambda: c.evaluate_reference(values),
+        "numpy": lambda: plan.evaluate(activations),
+        "olga_xyz": lambda: c.evaluate(values),
+        "floor": lambda: np.copyto(dst, src),
+        "dense": lambda: dense_evaluate(c.rest_vertices, dense, 0.8),
+    }
+    load_before = os.getloadavg()[0]
+    ms = side_by_side(fns, 50, every={"dense": 7})
+    load_after = os.getloadavg()[0]
+
+    def ratio(a, b, key="ms"):
+        return round(ms[a][key] / ms[b][key], 2)
+
     result = {
         "vertices": c.n_vertices,
-        "deformators": sum(len(p.deformators) for p in c.parameters),
+        "deformators": len(deformators),
         "influence_share": 0.05,
-        "olga_ms": round(olga_ms, 4),
-        "olga_xyz_ms": round(olga3_ms, 4),
-        "dense_ms": round(dense_ms, 4),
-        "floor_ms": round(floor_ms, 4),
+        "olga_ms": round(ms["numpy"]["ms"], 4),
+        "olga_xyz_ms": round(ms["olga_xyz"]["ms"], 4),
+        "reference_ms": round(ms["reference"]["ms"], 4),
+        "numpy_plan_ms": round(ms["numpy"]["ms"], 4),
+        "dense_ms": round(ms["dense"]["ms"], 4),
+        "floor_ms": round(ms["floor"]["ms"], 4),
         "floor_bytes": nbytes,
-        "dense_over_olga": round(dense_ms / olga_ms, 2),
-        "olga_over_floor": round(olga_ms / floor_ms, 2),
+        "dense_over_olga": ratio("dense", "numpy"),
+        "olga_over_floor": ratio("numpy", "floor"),
+        "numpy_over_floor": ratio("numpy", "floor"),
+        "reference_over_floor": ratio("reference", "floor"),
+        "reference_over_olga": ratio("reference", "numpy"),
+        "reference_over_numpy": ratio("reference", "numpy"),
+        "cpu": {
+            "ms": {name: round(v["cpu_ms"], 4) for name, v in ms.items()},
+            "olga_over_floor": ratio("numpy", "floor", "cpu_ms"),
+            "numpy_over_floor": ratio("numpy", "floor", "cpu_ms"),
+            "reference_over_floor": ratio("reference", "floor", "cpu_ms"),
+            "dense_over_olga": ratio("dense", "numpy", "cpu_ms"),
+            "reference_over_numpy": ratio("reference", "numpy", "cpu_ms"),
+        },
+        "p10_ms": {name: round(v["p10_ms"], 4) for name, v in ms.items()},
+        "plan": {**plan.stats(), "build_s": round(plan_s, 3)},
+        "load_average": [round(load_before, 2), round(load_after, 2)],
+        "cores": os.cpu_count(),
     }
     try:
         from olga import charfile, paths
 
         rig = charfile.load(paths.default_character())
-        rig_values = full_rig_values(rig)
+        rig_values = rig.check_values(full_rig_values(rig))
+        rig_defs = [d for p in rig.parameters for d in p.deformators]
+        rig_acts = [d.activation(rig_values[p.name]) for p in rig.parameters for d in p.deformators]
+        rig_plan = Plan(rig.rest_vertices, rig_defs)
+        rig_fns = {"reference": lambda: rig.evaluate_reference(rig_values),
+                   "numpy": lambda: rig_plan.evaluate(rig_acts)}
+        rig_ms = side_by_side(rig_fns, 60)
         result["rig"] = rig.name
         result["rig_vertices"] = rig.n_vertices
         result["rig_parameters"] = len(rig.parameters)
-        result["rig_deformators"] = sum(len(p.deformators) for p in rig.parameters)
-        result["rig_ms"] = round(median_ms(lambda: rig.evaluate(rig_values), 100), 4)
+        result["rig_deformators"] = len(rig_defs)
+        result["rig_ms"] = round(rig_ms["numpy"]["ms"], 4)
+        result["rig_reference_ms"] = round(rig_ms["reference"]["ms"], 4)
+        result["rig_cpu_ms"] = {name: round(v["cpu_ms"], 4) for name, v in rig_ms.items()}
     except Exception as exc:  # the synthetic figures stand on their own
         result["rig_error"] = str(exc)
     if not as_json:
-        print(f"mesh: {result['vertices']} vertices, {result['deformators']} deformators "
-              f"of mixed types, each on 5 % of the vertices, all active")
-        print(f"  olga (sparse influences)   {olga_ms:9.3f} ms")
-        print(f"  olga, copied to (n, 3)     {olga3_ms:9.3f} ms")
-        print(f"  dense (every vertex)       {dense_ms:9.3f} ms   {result['dense_over_olga']:6.1f}x olga"
-              "   (target >= 10x)")
-        print(f"  memory floor (numpy copy)  {floor_ms:9.3f} ms   olga = {result['olga_over_floor']:.2f}x floor"
-              f"   (target <= 3x; {nbytes / 1e6:.1f} MB)")
-        if "rig_ms" in result:
-            print(f"full rig of {result['rig']}: {result['rig_vertices']} vertices, "
-                  f"{result['rig_parameters']} parameters, {result['rig_deformators']} deformators, "
-                  f"all active: {result['rig_ms']:.3f} ms   (target <= 1 ms)")
+        _print(result, ms, nbytes)
     return result
+
+
+def _print(r: dict, ms: dict, nbytes: int) -> None:
+    print(f"mesh: {r['vertices']} vertices, {r['deformators']} deformators of mixed types, "
+          f"each on 5 % of the vertices, all active; every path timed in turn in each round")
+    print(f"  {'':<36}{'wall ms':>9} {'(p10)':>9} {'CPU ms':>9}   x floor (wall / CPU)")
+    floor = ms["floor"]
+    labels = {"reference": "reference (deform.apply, file order)", "numpy": "olga (evaluation plan)",
+"olga_xyz": "olga, copied to (n, 3)",
+              "dense": "dense (every vertex)", "floor": "memory floor (numpy copy)"}
+    for name, label in labels.items():
+        if name not in ms:
+            continue
+        v = ms[name]
+        print(f"  {label:<36}{v['ms']:9.3f} {v['p10_ms']:9.3f} {v['cpu_ms']:9.3f}   "
+              f"{v['ms'] / floor['ms']:6.2f} / {v['cpu_ms'] / floor['cpu_ms']:6.2f}")
+    c = r["cpu"]
+    print(f"  olga (plan): {r['olga_over_floor']:.2f}x floor wall, {c['olga_over_floor']:.2f}x "
+          f"CPU (target <= 3x; floor = {nbytes / 1e6:.1f} MB read + written); dense = "
+          f"{r['dense_over_olga']:.1f}x / {c['dense_over_olga']:.1f}x olga (target >= 10x)")
+    print(f"  plan vs reference: {r['reference_over_numpy']:.2f}x faster wall, "
+          f"{c['reference_over_numpy']:.2f}x CPU")
+    st = r["plan"]
+    print(f"  plan: {st['runs_mean']:.2f} runs per deformator (max {st['runs_max']}), "
+          f"{100 * st['padding']:.2f} % padding rows, {st['gathered']} gathered; built in "
+          f"{st['build_s']:.2f} s")
+    if "rig_ms" in r:
+        cpu = r["rig_cpu_ms"]
+        paths = ", ".join(f"{k} {v:.3f}" for k, v in cpu.items())
+        print(f"full rig of {r['rig']}: {r['rig_vertices']} vertices, {r['rig_parameters']} "
+              f"parameters, {r['rig_deformators']} deformators, all active: reference "
+              f"{r['rig_reference_ms']:.3f} ms, plan {r['rig_ms']:.3f} ms wall; CPU ms: "
+              f"{paths}   (target <= 1 ms)")
+    print(f"  load average {r['load_average'][0]:.2f} -> {r['load_average'][1]:.2f} on "
+          f"{r['cores']} cores")

@@ -1,0 +1,360 @@
+"""The evaluation plan: a character's deformators laid out for speed (derived data).
+
+:func:`olga.deform.apply` is the reference: one deformator on homogeneous rows in the file's
+vertex order, with a gather and a scatter of its influence.  A :class:`Plan` evaluates the same
+ordered deformators with the same maths, faster, by changing only the layout:
+
+1. **A working vertex order** in which every influence is a few contiguous runs.  Vertices are
+   grouped into *cells* (vertices influenced by the same set of deformators are
+   interchangeable); the cells are put in a row that changes as few memberships as possible
+   from one cell to the next (a nearest-neighbour tour over the Hamming distances of the
+   membership vectors, improved by 2-opt within a small time budget).  Runs of the same
+   deformator closer than :data:`MERGE_GAP` vertices are merged; the vertices in between get
+   weight 0, which leaves them bit-for-bit unchanged.
+2. **Steps that work on views.**  A run is a slice of the working array, so a step reads and
+   writes its rows in place (no gather, no scatter) in float32: an affine step is
+   ``x + w (x M - x)``, the reference's arithmetic in its order; a weighted rotation is one
+   projection onto the rotation plane, the per-vertex turn and one product back, added as a
+   displacement.  A deformator whose
+   influence still splits into more than :data:`MAX_RUNS` runs falls back to a gather of its
+   rows (16-byte records) in the working order.
+3. **One gather back** into the file's vertex order at the end.
+
+Control points are resolved on the working array through the same order, so target mode,
+parameter combinations and everything :mod:`olga.deform` promises hold unchanged.  Results
+equal the reference to float32 rounding (``tests/test_deform.py`` checks both paths on mixed
+synthetic rigs, combined parameters and the characters' own rigs).
+
+Adding a deformator kind: write a :class:`Step` subclass (``prepare`` what it needs per run,
+``apply(pos4, activation)`` on the working array) and register its builder in :data:`STEPS`;
+kinds without an entry use :class:`ReferenceStep`, which calls :func:`olga.deform.apply` on the
+working array (correct, not fast).
+
+Conventions: homogeneous rows ``(n, 4) float32`` (w = 1); ``order (n,) int64`` maps working
+position -> file vertex, ``rank (n,) int64`` the inverse.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+
+import numpy as np
+
+from olga import deform
+from olga.deform import Deformator, PointRef
+
+#: runs of one deformator closer than this many vertices are merged into one slice (weight 0
+#: in between): a numpy call costs about as much as a pass over a few hundred rows
+MERGE_GAP = 192
+#: a deformator with more runs than this after merging is gathered instead
+MAX_RUNS = 12
+#: seconds the 2-opt improvement of the cell order may take when a plan is built
+ORDER_BUDGET_S = 0.05
+
+_ROW = np.dtype((np.void, 16))
+
+
+# --------------------------------------------------------------------------- vertex order
+
+
+def membership_cells(n: int, influences: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Group the ``n`` vertices by the set of influences they belong to.
+
+    Returns ``(cell_of_vertex (n,) int64, members (c, m) bool)``: ``members[c, j]`` says
+    whether cell ``c`` lies in influence ``j``."""
+    m = len(influences)
+    words = max((m + 62) // 63, 1)
+    keys = np.zeros((n, words), dtype=np.uint64)
+    for j, idx in enumerate(influences):
+        keys[idx, j // 63] |= np.uint64(1 << (j % 63))
+    if words == 1:
+        cells, cell_of = np.unique(keys[:, 0], return_inverse=True)
+        cells = cells[:, None]
+    else:
+        records = np.ascontiguousarray(keys).view(np.dtype((np.void, 8 * words))).reshape(-1)
+        cells, cell_of = np.unique(records, return_inverse=True)
+        cells = cells.view(np.uint64).reshape(-1, words)
+    j = np.arange(m)
+    members = (cells[:, j // 63] >> (j % 63).astype(np.uint64)) & np.uint64(1)
+    return np.asarray(cell_of).reshape(-1).astype(np.int64), members.astype(bool)
+
+
+def cell_tour(members: np.ndarray, budget_s: float = ORDER_BUDGET_S) -> np.ndarray:
+    """An order of the cells (``(c,) int64``) with few membership changes between neighbours:
+    a nearest-neighbour path from the cell in the fewest influences, then 2-opt moves while
+    they shorten it and the time budget lasts.  The number of runs of all influences together
+    is half the path's Hamming length (plus the runs at the ends)."""
+    c = len(members)
+    if c <= 2:
+        return np.arange(c, dtype=np.int64)
+    a = members.astype(np.float32)
+    hamming = a @ (1.0 - a).T
+    hamming += hamming.T
+    start = int(np.argmin(a.sum(axis=1)))
+    path = np.empty(c, dtype=np.int64)
+    path[0] = start
+    left = np.ones(c, dtype=bool)
+    left[start] = False
+    for i in range(1, c):
+        row = np.where(left, hamming[path[i - 1]], np.inf)
+        path[i] = int(np.argmin(row))
+        left[path[i]] = False
+    deadline = time.perf_counter() + budget_s
+    improved = True
+    while improved and time.perf_counter() < deadline:
+        improved = False
+        for i in range(1, c - 1):
+            # reverse path[i..j]: edges (i-1, i) and (j, j+1) become (i-1, j) and (i, j+1)
+            prev, first = path[i - 1], path[i]
+            last = path[i + 1:]
+            after = np.append(path[i + 2:], -1)
+            tail = np.where(after >= 0, hamming[last, after.clip(0)] - hamming[first, after.clip(0)], 0.0)
+            gain = hamming[prev, first] - hamming[prev, last] + tail
+            j = int(np.argmax(gain))
+            if gain[j] > 0.5:
+                end = i + 1 + j
+                path[i:end + 1] = path[i:end + 1][::-1].copy()
+                improved = True
+            if time.perf_counter() > deadline:
+                break
+    return path
+
+
+def working_order(n: int, influences: list[np.ndarray], budget_s: float = ORDER_BUDGET_S
+                  ) -> np.ndarray:
+    """``order (n,) int64``: working position -> file vertex, with every influence in few
+    contiguous runs (vertices keep their file order within a cell)."""
+    if not influences:
+        return np.arange(n, dtype=np.int64)
+    cell_of, members = membership_cells(n, influences)
+    tour = cell_tour(members, budget_s)
+    position = np.empty(len(tour), dtype=np.int64)
+    position[tour] = np.arange(len(tour))
+    return np.argsort(position[cell_of], kind="stable").astype(np.int64)
+
+
+def runs(sorted_positions: np.ndarray, gap: int = MERGE_GAP) -> list[tuple[int, int]]:
+    """Half-open ``[(start, stop), ...]`` covering ``sorted_positions``, runs closer than
+    ``gap`` merged."""
+    if sorted_positions.size == 0:
+        return []
+    cut = np.flatnonzero(np.diff(sorted_positions) > gap + 1)
+    starts = np.r_[sorted_positions[0], sorted_positions[cut + 1]]
+    stops = np.r_[sorted_positions[cut], sorted_positions[-1]] + 1
+    return [(int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
+# --------------------------------------------------------------------------- steps
+
+
+def _remap(ref: PointRef | None, rank: np.ndarray) -> PointRef | None:
+    if ref is None or ref.vertex is None:
+        return ref
+    return PointRef(vertex=int(rank[ref.vertex]), landmark=ref.landmark)
+
+
+class Step:
+    """One deformator on the working array.  ``d`` is the original; ``work`` the same
+    deformator with its influence and control points in working positions (what the maths of
+    :mod:`olga.deform` is called with)."""
+
+    def __init__(self, d: Deformator, rank: np.ndarray):
+        self.d = d
+        positions = rank[d.indices]
+        sort = np.argsort(positions, kind="stable")
+        positions = positions[sort]
+        weights = d.weights[sort]
+        work = copy.copy(d)  # checked already: only the vertex numbering changes
+        work.indices, work.weights = positions, weights
+        work.pivot, work.prototype, work.target = (
+            _remap(d.pivot, rank), _remap(d.prototype, rank), _remap(d.target, rank))
+        work.prepare()
+        self.work = work
+        self.runs = runs(positions)
+        self.gather = len(self.runs) > MAX_RUNS
+        if self.gather:
+            self.index = positions
+            self.run_weights = [weights]
+        else:
+            self.run_weights = []
+            for a, b in self.runs:
+                w = np.zeros(b - a, dtype=np.float32)
+                lo, hi = np.searchsorted(positions, (a, b))
+                w[positions[lo:hi] - a] = weights[lo:hi]
+                self.run_weights.append(w)
+        self.prepare()
+
+    def prepare(self) -> None:
+        """Per-run data of the kind (called once, after ``runs`` and ``run_weights``)."""
+
+    def blocks(self, pos4: np.ndarray):
+        """``(rows (k, 4) float32 view or gathered copy, weights (k,), write_back)`` per run."""
+        if self.gather:
+            rows = pos4.view(_ROW).reshape(-1)
+            x4 = rows[self.index].view(np.float32).reshape(-1, 4)
+
+            def back(y4, rows=rows, index=self.index):
+                rows[index] = y4.view(_ROW).reshape(-1)
+
+            yield x4, 0, back
+            return
+        for i, (a, b) in enumerate(self.runs):
+            yield pos4[a:b], i, None
+
+    def apply(self, pos4: np.ndarray, activation: float) -> None:
+        """Apply the step with activation A to the working rows ``pos4`` in place."""
+        raise NotImplementedError
+
+
+class AffineStep(Step):
+    """Scaling, translation, pull and rotations whose weights are all 1: one affine matrix M
+    for a vertex of weight 1, applied as ``x + w (x M - x)`` (``x M`` where every row of the
+    run is in the influence with weight 1), the reference's arithmetic in the same order."""
+
+    def prepare(self) -> None:
+        self.w4 = []
+        self.rigid = []
+        for w in self.run_weights:
+            w4 = np.zeros((len(w), 4), dtype=np.float32)
+            w4[:, :3] = w[:, None]
+            self.w4.append(w4)
+            self.rigid.append(bool(np.all(w == 1.0)))
+
+    def apply(self, pos4: np.ndarray, activation: float) -> None:
+        d = self.work
+        m = deform.full_transform(d, deform.amount(d, pos4), activation, pos4)
+        if m is None:
+            return
+        for x4, i, back in self.blocks(pos4):
+            y4 = x4 @ m
+            if self.rigid[i]:
+                if back is None:
+                    x4[...] = y4
+                else:
+                    back(y4)
+                continue
+            y4 -= x4  # the reference's blend, x + w (x M - x), with the same roundings
+            y4 *= self.w4[i]
+            if back is None:
+                x4 += y4
+            else:
+                y4 += x4
+                back(y4)
+
+
+class WeightedRotationStep(Step):
+    """A rotation where each vertex turns by its own angle theta * A * wi about the axis
+    through the pivot: the rows are projected onto the plane of the turn (coordinates a, b in
+    an orthonormal frame u, v around the pivot), turned, and the change in (a, b) is mapped
+    back and added, so a vertex of weight 0 keeps its position bit for bit."""
+
+    def prepare(self) -> None:
+        self.w1 = [np.ascontiguousarray(w, dtype=np.float32) for w in self.run_weights]
+
+    def apply(self, pos4: np.ndarray, activation: float) -> None:
+        d = self.work
+        axis, angle = deform.amount(d, pos4)
+        if angle == 0.0:
+            return
+        frame = deform.orthonormal_frame(axis)  # columns u, v, k
+        pivot = np.asarray(d.pivot.resolve(pos4))
+        to_plane = np.zeros((4, 2), dtype=np.float32)
+        to_plane[:3] = frame[:, :2]
+        to_plane[3] = -pivot @ frame[:, :2]
+        from_plane = np.zeros((2, 4), dtype=np.float32)
+        from_plane[:, :3] = frame[:, :2].T
+        turn = np.float32(angle * activation)
+        for x4, i, back in self.blocks(pos4):
+            ab = to_plane.T @ x4.T  # (2, k): a and b as contiguous rows
+            theta = self.w1[i] * turn
+            cos_1 = np.cos(theta)
+            cos_1 -= 1.0
+            sin = np.sin(theta)
+            a, b = ab
+            da = a * cos_1
+            da -= b * sin
+            db = a * sin
+            db += b * cos_1
+            ab[0], ab[1] = da, db
+            t = ab.T @ from_plane
+            if back is None:
+                x4 += t
+            else:
+                t += x4
+                back(t)
+
+
+class ReferenceStep(Step):
+    """Any kind without a fast path: :func:`olga.deform.apply` on the working array."""
+
+    def apply(self, pos4: np.ndarray, activation: float) -> None:
+        deform.apply(pos4, self.work, activation)
+
+
+def _rotation(d: Deformator, rank: np.ndarray) -> Step:
+    if d._rigid:
+        return AffineStep(d, rank)
+    return WeightedRotationStep(d, rank)
+
+
+#: kind -> builder of its step (``builder(deformator, rank) -> Step``)
+STEPS = {
+    "rotation": _rotation,
+    "scaling": AffineStep,
+    "translation": AffineStep,
+    "pull": AffineStep,
+}
+
+
+def step_for(d: Deformator, rank: np.ndarray) -> Step:
+    return STEPS.get(d.kind, ReferenceStep)(d, rank)
+
+
+# --------------------------------------------------------------------------- the plan
+
+
+class Plan:
+    """The ordered deformators of a character, ready to evaluate fast.
+
+    ``rest_vertices (n, 3)``; ``deformators``: the evaluation order.  :meth:`evaluate` takes
+    one activation per deformator (0 skips it) and returns ``(n, 4) float32`` homogeneous rows
+    in the file's vertex order, a new array."""
+
+    def __init__(self, rest_vertices: np.ndarray, deformators: list[Deformator],
+                 budget_s: float = ORDER_BUDGET_S):
+        rest = np.asarray(rest_vertices, dtype=np.float32).reshape(-1, 3)
+        self.n = len(rest)
+        self.deformators = list(deformators)
+        self.order = working_order(self.n, [d.indices for d in self.deformators], budget_s)
+        self.rank = np.empty(self.n, dtype=np.int64)
+        self.rank[self.order] = np.arange(self.n)
+        self.rest4 = deform.homogeneous(rest[self.order])
+        self.steps = [step_for(d, self.rank) for d in self.deformators]
+
+    def stats(self) -> dict:
+        """How well the order worked: runs per deformator, share of rows processed that are
+        not in the influence, deformators gathered."""
+        sliced = [s for s in self.steps if not s.gather]
+        rows = sum(b - a for s in sliced for a, b in s.runs)
+        wanted = sum(s.d.indices.size for s in sliced)
+        return {
+            "deformators": len(self.steps),
+            "runs_mean": round(float(np.mean([len(s.runs) for s in self.steps])), 2) if self.steps else 0.0,
+            "runs_max": max((len(s.runs) for s in self.steps), default=0),
+            "padding": round(rows / wanted - 1.0, 4) if wanted else 0.0,
+            "gathered": len(self.steps) - len(sliced),
+        }
+
+    def evaluate_working(self, activations) -> np.ndarray:
+        """The deformed rows in the working order (``(n, 4) float32``, a new array)."""
+        pos4 = self.rest4.copy()
+        for step, a in zip(self.steps, activations, strict=True):
+            if a != 0.0 and step.d.indices.size:
+                step.apply(pos4, a)
+        return pos4
+
+    def evaluate(self, activations) -> np.ndarray:
+        pos4 = self.evaluate_working(activations)
+        rows = pos4.view(_ROW).reshape(-1)
+        return rows[self.rank].view(np.float32).reshape(-1, 4)
