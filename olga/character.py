@@ -272,12 +272,16 @@ class Character:
     def plan(self):
         """The evaluation plan of the current deformators (derived data, cached; a new plan
         when a parameter or deformator object was replaced)."""
-        key = tuple(id(d) for p in self.parameters for d in p.deformators)
+        key = (id(self.rest_vertices), *(id(d) for p in self.parameters for d in p.deformators))
         if self._plan is None or self._plan[0] != key:
-            from olga.deformplan import Plan
+            from olga.deformplan import plan_for
 
             deformators = [d for p in self.parameters for d in p.deformators]
-            self._plan = (key, Plan(self.rest_vertices, deformators))
+            self._plan = (key, plan_for(self.rest_vertices, deformators))
+        else:
+            from olga.deformplan import remember
+
+            remember(self._plan[1])
         return self._plan[1]
 
     def normals(self, vertices: np.ndarray) -> np.ndarray:

@@ -324,6 +324,7 @@ class Plan:
     def __init__(self, rest_vertices: np.ndarray, deformators: list[Deformator],
                  budget_s: float = ORDER_BUDGET_S):
         rest = np.asarray(rest_vertices, dtype=np.float32).reshape(-1, 3)
+        self.rest = rest_vertices  # what the plan was made for (see plan_for)
         self.n = len(rest)
         self.deformators = list(deformators)
         self.order = working_order(self.n, [d.indices for d in self.deformators], budget_s)
@@ -331,6 +332,23 @@ class Plan:
         self.rank[self.order] = np.arange(self.n)
         self.rest4 = deform.homogeneous(rest[self.order])
         self.steps = [step_for(d, self.rank) for d in self.deformators]
+
+    def updated(self, deformators: list[Deformator]) -> Plan:
+        """A plan for ``deformators`` (as many as this plan's) on the same vertex order: the
+        steps of unchanged deformator objects are kept, the others rebuilt.  The editor
+        replaces one deformator per brush dab; this costs one step, not a new order."""
+        deformators = list(deformators)
+        if len(deformators) != len(self.deformators):
+            raise ValueError("updated() keeps the number of deformators")
+        if all(a is b for a, b in zip(deformators, self.deformators, strict=True)):
+            return self
+        new = object.__new__(Plan)
+        new.n, new.order, new.rank, new.rest4 = self.n, self.order, self.rank, self.rest4
+        new.rest = self.rest
+        new.deformators = deformators
+        new.steps = [old if old.d is d else step_for(d, self.rank)
+                     for old, d in zip(self.steps, deformators, strict=True)]
+        return new
 
     def stats(self) -> dict:
         """How well the order worked: runs per deformator, share of rows processed that are
@@ -358,3 +376,41 @@ class Plan:
         pos4 = self.evaluate_working(activations)
         rows = pos4.view(_ROW).reshape(-1)
         return rows[self.rank].view(np.float32).reshape(-1, 4)
+
+
+#: the last few plans built, so a character rebuilt around the same rest vertices (the editor
+#: makes a new Character for every edit) reuses the vertex order
+_recent: list[Plan] = []
+
+
+def _same_array(a: np.ndarray, b: np.ndarray) -> bool:
+    """The same memory seen as the same array (views made by ``reshape`` are new objects; the
+    plan holds a reference, so the memory cannot have been reused by another array)."""
+    return a is b or (a.shape == b.shape and a.dtype == b.dtype and a.strides == b.strides
+                      and a.__array_interface__["data"][0] == b.__array_interface__["data"][0])
+
+
+def remember(plan: Plan) -> None:
+    """Put ``plan`` first among the recent plans (it is in use)."""
+    if _recent and _recent[0] is plan:
+        return
+    if plan in _recent:
+        _recent.remove(plan)
+    _recent.insert(0, plan)
+    del _recent[4:]
+
+
+def plan_for(rest_vertices: np.ndarray, deformators: list[Deformator]) -> Plan:
+    """A plan for ``deformators`` on ``rest_vertices``: one of the recent plans made for the
+    same rest-vertex array and as many deformators, updated (:meth:`Plan.updated`), else a new
+    one."""
+    deformators = list(deformators)
+    for i, plan in enumerate(_recent):
+        if _same_array(plan.rest, rest_vertices) and len(plan.deformators) == len(deformators):
+            plan = plan.updated(deformators)
+            _recent[i] = plan
+            remember(plan)
+            return plan
+    plan = Plan(rest_vertices, deformators)
+    remember(plan)
+    return plan

@@ -181,3 +181,21 @@ def test_steps_that_gather_their_rows_give_the_same_vertices(sheet, monkeypatch)
     ref = sheet.evaluate_reference({p.name: 80.0 for p in sheet.parameters})
     np.testing.assert_allclose(plan.evaluate([d.activation(80.0) for d in deformators]), ref,
                                atol=2e-6 * size_of(sheet))
+
+
+def test_a_replaced_deformator_reuses_the_order_and_the_other_steps(sheet):
+    """The editor makes a new Character around the same rest vertices for every brush dab:
+    the plan keeps its vertex order and rebuilds only the changed step."""
+    import dataclasses
+
+    first = sheet.plan()
+    params = [dataclasses.replace(p, deformators=list(p.deformators)) for p in sheet.parameters]
+    d = params[3].deformators[0]
+    params[3].deformators[0] = dataclasses.replace(d, weights=d.weights * np.float32(0.5))
+    edited = Character("edited", sheet.rest_vertices, sheet.triangles, sheet.parts, params)
+    plan = edited.plan()
+    assert plan is not first and plan.order is first.order
+    assert [a is b for a, b in zip(plan.steps, first.steps, strict=True)].count(False) == 1
+    values = {p.name: 60.0 for p in params}
+    np.testing.assert_allclose(edited.evaluate_homogeneous(values),
+                               edited.evaluate_reference(values), atol=2e-6 * size_of(sheet))

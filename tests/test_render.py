@@ -333,3 +333,62 @@ def test_normals_recompute_only_what_moved(toy_character):
     assert solver.last_recomputed == 0
     assert np.allclose(again, NormalSolver(c.triangles, c.n_vertices).normals(moved), atol=1e-6)
     assert np.array_equal(solver.normals(rest), NormalSolver(c.triangles, c.n_vertices).normals(rest))
+
+
+def _olga():
+    from olga import charfile
+    from olga.paths import CHARACTERS
+
+    path = CHARACTERS / "olga.glb"
+    if not path.exists():
+        pytest.skip("characters/olga.glb not built")
+    return charfile.load(path)
+
+
+@pytest.mark.parametrize("samples", [0, 4])
+def test_background_last_and_frustum_culling_draw_the_same_pixels(gl, samples):
+    """The drawing of issue 16 (gradient behind, parts outside the view skipped) against the
+    drawing before it, on Olga: face and body views, a moved pose, an orbit, with and without
+    MSAA: every pixel the same."""
+    from olga.render import bench
+    from olga.render.renderer import Renderer
+
+    olga = _olga()
+    gl.resize(W, H, samples)
+    new, old = Renderer(olga), Renderer(olga, **bench.BASELINE_OPTIONS)
+    try:
+        for preset, t, yaw in [("face", 0.0, 0.0), ("face", 0.4, 25.0), ("body", 0.7, -40.0)]:
+            v = olga.evaluate(bench.moving_values(olga, t))
+            normals = olga.normals(v)
+            cam = Camera.preset(preset, olga, v, aspect=W / H)
+            cam.orbit(yaw, 0.0)
+            for r in (new, old):
+                r.update(v, normals)
+            a, b = gl.render(old, cam), gl.render(new, cam)
+            assert a.std() > 10  # a real picture
+            assert np.array_equal(a, b), (preset, t, yaw, int(np.abs(a.astype(int) - b).max()))
+    finally:
+        new.release()
+        old.release()
+
+
+def test_frustum_culling_skips_the_parts_outside_the_view(gl):
+    from olga.render.renderer import Renderer
+
+    olga = _olga()
+    r = Renderer(olga)
+    try:
+        gl.render(r, Camera.preset("face", olga, aspect=W / H))
+        culled = {r.ranges[i].name for i in r._culled}
+        assert {"palm_left", "palm_right", "belt"} <= culled
+        assert not culled & {"skin", "nose", "eye_left", "upper_lip"}
+        gl.render(r, Camera.preset("body", olga, aspect=W / H))
+        assert r._culled == ()
+        away = Camera.preset("face", olga, aspect=W / H)
+        away.orbit(180.0, 0.0)
+        away.target = away.target + 5000.0 * (away.target - away.eye) / away.distance
+        image = gl.render(r, away)
+        assert len(r._culled) == len([p for p in r.ranges if p.count])
+        assert np.array_equal(image, background_image(gl, r, away))
+    finally:
+        r.release()

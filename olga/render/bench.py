@@ -251,6 +251,81 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
             root.destroy()
 
 
+#: the drawing before this issue's changes, kept callable as the baseline of the comparison
+BASELINE_OPTIONS = {"background_last": False, "frustum_cull": False}
+
+
+def compare_drawing(character, view, frames: int = 60, width: int = WIDTH, height: int = HEIGHT,
+                    samples: int = 0) -> dict:
+    """The current drawing against :data:`BASELINE_OPTIONS`, side by side in one context:
+    every frame is deformed once and drawn by both renderers in turn (each up to
+    ``glFinish``; wall-clock and the process's CPU time, which includes llvmpipe's rasteriser
+    threads).  Also the pixel difference of the two images of one pose (max and mean over
+    the RGB channels), with and without 4x MSAA."""
+    from OpenGL import GL
+
+    from olga.render.camera import Camera
+    from olga.render.renderer import Renderer
+
+    view.make_current()
+    restore = (view.width, view.height, view.samples_requested)
+    view.resize(width, height, samples)
+    new, old = Renderer(character), Renderer(character, **BASELINE_OPTIONS)
+    camera = Camera.preset("face", character, aspect=width / height)
+    wall = {"baseline": [], "new": []}
+    cpu = {"baseline": [], "new": []}
+    for frame in range(-5, frames):
+        vertices = character.evaluate(moving_values(character, frame / 60.0))
+        normals = character.normals(vertices)
+        for name, renderer in (("baseline", old), ("new", new)):
+            renderer.update(vertices, normals)
+            view.framebuffer.bind()
+            c0, t0 = time.process_time(), time.perf_counter()
+            renderer.draw(camera, width, height)
+            GL.glFinish()
+            if frame >= 0:
+                wall[name].append(time.perf_counter() - t0)
+                cpu[name].append(time.process_time() - c0)
+    # the work saved, counted rather than timed: triangles of the parts skipped, and pixels
+    # the gradient shades (all of them before; only those nothing covers now)
+    culled = sum(new.ranges[i].count for i in new._culled)
+    covered = None
+    if not view.samples:
+        view.framebuffer.bind()
+        new.draw(camera, width, height)
+        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+        depth = np.frombuffer(GL.glReadPixels(0, 0, width, height, GL.GL_DEPTH_COMPONENT,
+                                              GL.GL_FLOAT), np.float32)
+        covered = int(np.count_nonzero(depth < 1.0))
+    diffs = {}
+    for msaa in (samples, 4):
+        view.resize(width, height, msaa)
+        images = [view.render(r, camera).astype(np.int16) for r in (old, new)]
+        d = np.abs(images[0] - images[1])
+        diffs[f"{msaa}x" if msaa else "no_msaa"] = {
+            "max": int(d.max()), "mean": round(float(d.mean()), 6),
+            "pixels_differing": int(np.count_nonzero(d.max(axis=2)))}
+    old.release()
+    new.release()
+    view.resize(*restore)
+
+    def fig(name):
+        w = np.asarray(wall[name]) * 1000.0
+        return {"draw_ms": round(float(np.median(w)), 3),
+                "draw_p10_ms": round(float(np.percentile(w, 10)), 3),
+                "draw_cpu_ms": round(float(np.median(cpu[name])) * 1000.0, 3)}
+
+    base, now = fig("baseline"), fig("new")
+    return {"baseline": {**BASELINE_OPTIONS, **base}, "new": now,
+            "speedup_wall": round(base["draw_ms"] / now["draw_ms"], 3),
+            "speedup_cpu": round(base["draw_cpu_ms"] / now["draw_cpu_ms"], 3),
+            "pixel_difference": diffs, "frames": frames,
+            "triangles": int(len(character.triangles)), "triangles_culled": int(culled),
+            "background_pixels": {"baseline": width * height,
+                                  "new": None if covered is None else width * height - covered},
+            "load_average": round(os.getloadavg()[0], 2)}
+
+
 def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
     """Measure and return the figures; print them as a table unless ``as_json``.
 
@@ -265,6 +340,8 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
         if result["samples"] < 4:
             msaa = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
             result["msaa4_fps"], result["msaa4_draw_ms"] = msaa["fps"], msaa["draw_ms"]
+        result["compare"] = compare_drawing(character, view, frames=max(frames // 2, 10),
+                                            samples=result["samples"])
     result["character"] = source
     if window:
         result.update(measure_window(character, frames=frames))
@@ -288,6 +365,20 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
     if "msaa4_fps" in result:
         print(f"  with 4x MSAA (still frames, video): drawing {result['msaa4_draw_ms']:.2f} ms "
               f"-> {result['msaa4_fps']:.1f} fps")
+    cmp = result["compare"]
+    b, n = cmp["baseline"], cmp["new"]
+    print(f"  drawing, baseline ({', '.join(f'{k}={v}' for k, v in BASELINE_OPTIONS.items())}) "
+          f"vs now, side by side: {b['draw_ms']:.2f} -> {n['draw_ms']:.2f} ms wall "
+          f"(p10 {b['draw_p10_ms']:.2f} -> {n['draw_p10_ms']:.2f}), {b['draw_cpu_ms']:.2f} -> "
+          f"{n['draw_cpu_ms']:.2f} ms CPU: {cmp['speedup_wall']:.2f}x wall, "
+          f"{cmp['speedup_cpu']:.2f}x CPU")
+    bgp = cmp["background_pixels"]
+    print(f"  work: {cmp['triangles_culled']} of {cmp['triangles']} triangles outside the view "
+          f"skipped; gradient shaded on {bgp['new'] if bgp['new'] is not None else '?'} of "
+          f"{bgp['baseline']} pixels")
+    for key, d in cmp["pixel_difference"].items():
+        print(f"  pixel difference baseline/now ({key.replace('_', ' ')}): max {d['max']}, mean "
+              f"{d['mean']:.6f}, {d['pixels_differing']} pixels differ")
     if "window_fps" in result:
         w, h = result["window_size"]
         print(f"window ({w} x {h}, Tk + GLX, {result['window_path']}): "

@@ -99,10 +99,20 @@ class Renderer:
     background
         ``(top, bottom)`` linear RGB of the vertical background gradient, or one RGB for a flat
         clear colour (cheapest).
+    frustum_cull
+        Skip the parts whose bounding box (of the current vertices, widened by the outline)
+        lies wholly outside the view: they would give no pixel, so the image is the same and
+        their vertices are not shaded (the body below the "face" preset's frame).
+    background_last
+        Draw the gradient after the opaque passes, at the far plane with ``GL_LEQUAL`` and no
+        colour clear, so it is shaded only where nothing else was drawn (early depth test);
+        the image is the same pixel for pixel.  False draws it first, over every pixel, as
+        before (kept as the baseline of ``olga bench render``).
     """
 
     def __init__(self, character, *, outline: bool = True, outline_width: float = 2.0,
-                 background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58))):
+                 background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58)),
+                 background_last: bool = True, frustum_cull: bool = True):
         self.character = character
         self.n = len(character.rest_vertices)
         self.layout = scene.mesh_layout(character)
@@ -110,6 +120,8 @@ class Renderer:
         self.outline = outline
         self.outline_width = float(outline_width)
         self.background = background
+        self.background_last = bool(background_last)
+        self.frustum_cull = bool(frustum_cull)
         self.wireframe = False
         self._visible = {r.name: True for r in self.ranges}
         self._spans: tuple | None = None  # (one-sided, two-sided) spans of the visible parts
@@ -125,6 +137,15 @@ class Renderer:
             scene.checked_vertices(normals_of(self.vertices), self.n, "normals")
             if callable(normals_of) else np.tile(np.float32([0, 0, 1]), (self.n, 1))
         )
+        self._part_vertices = [np.unique(self.layout.triangles[r.first:r.first + r.count])
+                               for r in self.ranges]
+        self._bounds_index = (np.concatenate(self._part_vertices).astype(np.int64)
+                              if self._part_vertices else np.zeros(0, np.int64))
+        sizes = np.array([len(v) for v in self._part_vertices], dtype=np.int64)
+        self._bounds_parts = np.flatnonzero(sizes)  # parts with vertices (reduceat needs them)
+        self._bounds_offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])[self._bounds_parts]
+        self._part_bounds: np.ndarray | None = None  # (parts, 2, 3) of the current positions
+        self._culled: tuple = ()
         self._create_gl()
 
     # ------------------------------------------------------------------ GL setup
@@ -211,6 +232,8 @@ class Renderer:
         self.normals = scene.checked_vertices(normals, self.n, "normals")
         positions = self.layout.gather(self.vertices)
         directions = self.layout.gather(self.normals)
+        self._part_bounds = None
+        self._bounds_source = positions
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.normal_buffer)
@@ -291,27 +314,75 @@ class Renderer:
         GL.glViewport(0, 0, width, height)
         GL.glDepthMask(GL.GL_TRUE)
         GL.glColorMask(GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
-        self._draw_background()
+        gradient = np.shape(self.background) != (3,)
+        behind = gradient and self.background_last
+        if behind:
+            # every pixel is written below (the character or the gradient): depth only
+            GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
+        else:
+            self._draw_background()
         GL.glEnable(GL.GL_DEPTH_TEST)
         GL.glDepthFunc(GL.GL_LESS)
         GL.glFrontFace(GL.GL_CCW)
         GL.glCullFace(GL.GL_BACK)
         GL.glDisable(GL.GL_BLEND)
-        if self._spans is None:
-            self._spans = (scene.draw_spans(self.ranges, self._visible, False),
-                           scene.draw_spans(self.ranges, self._visible, True))
+        culled = (self._outside_view(view, projection, width, height, scale)
+                  if self.frustum_cull else ())
+        if self._spans is None or culled != self._culled:
+            shown = self._visible
+            if culled:
+                shown = dict(self._visible)
+                shown.update({self.ranges[i].name: False for i in culled})
+            self._spans = (scene.draw_spans(self.ranges, shown, False),
+                           scene.draw_spans(self.ranges, shown, True))
+            self._culled = culled
         one_sided, two_sided = self._spans
 
         GL.glBindVertexArray(self.vao)
         self._draw_lit(one_sided, two_sided, view, projection)
         if self.outline and one_sided:
             self._draw_outline(one_sided, view, projection, width, height, scale)
+        if behind:
+            self._draw_background_behind()
+            GL.glBindVertexArray(self.vao)
         if self.wireframe:
             self._draw_wireframe(one_sided, two_sided, view, projection, width, height)
         GL.glBindVertexArray(0)
         if len(self._markers):
             self._draw_markers(view, projection, scale)
         GL.glUseProgram(0)
+
+    def _bounds(self) -> np.ndarray:
+        """``(parts with vertices, 2, 3)``: min and max corner of each part's box, of the
+        positions last uploaded."""
+        if self._part_bounds is None:
+            source = getattr(self, "_bounds_source", None)
+            if source is None:
+                source = self.layout.gather(self.vertices)
+            rows = source[self._bounds_index]
+            lo = np.minimum.reduceat(rows, self._bounds_offsets, axis=0)
+            hi = np.maximum.reduceat(rows, self._bounds_offsets, axis=0)
+            self._part_bounds = np.stack([lo, hi], axis=1)
+        return self._part_bounds
+
+    def _outside_view(self, view, projection, width, height, scale) -> tuple:
+        """Indices of the parts whose bounding box lies wholly on the outer side of one clip
+        plane, the side planes widened by the outline's push (plus a pixel): a linear test in
+        clip space, exact for any box, also one partly behind the camera."""
+        b = self._bounds()
+        if not len(b):
+            return ()
+        pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])  # box corners
+        corners = b[:, pick, np.arange(3)]  # (parts, 8, 3)
+        clip_from_world = (np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
+        clip = corners @ clip_from_world[:3, :3].T + clip_from_world[:3, 3]
+        w = corners @ clip_from_world[3, :3] + clip_from_world[3, 3]
+        push = 2.0 * (self.outline_width * max(height / 600.0, 0.75 * scale) + 1.0)
+        mx, my = 1.0 + push / width, 1.0 + push / height
+        x, y, z = clip[..., 0], clip[..., 1], clip[..., 2]
+        out = ((x < -mx * w).all(1) | (x > mx * w).all(1) | (y < -my * w).all(1)
+               | (y > my * w).all(1) | (z < -w).all(1) | (z > w).all(1))
+        return tuple(int(i) for i in self._bounds_parts[out])
 
     def _draw_background(self):
         bg = np.asarray(self.background, dtype=np.float64)
@@ -331,6 +402,24 @@ class Renderer:
         GL.glBindVertexArray(self.empty_vao)
         _draw_arrays(GL.GL_TRIANGLES, 0, 3)
         GL.glDepthMask(GL.GL_TRUE)
+
+    def _draw_background_behind(self):
+        """The gradient where the depth buffer is still clear (far plane, ``GL_LEQUAL``): only
+        the pixels no opaque pass covered are shaded."""
+        bg = np.asarray(self.background, dtype=np.float64)
+        p = self.background_program
+        GL.glUseProgram(p.id)
+        GL.glUniform3f(p.loc["u_top"], *_srgb_rgba(bg[0])[:3])
+        GL.glUniform3f(p.loc["u_bottom"], *_srgb_rgba(bg[1])[:3])
+        GL.glEnable(GL.GL_DEPTH_TEST)
+        GL.glDepthFunc(GL.GL_LEQUAL)
+        GL.glDisable(GL.GL_CULL_FACE)
+        GL.glDepthMask(GL.GL_FALSE)
+        GL.glBindVertexArray(self.empty_vao)
+        _draw_arrays(GL.GL_TRIANGLES, 0, 3)
+        GL.glDepthMask(GL.GL_TRUE)
+        GL.glDepthFunc(GL.GL_LESS)
+        GL.glEnable(GL.GL_CULL_FACE)
 
     @staticmethod
     def _elements(spans):
