@@ -34,6 +34,7 @@ bench: setup
 	$(VENV)/bin/olga bench deform
 	$(VENV)/bin/olga bench render
 	$(VENV)/bin/olga bench speech
+	$(VENV)/bin/olga bench export
 
 clean:
 	rm -rf $(VENV) .tools build *.egg-info

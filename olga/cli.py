@@ -21,7 +21,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "check": ("olga.tools.check", "validate a character file and print a summary"),
     "pose": ("olga.tools.pose", "write a posed mesh, or print posed landmarks"),
     "import": ("olga.tools.import_", "turn any static mesh into a character file"),
-    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech"),
+    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech, export"),
     "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),
     "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),

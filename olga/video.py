@@ -155,7 +155,10 @@ class Mp4Writer:
     def write(self, image: np.ndarray) -> None:
         av = _av()
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image), format="rgb24")
-        frame = frame.reformat(format="yuv420p")
+        self.encode_frame(frame.reformat(format="yuv420p"))
+
+    def encode_frame(self, frame) -> None:
+        """Encode a yuv420p ``av.VideoFrame`` as the next frame (``pts`` is set here)."""
         frame.pts = self.frames
         self.frames += 1
         for packet in self.video.encode(frame):
@@ -396,7 +399,7 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                    duration: float | None = None, fps: float = DEFAULT_FPS,
                    width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1], camera=None,
                    progress: bool | None = None, limit: float = DEFAULT_LIMIT,
-                   before_frame=None) -> VideoInfo:
+                   before_frame=None, pipeline: bool = True) -> VideoInfo:
     """Render ``session`` (on a :class:`ManualClock` at 0, as made by :func:`manual_session`)
     into an MP4 at ``path``, with ``soundtrack`` as its audio.
 
@@ -404,7 +407,10 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
     is idle (see the module docstring).  ``camera``: an ``olga.render.camera.Camera``, the
     session's camera, or the "face" preset.  ``before_frame(session, k)`` runs before each
     frame is ticked (e.g. to pump a Tcl event loop).  The frames are :class:`SessionFrames`.
-    Returns a :class:`VideoInfo`.
+    ``pipeline``: read back through pixel-pack buffers and encode on a thread while the next
+    frame is drawn (:class:`olga.render.readback.FramePipeline`); False runs the stages one
+    after the other (the baseline of ``olga bench export``; the same pixels).  Returns a
+    :class:`VideoInfo`; ``extra["stages_ms"]`` has the time spent per stage.
     """
     path = check_output(path)
     fps = check_fps(fps)
@@ -425,29 +431,66 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
     bar = None
     started = time.perf_counter()
     writer = None
-    view = renderer = None
+    view = renderer = pipe = None
+    clock = time.perf_counter
+    stages = {"tick": 0.0, "normals_upload": 0.0, "draw": 0.0}
     try:
         writer = Mp4Writer(tmp, width, height, fps, sample_rate)
         view = offscreen.OffscreenView(width, height)
         renderer = Renderer(character)
+        if pipeline:
+            from olga.render.readback import FramePipeline
+
+            pipe = FramePipeline(writer, view.framebuffer)
         vertices = session.tick(0.0)
         fallback = Camera.preset("face", character, vertices, width / height)
         if _want_progress(progress, frames.planned):
             bar = Progress(frames.planned, f"{path.name}")
-        last_vertices, last_view, image = None, None, None
+        last_vertices, last_view, drawn = None, None, False
+        t_tick = clock()
         for k, _t, vertices in frames:
+            t0 = clock()
+            stages["tick"] += t0 - t_tick
             # the session's camera may be moved or replaced by the script (olga::camera)
             cam = camera or session.camera or fallback
             view_key = (id(cam), repr(cam.as_dict()))
-            if vertices is not last_vertices or view_key != last_view or image is None:
+            if vertices is not last_vertices or view_key != last_view or not drawn:
                 if vertices is not last_vertices:
                     renderer.update(vertices, character.normals(vertices))
-                image = view.render(renderer, cam)
-                last_vertices, last_view = vertices, view_key
-            writer.write(image)
+                t1 = clock()
+                if pipe is None:
+                    image = view.render(renderer, cam)
+                    t2 = clock()
+                    writer.write(image)
+                    stages["encode"] = stages.get("encode", 0.0) + clock() - t2
+                    t1 += clock() - t2  # "draw" below: drawing and reading back only
+                else:
+                    view.make_current()
+                    fb = view.framebuffer
+                    fb.bind()
+                    renderer.draw(cam, fb.width, fb.height)
+                    fb.resolve()
+                    pipe.submit()
+                stages["normals_upload"] += t1 - t0
+                stages["draw"] += clock() - t1
+                last_vertices, last_view, drawn = vertices, view_key, True
+            elif pipe is None:
+                t2 = clock()
+                writer.write(image)
+                stages["encode"] = stages.get("encode", 0.0) + clock() - t2
+            else:
+                pipe.repeat()
             if bar is not None:
                 bar.total = max(bar.total, frames.planned)
                 bar.update(k + 1)
+            t_tick = clock()
+        if pipe is not None:
+            t0 = clock()
+            pipe.close()
+            stages["drain"] = clock() - t0
+            for name, ms in pipe.ms.items():  # convert and encode ran on the encoder thread
+                stages[name if name not in ("convert", "encode") else f"thread_{name}"] = ms / 1000.0
+            pipe = None
         if bar is not None:
             bar.close()
         video_duration = frames.count / fps
@@ -474,6 +517,9 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
                     os.unlink(with_audio)
         out.commit()
     except BaseException:
+        if pipe is not None:
+            view.make_current()
+            pipe.abort()
         if writer is not None:
             writer.abort()
         out.discard()
@@ -484,8 +530,11 @@ def render_session(session, path, *, soundtrack: Soundtrack | None = None,
             renderer.release()
         if view is not None:
             view.release()
-    return VideoInfo(path, frames.count, fps, width, height, video_duration, audio_duration, speech,
-                     sample_rate, time.perf_counter() - started, path.stat().st_size)
+    info = VideoInfo(path, frames.count, fps, width, height, video_duration, audio_duration,
+                     speech, sample_rate, time.perf_counter() - started, path.stat().st_size)
+    info.extra["stages_ms"] = {name: round(1000.0 * s, 1) for name, s in stages.items()}
+    info.extra["pipeline"] = bool(pipeline)
+    return info
 
 
 def add_audio(video_only, out, samples: np.ndarray, sample_rate: int) -> None:
@@ -552,7 +601,7 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS, 
                height: int = DEFAULT_SIZE[1], character=None, voice: str = "en", rate: int = 175,
                pitch: int = 50, model: str = "rules", ssml: bool = False, utterance=None,
                tracks=None, camera: str | object = "face", progress: bool | None = None,
-               session=None, setup=None, tail: float = 0.0) -> VideoInfo:
+               session=None, setup=None, tail: float = 0.0, pipeline: bool = True) -> VideoInfo:
     """Say ``text`` into an MP4 at ``path``: synthesis, co-articulation, offscreen rendering.
 
     ``character``: a file name or Character (default: the best available); ``voice``, ``rate``,
@@ -561,7 +610,7 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS, 
     ``camera``: a preset name ("face", "body") or a Camera.  ``session``: a prepared manual
     session to speak in (else one is made); ``setup(session)`` runs before the speech starts
     (to pose the face or start gestures).  ``tail``: extra seconds of picture after the end.
-    Returns a :class:`VideoInfo`.
+    ``pipeline``: see :func:`render_session`.  Returns a :class:`VideoInfo`.
     """
     from olga import speech
 
@@ -592,7 +641,8 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS, 
     if tail:
         duration = max(utterance.duration, motion_end(session)) + float(tail)
     info = render_session(session, path, soundtrack=soundtrack, duration=duration, fps=fps,
-                          width=width, height=height, camera=cam, progress=progress)
+                          width=width, height=height, camera=cam, progress=progress,
+                          pipeline=pipeline)
     info.extra.update(utterance=utterance, tracks=tracks, camera=cam)
     return info
 

@@ -388,3 +388,51 @@ def test_camera_moves_of_a_script_are_filmed(tmp_path):
         frames = [f.to_ndarray(format="rgb24").astype(int) for f in c.decode(video=0)]
     assert np.abs(frames[1] - frames[0]).mean() < 1.0
     assert np.abs(frames[8] - frames[0]).mean() > 3.0
+
+
+def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, exported, decoded):
+    """The exporter reads back through pixel-pack buffers and encodes on a thread; the old
+    serial path (``pipeline=False``) is kept: both give the same decoded frames and audio."""
+    from olga import video
+
+    info = exported.extra
+    serial = video.export_mp4(utterance=info["utterance"], tracks=info["tracks"],
+                              path=tmp_path / "serial.mp4", fps=FPS, width=SIZE[0],
+                              height=SIZE[1], character=_character(), progress=False,
+                              pipeline=False)
+    assert exported.extra["pipeline"] is True and serial.extra["pipeline"] is False
+    assert serial.frames == exported.frames
+    frames, _, audio, _ = decoded
+    with av.open(str(serial.path)) as c:
+        old = np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
+    assert old.shape == frames.shape
+    assert np.array_equal(old, frames)
+    stages = exported.extra["stages_ms"]
+    assert {"tick", "draw", "readback", "copy", "thread_convert", "thread_encode"} <= set(stages)
+    assert "encode" in serial.extra["stages_ms"]
+
+
+def test_an_encoder_error_on_the_thread_reaches_the_caller(tmp_path, monkeypatch):
+    from olga import video
+
+    calls = []
+
+    def broken(self, frame):
+        calls.append(frame.pts)
+        if len(calls) == 3:
+            raise RuntimeError("encoder fell over")
+        frame.pts = self.frames
+        self.frames += 1
+        for packet in self.video.encode(frame):
+            self.container.mux(packet)
+
+    monkeypatch.setattr(video.Mp4Writer, "encode_frame", broken)
+    target = tmp_path / "x.mp4"
+    with pytest.raises(RuntimeError, match="encoder fell over"):
+        video.export_mp4("a ma", target, width=64, height=48, character=_character(),
+                         progress=False)
+    assert not target.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no temp file left
+    import threading
+
+    assert not [t for t in threading.enumerate() if t.name == "olga-encoder"]

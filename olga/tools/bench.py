@@ -1,4 +1,4 @@
-"""``olga bench deform|render|speech [--json]``: benchmarks that print figures and ratios
+"""``olga bench deform|render|speech|export [--json]``: benchmarks that print figures and ratios
 measured side by side in one run."""
 
 from __future__ import annotations
@@ -8,6 +8,7 @@ import json
 
 BENCHES = {
     "deform": "olga.tools.bench_deform",
+    "export": "olga.tools.bench_export",
     "render": "olga.render.bench",
     "speech": "olga.speech.bench",
 }

@@ -1,0 +1,89 @@
+"""``olga bench export [--json]``: text to MP4, the pipelined exporter against the serial one.
+
+The sentence of ``olga bench speech`` (20 words, about 5.8 s) is synthesised once and exported
+twice with the default character, 640 x 480 at 25 fps, in one run: by the serial path
+(``render_session(pipeline=False)``: draw, read back, convert, encode one after the other) and
+by the pipelined one (pixel-pack buffers, encoder thread).  For each: ``wall_s``, the process's
+``cpu_s``, ``realtime_factor`` (``audio_s / wall_s``), ``fps`` (frames per wall-clock second)
+and ``stages_ms`` per frame (``thread_*`` ran on the encoder thread, beside the others).  Then
+the two MP4s are decoded and their frames compared (``pixel_difference``), and the load
+average is given: the figures are wall-clock.  Targets: at least 2x real time, same pixels.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from olga.speech.bench import SENTENCE_20
+
+FPS = 25.0
+SIZE = (640, 480)
+TARGET_REALTIME = 2.0
+
+
+def _frames(path) -> np.ndarray:
+    import av
+
+    with av.open(str(path)) as c:
+        return np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
+
+
+def run(as_json: bool = False) -> dict:
+    from olga import speech, video
+
+    utterance = speech.synthesize(SENTENCE_20)
+    tracks = speech.tracks(utterance)
+    audio_s = utterance.duration
+    result = {"text": SENTENCE_20, "audio_s": round(audio_s, 3), "fps_video": FPS,
+              "size": list(SIZE), "load_average": [round(os.getloadavg()[0], 2)],
+              "cores": os.cpu_count()}
+    with tempfile.TemporaryDirectory(prefix="olga-bench-") as folder:
+        paths = {}
+        for name, pipeline in (("serial", False), ("pipelined", True)):
+            path = Path(folder) / f"{name}.mp4"
+            c0, t0 = time.process_time(), time.perf_counter()
+            info = video.export_mp4(utterance=utterance, tracks=tracks, path=path, fps=FPS,
+                                    width=SIZE[0], height=SIZE[1], progress=False,
+                                    pipeline=pipeline)
+            wall = time.perf_counter() - t0
+            cpu = time.process_time() - c0
+            stages = {k: round(v / info.frames, 3) for k, v in info.extra["stages_ms"].items()}
+            result[name] = {"wall_s": round(wall, 3), "cpu_s": round(cpu, 3),
+                            "realtime_factor": round(audio_s / wall, 3),
+                            "fps": round(info.frames / wall, 2), "frames": info.frames,
+                            "stages_ms": stages}
+            result["load_average"].append(round(os.getloadavg()[0], 2))
+            paths[name] = path
+        a, b = _frames(paths["serial"]), _frames(paths["pipelined"])
+        d = np.abs(a.astype(np.int16) - b.astype(np.int16)) if a.shape == b.shape else None
+        result["pixel_difference"] = (
+            {"max": int(d.max()), "mean": round(float(d.mean()), 6), "frames": len(a)}
+            if d is not None else {"error": f"frame arrays differ: {a.shape} vs {b.shape}"})
+    new, old = result["pipelined"], result["serial"]
+    for key in ("wall_s", "realtime_factor", "fps", "frames", "stages_ms"):  # the headline
+        result[key] = new[key]
+    result["speedup"] = round(old["wall_s"] / new["wall_s"], 3)
+    result["target_realtime_factor"] = TARGET_REALTIME
+    if not as_json:
+        print(f"export: {audio_s:.2f} s of speech ({len(SENTENCE_20.split())} words) -> MP4 "
+              f"{SIZE[0]}x{SIZE[1]} at {FPS:g} fps, {new['frames']} frames, default character")
+        for name in ("serial", "pipelined"):
+            r = result[name]
+            stages = ", ".join(f"{k} {v:.1f}" for k, v in r["stages_ms"].items())
+            print(f"  {name:<10} {r['wall_s']:7.2f} s wall ({r['cpu_s']:.2f} s CPU)  "
+                  f"{r['realtime_factor']:5.2f}x real time  {r['fps']:6.1f} frames/s")
+            print(f"             per frame, ms: {stages}")
+        pd = result["pixel_difference"]
+        verdict = "meets" if new["realtime_factor"] >= TARGET_REALTIME else "misses"
+        print(f"  pipelined / serial: {result['speedup']:.2f}x; {verdict} the "
+              f"{TARGET_REALTIME:g}x real-time target")
+        print(f"  decoded frames, serial vs pipelined: max difference {pd.get('max')}, mean "
+              f"{pd.get('mean')} over {pd.get('frames')} frames")
+        print(f"  load average {' -> '.join(f'{x:.2f}' for x in result['load_average'])} on "
+              f"{result['cores']} cores")
+    return result
