@@ -51,6 +51,9 @@ MERGE_GAP = 192
 MAX_RUNS = 12
 #: seconds the 2-opt improvement of the cell order may take when a plan is built
 ORDER_BUDGET_S = 0.05
+#: above this many cells the tour (a cells x cells distance matrix) is not built: the cells are
+#: sorted by their membership bits instead (deformators in evaluation order as the keys)
+MAX_TOUR_CELLS = 2048
 
 _ROW = np.dtype((np.void, 16))
 
@@ -88,6 +91,8 @@ def cell_tour(members: np.ndarray, budget_s: float = ORDER_BUDGET_S) -> np.ndarr
     c = len(members)
     if c <= 2:
         return np.arange(c, dtype=np.int64)
+    if c > MAX_TOUR_CELLS:  # the matrix would be too big: a plain sort by membership
+        return np.lexsort(~members.T[::-1]).astype(np.int64)
     a = members.astype(np.float32)
     hamming = a @ (1.0 - a).T
     hamming += hamming.T

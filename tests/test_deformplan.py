@@ -199,3 +199,23 @@ def test_a_replaced_deformator_reuses_the_order_and_the_other_steps(sheet):
     values = {p.name: 60.0 for p in params}
     np.testing.assert_allclose(edited.evaluate_homogeneous(values),
                                edited.evaluate_reference(values), atol=2e-6 * size_of(sheet))
+
+
+def test_many_cells_are_sorted_instead_of_toured(monkeypatch):
+    """A rig whose influences cut the mesh into more cells than MAX_TOUR_CELLS gets a sorted
+    order (no cells x cells matrix) and still evaluates as the reference."""
+    monkeypatch.setattr(deformplan, "MAX_TOUR_CELLS", 16)
+    rng = np.random.default_rng(8)
+    v = rng.uniform(-50, 50, (2000, 3)).astype(np.float32)
+    params = []
+    for i in range(12):
+        idx = np.sort(rng.choice(len(v), 700, replace=False))
+        d = Deformator("translation", idx, rng.uniform(0, 1, 700), amount=tuple(rng.normal(0, 2, 3)),
+                       drive=(0, 1))
+        params.append(Parameter(f"p{i}", "%", 0, 1, 0, deformators=[d]))
+    c = Character("cells", v, [[0, 1, 2]], [Part("p", 0, 1)], params)
+    _, members = deformplan.membership_cells(len(v), [p.deformators[0].indices for p in params])
+    assert len(members) > 16
+    values = {p.name: 0.9 for p in params}
+    np.testing.assert_allclose(c.evaluate_homogeneous(values), c.evaluate_reference(values),
+                               atol=1e-4)
