@@ -7,8 +7,10 @@ sources, requests, the last utterance, events); these commands only turn Tcl wor
 :class:`~olga.speech.speaker.Request` whose marks and end run Tcl scripts.  ``olga::stop``
 (a stage command) cuts the speech through the same speaker.
 
-``olga::say text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-smoothing f?
-?-command script? ?-mark script? ?-ssml? ?-interrupt?`` returns at once (an id).  The text is
+``olga::say ?speech? ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-smoothing f?
+?-command script? ?-mark script? ?-ssml? ?-interrupt? ?-audio file? ?-text transcript?
+?-textgrid file?`` returns at once (an id); ``-audio`` plays a recording instead of a voice
+(``olga.speech.sources``).  The text is
 synthesised sentence by sentence (live: clause by clause, so a long first sentence does not
 delay the first frame); ``-command`` runs when the last sentence has ended; a second ``say``
 waits for the first; ``-interrupt`` (or ``olga::stop``) cuts in.  With ``-ssml`` (or a text
@@ -19,18 +21,25 @@ starting with ``<speak``), ``-mark script`` is called as ``script NAME`` at the 
 from __future__ import annotations
 
 from olga.errors import OlgaError
-from olga.speech.speaker import Request, Speaker, TextSource
+from olga.speech.speaker import Request, Speaker, TextSource, UtteranceSource
 from olga.tclbridge import quote
 
 
-def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
+def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitch: int = 50,
         model: str = "rules", command: str | None = None, mark: str | None = None,
         marks: list | None = None, ssml: bool = False, interrupt: bool = False,
-        smoothing: float | None = None) -> int:
-    """Say `text`: returns at once (an id); the sound plays and the face follows.
+        smoothing: float | None = None, audio: str | None = None, text: str | None = None,
+        textgrid: str | None = None) -> int:
+    """Say the text `speech`: returns at once (an id); the sound plays and the face follows.
 
-    `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), `-rate` words per
-    minute (80-450), `-pitch` 0-100, `-model` the co-articulation model.  `-command` runs when
+    `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), or `BACKEND:VOICE`
+    (`piper:en_US-joe-medium`, `piper:/path/voice.onnx`), `-rate` words per minute (eSpeak
+    80-450, Piper 90-350), `-pitch` 0-100 (eSpeak), `-model` the co-articulation model.
+
+    A recording instead of a voice: `-audio FILE -text TRANSCRIPT` (aligned with its
+    transcript), `-audio FILE -textgrid FILE` (timed by a Praat TextGrid), `-audio FILE` alone
+    (its phones decoded); the recording plays and is the clock (aligned before the command
+    returns).  `-command` runs when
     the speech has ended.  A second `olga::say` waits for the first; `-interrupt` cuts in
     (as does `olga::stop`).  With `-ssml` (or text starting with `<speak`), `-mark script` is
     called as `script NAME` at each `<mark name="NAME"/>`.
@@ -57,7 +66,24 @@ def say(ctx, text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
         if mark:
             ctx.run_script(f"{mark} {quote(name)}")
 
-    req = Request(TextSource(text, voice, rate, pitch, ssml), model, smoothing,
+    if audio is not None:
+        from olga.speech import sources
+
+        if speech is not None and text is not None:
+            raise OlgaError("give the transcript once: as the text or with -text")
+        spoken = sources.utterance(text if text is not None else speech, audio=audio,
+                                   textgrid=textgrid)
+        source = UtteranceSource(spoken)
+    else:
+        if textgrid is not None:
+            raise OlgaError("-textgrid times a recording: give -audio FILE too")
+        if speech is not None and text is not None:
+            raise OlgaError("give the text once: as the first word or with -text")
+        said = speech if speech is not None else text
+        if said is None:
+            raise OlgaError("nothing to say: give a text, or a recording with -audio FILE")
+        source = TextSource(said, voice, rate, pitch, ssml)
+    req = Request(source, model, smoothing,
                   on_mark=on_mark if (table or mark) else None,
                   on_end=(lambda: ctx.run_script(command)) if command else None)
     return Speaker.of(ctx.require_session()).say(req, interrupt=interrupt)
@@ -69,8 +95,9 @@ def saying(ctx) -> bool:
     return bool(session is not None and session.speaker is not None and session.speaker.saying)
 
 
-SAY_SPEC = ("text ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
-            "?-smoothing f? ?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt?")
+SAY_SPEC = ("?speech? ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
+            "?-smoothing f? ?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt? "
+            "?-audio file? ?-text transcript? ?-textgrid file?")
 
 
 def register(table) -> None:

@@ -134,7 +134,7 @@ class TextSource:
     def check(self) -> None:
         from olga.speech import tts
 
-        tts.get_backend(self.backend).check(self.voice, self.rate, self.pitch)
+        tts.check(self.voice, self.rate, self.pitch, backend=self.backend)
         if not self.text.strip():
             raise OlgaError("nothing to say: the text is empty")
 
