@@ -172,6 +172,8 @@ class Step:
         weights = d.weights[sort]
         work = copy.copy(d)  # checked already: only the vertex numbering changes
         work.indices, work.weights = positions, weights
+        if getattr(d, "offsets", None) is not None:  # per-influence rows follow the sort
+            work.offsets = np.ascontiguousarray(d.offsets[sort])
         work.pivot, work.prototype, work.target = (
             _remap(d.pivot, rank), _remap(d.prototype, rank), _remap(d.target, rank))
         work.prepare()
@@ -290,6 +292,34 @@ class WeightedRotationStep(Step):
                 back(t)
 
 
+class MorphStep(Step):
+    """A morph (per-vertex offsets, a blendshape): ``x += A * Xp * w * offset`` on each run,
+    the offsets laid out per run like the weights (zero rows in the gaps)."""
+
+    def prepare(self) -> None:
+        self.off4 = []
+        positions, off4 = self.work.indices, self.work._off4
+        if self.gather:
+            self.off4.append(off4)
+            return
+        for a, b in self.runs:
+            o = np.zeros((b - a, 4), dtype=np.float32)
+            lo, hi = np.searchsorted(positions, (a, b))
+            o[positions[lo:hi] - a] = off4[lo:hi]
+            self.off4.append(o)
+
+    def apply(self, pos4: np.ndarray, activation: float) -> None:
+        k = activation * deform.morph_scale(self.work, pos4)
+        if k == 0.0:
+            return
+        k = np.float32(k)
+        if self.gather:
+            pos4[self.index] += self.off4[0] * k
+            return
+        for (a, b), o in zip(self.runs, self.off4, strict=True):
+            pos4[a:b] += o * k
+
+
 class ReferenceStep(Step):
     """Any kind without a fast path: :func:`olga.deform.apply` on the working array."""
 
@@ -309,6 +339,7 @@ STEPS = {
     "scaling": AffineStep,
     "translation": AffineStep,
     "pull": AffineStep,
+    "morph": MorphStep,
 }
 
 

@@ -219,3 +219,32 @@ def test_many_cells_are_sorted_instead_of_toured(monkeypatch):
     values = {p.name: 0.9 for p in params}
     np.testing.assert_allclose(c.evaluate_homogeneous(values), c.evaluate_reference(values),
                                atol=1e-4)
+
+
+@pytest.mark.parametrize("max_runs", [deformplan.MAX_RUNS, 0])
+def test_morphs_evaluate_as_the_reference_in_the_plan(max_runs, monkeypatch):
+    """The fifth kind: direct and target-mode morphs among affine deformators, overlapping,
+    through MorphStep (runs) and through its gather fallback."""
+    monkeypatch.setattr(deformplan, "MAX_RUNS", max_runs)  # 0: every step gathers
+    rng = np.random.default_rng(21)
+    v = rng.uniform(-50, 50, (3000, 3)).astype(np.float32)
+    params = []
+    for i in range(10):
+        idx = np.sort(rng.choice(len(v), 400, replace=False)) if i % 2 else np.arange(300 * i, 300 * i + 500)
+        w = rng.uniform(0.2, 1, idx.size).astype(np.float32)
+        if i % 3 == 0:
+            d = Deformator("translation", idx, w, amount=tuple(rng.normal(0, 3, 3)), drive=(0, 1))
+        else:
+            kw = {}
+            if i % 3 == 2:
+                kw = dict(prototype=PointRef(vertex=int(idx[7])),
+                          target=PointRef.at(v[idx[7]] + rng.normal(0, 4, 3)))
+            d = Deformator("morph", idx, w, offsets=rng.normal(0, 5, (idx.size, 3)), drive=(0, 1), **kw)
+        params.append(Parameter(f"p{i}", "%", 0, 1, 0, deformators=[d]))
+    c = Character("morphs", v, [[0, 1, 2]], [Part("p", 0, 1)], params)
+    kinds = {type(s).__name__ for s in c.plan().steps}
+    assert "MorphStep" in kinds and "ReferenceStep" not in kinds
+    assert all(s.gather == (max_runs == 0) for s in c.plan().steps)
+    for values in ({p.name: 0.8 for p in params}, {p.name: float(rng.uniform()) for p in params}):
+        np.testing.assert_allclose(c.evaluate_homogeneous(values), c.evaluate_reference(values),
+                                   atol=1e-4)
