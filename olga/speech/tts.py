@@ -222,7 +222,11 @@ def check(voice: str = "en", rate: int = 175, pitch: int = 50,
 def synthesize(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
                ssml: bool = False, backend: str = DEFAULT_BACKEND) -> Utterance:
     """Speak ``text`` with the named backend (or the one ``voice`` names: see
-    :func:`parse_voice`); see the module docstring."""
+    :func:`parse_voice`); see the module docstring.  The text (and SSML) is checked first
+    (``olga.speech.ssml.check_text``)."""
+    from olga.speech.ssml import check_text
+
+    check_text(text, ssml)
     backend, voice = parse_voice(voice, backend)
     return get_backend(backend).synthesize(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml)
 
@@ -232,6 +236,9 @@ def stream(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
            unit: str = "sentence") -> Iterator[Utterance]:
     """Per-sentence Utterances as they are ready (see the module docstring); ``unit="clause"``
     cuts at every clause end (commas too), for a shorter wait before the first part."""
+    from olga.speech.ssml import check_text
+
+    check_text(text, ssml)
     backend, voice = parse_voice(voice, backend)
     return get_backend(backend).stream(text, voice=voice, rate=rate, pitch=pitch, ssml=ssml,
                                        unit=unit)
