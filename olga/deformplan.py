@@ -37,6 +37,7 @@ position -> file vertex, ``rank (n,) int64`` the inverse.
 from __future__ import annotations
 
 import copy
+import threading
 import time
 
 import numpy as np
@@ -417,6 +418,7 @@ class Plan:
 #: the last few plans built, so a character rebuilt around the same rest vertices (the editor
 #: makes a new Character for every edit) reuses the vertex order
 _recent: list[Plan] = []
+_recent_lock = threading.Lock()  # characters are evaluated on other threads too (detached())
 
 
 def _same_array(a: np.ndarray, b: np.ndarray) -> bool:
@@ -428,12 +430,13 @@ def _same_array(a: np.ndarray, b: np.ndarray) -> bool:
 
 def remember(plan: Plan) -> None:
     """Put ``plan`` first among the recent plans (it is in use)."""
-    if _recent and _recent[0] is plan:
-        return
-    if plan in _recent:
-        _recent.remove(plan)
-    _recent.insert(0, plan)
-    del _recent[4:]
+    with _recent_lock:
+        if _recent and _recent[0] is plan:
+            return
+        if plan in _recent:
+            _recent.remove(plan)
+        _recent.insert(0, plan)
+        del _recent[4:]
 
 
 def plan_for(rest_vertices: np.ndarray, deformators: list[Deformator]) -> Plan:
@@ -441,10 +444,11 @@ def plan_for(rest_vertices: np.ndarray, deformators: list[Deformator]) -> Plan:
     same rest-vertex array and as many deformators, updated (:meth:`Plan.updated`), else a new
     one."""
     deformators = list(deformators)
-    for i, plan in enumerate(_recent):
+    with _recent_lock:
+        recent = list(_recent)
+    for plan in recent:
         if _same_array(plan.rest, rest_vertices) and len(plan.deformators) == len(deformators):
             plan = plan.updated(deformators)
-            _recent[i] = plan
             remember(plan)
             return plan
     plan = Plan(rest_vertices, deformators)
