@@ -97,6 +97,7 @@ bench: setup
 	$(VENV)/bin/olga bench deform
 	$(VENV)/bin/olga bench render
 	$(VENV)/bin/olga bench speech
+	$(VENV)/bin/olga bench export
 
 clean:
 	rm -rf $(VENV) $(LATEST) .tools build dist *.egg-info
