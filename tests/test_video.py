@@ -390,3 +390,28 @@ def test_camera_moves_of_a_script_are_filmed(tmp_path):
         frames = [f.to_ndarray(format="rgb24").astype(int) for f in c.decode(video=0)]
     assert np.abs(frames[1] - frames[0]).mean() < 1.0
     assert np.abs(frames[8] - frames[0]).mean() > 3.0
+
+
+def test_every_mp4_goes_through_one_commit_or_abort_path(tmp_path):
+    """Mp4Output: nothing at the target unless the block ends well; audio that came only after
+    the frames were encoded is muxed in without re-encoding them."""
+    from olga.video import Mp4Output
+
+    target = tmp_path / "v.mp4"
+    target.write_bytes(b"old")
+    image = np.full((48, 64, 3), 120, np.uint8)
+    with pytest.raises(RuntimeError, match="stop"):
+        with Mp4Output(target, 64, 48, 25.0) as mp4:
+            mp4.write(image)
+            raise RuntimeError("stop")
+    assert target.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.mp4"]
+    with Mp4Output(target, 64, 48, 25.0) as mp4:  # opened without audio
+        for _ in range(25):
+            mp4.write(image)
+        mp4.finish(np.sin(np.arange(22050) / 10.0).astype(np.float32) * 0.5, 22050)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["v.mp4"]
+    with av.open(str(target)) as c:
+        assert c.streams.audio[0].codec_context.sample_rate == 22050
+        frames = list(c.decode(video=0))
+    assert len(frames) == 25 and frames[0].pts == 0

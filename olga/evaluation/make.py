@@ -149,7 +149,7 @@ def _render_all(out: Path, rows, tokens, characters, fps, width, height, log) ->
     black = np.zeros((height, width, 3), np.uint8)
     frames = 0
     total = len(rows)
-    bar = video.Progress(total, "stimuli", unit="videos") if video._want_progress(None, 10 * total) else None
+    bar = video.Progress(total, "stimuli", unit="videos") if video.want_progress(None, 10 * total) else None
     for i, r in enumerate(rows, 1):
         tok = tokens[(r.consonant, r.vowel, r.repetition)]
         face, audible = S.CONDITIONS[r.condition]
