@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from olga import cli, fileio
+from olga import cli, fileio, wav
 from olga.errors import OlgaError
 from olga.speech import export, tts
 from olga.speech.models import get_model
@@ -25,7 +25,7 @@ def spoken():
 def test_wav_roundtrip(tmp_path, spoken):
     u, _ = spoken
     path = export.write_wav(u, tmp_path / "x.wav")
-    samples, sr = export.read_wav(path)
+    samples, sr = wav.read_wav(path)
     assert sr == u.sample_rate and np.array_equal(samples, u.samples)
     assert os.listdir(tmp_path) == ["x.wav"]  # no temporary file left behind
 

@@ -14,6 +14,7 @@ import json
 import numpy as np
 import pytest
 
+from olga import wav
 from olga.speech import align, export, tts
 from olga.speech.models import get_model
 from olga.speech.tts import Segment
@@ -35,10 +36,10 @@ RUNNING = {
 def _export(tmp_path, text, model, rate, voice="en"):
     u = tts.synthesize(text, voice=voice, rate=rate)
     tracks = get_model(model).tracks(u)
-    wav, js = tmp_path / "a.wav", tmp_path / "a.json"
-    export.write_wav(u, wav)
+    audio, js = tmp_path / "a.wav", tmp_path / "a.json"
+    export.write_wav(u, audio)
     export.write_json(u, tracks, js)
-    samples, sr = export.read_wav(wav)
+    samples, sr = wav.read_wav(audio)
     doc = json.loads(js.read_text())
     assert doc["sample_rate"] == sr
     segs = [Segment(p["phoneme"], p["start"], p["end"], word=-1 if p["phoneme"].startswith("_")

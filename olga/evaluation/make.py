@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from olga import wav
 from olga.errors import OlgaError
 from olga.evaluation import stimuli as S
 
@@ -85,7 +86,7 @@ def make_set(out, *, consonants=S.CONSONANTS, vowels=tuple(S.VOWELS),
             continue
         utt, tracks = synthesize_token(r.consonant, r.vowel, rate, voice, model)
         d = S.degrade(utt.float_samples(), utt.sample_rate, snr, r.seed)
-        mix16, clean16 = S.to_int16(d["mix"]), S.to_int16(d["clean"])
+        mix16, clean16 = wav.to_int16(d["mix"]), wav.to_int16(d["clean"])
         measured = S.measured_snr(mix16 / 32768.0, clean16 / 32768.0, utt.sample_rate)
         tokens[key] = dict(utt=utt, tracks=tracks, mix=mix16, clean=clean16, snr=measured,
                            sr=utt.sample_rate, duration=len(mix16) / utt.sample_rate)
@@ -98,8 +99,8 @@ def make_set(out, *, consonants=S.CONSONANTS, vowels=tuple(S.VOWELS),
             r.measured_snr = round(tok["snr"], 4)
             written = tok.setdefault("written", set())
             if r.wav not in written:  # once per token (an interrupted make is overwritten)
-                S.write_wav(out / r.wav, tok["mix"] / 32768.0, tok["sr"])
-                S.write_wav(out / r.clean, tok["clean"] / 32768.0, tok["sr"])
+                wav.write_wav(out / r.wav, tok["mix"], tok["sr"])
+                wav.write_wav(out / r.clean, tok["clean"], tok["sr"])
                 written.add(r.wav)
     log(f"{len(tokens)} tokens synthesized, noise at {snr:g} dB SNR "
         f"(measured {min(t['snr'] for t in tokens.values()):.3f} .. "

@@ -20,6 +20,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from olga import wav
 from olga.errors import OlgaError
 from olga.evaluation import stimuli as S
 
@@ -146,7 +147,7 @@ def load_media(path: Path):
             chunks = [f.to_ndarray().reshape(-1) for f in c.decode(audio=0)]
             x = np.concatenate(chunks) if chunks else np.zeros(0, np.float32)
             n = int(round(len(frames) / fps * sr))
-            samples = np.clip(np.round(x[:n] * 32767), -32768, 32767).astype(np.int16)
+            samples = wav.to_int16(x[:n])  # the toolkit's one float -> int16 scale
     return frames, fps, samples, sr
 
 

@@ -159,10 +159,6 @@ def degrade(speech: np.ndarray, sample_rate: int, snr_db: float, seed: int,
             "noise_db": rms_db(noise), "snr_db": speech_db - rms_db(noise)}
 
 
-def to_int16(x: np.ndarray) -> np.ndarray:
-    return np.clip(np.round(np.asarray(x) * 32768.0), -32768, 32767).astype(np.int16)
-
-
 def measured_snr(mix: np.ndarray, clean: np.ndarray, sample_rate: int) -> float:
     """SNR in dB of a produced stimulus: active level of ``clean`` minus the RMS level of
     ``mix - clean`` (both as written, e.g. int16 samples / 32768)."""
@@ -279,26 +275,12 @@ def presentation_order(rows: list[Stimulus], subject: str, seed: int = DEFAULT_S
 # ---------------------------------------------------------------------------- files
 
 
-def write_wav(path: Path, samples: np.ndarray, sample_rate: int) -> None:
-    import wave
-
-    from olga.fileio import atomic_write
-
-    buf = io.BytesIO()
-    with wave.open(buf, "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(int(sample_rate))
-        w.writeframes(to_int16(samples).astype("<i2").tobytes())
-    atomic_write(path, buf.getvalue())
-
-
 def read_wav(path: Path) -> tuple[np.ndarray, int]:
-    """``(k,) float64`` in [-1, 1) and the sample rate."""
-    from olga.speech.export import read_wav as read16
+    """``(k,) float64`` in [-1, 1) (``int16 / 32768``) and the sample rate."""
+    from olga import wav
 
-    x, sr = read16(path)
-    return x.astype(np.float64) / 32768.0, sr
+    x, sr = wav.read_wav(path)
+    return x.astype(np.float64) / wav.SCALE, sr
 
 
 def manifest_csv(rows: list[Stimulus]) -> str:

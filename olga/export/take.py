@@ -11,15 +11,13 @@ Units: seconds, the parameters' own units (degrees, percent), millimetres.
 
 from __future__ import annotations
 
-import io
-import wave
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from olga import wav
 from olga.errors import OlgaError
-from olga.fileio import atomic_write
 from olga.video import DEFAULT_LIMIT, SessionFrames, Soundtrack
 
 
@@ -147,21 +145,9 @@ def of_script(script, *, character=None, fps: float, duration: float | None = No
         return stop.code
 
 
-def wav_bytes(samples: np.ndarray, rate: int) -> bytes:
-    """16-bit mono PCM WAV of ``samples (k,) float32`` in [-1, 1]."""
-    pcm = np.round(np.clip(samples, -1.0, 1.0) * 32767.0).astype("<i2")
-    buf = io.BytesIO()
-    with wave.open(buf, "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(int(rate))
-        w.writeframes(pcm.tobytes())
-    return buf.getvalue()
-
-
 def write_audio(take: Take, path) -> Path | None:
     """The take's sound as a WAV at ``path`` (atomically); None (and no file) when silent."""
     audio = take.audio()
     if audio is None:
         return None
-    return atomic_write(Path(path), wav_bytes(*audio))
+    return wav.write_wav(Path(path), *audio)

@@ -14,38 +14,20 @@ from __future__ import annotations
 
 import io
 import json
-import wave
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from olga.errors import OlgaError
 from olga.fileio import atomic_write
 from olga.speech.tts import Utterance
 
 
-def wav_bytes(utterance: Utterance) -> bytes:
-    buf = io.BytesIO()
-    with wave.open(buf, "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(int(utterance.sample_rate))
-        w.writeframes(np.ascontiguousarray(utterance.samples, dtype="<i2").tobytes())
-    return buf.getvalue()
-
-
 def write_wav(utterance: Utterance, path) -> Path:
-    """16-bit mono PCM WAV at the utterance's sample rate."""
-    return atomic_write(path, wav_bytes(utterance))
+    """16-bit mono PCM WAV of the utterance's samples as they are (``olga.wav``, atomic)."""
+    from olga import wav
 
-
-def read_wav(path) -> tuple[np.ndarray, int]:
-    """``samples (k,) int16`` and the sample rate of a mono 16-bit WAV."""
-    with wave.open(str(path), "rb") as w:
-        if w.getsampwidth() != 2 or w.getnchannels() != 1:
-            raise OlgaError(f"{path}: expected 16-bit mono WAV")
-        return np.frombuffer(w.readframes(w.getnframes()), "<i2").astype(np.int16), w.getframerate()
+    return wav.write_wav(path, utterance.samples, utterance.sample_rate)
 
 
 def timing(utterance: Utterance, tracks: dict) -> dict:
