@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from olga.build import CharacterBuilder, smoothstep
+from olga.build import CharacterBuilder
 from olga.character import Character
+from olga.maths import smoothstep
 
 HERE = Path(__file__).resolve().parent
 

@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from olga.build import CharacterBuilder, smoothstep
+from olga.build import CharacterBuilder
+from olga.maths import smoothstep
 
 # --------------------------------------------------------------------------- geometry
 

@@ -297,7 +297,7 @@ class EditorWindow:
         view.bind("<Button-5>", lambda ev: self._wheel(-1))
 
     def _wheel(self, steps: int) -> None:
-        from olga.render.tkview import ZOOM_STEP
+        from olga.render.camera import ZOOM_STEP
 
         self.command(f"olga::edit::view zoom {ZOOM_STEP ** steps:.5f}", echo=False)
 
@@ -337,7 +337,7 @@ class EditorWindow:
         d["x"], d["y"] = ev.x, ev.y
         if abs(ev.x - d["x0"]) + abs(ev.y - d["y0"]) > CLICK_PIXELS:
             d["moved"] = True
-        from olga.render.tkview import ORBIT_PER_PIXEL
+        from olga.render.camera import ORBIT_PER_PIXEL
 
         if d["kind"] == "orbit":
             self.command(f"olga::edit::view orbit {-dx * ORBIT_PER_PIXEL:.3f} "

@@ -156,9 +156,3 @@ class CharacterBuilder:
             colors,
             self.metadata,
         )
-
-
-def smoothstep(edge0: float, edge1: float, x: np.ndarray) -> np.ndarray:
-    """0 below ``edge0``, 1 above ``edge1``, a smooth cubic between (works for edge0 > edge1)."""
-    t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)

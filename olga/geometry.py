@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from olga.maths import unit
+
 
 class NormalSolver:
     """Smooth vertex normals for a fixed triangle list, recomputed per frame.
@@ -69,7 +71,8 @@ class NormalSolver:
                 self._last = (v, faces, out.copy())
                 return out
         faces = np.ascontiguousarray(self.face_normals_t(v).T)  # (m, 3)
-        out = _unit_rows(np.asarray(self._incidence @ faces, dtype=np.float32))
+        out = np.asarray(self._incidence @ faces, dtype=np.float32)
+        unit(out, out=out)
         self.last_recomputed = self.n
         self._last = (v, faces, out.copy())
         return out
@@ -86,7 +89,8 @@ class NormalSolver:
         faces[dirty] = np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                                  a[0] * b[1] - a[1] * b[0]], axis=1)
         out = last_normals.copy()
-        out[touched] = _unit_rows(np.asarray(rows @ faces, dtype=np.float32))
+        sums = np.asarray(rows @ faces, dtype=np.float32)
+        out[touched] = unit(sums, out=sums)
         self.last_recomputed = len(touched)
         return out
 
@@ -110,11 +114,3 @@ class NormalSolver:
                 cache.pop(next(iter(cache)))
             cache[key] = region
         return region
-
-
-def _unit_rows(a: np.ndarray) -> np.ndarray:
-    """``a (k, 3)`` with each row scaled to unit length, in place (zero rows stay zero)."""
-    length = np.sqrt(np.einsum("ij,ij->i", a, a))
-    length[length == 0] = 1.0
-    a /= length[:, None]
-    return a

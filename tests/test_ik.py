@@ -14,6 +14,7 @@ from rigs import humanoid
 
 from olga import paths
 from olga.anim import ik
+from olga.maths import unit
 
 #: how far (mm) the hand tip may be from the pointing line
 LINE_TOLERANCE = 3.0
@@ -111,7 +112,7 @@ def test_gaze_looks_at_the_target(character):
     for target in [origin + (300, 0, 600), origin + (-250, 150, 500), origin + (0, -100, 900)]:
         pose = gaze.pose(target, head=0.6)
         looking = gaze.looking(pose)
-        want = ik.unit(target - gaze.origin(pose))
+        want = unit(target - gaze.origin(pose))
         assert np.degrees(np.arccos(np.clip(looking @ want, -1, 1))) < 1.0
         eye_az = abs(pose["gaze_yaw"])
         head_az = abs(pose["neck_yaw"])

@@ -26,6 +26,7 @@ import numpy as np
 from olga.anim import idle as idle_
 from olga.anim import ik
 from olga.errors import OlgaError
+from olga.maths import unit
 from olga.tclbridge import Rows
 
 ROWS = Rows()
@@ -51,7 +52,7 @@ class Target:
 
     def direction_from(self, origin) -> np.ndarray:
         if self.is_point:
-            return ik.unit(self.vector - np.asarray(origin, dtype=np.float64))
+            return unit(self.vector - np.asarray(origin, dtype=np.float64))
         return self.vector
 
     def point_from(self, origin, distance: float = 1000.0) -> np.ndarray:

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from olga.anim.mixer import ADD, HOLD, Channel, Mixer
+from olga.maths import smoothstep
 
 LAYER = "idle"
 BLINK_CLOSE, BLINK_SHUT, BLINK_OPEN = 0.08, 0.04, 0.16
@@ -46,16 +47,11 @@ BREATHS_PER_MINUTE = 14.0
 FADE = 0.5
 
 
-def _smooth(x):
-    x = np.clip(x, 0.0, 1.0)
-    return x * x * (3.0 - 2.0 * x)
-
-
 def blink_shape(s) -> np.ndarray:
     """Lid closure 0..1 at ``s`` seconds after a blink starts (array in, array out)."""
     s = np.asarray(s, dtype=np.float64)
-    close = _smooth(s / BLINK_CLOSE)
-    opening = 1.0 - _smooth((s - BLINK_CLOSE - BLINK_SHUT) / BLINK_OPEN)
+    close = smoothstep(0.0, 1.0, s / BLINK_CLOSE)
+    opening = 1.0 - smoothstep(0.0, 1.0, (s - BLINK_CLOSE - BLINK_SHUT) / BLINK_OPEN)
     return np.where(s < 0, 0.0, np.where(s < BLINK_CLOSE + BLINK_SHUT, close, np.maximum(opening, 0.0)))
 
 
@@ -164,7 +160,7 @@ class Saccades:
         if k == 0:
             return 0.0
         prev, cur = self._target(k - 1), self._target(k)
-        w = float(_smooth((t - times[k - 1]) / self.JUMP))
+        w = float(smoothstep(0.0, 1.0, (t - times[k - 1]) / self.JUMP))
         return float(prev[axis] + w * (cur[axis] - prev[axis]))
 
 
@@ -177,7 +173,7 @@ class Breathing:
 
     def at(self, t):
         x = (float(t) / self.period + self.phase) % 1.0
-        return float(_smooth(x / 0.4) if x < 0.4 else 1.0 - _smooth((x - 0.4) / 0.6))
+        return float(smoothstep(0.0, 1.0, x / 0.4) if x < 0.4 else 1.0 - smoothstep(0.0, 1.0, (x - 0.4) / 0.6))
 
 
 @dataclass

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from olga.errors import OlgaError
+from olga.maths import unit
 
 DIRECTIONS = {
     "left": (1.0, 0.0, 0.0),
@@ -60,13 +61,6 @@ class IKError(OlgaError, ValueError):
 
 
 # ---------------------------------------------------------------------------- pure maths
-
-
-def unit(v: np.ndarray) -> np.ndarray:
-    """``v (..., 3)`` scaled to length 1 (zero vectors stay zero)."""
-    v = np.asarray(v, dtype=np.float64)
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-12)
 
 
 def direction(azimuth: float, elevation: float) -> np.ndarray:

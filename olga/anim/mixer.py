@@ -60,8 +60,9 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
-from olga.anim.trajectory import INTERPOLATIONS, smoothstep, takeover
+from olga.anim.trajectory import INTERPOLATIONS, takeover
 from olga.errors import OlgaError, ParameterError
+from olga.maths import smoothstep
 
 SET, ADD = "set", "add"
 MODES = (SET, ADD)
@@ -97,7 +98,9 @@ def default_layers() -> dict[str, Layer]:
     }
 
 
-class _Constant:
+class Constant:
+    """A curve that is one value (``curve.at(t)`` of a channel): a held or scrubbed value."""
+
     def __init__(self, value: float):
         self.value = float(value)
 
@@ -141,13 +144,13 @@ class Channel:
     def weight(self, t: float) -> float:
         w = 1.0
         if self.fade_in > 0 and t < self.t_full:
-            w = smoothstep((t - (self.t_full - self.fade_in)) / self.fade_in)
+            w = smoothstep(0.0, 1.0, (t - (self.t_full - self.fade_in)) / self.fade_in)
         elif t < self.t_full:
             w = 0.0
         if self.on_end == FADE and t > self.t_end:
             if self.fade_out <= 0:
                 return 0.0
-            w *= 1.0 - smoothstep((t - self.t_end) / self.fade_out)
+            w *= 1.0 - smoothstep(0.0, 1.0, (t - self.t_end) / self.fade_out)
         return w
 
     @property
@@ -157,7 +160,7 @@ class Channel:
 
     def freeze(self, t: float) -> None:
         """Stop moving: hold the value at ``t`` and end there."""
-        self.curve = _Constant(self.value(t))
+        self.curve = Constant(self.value(t))
         self.start = min(self.start, t)
         self.t_end = min(self.t_end, t)
 

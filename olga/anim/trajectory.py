@@ -30,6 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from olga.errors import OlgaError
+from olga.maths import smoothstep
 
 INTERPOLATIONS = ("linear", "smooth", "step")
 #: seconds over which a trajectory whose first key is at 0 blends in from the current value
@@ -38,15 +39,6 @@ TAKEOVER = 0.1
 
 class TrajectoryError(OlgaError, ValueError):
     """Keys that do not make a trajectory."""
-
-
-def smoothstep(x):
-    """``3x² - 2x³`` on [0, 1], 0 below, 1 above (scalar or array)."""
-    if isinstance(x, float | int):
-        x = 0.0 if x < 0.0 else 1.0 if x > 1.0 else float(x)
-        return x * x * (3.0 - 2.0 * x)
-    x = np.clip(x, 0.0, 1.0)
-    return x * x * (3.0 - 2.0 * x)
 
 
 def parse_keys(keys: Sequence[float] | Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
@@ -182,12 +174,12 @@ class Trajectory:
         if isinstance(t, float | int):
             v = self._scalar(float(t))
             if self.blend_from is not None and self.blend_time > 0:
-                v = self.blend_from + (v - self.blend_from) * smoothstep(t / self.blend_time)
+                v = self.blend_from + (v - self.blend_from) * smoothstep(0.0, 1.0, t / self.blend_time)
             return float(v)
         ta = np.asarray(t, dtype=np.float64)
         out = self._curve(np.atleast_1d(ta))
         if self.blend_from is not None and self.blend_time > 0:
-            w = smoothstep(np.atleast_1d(ta) / self.blend_time)
+            w = smoothstep(0.0, 1.0, np.atleast_1d(ta) / self.blend_time)
             out = self.blend_from + (out - self.blend_from) * w
         return float(out[0]) if ta.ndim == 0 else out
 

@@ -632,6 +632,8 @@ class MainWindow:
         return menubar
 
     def _bind_mouse(self, widget) -> None:
+        from olga.render.camera import ORBIT_PER_PIXEL, ZOOM_STEP
+
         state = {}
 
         def press(e):
@@ -642,7 +644,8 @@ class MainWindow:
             state["xy"] = (e.x, e.y)
             dx, dy = e.x - x0, e.y - y0
             if how == "orbit":
-                self.command(f"olga::camera orbit {-dx * 0.4:.3f} {dy * 0.4:.3f}", echo=False)
+                self.command(f"olga::camera orbit {-dx * ORBIT_PER_PIXEL:.3f} "
+                             f"{dy * ORBIT_PER_PIXEL:.3f}", echo=False)
             else:
                 h = max(1, widget.winfo_height())
                 self.command(f"olga::camera pan {-dx / h:.5f} {dy / h:.5f}", echo=False)
@@ -652,10 +655,12 @@ class MainWindow:
         widget.bind("<ButtonPress-2>", press)
         widget.bind("<B2-Motion>", lambda e: drag(e, "pan"))
         widget.bind("<Shift-B1-Motion>", lambda e: drag(e, "pan"))
-        widget.bind("<Button-4>", lambda e: self.command("olga::camera zoom 1.1", echo=False))
-        widget.bind("<Button-5>", lambda e: self.command("olga::camera zoom 0.909", echo=False))
-        widget.bind("<MouseWheel>", lambda e: self.command(
-            f"olga::camera zoom {1.1 if e.delta > 0 else 0.909}", echo=False))
+        def zoom(steps: int) -> None:
+            self.command(f"olga::camera zoom {ZOOM_STEP ** steps:.5f}", echo=False)
+
+        widget.bind("<Button-4>", lambda e: zoom(1))
+        widget.bind("<Button-5>", lambda e: zoom(-1))
+        widget.bind("<MouseWheel>", lambda e: zoom(1 if e.delta > 0 else -1))
 
     # ------------------------------------------------------------------ actions
 

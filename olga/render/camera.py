@@ -28,6 +28,12 @@ EYE_LANDMARKS = (
 
 PRESETS = ("face", "body")
 
+# navigation: the one set the main window, its fallback view and the editor all use
+#: degrees of orbit per pixel dragged
+ORBIT_PER_PIXEL = 0.4
+#: zoom factor per wheel step (closer; its inverse moves away)
+ZOOM_STEP = 1.12
+
 
 def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     """View matrix ``(4, 4) float32`` of an eye at ``eye (3,)`` looking at ``target (3,)``."""

@@ -29,11 +29,8 @@ import time
 import numpy as np
 
 from olga.errors import MissingDependency, OlgaError
+from olga.render.camera import ORBIT_PER_PIXEL, ZOOM_STEP
 
-#: degrees of orbit per pixel dragged
-ORBIT_PER_PIXEL = 0.4
-#: zoom factor per wheel step
-ZOOM_STEP = 1.12
 #: after this many milliseconds without a change, redraw once with full multisampling
 REFINE_AFTER_MS = 200
 

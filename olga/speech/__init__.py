@@ -10,10 +10,15 @@ Importing this package loads no TTS engine: eSpeak NG is loaded on the first syn
 
 from __future__ import annotations
 
-PARAMETERS = (
-    "jaw_rotation", "mouth_width", "lip_rounding", "lip_protrusion",
-    "labiodental_occlusion", "bilabial_occlusion", "tongue_tip_elevation",
-)
+
+def __getattr__(name):
+    # PARAMETERS: the seven articulation parameters, listed once, in the rule table
+    # (olga/speech/tables/rules.json "parameters", read by olga.speech.rules); read on first use
+    if name == "PARAMETERS":
+        from olga.speech.rules import PARAMETERS
+
+        return PARAMETERS
+    raise AttributeError(f"module 'olga.speech' has no attribute {name!r}")
 
 
 def synthesize(text, voice="en", rate=175, pitch=50, ssml=False, backend="espeak"):

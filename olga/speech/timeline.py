@@ -35,16 +35,6 @@ LAYER = "timeline"
 LAYER_PRIORITY = 45.0
 
 
-class _Constant:
-    """A curve that is one value (a channel's ``curve.at(t)``)."""
-
-    def __init__(self, value: float):
-        self.value = float(value)
-
-    def at(self, t):
-        return self.value
-
-
 class TimelineModel:
     """What the timeline shows and does for one session, without widgets.  See the module
     docstring.  ``now`` arguments are session times (seconds); ``t`` times within the
@@ -144,7 +134,7 @@ class TimelineModel:
 
     def scrub(self, t: float) -> dict[str, float]:
         """Show the articulation at utterance time ``t`` (no sound); returns the values."""
-        from olga.anim.mixer import HOLD, SET, Channel
+        from olga.anim.mixer import HOLD, SET, Channel, Constant
 
         if self.playing():
             raise OlgaError("cannot scrub while the utterance plays (olga::stop cuts it)")
@@ -159,10 +149,10 @@ class TimelineModel:
         for name, v in values.items():
             ch = live.get(name)
             if ch is None or not ch.held:
-                ch = mixer.add_channel(Channel(name, lay, SET, _Constant(v), now, 0.0, 0.0,
+                ch = mixer.add_channel(Channel(name, lay, SET, Constant(v), now, 0.0, 0.0,
                                                on_end=HOLD))
                 ch.held = True  # holds until replaced: not moving, so the loop may sleep
-            ch.curve = _Constant(v)
+            ch.curve = Constant(v)
             self._channels.append(ch)
         self.scrubbed = (self.spoken.id, min(max(float(t), 0.0), self.spoken.duration))
         session.changed()

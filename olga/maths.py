@@ -1,0 +1,40 @@
+"""Small pure maths helpers shared by the core, the character builders and the editor: one of
+each.
+
+- :func:`smoothstep`: GLSL's cubic step (fades, blinks, weight maps; the editor's brush
+  profiles, ``editor.meshops.falloff``, are built on the same curve);
+- :func:`unit`: vectors scaled to length 1 (normals, directions).
+
+Scalars in, scalars out where the callers are per-frame (Python arithmetic beats numpy for one
+number); arrays in, arrays out otherwise.  No loops over elements.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def smoothstep(edge0: float, edge1: float, x):
+    """0 at or before ``edge0``, 1 at or after ``edge1``, ``3t² - 2t³`` between, with ``t = (x -
+    edge0) / (edge1 - edge0)`` (``edge0 > edge1`` runs the other way).  A Python number gives a
+    float; an array gives a float64 array of its shape."""
+    if isinstance(x, float | int):
+        t = (x - edge0) / (edge1 - edge0)
+        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else float(t)
+        return t * t * (3.0 - 2.0 * t)
+    t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def unit(v, out: np.ndarray | None = None) -> np.ndarray:
+    """``v (..., 3)`` with each vector scaled to length 1; zero vectors stay zero.  By default
+    a new float64 array; with ``out`` (e.g. ``out=v`` for a float32 array of normals) the
+    result is written there, in its dtype."""
+    a = np.asarray(v, dtype=np.float64) if out is None else np.asarray(v)
+    length = np.sqrt(np.einsum("...i,...i->...", a, a))
+    if out is None:
+        length = length[..., None]
+        return np.divide(a, length, out=np.zeros_like(a), where=length > 1e-12)
+    length[length == 0] = 1.0
+    np.divide(a, length[..., None], out=out)
+    return out
