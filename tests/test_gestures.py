@@ -404,20 +404,42 @@ def test_heads_run_every_template(name):
             assert abs(values[n] - stage.neutral(n)) < 1e-6, n
 
 
+def _moving(values: dict) -> set[str]:
+    return {n for n, v in values.items() if np.ptp(v) > 1e-6}
+
+
 def test_armless_character_points_with_the_head():
     stage = Stage(humanoid(arms=False))
+    assert stage.eval("olga::hasparam elbow_right") == "0"
     length = stage.start("point right -hold 0.5")
     _, v = stage.play(length / 2, ["neck_yaw"])
     assert v["neck_yaw"].min() < -10
-    length = stage.start("wave")
-    stage.play(length + 0.5)
+    stage.play(length / 2 + 0.5)
+    length = stage.start("wave")  # no arm to wave: the head rocks instead
+    _, v = stage.play(length + 0.5)
+    assert _moving(v) == {"neck_roll"} and v["neck_roll"].max() > 3 and v["neck_roll"].min() < -3
+    assert stage.tcl.background_errors == 0
+    _all_back(stage)
 
 
 def test_headless_character_without_neck_or_gaze():
+    """Without neck and eyes, looking and nodding move nothing (and fail nothing); the other
+    gestures play on what the character has and come back."""
     stage = Stage(humanoid(neck=False, gaze=False))
+    arm = {"elbow_right", "shoulder_right_pitch", "shoulder_right_roll", "shoulder_right_yaw"}
+    moved = {}
     for script in ["lookat right", "nod", "shake", "point right", "think", "listen"]:
         length = stage.start(script)
-        stage.play(min(length, 3.0) + 0.1)
+        assert length > 0.3, script
+        _, v = stage.play(min(length, 3.0) + 0.1)
+        moved[script] = _moving(v)
+    assert moved["lookat right"] == set() and moved["nod"] == set()
+    assert not any(n.startswith(("neck_", "gaze_")) for ns in moved.values() for n in ns)
+    assert arm <= moved["point right"] and arm <= moved["think"]
+    assert {"smile", "eyebrow_raise"} <= moved["listen"]
+    assert stage.tcl.background_errors == 0
+    stage.play(2.0)
+    _all_back(stage)
 
 
 # ---------------------------------------------------------------------------- ranges

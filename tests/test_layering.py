@@ -7,6 +7,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 #: the entry points that may open the GUI (nothing in the core imports them)
 ENTRY_POINTS = {"olga.cli", "olga.demo"}
@@ -71,9 +73,53 @@ def violations(package: str, forbidden, *, exempt=lambda name: False, root: Path
     return bad
 
 
+GL = ["OpenGL", "pyopengltk"]
+TK = ["tkinter", "_tkinter", "pyopengltk"]
+MEDIA = ["av", "sounddevice"]
+#: the data core: character data and its pure maths (docs/architecture.md, layer 1)
+DATA_CORE = ["olga.errors", "olga.fileio", "olga.maths", "olga.wav", "olga.paths", "olga.deform",
+             "olga.geometry", "olga.character", "olga.build", "olga.charfile"]
+#: everything above the data core
+ABOVE_DATA = ["olga.anim", "olga.session", "olga.speech", "olga.render", "olga.video",
+              "olga.export", "olga.evaluation", "olga.tclbridge", "olga.context", "olga.commands",
+              "olga.toolkit", "olga.headless", "olga.tools", "olga.app", "olga.cli", "olga.demo",
+              "editor"]
+
+
 def test_the_core_never_imports_the_gui_or_the_editor():
     assert violations("olga", ["olga.app", "editor"],
                       exempt=lambda n: under(n, "olga.app") or n in ENTRY_POINTS) == []
+
+
+@pytest.mark.parametrize("module", DATA_CORE)
+def test_the_data_core_imports_no_gl_tk_speech_or_anything_above_it(module):
+    assert violations(module, GL + TK + MEDIA + ABOVE_DATA) == []
+
+
+@pytest.mark.parametrize("package", ["olga.anim", "olga.session"])
+def test_animation_and_the_session_import_no_gl_tk_speech_render_or_video(package):
+    forbidden = GL + TK + MEDIA + ["olga.speech", "olga.render", "olga.video", "olga.export",
+                                   "olga.commands", "olga.toolkit", "olga.headless", "olga.app"]
+    assert violations(package, forbidden) == []
+
+
+def test_speech_imports_no_gl_tk_rendering_or_video():
+    assert violations("olga.speech", GL + TK + ["olga.render", "olga.video", "olga.app"]) == []
+
+
+def test_only_the_render_package_imports_opengl():
+    assert violations("olga", GL, exempt=lambda n: under(n, "olga.render")) == []
+    assert violations("editor", GL) == []
+
+
+def test_tk_is_imported_only_by_the_gui_the_interpreter_and_the_views():
+    allowed = {"olga.tclbridge", "olga.headless", "olga.render.tkview", "olga.render.bench",
+               "olga.evaluation.present", "olga.demo"}
+    assert violations("olga", TK, exempt=lambda n: under(n, "olga.app") or n in allowed) == []
+
+
+def test_video_imports_no_tk_and_no_gl_of_its_own():
+    assert violations("olga.video", TK + GL) == []
 
 
 def test_the_checker_sees_lazy_relative_and_from_imports(tmp_path):
