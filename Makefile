@@ -6,7 +6,7 @@ GLTFVAL := .tools/gltf/node_modules/gltf-validator/package.json
 XVFB    := xvfb-run -a -s "-screen 0 1280x1024x24"
 export EGL_PLATFORM ?= surfaceless
 
-.PHONY: system setup demo test lint bench clean
+.PHONY: system setup demo test lint typecheck bench clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -28,7 +28,11 @@ demo: setup
 
 test: setup
 	$(VENV)/bin/ruff check olga editor tests characters tools
+	$(VENV)/bin/mypy
 	$(XVFB) $(VENV)/bin/pytest -q
+
+typecheck: setup
+	$(VENV)/bin/mypy
 
 bench: setup
 	$(VENV)/bin/olga bench deform

@@ -241,8 +241,8 @@ class Character:
 
     def evaluate_homogeneous(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """The same as :meth:`evaluate` in the working layout of the evaluation: homogeneous
-        rows ``(n, 4) float32`` with w = 1.  The renderer uploads this array as it is (vertex
-        stride 16 bytes), which saves the copy into ``(n, 3)``."""
+        rows ``(n, 4) float32`` with w = 1 (the deformators work on these rows;
+        :meth:`evaluate` drops the w column).  The renderer takes ``(n, 3)`` vertices."""
         full = self.check_values(values or {})
         if self._rest4 is None:
             self._rest4 = deform.homogeneous(self.rest_vertices)

@@ -80,7 +80,6 @@ class Headless:
         """Run the loop until nothing is scheduled (or ``exit``); returns the exit status."""
         from olga.anim.clock import ManualClock
 
-        manual = isinstance(self.clock, ManualClock)
         start = self.session.now()
         while self.interp.exit_code is None:
             self.process_tcl_events()
@@ -94,7 +93,7 @@ class Headless:
             if self.session.now() - start > limit:
                 sys.stderr.write(f"olga run: still busy after {limit:g} s of animation; stopping\n")
                 return 3
-            if manual and self.session.busy():
+            if isinstance(self.clock, ManualClock) and self.session.busy():
                 self.clock.advance()
             else:
                 time.sleep(1.0 / HEADLESS_RATE)

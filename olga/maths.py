@@ -19,9 +19,9 @@ def smoothstep(edge0: float, edge1: float, x):
     edge0) / (edge1 - edge0)`` (``edge0 > edge1`` runs the other way).  A Python number gives a
     float; an array gives a float64 array of its shape."""
     if isinstance(x, float | int):
-        t = (x - edge0) / (edge1 - edge0)
-        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else float(t)
-        return t * t * (3.0 - 2.0 * t)
+        s = (x - edge0) / (edge1 - edge0)
+        s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else float(s)
+        return s * s * (3.0 - 2.0 * s)
     t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
 

@@ -130,6 +130,13 @@ class Session:
             raise OlgaError("no character on stage: load one with olga::character load FILE")
         return self.character
 
+    def require_mixer(self) -> Mixer:
+        """The mixer of the character on stage; an error if there is none."""
+        self.require_character()
+        if self.mixer is None:  # made with the character: never, unless set by hand
+            raise OlgaError("the character on stage has no mixer")
+        return self.mixer
+
     # ------------------------------------------------------------------ time
 
     def now(self) -> float:
@@ -151,41 +158,37 @@ class Session:
 
     def value(self, name: str) -> float:
         """The value a parameter shows now."""
-        self.require_character()
-        return self.mixer.value(name, self.now())
+        return self.require_mixer().value(name, self.now())
 
     def set_value(self, name: str, value: float) -> float:
         """Set a parameter at once (its held value; its trajectories are dropped)."""
-        self.require_character()
-        v = self.mixer.set_base(name, value)
+        v = self.require_mixer().set_base(name, value)
         self._refresh()
         return v
 
     def pose(self, values: Mapping[str, float]) -> None:
         """Set several parameters at once; all are checked before any is set."""
-        self.require_character()
-        checked = {name: self.mixer.param(name).check_value(v) for name, v in values.items()}
+        mixer = self.require_mixer()
+        checked = {name: mixer.param(name).check_value(v) for name, v in values.items()}
         for name, v in checked.items():
-            self.mixer.set_base(name, v)
+            mixer.set_base(name, v)
         self._refresh()
 
     def traj(self, name: str, keys, *, interp: str = "linear", mode: str = SET,
              layer: str = "gesture", priority: float | None = None):
         """Start a trajectory now (see ``Mixer.trajectory``); returns its channel."""
-        self.require_character()
-        ch = self.mixer.trajectory(name, keys, self.now(), interp=interp, mode=mode,
+        ch = self.require_mixer().trajectory(name, keys, self.now(), interp=interp, mode=mode,
                                    layer=layer, priority=priority)
         self.changed()
         return ch
 
     def cancel(self, name: str, layer: str | None = None) -> int:
-        self.require_character()
-        n = self.mixer.cancel(name, self.now(), layer)
+        n = self.require_mixer().cancel(name, self.now(), layer)
         self._refresh()
         return n
 
     def _refresh(self) -> None:
-        self._values = self.mixer.values(self.now())
+        self._values = self.require_mixer().values(self.now())
         self.changed()
 
     # ------------------------------------------------------------------ scheduling

@@ -173,7 +173,7 @@ def target(ctx, name: str | None = None, xyz: list[float] | None = None):
         raise OlgaError(f"a target point is {{x y z}}, got {len(xyz)} numbers")
     if name in ik.DIRECTIONS or name in CAMERA_WORDS:
         raise OlgaError(f'"{name}" is a direction word and cannot name a target')
-    named[name] = tuple(float(c) for c in xyz)
+    named[name] = (float(xyz[0]), float(xyz[1]), float(xyz[2]))
     return list(named[name])
 
 

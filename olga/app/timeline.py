@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from olga.errors import OlgaError
 from olga.speech.timeline import model
@@ -50,10 +51,10 @@ class TimelinePanel:
                                                 state="hidden")
         self.readout = self.canvas.create_text(0, 0, anchor="sw", fill="#d62728",
                                                font=("TkDefaultFont", 9, "bold"), state="hidden")
-        self._photo = None
+        self._photo: Any = None  # ImageTk.PhotoImage once drawn
         self._drawn: tuple | None = None
         self._size = (0, 0)
-        self._pending = None
+        self._pending: str | None = None
         self.redraws = 0
         self.canvas.bind("<Configure>", self._configured)
         self.canvas.bind("<ButtonPress-1>", self._clicked)

@@ -60,6 +60,7 @@ from olga.errors import OlgaError
 
 if TYPE_CHECKING:
     from olga.session import Session
+    from olga.speech.audio import AudioClock, Player
     from olga.speech.tts import Utterance
 
 #: fetch the next part this long before the current one ends (seconds)
@@ -111,7 +112,8 @@ class SpeechSource(Protocol):
     base from 0 (``live``: a player waits for the first part, so shorter parts are better);
     the speaker closes the iterator when the request is cut."""
 
-    text: str
+    @property
+    def text(self) -> str: ...
 
     def check(self) -> None: ...
 
@@ -309,8 +311,8 @@ class Speaker:
         self._scheduled: list[int] = []
         self._next_start = 0.0  # session time at which the next part starts
         self._listeners: list[tuple[Callable[[SpeechEvent], object], frozenset]] = []
-        self.player = None
-        self.clock = None
+        self.player: Player | None = None
+        self.clock: AudioClock | None = None
         self._output_ready = False
         #: the request playing now or the one played last (:class:`Spoken`), None before any
         self.last: Spoken | None = None
@@ -453,7 +455,8 @@ class Speaker:
         if self.session.soundtrack is None and self.player is not None:
             if first:
                 self.player.start(part)
-                self.clock.follow(self.player, start)
+                if self.clock is not None:
+                    self.clock.follow(self.player, start)
             else:
                 self.player.enqueue(part)
         if self.last is not None and self.last.id == req.id:

@@ -72,18 +72,18 @@ class TimelineModel:
         sound)."""
         from olga.speech import export
 
-        if not self.has_sound():
-            return None
         sp = self.spoken
+        if sp is None or not sp.parts:
+            return None
         return export.plot_layout(sp.utterance(), sp.tracks(), width, height)
 
     def image(self, width: int, height: int):
         """The plot as a PIL image of ``width`` x ``height`` (None before any sound)."""
         from olga.speech import export
 
-        if not self.has_sound():
-            return None
         sp = self.spoken
+        if sp is None or not sp.parts:
+            return None
         return export.plot_image(sp.utterance(), sp.tracks(), width, height)
 
     def x_of(self, t: float, width: int, height: int) -> float | None:
@@ -154,7 +154,9 @@ class TimelineModel:
                 ch.held = True  # holds until replaced: not moving, so the loop may sleep
             ch.curve = Constant(v)
             self._channels.append(ch)
-        self.scrubbed = (self.spoken.id, min(max(float(t), 0.0), self.spoken.duration))
+        sp = self.spoken
+        if sp is not None:
+            self.scrubbed = (sp.id, min(max(float(t), 0.0), sp.duration))
         session.changed()
         return values
 

@@ -54,11 +54,10 @@ class Mp4Output:
         self.size = (int(width), int(height))
         self.fps = fps
         self.sample_rate = sample_rate
-        self.writer: Mp4Writer | None = None
-        self._out: AtomicOutput | None = None
         self._finished = False
 
     def __enter__(self) -> Mp4Output:
+        #: the temporary file and the encoder (while the block runs)
         self._out = AtomicOutput(self.path, suffix=".mp4")
         try:
             self.writer = Mp4Writer(self._out.tmp, *self.size, self.fps, self.sample_rate)
@@ -69,7 +68,7 @@ class Mp4Output:
 
     @property
     def frames(self) -> int:
-        return self.writer.frames if self.writer is not None else 0
+        return self.writer.frames
 
     def write(self, image: np.ndarray) -> None:
         self.writer.write(image)
@@ -105,7 +104,7 @@ class Mp4Output:
                 raise
             self._out.commit()
         else:
-            if not self._finished and self.writer is not None:
+            if not self._finished:
                 self.writer.abort()
             self._out.discard()
 

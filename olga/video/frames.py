@@ -84,7 +84,7 @@ class SessionFrames:
             raise OlgaError(f"render_session starts at t = 0, but the session clock is at {t0:g} s")
         self.clock = clock
         self.fixed = duration is not None
-        if self.fixed:
+        if duration is not None:
             duration = float(duration)
             if not (math.isfinite(duration) and duration > 0):
                 raise OlgaError(f"video duration must be a positive number of seconds, got "

@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -76,7 +77,7 @@ def check_output(path) -> Path:
     return path
 
 
-def frame_images(frames: SessionFrames, renderer, view, camera_of: Callable[[], object]
+def frame_images(frames: SessionFrames, renderer, view, camera_of: Callable[[], Any]
                  ) -> Iterator[tuple[int, np.ndarray]]:
     """``(k, image (height, width, 3) uint8)`` for each frame of ``frames``, drawn by
     ``renderer`` into the offscreen ``view`` with the camera ``camera_of()`` gives at that
@@ -151,7 +152,7 @@ def render_session(session, path, *, soundtrack=None,
                 sound_end, audio_duration = soundtrack.end, len(audio) / rate
             mp4.finish(audio, rate)
     finally:
-        if renderer is not None:
+        if view is not None and renderer is not None:
             view.make_current()
             renderer.release()
         if view is not None:

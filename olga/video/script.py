@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from olga.errors import OlgaError
 from olga.video.frames import DEFAULT_FPS, DEFAULT_LIMIT, check_fps
@@ -51,9 +52,9 @@ class ScriptRun:
     Tcl's event queue before each frame and raises :class:`ScriptExit` when the script called
     ``exit``."""
 
-    session: object
-    before_frame: object
-    headless: object
+    session: Any
+    before_frame: Any
+    headless: Any
 
 
 def script_session(script, *, character=None, fps: float = DEFAULT_FPS, argv=(),
