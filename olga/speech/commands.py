@@ -21,7 +21,7 @@ starting with ``<speak``), ``-mark script`` is called as ``script NAME`` at the 
 from __future__ import annotations
 
 from olga.errors import OlgaError
-from olga.speech.speaker import Request, Speaker, TextSource, UtteranceSource
+from olga.speech.speaker import Request, Speaker, SpeechSource, TextSource, UtteranceSource
 from olga.tclbridge import quote
 
 
@@ -73,7 +73,7 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
             raise OlgaError("give the transcript once: as the text or with -text")
         spoken = sources.utterance(text if text is not None else speech, audio=audio,
                                    textgrid=textgrid)
-        source = UtteranceSource(spoken)
+        source: SpeechSource = UtteranceSource(spoken)
     else:
         if textgrid is not None:
             raise OlgaError("-textgrid times a recording: give -audio FILE too")
