@@ -26,9 +26,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from olga.build import CharacterBuilder, smoothstep
+from olga.build import CharacterBuilder
 from olga.character import Character
 from olga.errors import OlgaError
+from olga.maths import smoothstep
 from olga.rig import mouth as templates
 from olga.rig.landmarks import Landmark, complete, snap
 from olga.rig.surface import HeightField, SurfaceGraph, components, cut, falloff, height_field
