@@ -67,6 +67,43 @@ def configure(parser) -> None:
     parser.add_argument("--character", help="character file for mp4 and glb (default: Olga)")
 
 
+#: (argument, lowest, highest) of the numeric options, checked before anything is spoken
+LIMITS = (("rate", 80, 450), ("pitch", 0, 100), ("smoothing", 0.25, 4.0),
+          ("track_rate", 1.0, 2000.0), ("fps", 1.0, 240.0), ("width", 16, 8192),
+          ("height", 16, 8192))
+
+
+def check_args(args) -> None:
+    """Refuse bad arguments before anything is spoken or written: numbers out of range (NaN
+    and infinities too), text that cannot be spoken (``olga.speech.ssml``), outputs that
+    cannot be written or have no exporter, a plot that is not a .png, a character file that
+    is not there."""
+    import math
+
+    from olga import export as exporters
+    from olga.errors import OlgaError
+    from olga.fileio import check_output
+    from olga.speech.ssml import check_text
+
+    for name, lo, hi in LIMITS:
+        value = getattr(args, name, None)
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise OlgaError(f"--{name.replace('_', '-')} {value:g} is outside {lo:g}..{hi:g}")
+    for text in (args.text, getattr(args, "transcript", None)):
+        if text is not None:
+            check_text(text, args.ssml)
+    outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
+    for out in outputs:
+        exporters.for_path(out)
+        check_output(out)
+    if args.plot:
+        check_output(args.plot, (".png",))
+    if args.character:
+        path = Path(args.character)
+        if not path.is_file():
+            raise OlgaError(f"--character {path}: no such file")
+
+
 def plan_outputs(outputs, plot=None) -> list[tuple[Path, object]]:
     """``(path, exporter)`` of each ``-o``, checked before anything is synthesised: a known
     suffix each, and no file written twice (two ``-o`` of one file, a glb's ``.wav`` companion,
@@ -102,6 +139,7 @@ def main(args) -> int:
     from olga.speech import export
     from olga.speech.models import get_model
 
+    check_args(args)
     outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
     plan = plan_outputs(outputs, args.plot)
     model = get_model(args.model)
