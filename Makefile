@@ -18,7 +18,7 @@ LOCKOPTS := pyproject.toml --all-extras --universal --generate-hashes --python-v
             --quiet --custom-compile-command "make lock"
 LATEST  := .venv-latest
 
-.PHONY: system setup demo test lint bench lock upgrade test-latest wheel doctor clean
+.PHONY: system setup demo test lint typecheck bench lock upgrade test-latest wheel doctor clean
 
 # The venv is (re)installed when the lock, pyproject.toml or the build step changed; else nothing
 # is done.  Exact pins with hashes first, then Olga itself (editable, no dependencies of its own).
@@ -43,6 +43,7 @@ demo: setup
 
 lint: setup
 	$(VENV)/bin/ruff check olga editor tests characters tools
+	$(VENV)/bin/mypy
 
 # pytest's exit 5 (no test collected) fails too, with its own message: a suite that runs nothing
 # is broken, never green.
@@ -92,6 +93,9 @@ test-latest: system $(GLTFVAL)
 wheel: setup
 	rm -rf dist build
 	$(PY) -m build --no-isolation
+
+typecheck: setup
+	$(VENV)/bin/mypy
 
 bench: setup
 	$(VENV)/bin/olga bench deform

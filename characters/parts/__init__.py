@@ -29,7 +29,7 @@ package as ``parts`` (the folder is on their ``sys.path``) and use the names bel
 
 from __future__ import annotations
 
-from olga.build import smoothstep
+from olga.maths import smoothstep
 
 from .body import ARM_STAGES, ArmSpec, arm_parameters, build_arm, neck_parameters
 from .face import DEFAULT_COLORS, Face, FaceSpec

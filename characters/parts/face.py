@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from olga.build import smoothstep
+from olga.maths import smoothstep
 
 from .geometry import _outward, fan, grid_faces
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from olga.build import smoothstep
+from olga.maths import smoothstep
 
 
 def grid_faces(rows: int, cols: int, wrap: bool = True, offset: int = 0) -> np.ndarray:

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from olga.build import CharacterBuilder, smoothstep
+from olga.build import CharacterBuilder
+from olga.maths import smoothstep
 
 from .geometry import falloff
 from .mouth import Mouth
