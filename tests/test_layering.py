@@ -116,9 +116,11 @@ def test_only_the_render_package_imports_opengl():
 
 
 def test_tk_is_imported_only_by_the_gui_the_interpreter_and_the_views():
-    allowed = {"olga.tclbridge", "olga.headless", "olga.render.tkview", "olga.render.bench",
-               "olga.evaluation.present", "olga.demo"}
-    assert violations("olga", TK, exempt=lambda n: under(n, "olga.app") or n in allowed) == []
+    # the interpreter, and the headless loops that run its events (olga.headless, the server's)
+    allowed = {"olga.tclbridge", "olga.headless", "olga.server.host", "olga.render.tkview",
+               "olga.render.bench", "olga.evaluation.present"}
+    assert violations("olga", TK, exempt=lambda n: under(n, "olga.app") or under(n, APPLICATIONS)
+                      or n in ENTRY_POINTS or n in allowed) == []
 
 
 def test_video_imports_no_tk_and_no_gl_of_its_own():
