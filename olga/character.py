@@ -330,8 +330,9 @@ class Character:
 
     def plan(self):
         """The evaluation plan of the current deformators (derived data, cached; a new plan
-        when a parameter or deformator object was replaced)."""
-        key = (id(self.rest_vertices), *(id(d) for p in self.parameters for d in p.deformators))
+        when a parameter or deformator object was replaced, or a deformator prepared again)."""
+        key = (id(self.rest_vertices),
+               *((id(d), d.version) for p in self.parameters for d in p.deformators))
         if self._plan is None or self._plan[0] != key:
             from olga.deformplan import plan_for
 

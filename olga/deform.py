@@ -20,6 +20,7 @@ Conventions
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -59,6 +60,9 @@ class PointRef:
             row = positions[self.vertex]
             return (float(row[0]), float(row[1]), float(row[2]))
         return self.point
+
+
+_VERSIONS = itertools.count(1)  # Deformator.version: unique over all deformators
 
 
 @dataclass
@@ -105,6 +109,9 @@ class Deformator:
     _direct_xp: object = field(default=None, init=False, repr=False, compare=False)
     _off4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _proto_row: int = field(default=-1, init=False, repr=False, compare=False)
+    #: bumped by every :meth:`prepare`: derived data (evaluation plans) made from this
+    #: deformator is stale when its version moved (weights or points changed in place)
+    version: int = field(default=0, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.indices = np.asarray(self.indices, dtype=np.int64).reshape(-1)
@@ -122,6 +129,7 @@ class Deformator:
 
     def prepare(self) -> None:
         """Build the derived evaluation data (contiguous slice when possible, weight column)."""
+        self.version = next(_VERSIONS)
         idx = self.indices
         if idx.size and idx[-1] - idx[0] + 1 == idx.size:
             self._index = slice(int(idx[0]), int(idx[-1]) + 1)

@@ -345,7 +345,9 @@ STEPS = {
 
 
 def step_for(d: Deformator, rank: np.ndarray) -> Step:
-    return STEPS.get(d.kind, ReferenceStep)(d, rank)
+    step = STEPS.get(d.kind, ReferenceStep)(d, rank)
+    step.version = d.version  # the deformator as it was prepared when the step was made
+    return step
 
 
 # --------------------------------------------------------------------------- the plan
@@ -377,13 +379,14 @@ class Plan:
         deformators = list(deformators)
         if len(deformators) != len(self.deformators):
             raise ValueError("updated() keeps the number of deformators")
-        if all(a is b for a, b in zip(deformators, self.deformators, strict=True)):
+        if all(a is b and s.version == a.version
+               for a, b, s in zip(deformators, self.deformators, self.steps, strict=True)):
             return self
         new = object.__new__(Plan)
         new.n, new.order, new.rank, new.rest4 = self.n, self.order, self.rank, self.rest4
         new.rest = self.rest
         new.deformators = deformators
-        new.steps = [old if old.d is d else step_for(d, self.rank)
+        new.steps = [old if old.d is d and old.version == d.version else step_for(d, self.rank)
                      for old, d in zip(self.steps, deformators, strict=True)]
         return new
 
