@@ -33,3 +33,19 @@ def run_frames(interp, seconds: float, each=None) -> list:
         if each is not None:
             seen.append(each(s))
     return seen
+
+
+def pump_until(pump, root, condition, timeout: float = 30.0, step: float = 0.05) -> bool:
+    """Run ``pump(root, step)`` until ``condition()`` holds or ``timeout`` seconds pass; return
+    whether it held.  GUI tests wait for what they check instead of for a fixed time, so a
+    loaded machine (software GL shares the CPUs with everything else) makes them slower, never
+    wrong.  Speed itself is measured by the benchmarks, not by tests."""
+    import time
+
+    end = time.monotonic() + timeout
+    while True:
+        if condition():
+            return True
+        if time.monotonic() >= end:
+            return bool(condition())
+        pump(root, step)

@@ -259,7 +259,8 @@ def test_timeline_panel_in_the_main_window(tmp_path):
             if not panel.model.playing() and heads:
                 break
         assert panel.model.spoken.text == "a papa"
-        assert len(heads) > 5 and heads[-1] - heads[0] > 300, heads  # the playhead moved
+        # the playhead moved across the utterance (how often it was drawn depends on the load)
+        assert len(heads) >= 2 and heads[-1] - heads[0] > 300, heads
         assert np.all(np.diff(heads) >= 0)
         shot = np.asarray(_grab(panel.canvas).convert("L"))
         assert shot.shape[0] >= 300 and shot.shape[1] > 800

@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+from tclhelp import pump_until
 
 pytestmark = pytest.mark.gui
 
@@ -192,8 +193,8 @@ def test_idle_life_keeps_the_loop_running(app):
     type_keys(app.console.text, "olga::idle on")
     pump(app.root, 0.3)
     frames = app.animator.frames
-    pump(app.root, 0.5)
-    assert app.animator.running and app.animator.frames > frames + 5
+    assert pump_until(pump, app.root, lambda: app.animator.frames > frames + 5)
+    assert app.animator.running
 
 
 def test_trajectory_animates_sliders_then_loop_idles(app):
@@ -336,13 +337,23 @@ def test_offscreen_image_view_when_opengl_is_not_there():
     try:
         interp.eval("olga::idle off")
         root.geometry("+0+0")
-        pump(root, 1.0)
         assert window.view_kind == "offscreen-image"
-        before = view_part(window, screenshot(root))
-        assert central(character_mask(before)) > 0.6
+        shots = []
+
+        def shows(test):
+            shots.append(view_part(window, screenshot(root)))
+            return test(shots[-1])
+
+        def has_character(image):
+            return image.size > 0 and central(character_mask(image)) > 0.6
+
+        assert pump_until(pump, root, lambda: shows(has_character), step=0.3), "no character"
+        before = shots[-1]
         window.console.type_command("olga::param jaw_rotation 20")
-        pump(root, 0.5)
-        after = view_part(window, screenshot(root))
-        assert (np.abs(after.astype(int) - before.astype(int)).sum(axis=2) > 40).sum() > 200
+
+        def moved(image):
+            return image.shape == before.shape and (np.abs(image.astype(int) - before.astype(int)).sum(axis=2) > 40).sum() > 200
+
+        assert pump_until(pump, root, lambda: shows(moved), step=0.3), "the jaw did not move"
     finally:
         window.quit()
