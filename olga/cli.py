@@ -36,6 +36,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "listen": ("olga.speech.listen_cli", "lips from the microphone (or a file played live)"),
     "edit": ("editor.cli", "open the graphical deformation editor"),
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
+    "serve": ("olga.server.cli", "Olga as a service: other programs drive her over TCP (JSON, Tcl, BML)"),
+    "send": ("olga.server.send_cli", "send one Tcl script or BML block to a running olga serve"),
+    "demo": ("olga.demos.cli", "demonstration applications: microwave (the spoken dialogue system)"),
     "doctor": ("olga.tools.doctor", "check the installation; print what a bug report needs"),
 }
 

@@ -1,4 +1,4 @@
-"""``olga bench deform|render|speech|export [--json]``: benchmarks that print figures and ratios
+"""``olga bench deform|render|speech|export|serve [--json]``: benchmarks that print figures and ratios
 measured side by side in one run."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ BENCHES = {
     "export": "olga.tools.bench_export",
     "render": "olga.render.bench",
     "speech": "olga.speech.bench",
+    "serve": "olga.server.bench",
 }
 
 
