@@ -102,7 +102,8 @@ class CohenMassaroModel:
         self.cfg = rules.config() if cfg is None else cfg
         self.dom = dominance_config() if dom is None else dom
 
-    def values(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE, smoothing=None):
+    def values(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE, smoothing=None,
+               phase: float = 0.0):
         if not rate >= 100:
             raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
         cfg, dom = self.cfg, self.dom
@@ -118,7 +119,7 @@ class CohenMassaroModel:
             cols = rules.coarticulation_columns(cfg)[None, :] & ~closure
             ant = np.where(cols, ant / factor, ant)
             car = np.where(cols, car / factor, car)
-        times = rules.grid(utterance.duration, rate)
+        times = rules.grid(utterance.duration, rate, phase)
         out = blend(times, centres, filled, alpha, ant, car, float(dom["c"]), float(dom["cutoff"]))
         for name in cfg["occlusions"]:
             j = rules.PARAMETERS.index(name)
@@ -128,6 +129,6 @@ class CohenMassaroModel:
         return times, out
 
     def tracks(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE,
-               smoothing=None) -> dict[str, Track]:
-        times, values = self.values(utterance, rate, smoothing)
+               smoothing=None, phase: float = 0.0) -> dict[str, Track]:
+        times, values = self.values(utterance, rate, smoothing, phase)
         return rules.tracks_from_values(times, values)

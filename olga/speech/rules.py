@@ -425,9 +425,11 @@ def protect_closures(times, curve, lo, hi, val):
     return out
 
 
-def grid(duration: float, rate: float) -> np.ndarray:
-    n = int(math.floor(max(duration, 0.0) * rate + 1e-9)) + 1
-    return np.arange(n) / rate
+def grid(duration: float, rate: float, phase: float = 0.0) -> np.ndarray:
+    """``phase + k / rate`` for every k that lands in ``[0, duration]`` (``0 <= phase < 1 /
+    rate``: a piece of a longer text keeps the whole text's grid, ``olga.speech.streaming``)."""
+    n = int(math.floor(max(duration - phase, 0.0) * rate + 1e-9)) + 1
+    return np.arange(n) / rate + phase
 
 
 def tracks_from_values(times: np.ndarray, values: np.ndarray) -> dict[str, Track]:
@@ -465,8 +467,10 @@ class RulesModel:
     def __init__(self, cfg: dict | None = None):
         self.cfg = config() if cfg is None else cfg
 
-    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE, smoothing=None):
-        """``times (k,)`` and ``values (k, 7)`` in PARAMETERS order."""
+    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE, smoothing=None,
+               phase: float = 0.0):
+        """``times (k,)`` and ``values (k, 7)`` in PARAMETERS order; the times are
+        :func:`grid`'s (``phase``: the grid's offset, 0 for a whole utterance)."""
         if not rate >= 100:
             raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
         cfg = self.cfg
@@ -475,9 +479,9 @@ class RulesModel:
         centres = 0.5 * (vs.starts + vs.ends)
         filled = fill_undefined(centres, vs.targets, target_table()["rest"])
         pad = cfg["edge_rest_ms"] / 1000.0
-        t_out = grid(utterance.duration, rate)
+        t_out = grid(utterance.duration, rate, phase)
         lead = int(math.ceil(pad * rate))
-        times = (np.arange(-lead, t_out.size + lead)) / rate
+        times = (np.arange(-lead, t_out.size + lead)) / rate + phase
         steps = sample_steps(times, vs.starts, filled)
         taus = np.array([cfg["smoothing_ms"][p] / 1000.0 for p in PARAMETERS])
         taus = np.where(coarticulation_columns(cfg), taus * factor, taus)
@@ -496,6 +500,6 @@ class RulesModel:
         return t_out, out[lead:lead + t_out.size]
 
     def tracks(self, utterance: Utterance, rate: float = DEFAULT_RATE,
-               smoothing=None) -> dict[str, Track]:
-        times, values = self.values(utterance, rate, smoothing)
+               smoothing=None, phase: float = 0.0) -> dict[str, Track]:
+        times, values = self.values(utterance, rate, smoothing, phase)
         return tracks_from_values(times, values)

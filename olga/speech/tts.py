@@ -117,7 +117,7 @@ def concatenate(parts: list[Utterance]) -> Utterance:
     sr = parts[0].sample_rate
     segs, words, sents, marks, chunks = [], [], [], [], []
     t0 = 0.0
-    n_words = 0
+    n_words = n_samples = 0
     for i, p in enumerate(parts):
         if p.sample_rate != sr:
             raise OlgaError(f"cannot join utterances at {sr} Hz and {p.sample_rate} Hz")
@@ -131,7 +131,8 @@ def concatenate(parts: list[Utterance]) -> Utterance:
         marks += [Mark(m.name, m.time + t0) for m in p.marks]
         n_words += len(p.words)
         chunks.append(p.samples)
-        t0 += p.duration
+        n_samples += p.samples.shape[0]
+        t0 = n_samples / sr  # sample-exact: a part starts on its first sample
     return Utterance(
         np.concatenate(chunks), sr, tuple(segs), tuple(words), tuple(sents), tuple(marks),
         " ".join(p.text for p in parts), parts[0].voice, parts[0].offset, dict(parts[0].info),
