@@ -75,3 +75,64 @@ def read_wav(path) -> tuple[np.ndarray, int]:
             return np.frombuffer(data, "<i2").astype(np.int16), w.getframerate()
     except (wave.Error, EOFError) as exc:
         raise OlgaError(f"{path}: not a WAV file ({exc})") from None
+
+
+class WavStream:
+    """A 16-bit mono PCM WAV written as the audio comes: ``add(samples)`` appends, ``close()``
+    fixes the header's sizes and renames the file into place (``olga.fileio.AtomicOutput``),
+    ``abort()`` removes it.  Memory: the chunk being written.  Also a context manager (close on
+    success, abort on an exception)."""
+
+    def __init__(self, path, sample_rate: int):
+        from olga.fileio import AtomicOutput
+
+        rate = int(sample_rate)
+        if not 1000 <= rate <= 384_000:
+            raise OlgaError(f"WAV sample rate {sample_rate!r}: must be within 1000..384000 Hz")
+        self.rate = rate
+        self.frames = 0
+        self._out = AtomicOutput(Path(path), suffix=".wav")
+        self._file = open(self._out.tmp, "wb")  # noqa: SIM115 - closed in close/abort
+        self._file.write(self._header(0))
+
+    def _header(self, frames: int) -> bytes:
+        import struct
+
+        data = 2 * frames
+        if data > 0xFFFFFFFF - 36:
+            raise OlgaError(f"a WAV file holds at most 4 GiB of samples, got {data} bytes")
+        return (b"RIFF" + struct.pack("<I", 36 + data) + b"WAVE"
+                + b"fmt " + struct.pack("<IHHIIHH", 16, 1, 1, self.rate, 2 * self.rate, 2, 16)
+                + b"data" + struct.pack("<I", data))
+
+    def add(self, samples) -> None:
+        x = to_int16(samples)
+        if x.ndim != 1:
+            raise OlgaError(f"a WAV here is mono: samples must be (k,), got shape {x.shape}")
+        self._file.write(np.ascontiguousarray(x, dtype="<i2").tobytes())
+        self.frames += int(x.shape[0])
+
+    def close(self) -> Path:
+        try:
+            self._file.seek(0)
+            self._file.write(self._header(self.frames))
+            self._file.close()
+        except BaseException:
+            self.abort()
+            raise
+        return self._out.commit()
+
+    def abort(self) -> None:
+        try:
+            self._file.close()
+        finally:
+            self._out.discard()
+
+    def __enter__(self) -> WavStream:
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.abort()

@@ -5,7 +5,12 @@ An exporter is an object with
 - ``suffix``: the end of the file names it writes (``".glb"``, ``".arkit.json"``);
 - ``description``: one line for ``--help`` and docs/export.md;
 - ``speech(request: Speech, path) -> str | None``: write what ``olga say`` said;
-- ``script(request: Script, path) -> str | int``: write what a Tcl script did (``olga render``).
+- ``script(request: Script, path) -> str | int``: write what a Tcl script did (``olga render``);
+- ``stream(request: Speech, path) -> Sink | None``: a writer of a long text said sentence by
+  sentence (``olga.export.stream``): ``sink.add(part)`` for each
+  :class:`olga.speech.streaming.Part` as it is made, then ``sink.close() -> str | None`` (the
+  file is complete and in place), or ``sink.abort()`` (nothing is left).  None (the default):
+  the exporter needs the whole take, and is given it once the text is said.
 
 Both return a line to print (``None``: nothing to add), and ``script`` returns the script's exit
 status (an int) when it failed or called ``exit`` (nothing is written then).  An exporter that
@@ -46,6 +51,7 @@ class Speech:
     model: str = "rules"
     ssml: bool = False
     smoothing: float | None = None
+    track_rate: float = 200.0
 
 
 @dataclass
@@ -82,6 +88,10 @@ class Exporter:
 
     def speech(self, request: Speech, path: Path) -> str | None:
         raise OlgaError(f"{path}: olga say cannot write {self.suffix} files")
+
+    def stream(self, request: Speech, path: Path):
+        """A sink for the parts of a streamed text (see the module docstring), or None."""
+        return None
 
     def script(self, request: Script, path: Path) -> str | int:
         raise OlgaError(f"{path}: olga render cannot write {self.suffix} files from a script")

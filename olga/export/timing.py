@@ -15,5 +15,10 @@ class TimingExporter(Exporter):
 
         export.write_json(request.utterance, request.tracks, path)
 
+    def stream(self, request, path):
+        from olga.speech import export
+
+        return export.JsonStream(path)
+
 
 EXPORTER = TimingExporter()

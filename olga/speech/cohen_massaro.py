@@ -63,8 +63,10 @@ def blend(times, centres, targets, alpha, ant, car, c, cutoff):
     rate = 1.0 / (times[1] - times[0]) if k > 1 else 1.0
     theta_min = np.minimum(ant, car).min(axis=1)  # (n,)
     reach = (math.log(1.0 / cutoff) / theta_min) ** (1.0 / c) / 1000.0  # s
-    lo = np.clip(np.ceil((centres - reach - times[0]) * rate).astype(np.int64), 0, k)
-    hi = np.clip(np.floor((centres + reach - times[0]) * rate).astype(np.int64) + 1, 0, k)
+    # (a sample on the edge of the reach counts as inside, on any time base: rules.TIE)
+    tie = rules.TIE * rate
+    lo = np.clip(np.ceil((centres - reach - times[0]) * rate - tie).astype(np.int64), 0, k)
+    hi = np.clip(np.floor((centres + reach - times[0]) * rate + tie).astype(np.int64) + 1, 0, k)
     counts = np.maximum(hi - lo, 0)
     seg = np.repeat(np.arange(n), counts)
     starts = np.repeat(lo - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)

@@ -49,6 +49,102 @@ def write_json(utterance: Utterance, tracks: dict, path) -> Path:
     return atomic_write(path, json.dumps(timing(utterance, tracks)).encode("utf-8"))
 
 
+def _items(values: list) -> str:
+    """``json.dumps(values)`` without its brackets: the items of a JSON array."""
+    return json.dumps(values)[1:-1]
+
+
+class JsonStream:
+    """The timing JSON (the module docstring's layout, byte for byte what :func:`write_json`
+    writes for the joined parts) written part by part: ``add(part)`` for each
+    :class:`olga.speech.streaming.Part` in order, then ``close()``; ``abort()`` leaves nothing.
+
+    The phonemes go straight into the file; the tracks (each a ``times`` and a ``values``
+    array, so one after another in the document) go into unnamed temporary files beside it
+    (removed by the system whatever happens) and are copied in at the end.  The document
+    appears under its name only when it is complete (``olga.fileio.AtomicOutput``).  Memory:
+    one part."""
+
+    def __init__(self, path):
+        import tempfile
+
+        from olga.fileio import AtomicOutput
+
+        self._out = AtomicOutput(Path(path), suffix=".json")
+        self._file = open(self._out.tmp, "w", encoding="utf-8")  # noqa: SIM115
+        self._folder = self._out.folder
+        self._tmp = tempfile
+        self._times = None
+        self._values: dict = {}
+        self._first_phoneme = True
+        self._first_sample = True
+        self.parts = 0
+
+    def _spill(self):
+        return self._tmp.TemporaryFile("w+", encoding="utf-8", dir=self._folder)
+
+    def add(self, part) -> None:
+        from olga.speech.rules import PARAMETERS
+
+        f = self._file
+        if self.parts == 0:
+            f.write(f'{{"sample_rate": {int(part.sample_rate)}, "phonemes": [')
+            self._times = self._spill()
+            self._values = {name: self._spill() for name in PARAMETERS}
+        self.parts += 1
+        rows = [{"phoneme": s.phoneme, "start": round(s.start, 6), "end": round(s.end, 6)}
+                for s in part.segments()]
+        if rows:
+            f.write(("" if self._first_phoneme else ", ") + _items(rows))
+            self._first_phoneme = False
+        times = part.own_times()
+        if times.size:
+            sep = "" if self._first_sample else ", "
+            self._times.write(sep + _items(np.round(times, 6).tolist()))
+            values = part.own_values()
+            for j, name in enumerate(self._values):
+                self._values[name].write(sep + _items(np.round(values[:, j], 3).tolist()))
+            self._first_sample = False
+
+    def close(self) -> Path:
+        import shutil
+
+        from olga.errors import OlgaError
+
+        try:
+            if self.parts == 0:
+                raise OlgaError(f"{self._out.path}: nothing was said, no timing to write")
+            f = self._file
+            f.write('], "tracks": {')
+            for i, (name, spill) in enumerate(self._values.items()):
+                f.write(("" if i == 0 else ", ") + json.dumps(name) + ': {"times": [')
+                self._times.seek(0)
+                shutil.copyfileobj(self._times, f)
+                f.write('], "values": [')
+                spill.seek(0)
+                shutil.copyfileobj(spill, f)
+                f.write("]}")
+            f.write("}}")
+            f.close()
+        except BaseException:
+            self.abort()
+            raise
+        self._drop_spills()
+        return self._out.commit()
+
+    def _drop_spills(self) -> None:
+        for spill in [self._times, *self._values.values()]:
+            if spill is not None:
+                spill.close()
+
+    def abort(self) -> None:
+        try:
+            self._file.close()
+            self._drop_spills()
+        finally:
+            self._out.discard()
+
+
 # -- plot ---------------------------------------------------------------------------------------
 
 _COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),

@@ -40,6 +40,8 @@ from olga.speech.phonemes import TABLES, _read_tsv, lookup
 from olga.speech.tts import Utterance
 
 DEFAULT_RATE = 200.0
+#: seconds: how close a track sample may come to a segment edge and count as past it
+TIE = 1e-9
 
 
 @lru_cache(maxsize=1)
@@ -340,8 +342,12 @@ def fill_undefined(centres: np.ndarray, targets: np.ndarray, neutral: np.ndarray
 
 
 def sample_steps(times: np.ndarray, starts: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """The step function ``values (n, m)`` (segment i from ``starts[i]``) at ``times (k,)``."""
-    idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+    """The step function ``values (n, m)`` (segment i from ``starts[i]``) at ``times (k,)``.
+
+    A sample within :data:`TIE` of a start counts as after it: the same instant computed on
+    two time bases (a whole text, one of its sentences: ``olga.speech.streaming``) differs in
+    the last bits, and must fall into the same segment."""
+    idx = np.clip(np.searchsorted(starts, times + TIE, side="right") - 1, 0, len(starts) - 1)
     return values[idx]
 
 
@@ -404,8 +410,9 @@ def closure_steps(times, starts, ends, targets, col, threshold, widen, gap_share
         left = np.minimum(w_l, np.concatenate([[np.inf], room]))
         right = np.minimum(w_r, np.concatenate([room, [np.inf]]))
         lo_w, hi_w = lo - left, hi + right
-        idx = np.clip(np.searchsorted(lo_w, times, side="right") - 1, 0, lo.size - 1)
-        inside = (times >= lo_w[idx]) & (times < hi_w[idx])
+        t = times + TIE
+        idx = np.clip(np.searchsorted(lo_w, t, side="right") - 1, 0, lo.size - 1)
+        inside = (t >= lo_w[idx]) & (t < hi_w[idx])
         step = sample_steps(times, starts, v[:, None])[:, 0]
         step = np.where(inside, np.maximum(step, val[idx]), step)
     else:

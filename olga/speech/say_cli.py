@@ -65,6 +65,14 @@ def configure(parser) -> None:
     parser.add_argument("--width", type=int, default=640, help="video width in pixels (mp4)")
     parser.add_argument("--height", type=int, default=480, help="video height in pixels (mp4)")
     parser.add_argument("--character", help="character file for mp4 and glb (default: Olga)")
+    parser.add_argument("--no-stream", dest="stream", action="store_false",
+                        help="synthesise the text as one utterance before writing anything "
+                             "(the default streams it sentence by sentence: bounded memory, "
+                             "first sound at once)")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress bar and no 'wrote' lines")
+    parser.add_argument("--progress", action="store_true", default=None,
+                        help="show the progress bar even when stderr is not a terminal")
 
 
 #: (argument, lowest, highest) of the numeric options, checked before anything is spoken
@@ -152,6 +160,8 @@ def main(args) -> int:
         text = args.transcript
     elif args.transcript is not None:
         raise OlgaError("--text is the transcript of a recording: give --audio FILE too")
+    if args.audio is None and getattr(args, "stream", False):
+        return _streamed(args, text, plan)
     utterance = sources.utterance(text, audio=args.audio, textgrid=args.textgrid,
                                   voice=args.voice, rate=args.rate, pitch=args.pitch,
                                   ssml=args.ssml)
@@ -178,5 +188,77 @@ def main(args) -> int:
         print(" ".join(s.phoneme for s in utterance.segments if not s.is_pause))
         while not player.done:
             time.sleep(0.02)
+        player.stop()
+    return 0
+
+
+def _streamed(args, text: str, plan) -> int:
+    """``olga say`` of a text, sentence by sentence (``olga.export.stream``): the outputs are
+    written as the sentences come, or, without outputs, played as they come."""
+    import signal
+    import threading
+
+    from olga import export as exporters
+
+    if text is None:
+        raise OlgaError("nothing to say: give a TEXT (or --audio FILE)")
+    quiet = getattr(args, "quiet", False)
+    request = exporters.Speech(
+        text, None, {}, character=args.character, fps=args.fps, width=args.width,
+        height=args.height, voice=args.voice, rate=args.rate, pitch=args.pitch,
+        model=args.model, ssml=args.ssml, smoothing=args.smoothing, track_rate=args.track_rate)
+    if not plan and not args.plot:
+        return _play_streamed(request)
+    from olga.export import stream
+
+    # SIGTERM ends the run like Ctrl-C: every output is aborted, nothing is left half-written
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        def _term(signum, frame):
+            raise KeyboardInterrupt
+
+        previous = signal.signal(signal.SIGTERM, _term)
+    try:
+        result = stream.say(request, plan, plot=args.plot,
+                            progress=False if quiet else getattr(args, "progress", None))
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    if not quiet:
+        for out in [str(p) for p, _ in plan] + ([args.plot] if args.plot else []):
+            print(f"wrote {out} ({result['duration']:.2f} s, {result['phonemes']} phonemes, "
+                  f"{result['sentences']} sentences)")
+            detail = result["details"].get(str(out))
+            if detail:
+                print(detail)
+    return 0
+
+
+def _play_streamed(request) -> int:
+    """Play the text through the speakers as its sentences are synthesised (each fetched
+    shortly before the sound before it runs out) and print its phonemes."""
+    from olga.speech import streaming
+    from olga.speech.audio import Player
+
+    _count, parts = streaming.stream(request.text, voice=request.voice, rate=request.rate,
+                                     pitch=request.pitch, ssml=request.ssml,
+                                     model=request.model, track_rate=request.track_rate,
+                                     smoothing=request.smoothing)
+    player = Player()
+    queued = 0.0
+    try:
+        for part in parts:
+            if queued == 0.0:
+                player.start(part.utterance)
+            else:
+                while (player.time() or 0.0) < queued - 2.0:
+                    time.sleep(0.02)
+                player.enqueue(part.utterance)
+            queued += part.utterance.duration
+            print(" ".join(s.phoneme for s in part.utterance.segments if not s.is_pause),
+                  flush=True)
+        while not player.done:
+            time.sleep(0.02)
+    finally:
         player.stop()
     return 0

@@ -213,6 +213,22 @@ def _padded_front(u: Utterance, pad: int) -> Utterance:
                    sentences=(), marks=())
 
 
+def _crop(u: Utterance, a: int, b: int) -> Utterance:
+    """Samples ``a:b`` of ``u`` with the segments and words over them (cut at the ends)."""
+    n = int(u.samples.shape[0])
+    if a <= 0 and b >= n:
+        return u
+    sr = float(u.sample_rate)
+    t0, t1 = a / sr, b / sr
+
+    def cut(items):
+        return tuple(replace(x, start=max(x.start, t0) - t0, end=min(x.end, t1) - t0)
+                     for x in items if x.end > t0 and x.start < t1)
+
+    return replace(u, samples=u.samples[a:b], segments=cut(u.segments), words=cut(u.words),
+                   sentences=(), marks=())
+
+
 def _reach(model, smoothing) -> float:
     """Seconds of context the model needs on each side (its longest smoothing kernel)."""
     from olga.speech import rules
@@ -280,15 +296,21 @@ class TrackStream:
         rate = self.rate
         first, cur = ahead[0]
         base = window[0][0]  # the window's first sample in the whole text
-        utts = [u for _, u in window]
-        # the landmark finder reads the waveform in 1 ms frames from the utterance's first
-        # sample: silence before the window puts its frames where the whole text's are
+        joined = tts.concatenate([u for _, u in window]) if len(window) > 1 else window[0][1]
+        # only `context` seconds of the neighbours are needed: crop the window to them, its
+        # start on the landmark finder's 1 ms frames of the whole text (it reads the waveform
+        # in frames from the utterance's first sample), silence before it where it cannot be
         hop = max(1, int(round(0.001 * sr)))
-        pad = base % hop
-        if pad:
-            utts[0] = _padded_front(utts[0], pad)
-            base -= pad
-        joined = tts.concatenate(utts) if len(utts) > 1 else utts[0]
+        reach = int(math.ceil(self.context * sr))
+        a = max(0, first - base - reach)
+        a -= (base + a) % hop
+        b = min(int(joined.samples.shape[0]), first - base + int(cur.samples.shape[0]) + reach)
+        if a < 0:
+            joined = _padded_front(joined, -a)
+            b -= a
+            a = 0
+        joined = _crop(joined, a, b)
+        base += a
         w0 = base / sr
         k_first = _ceil_index(w0, rate)
         phase = min(max(k_first / rate - w0, 0.0), (1.0 - 1e-9) / rate)
