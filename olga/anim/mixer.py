@@ -283,21 +283,26 @@ class Mixer:
 
     def add_tracks(self, tracks: Mapping[str, object], start: float, *, layer: str = "speech",
                    mode: str = SET, fade: float = TRACK_FADE,
-                   priority: float | None = None) -> list[Channel]:
+                   priority: float | None = None, fade_in: float | None = None,
+                   fade_out: float | None = None) -> list[Channel]:
         """Play sampled curves ``{param: Track}`` from ``start``: a track's time 0 is ``start``.
 
         Each fades in over ``fade`` seconds before its first sample and out after its last one
-        (speech's ``model.tracks(utterance)`` output goes here, in layer ``speech``)."""
+        (speech's ``model.tracks(utterance)`` output goes here, in layer ``speech``);
+        ``fade_in``/``fade_out`` set one side alone (0: a sentence of a stream that continues
+        the one before, or is continued: full weight on its own samples, none outside)."""
         if mode not in MODES:
             raise MixerError(f'bad mode "{mode}": must be {_either(MODES)}')
         for name in tracks:
             self.param(name)
         lay = self.layer(layer, priority)
         out = []
+        f_in = fade if fade_in is None else fade_in
+        f_out = fade if fade_out is None else fade_out
         for name, track in tracks.items():
             out.append(self._add(Channel(
                 name, lay, mode, track, start, track.start, track.end,
-                fade_in=fade, fade_out=fade, on_end=FADE, kind="track")))
+                fade_in=f_in, fade_out=f_out, on_end=FADE, kind="track")))
         return out
 
     def add_channel(self, ch: Channel) -> Channel:

@@ -34,6 +34,12 @@ class Mp4Exporter(Exporter):
                             rate=request.rate, pitch=request.pitch, model=request.model,
                             ssml=request.ssml)
 
+    def stream(self, request, path):
+        from olga.video.streamed import Mp4Stream
+
+        return Mp4Stream(path, fps=self.fps(request.fps), width=request.width,
+                         height=request.height, character=request.character)
+
     def script(self, request, path) -> str | int:
         fps = SCRIPT_FPS if request.fps is None else request.fps
         result = _video().render_script(request.path, path, character=request.character,

@@ -75,17 +75,27 @@ _ids = itertools.count(1)
 # ---------------------------------------------------------------------------- one path to the stage
 
 
-def put_on_stage(session: Session, utterance: Utterance, tracks: dict, start: float) -> list:
+def put_on_stage(session: Session, utterance: Utterance, tracks: dict, start: float, *,
+                 joins_previous: bool = False, joins_next: bool = False) -> list:
     """Put ``utterance`` on the session's time line at ``start`` (session seconds): its
     ``{param: Track}`` as channels of the ``speech`` layer (parameters the character lacks are
     left out: a character need not have all seven), its audio on ``session.soundtrack`` if the
-    session has one.  Returns the channels.  (Live playback is the :class:`Speaker`'s.)"""
+    session has one.  Returns the channels.  (Live playback is the :class:`Speaker`'s.)
+
+    ``joins_previous``/``joins_next``: the tracks continue the part before / are continued by
+    the next (a sentence of a stream, ``olga.speech.streaming.Part``: its tracks reach one
+    sample into each neighbour), so they do not fade in / out on that side."""
     channels = []
     mixer = session.mixer
     if mixer is not None:
         known = set(mixer.parameters)
+        fades = {}
+        if joins_previous:
+            fades["fade_in"] = 0.0
+        if joins_next:
+            fades["fade_out"] = 0.0
         channels = mixer.add_tracks({k: v for k, v in tracks.items() if k in known}, start,
-                                    layer=LAYER)
+                                    layer=LAYER, **fades)
         session.changed()
     if session.soundtrack is not None:
         session.soundtrack.add_utterance(utterance, start)

@@ -12,6 +12,7 @@ PyAV is imported when the first file is opened.
 from __future__ import annotations
 
 import os
+import threading
 from fractions import Fraction
 from pathlib import Path
 
@@ -140,6 +141,11 @@ class Mp4Writer:
             self.audio.bit_rate = AUDIO_BITRATE
             self.audio.time_base = Fraction(1, int(sample_rate))
         self.frames = 0
+        # the encoder thread (olga.render.readback) muxes video while audio may come from the
+        # caller's thread (a streamed text): one muxes at a time
+        self._mux = threading.Lock()
+        self._audio_pts = 0
+        self._audio_rest = np.zeros(0, np.float32)
 
     def write(self, image: np.ndarray) -> None:
         av = _av()
@@ -150,15 +156,41 @@ class Mp4Writer:
         """Encode a yuv420p ``av.VideoFrame`` as the next frame (``pts`` is set here)."""
         frame.pts = self.frames
         self.frames += 1
-        for packet in self.video.encode(frame):
-            self.container.mux(packet)
+        with self._mux:
+            for packet in self.video.encode(frame):
+                self.container.mux(packet)
 
     def write_audio(self, samples: np.ndarray) -> None:
         if self.audio is None:
             raise OlgaError("this MP4 was opened without an audio stream")
-        encode_audio(self.container, self.audio, samples)
+        with self._mux:
+            encode_audio(self.container, self.audio, samples)
+
+    def append_audio(self, samples: np.ndarray) -> None:
+        """Add ``samples (k,) float32`` to the audio written so far (a streamed text): whole
+        codec frames are encoded now, the rest with the next call or at :meth:`close`, so the
+        frames are those of one :meth:`write_audio` of everything."""
+        if self.audio is None:
+            raise OlgaError("this MP4 was opened without an audio stream")
+        size = self.audio.codec_context.frame_size or 1024
+        x = np.concatenate([self._audio_rest, np.asarray(samples, np.float32)])
+        whole = (x.size // size) * size
+        if whole:
+            with self._mux:
+                encode_audio(self.container, self.audio, x[:whole], first_pts=self._audio_pts)
+            self._audio_pts += whole
+        self._audio_rest = x[whole:]
+
+    @property
+    def audio_samples(self) -> int:
+        """Samples given to :meth:`append_audio` so far."""
+        return self._audio_pts + int(self._audio_rest.size)
 
     def close(self) -> None:
+        if self._audio_rest.size and self.audio is not None:
+            encode_audio(self.container, self.audio, self._audio_rest, first_pts=self._audio_pts)
+            self._audio_pts += int(self._audio_rest.size)
+            self._audio_rest = np.zeros(0, np.float32)
         for stream in (self.video, self.audio):
             if stream is not None:
                 for packet in stream.encode(None):
@@ -172,9 +204,10 @@ class Mp4Writer:
             pass
 
 
-def encode_audio(container, stream, samples: np.ndarray) -> None:
+def encode_audio(container, stream, samples: np.ndarray, first_pts: int = 0) -> None:
     """Encode ``samples (k,) float32`` mono into the audio ``stream`` of ``container``, sample 0
-    at pts 0, in frames of the codec's size (1024 for AAC); the encoder is not flushed."""
+    at pts ``first_pts`` (0: the start), in frames of the codec's size (1024 for AAC); the
+    encoder is not flushed."""
     av = _av()
     size = stream.codec_context.frame_size or 1024
     x = np.asarray(samples, np.float32)
@@ -183,7 +216,7 @@ def encode_audio(container, stream, samples: np.ndarray) -> None:
         chunk = x[i:i + size]
         frame = av.AudioFrame.from_ndarray(chunk.reshape(1, -1), format="fltp", layout="mono")
         frame.sample_rate = sr
-        frame.pts = i
+        frame.pts = first_pts + i
         frame.time_base = Fraction(1, sr)
         for packet in stream.encode(frame):
             container.mux(packet)

@@ -1,0 +1,162 @@
+"""An MP4 of a long text, rendered and encoded sentence by sentence (``olga say -o x.mp4``).
+
+:class:`Mp4Stream` is the MP4 exporter's sink (``olga.export.base``, ``stream``): each
+:class:`olga.speech.streaming.Part` goes on the session's time line through the speech
+runtime's one path (``olga.speech.speaker.put_on_stage``; its tracks continue the part before
+without a fade), its audio into the AAC encoder, and every frame the part fully determines is
+drawn, read back and encoded at once (``olga.render.readback.FramePipeline``, the exporter's
+pipelined loop).  Memory: a part and the frames in flight, not the text.
+
+The timing contract is :mod:`olga.video`'s: frame ``k`` is ``session.tick(k / fps)``, audio
+sample ``i`` sounds at ``i / sample_rate``, the video has ``frame_count(D, fps)`` frames with
+``D = max(end of the audio, end of the motion)`` and the audio is padded with silence to
+``frames / fps``.  So the streamed MP4 has the frames and the sound of the whole-text export of
+the same parts.  Frame ``k`` is drawn once the part that holds its time has come, and the
+track sample before it: the next part's channel takes over one track sample before its own
+first sample (:attr:`Part.lo`).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from olga.video.frames import check_fps, frame_count, manual_session, motion_end
+from olga.video.render import DEFAULT_SIZE, check_output, check_size
+
+
+class Mp4Stream:
+    """``add(part)`` ... ``close()`` (complete file in place) or ``abort()`` (nothing left).
+
+    ``character``: a file name, a Character or None (the default); ``camera``: a preset name
+    or a Camera."""
+
+    def __init__(self, path, *, fps: float = 30.0, width: int = DEFAULT_SIZE[0],
+                 height: int = DEFAULT_SIZE[1], character=None, camera="face"):
+        self.path = check_output(path)
+        self.fps = check_fps(fps)
+        self.width, self.height = check_size(width, height)
+        self.session = manual_session(character, self.fps)
+        self.camera_spec = camera
+        self.frames = 0  # frames handed to the pipeline
+        self.samples = 0
+        self.sample_rate: int | None = None
+        self._open = False
+        self._mp4 = self._view = self._renderer = self._pipe = None
+        self.started = time.perf_counter()
+
+    # -- setting up at the first part (the sample rate of the sound) ---------------------------
+    def _start(self, sample_rate: int) -> None:
+        from olga.render import offscreen
+        from olga.render.camera import Camera
+        from olga.render.readback import FramePipeline
+        from olga.render.renderer import Renderer
+        from olga.video.encode import Mp4Output
+
+        offscreen.prepare_platform()
+        session = self.session
+        character = session.require_character()
+        self.sample_rate = int(sample_rate)
+        cam = self.camera_spec
+        if isinstance(cam, str):
+            cam = Camera.preset(cam, character, session.tick(0.0), self.width / self.height)
+        self.camera = cam
+        self._mp4 = Mp4Output(self.path, self.width, self.height, self.fps, self.sample_rate)
+        self._mp4.__enter__()
+        self._open = True
+        self._view = offscreen.OffscreenView(self.width, self.height)
+        self._renderer = Renderer(character)
+        self._pipe = FramePipeline(self._mp4.writer, self._view.framebuffer)
+        self._last_vertices = None
+        self._drawn = False
+
+    def _frame(self, k: int) -> None:
+        """Tick the session to frame ``k`` and hand its picture to the pipeline."""
+        session, view, renderer = self.session, self._view, self._renderer
+        vertices = session.tick(session.clock.frame(k))
+        if vertices is not self._last_vertices or not self._drawn:
+            character = session.require_character()
+            renderer.update(vertices, character.normals(vertices))
+            view.make_current()
+            fb = view.framebuffer
+            fb.bind()
+            renderer.draw(self.camera, fb.width, fb.height)
+            fb.resolve()
+            self._pipe.submit()
+            self._last_vertices, self._drawn = vertices, True
+        else:
+            self._pipe.repeat()
+        self.frames = k + 1
+
+    # -- the sink ------------------------------------------------------------------------------
+    def add(self, part) -> None:
+        from olga.speech.speaker import put_on_stage
+
+        if not self._open:
+            self._start(part.sample_rate)
+        put_on_stage(self.session, part.utterance, part.tracks(), part.start,
+                     joins_previous=part.index > 0, joins_next=not part.last)
+        self._mp4.writer.append_audio(part.utterance.float_samples())
+        self.samples += part.samples
+        if part.last:
+            return  # the rest in close(): until the motion has faded out
+        # frames before the next part's channel takes over are this part's alone
+        until = (part.k1 - 1) / part.rate
+        while self.frames / self.fps < until - 1e-9:
+            self._frame(self.frames)
+
+    def close(self) -> str:
+        from olga.errors import OlgaError
+
+        if not self._open:
+            raise OlgaError(f"{self.path}: nothing was said, no video to write")
+        try:
+            sound_end = self.samples / self.sample_rate
+            end = max(sound_end, motion_end(self.session, self.frames / self.fps))
+            total = max(frame_count(end, self.fps), self.frames)
+            while self.frames < total:
+                self._frame(self.frames)
+            self._pipe.close()
+            writer = self._mp4.writer
+            pad = int(round(total / self.fps * self.sample_rate)) - writer.audio_samples
+            if pad > 0:
+                import numpy as np
+
+                writer.append_audio(np.zeros(pad, np.float32))
+            self._release_gl()
+            self._mp4.__exit__(None, None, None)
+        except BaseException:
+            self.abort()
+            raise
+        self._open = False
+        size = Path(self.path).stat().st_size
+        wall = time.perf_counter() - self.started
+        return (f"{self.path}: {self.frames} frames at {self.fps:g} fps = "
+                f"{self.frames / self.fps:.3f} s, {self.width}x{self.height} H.264, sound until "
+                f"{sound_end:.2f} s, AAC {self.sample_rate} Hz; {size / 1024:.0f} KiB; rendered "
+                f"in {wall:.1f} s ({self.frames / max(wall, 1e-9):.0f} frames/s)")
+
+    def _release_gl(self) -> None:
+        view, renderer = self._view, self._renderer
+        self._view = self._renderer = None
+        if view is not None and renderer is not None:
+            view.make_current()
+            renderer.release()
+        if view is not None:
+            view.release()
+
+    def abort(self) -> None:
+        if self._pipe is not None and self._view is not None:
+            try:
+                self._view.make_current()
+                self._pipe.abort()
+            except Exception:  # noqa: BLE001 - already failing; the file goes anyway
+                pass
+        self._pipe = None
+        try:
+            self._release_gl()
+        finally:
+            if self._open:
+                self._open = False
+                err = RuntimeError("aborted")
+                self._mp4.__exit__(type(err), err, None)
