@@ -96,17 +96,19 @@ def want_progress(progress: bool | None) -> bool:
 
 
 def say(request: Speech, plan: list, plot: str | None = None, progress: bool | None = None,
-        max_chars: int | None = None) -> dict:
+        max_chars: int | None = None, cancel=None) -> dict:
     """Say ``request.text`` into every ``(path, exporter)`` of ``plan`` (and the ``plot``),
-    sentence by sentence.  Returns ``{"sentences", "samples", "sample_rate", "duration",
-    "phonemes", "details": {path: line}}``."""
+    sentence by sentence.  ``cancel``: a ``threading.Event``; once it is set the run stops
+    after the sentence being made (as if interrupted: ``KeyboardInterrupt``, every output
+    aborted).  Returns ``{"sentences", "samples", "sample_rate", "duration", "phonemes",
+    "details": {path: line}}``."""
     from olga.speech import sentences, streaming
 
-    kw = {} if max_chars is None else {"max_chars": max_chars}
     count, parts = streaming.stream(
         request.text, voice=request.voice, rate=request.rate, pitch=request.pitch,
         ssml=request.ssml, model=request.model, track_rate=request.track_rate,
-        smoothing=request.smoothing, **{"max_chars": kw.get("max_chars", sentences.MAX_CHARS)})
+        smoothing=request.smoothing,
+        max_chars=sentences.MAX_CHARS if max_chars is None else max_chars)
     sinks: list = []
     for path, exporter in plan:
         sink = exporter.stream(request, path)
@@ -119,6 +121,8 @@ def say(request: Speech, plan: list, plot: str | None = None, progress: bool | N
     chars = 0
     try:
         for part in parts:
+            if cancel is not None and cancel.is_set():
+                raise KeyboardInterrupt
             for _path, sink in sinks:
                 sink.add(part)
             done += 1

@@ -211,19 +211,21 @@ def _streamed(args, text: str, plan) -> int:
         return _play_streamed(request)
     from olga.export import stream
 
-    # SIGTERM ends the run like Ctrl-C: every output is aborted, nothing is left half-written
-    previous = None
+    # Ctrl-C and SIGTERM end the run after the sentence being made (not inside eSpeak's
+    # callback, which would swallow the exception): every output is aborted, nothing is left
+    # half-written
+    cancel = threading.Event()
+    previous = {}
     if threading.current_thread() is threading.main_thread():
-        def _term(signum, frame):
-            raise KeyboardInterrupt
-
-        previous = signal.signal(signal.SIGTERM, _term)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, lambda signum, frame: cancel.set())
     try:
         result = stream.say(request, plan, plot=args.plot,
-                            progress=False if quiet else getattr(args, "progress", None))
+                            progress=False if quiet else getattr(args, "progress", None),
+                            cancel=cancel)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if not quiet:
         for out in [str(p) for p, _ in plan] + ([args.plot] if args.plot else []):
             print(f"wrote {out} ({result['duration']:.2f} s, {result['phonemes']} phonemes, "

@@ -89,13 +89,9 @@ def put_on_stage(session: Session, utterance: Utterance, tracks: dict, start: fl
     mixer = session.mixer
     if mixer is not None:
         known = set(mixer.parameters)
-        fades = {}
-        if joins_previous:
-            fades["fade_in"] = 0.0
-        if joins_next:
-            fades["fade_out"] = 0.0
         channels = mixer.add_tracks({k: v for k, v in tracks.items() if k in known}, start,
-                                    layer=LAYER, **fades)
+                                    layer=LAYER, fade_in=0.0 if joins_previous else None,
+                                    fade_out=0.0 if joins_next else None)
         session.changed()
     if session.soundtrack is not None:
         session.soundtrack.add_utterance(utterance, start)

@@ -81,11 +81,11 @@ def pieces(text: str, ssml: bool = False, max_chars: int = MAX_CHARS) -> list[Pi
 @lru_cache(maxsize=32)
 def sentence_pause(backend: str, voice: str, rate: int, pitch: int) -> int:
     """Samples of silence the backend puts between two sentences of one text, beyond the
-    pause it ends a text with: ``len("a. a.") - 2 len("a.")`` (eSpeak NG at 175 wpm: about
-    0.29 s; 0 for a backend that joins sentences without a pause)."""
+    pause it ends a text with: ``len("No. No.") - 2 len("No.")`` (eSpeak NG: 0.86 s at 80 wpm,
+    0.29 s at 175, 0.04 s at 450; 0 for a backend that joins sentences without a pause)."""
     be = tts.get_backend(backend)
-    one = be.synthesize("a.", voice=voice, rate=rate, pitch=pitch)
-    two = be.synthesize("a. a.", voice=voice, rate=rate, pitch=pitch)
+    one = be.synthesize("No.", voice=voice, rate=rate, pitch=pitch)
+    two = be.synthesize("No. No.", voice=voice, rate=rate, pitch=pitch)
     return max(0, int(two.samples.shape[0]) - 2 * int(one.samples.shape[0]))
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 from olga.video.frames import check_fps, frame_count, manual_session, motion_end
 from olga.video.render import DEFAULT_SIZE, check_output, check_size
@@ -40,9 +41,12 @@ class Mp4Stream:
         self.camera_spec = camera
         self.frames = 0  # frames handed to the pipeline
         self.samples = 0
-        self.sample_rate: int | None = None
+        self.sample_rate = 0
         self._open = False
-        self._mp4 = self._view = self._renderer = self._pipe = None
+        self._mp4: Any = None
+        self._view: Any = None
+        self._renderer: Any = None
+        self._pipe: Any = None
         self.started = time.perf_counter()
 
     # -- setting up at the first part (the sample rate of the sound) ---------------------------
