@@ -8,7 +8,7 @@ ordered deformators with the same maths, faster, by changing only the layout:
    grouped into *cells* (vertices influenced by the same set of deformators are
    interchangeable); the cells are put in a row that changes as few memberships as possible
    from one cell to the next (a nearest-neighbour tour over the Hamming distances of the
-   membership vectors, improved by 2-opt within a small time budget).  Runs of the same
+   membership vectors, improved by 2-opt within a fixed amount of work, so the order never depends on the time).  Runs of the same
    deformator closer than :data:`MERGE_GAP` vertices are merged; the vertices in between get
    weight 0, which leaves them bit-for-bit unchanged.
 2. **Steps that work on views.**  A run is a slice of the working array, so a step reads and
@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import copy
 import threading
-import time
 
 import numpy as np
 
@@ -50,8 +49,11 @@ from olga.deform import Deformator, PointRef
 MERGE_GAP = 192
 #: a deformator with more runs than this after merging is gathered instead
 MAX_RUNS = 12
-#: seconds the 2-opt improvement of the cell order may take when a plan is built
-ORDER_BUDGET_S = 0.05
+#: how many candidate moves the 2-opt improvement of the cell order may look at when a plan is
+#: built (a count, not a time, so the order is the same on every run).  The 224 cells of
+#: ``olga bench deform`` converge in about 100,000 (0.1 s here), Olga's 42 cells in a few
+#: thousand; at the 2,048-cell limit this is half a pass, about 0.2 s.
+ORDER_WORK = 1_000_000
 #: above this many cells the tour (a cells x cells distance matrix) is not built: the cells are
 #: sorted by their membership bits instead (deformators in evaluation order as the keys)
 MAX_TOUR_CELLS = 2048
@@ -84,11 +86,15 @@ def membership_cells(n: int, influences: list[np.ndarray]) -> tuple[np.ndarray, 
     return np.asarray(cell_of).reshape(-1).astype(np.int64), members.astype(bool)
 
 
-def cell_tour(members: np.ndarray, budget_s: float = ORDER_BUDGET_S) -> np.ndarray:
+def cell_tour(members: np.ndarray, work: int = ORDER_WORK) -> np.ndarray:
     """An order of the cells (``(c,) int64``) with few membership changes between neighbours:
     a nearest-neighbour path from the cell in the fewest influences, then 2-opt moves while
-    they shorten it and the time budget lasts.  The number of runs of all influences together
-    is half the path's Hamming length (plus the runs at the ends)."""
+    they shorten it, for at most ``work`` candidate moves looked at.  The number of runs of all
+    influences together is half the path's Hamming length (plus the runs at the ends).
+
+    The result depends on ``members`` alone (never on the time or the machine's load), so one
+    character always gets the same vertex order and so the same float32 rounding: two exports
+    of one take are bit-identical."""
     c = len(members)
     if c <= 2:
         return np.arange(c, dtype=np.int64)
@@ -106,9 +112,8 @@ def cell_tour(members: np.ndarray, budget_s: float = ORDER_BUDGET_S) -> np.ndarr
         row = np.where(left, hamming[path[i - 1]], np.inf)
         path[i] = int(np.argmin(row))
         left[path[i]] = False
-    deadline = time.perf_counter() + budget_s
     improved = True
-    while improved and time.perf_counter() < deadline:
+    while improved and work > 0:
         improved = False
         for i in range(1, c - 1):
             # reverse path[i..j]: edges (i-1, i) and (j, j+1) become (i-1, j) and (i, j+1)
@@ -122,19 +127,19 @@ def cell_tour(members: np.ndarray, budget_s: float = ORDER_BUDGET_S) -> np.ndarr
                 end = i + 1 + j
                 path[i:end + 1] = path[i:end + 1][::-1].copy()
                 improved = True
-            if time.perf_counter() > deadline:
+            work -= c - i
+            if work <= 0:
                 break
     return path
 
 
-def working_order(n: int, influences: list[np.ndarray], budget_s: float = ORDER_BUDGET_S
-                  ) -> np.ndarray:
+def working_order(n: int, influences: list[np.ndarray], work: int = ORDER_WORK) -> np.ndarray:
     """``order (n,) int64``: working position -> file vertex, with every influence in few
     contiguous runs (vertices keep their file order within a cell)."""
     if not influences:
         return np.arange(n, dtype=np.int64)
     cell_of, members = membership_cells(n, influences)
-    tour = cell_tour(members, budget_s)
+    tour = cell_tour(members, work)
     position = np.empty(len(tour), dtype=np.int64)
     position[tour] = np.arange(len(tour))
     return np.argsort(position[cell_of], kind="stable").astype(np.int64)
@@ -361,12 +366,12 @@ class Plan:
     in the file's vertex order, a new array."""
 
     def __init__(self, rest_vertices: np.ndarray, deformators: list[Deformator],
-                 budget_s: float = ORDER_BUDGET_S):
+                 work: int = ORDER_WORK):
         rest = np.asarray(rest_vertices, dtype=np.float32).reshape(-1, 3)
         self.rest = rest_vertices  # what the plan was made for (see plan_for)
         self.n = len(rest)
         self.deformators = list(deformators)
-        self.order = working_order(self.n, [d.indices for d in self.deformators], budget_s)
+        self.order = working_order(self.n, [d.indices for d in self.deformators], work)
         self.rank = np.empty(self.n, dtype=np.int64)
         self.rank[self.order] = np.arange(self.n)
         self.rest4 = deform.homogeneous(rest[self.order])

@@ -58,6 +58,26 @@ def test_the_working_order_makes_influences_contiguous(sheet):
     assert file_runs > 10 * stats["runs_mean"]
 
 
+def test_a_plan_does_not_depend_on_the_time_it_took(sheet, monkeypatch):
+    """Two plans of one rig give bit-identical vertices even when the machine is slow while
+    one of them is built (a time budget once made the vertex order, and so the float32
+    rounding, depend on the load: two exports of one take differed at edge pixels)."""
+    import time
+
+    ds = [d for p in sheet.parameters for d in p.deformators]
+    first = deformplan.Plan(sheet.rest_vertices, ds)
+    real = time.perf_counter
+    ticks = iter(range(10**9))
+    monkeypatch.setattr(time, "perf_counter", lambda: real() + next(ticks))  # 1 s per look
+    slow = deformplan.Plan(sheet.rest_vertices.copy(), ds)
+    monkeypatch.undo()
+    assert np.array_equal(first.order, slow.order)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        a = rng.uniform(0.0, 1.0, len(ds))
+        assert np.array_equal(first.evaluate(a), slow.evaluate(a))
+
+
 def test_order_is_a_permutation_and_rank_its_inverse(sheet):
     plan = sheet.plan()
     assert np.array_equal(np.sort(plan.order), np.arange(sheet.n_vertices))

@@ -408,13 +408,8 @@ def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, ex
     with av.open(str(serial.path)) as c:
         old = np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
     assert old.shape == frames.shape
-    # Two exports of one take are not bit-identical today, serial against serial too: a freshly
-    # built evaluation plan rounds a few vertices differently (float32), which moves up to ~460
-    # edge pixels of 76,800 per frame by up to 31 levels (an open bug, not the pipeline's).  So
-    # the frames must agree but for such edge pixels: < 1 % of pixels per frame, mean < 0.05.
-    diff = np.abs(old.astype(int) - frames.astype(int))
-    moved = (diff.max(axis=3) > 0).mean(axis=(1, 2))
-    assert moved.max() < 0.01 and diff.mean() < 0.05, (float(moved.max()), float(diff.mean()))
+    # bit-identical: the evaluation plan's vertex order depends on the rig alone, not on time
+    assert np.array_equal(old, frames)
     stages = exported.extra["stages_ms"]
     assert {"tick", "draw", "readback", "copy", "thread_convert", "thread_encode"} <= set(stages)
     assert "encode" in serial.extra["stages_ms"]
