@@ -30,6 +30,7 @@ were.  Units: characters (offsets into the text given).
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 #: characters a piece may have before it is cut at a clause or word (about 25 s of speech)
@@ -50,7 +51,6 @@ a.m p.m am pm ph.d phd u.s u.k u.n e.u
 _END = re.compile(r"""([.!?\u2026]+)(["'\u2019\u201d\u00bb)\]]*)(\s+|$)""")
 _PARAGRAPH = re.compile(r"\n[ \t\r\f\v]*\n\s*")
 _CLAUSE = re.compile(r"[,;:\u2014\u2013](?=\s)|\s[\u2014\u2013-](?=\s)")
-_TOKEN_BEFORE = re.compile(r"(\S+)$")
 
 
 @dataclass(frozen=True)
@@ -75,10 +75,12 @@ def _ends_here(text: str, m: re.Match) -> bool:
         return False
     if m.group(1) != ".":
         return True  # ! ? ... followed by a capital, a digit, a quote: a new sentence
-    before = _TOKEN_BEFORE.search(text, 0, m.start(1))
-    if before is None:
+    end = i = m.start(1)
+    while i > 0 and end - i < 64 and not text[i - 1].isspace():
+        i -= 1
+    if i == end:
         return True
-    word = before.group(1).lstrip("\"'(\u201c\u2018[\u00ab").lower()
+    word = text[i:end].lstrip("\"'(\u201c\u2018[\u00ab").lower()
     if word in TITLES:
         return False
     if len(word) == 1 and word.isalpha():
@@ -143,6 +145,38 @@ def split(text: str, ssml: bool = False, max_chars: int = MAX_CHARS) -> list[Pie
     pieces = [Piece(text[a:b], a, b) for a, b in zip(bounds, bounds[1:], strict=False)
               if text[a:b].strip()]
     return pieces or [Piece(text, 0, len(text))]
+
+
+def iter_split(text: str, ssml: bool = False, max_chars: int = MAX_CHARS,
+               block: int = 4096) -> Iterator[Piece]:
+    """:func:`split` piece by piece, reading the text ``block`` characters at a time, so the
+    first sentence of a long text is ready at once (what the live path speaks first).  The
+    same pieces as :func:`split` (a cut depends only on the characters around it); SSML is
+    split whole."""
+    if ssml or len(text) <= block:
+        yield from split(text, ssml=ssml, max_chars=max_chars)
+        return
+    block = max(block, 4 * max_chars)
+    pos = 0
+    given = False
+    while pos < len(text):
+        end = min(len(text), pos + block)
+        chunk = text[pos:end]
+        cuts = _plain_cuts(chunk, max_chars)
+        if end < len(text):
+            # the stretch after the last cut may go on in the next block: read it again there
+            cuts = cuts[:-1] if len(cuts) > 1 else cuts
+            stop = cuts[-1] if cuts else len(chunk)
+        else:
+            stop = len(chunk)
+        bounds = [0, *[c for c in cuts if c < stop], stop]
+        for a, b in zip(bounds, bounds[1:], strict=False):
+            if chunk[a:b].strip():
+                given = True
+                yield Piece(chunk[a:b], pos + a, pos + b)
+        pos += stop
+    if not given:
+        yield Piece(text, 0, len(text))
 
 
 # -- SSML ---------------------------------------------------------------------------------------

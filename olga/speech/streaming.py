@@ -113,24 +113,29 @@ def joinable(u: Utterance, lead: bool, pad: int) -> Utterance:
     return replace(u, samples=samples, segments=tuple(segs), sentences=sentences)
 
 
-def utterances(parts: list[Piece], voice: str = "en", rate: int = 175, pitch: int = 50,
+def utterances(parts: Iterable[Piece], voice: str = "en", rate: int = 175, pitch: int = 50,
                ssml: bool = False, backend: str = tts.DEFAULT_BACKEND) -> Iterator[Utterance]:
-    """Each piece synthesised when it is asked for, made :func:`joinable`, with ``offset``
-    its start in the whole text (seconds, on its first sample).  Pieces that give no sound
-    (only punctuation) are left out."""
+    """Each piece (a list, or an iterator such as :func:`olga.speech.sentences.iter_split`)
+    synthesised when it is asked for, made :func:`joinable`, with ``offset`` its start in the
+    whole text (seconds, on its first sample).  Pieces that give no sound (only punctuation)
+    are left out."""
     name, voice = tts.parse_voice(voice, backend)
     be = tts.get_backend(name)
     be.check(voice, rate, pitch)
     pause = None
     n_samples = 0
     first = True
-    for i, piece in enumerate(parts):
+    source = iter(parts)
+    piece = next(source, None)
+    while piece is not None:
+        following = next(source, None)
         u = be.synthesize(piece.text, voice=voice, rate=rate, pitch=pitch, ssml=ssml)
+        piece, last = following, following is None
         if u.samples.size == 0:
             continue
         if pause is None:
-            pause = sentence_pause(name, voice, rate, pitch) if len(parts) > 1 else 0
-        u = joinable(u, lead=not first, pad=pause if i < len(parts) - 1 else 0)
+            pause = 0 if last and first else sentence_pause(name, voice, rate, pitch)
+        u = joinable(u, lead=not first, pad=0 if last else pause)
         yield replace(u, offset=n_samples / float(u.sample_rate))
         n_samples += int(u.samples.shape[0])
         first = False

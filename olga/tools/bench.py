@@ -1,4 +1,4 @@
-"""``olga bench deform|render|speech|export|serve [--json]``: benchmarks that print figures and ratios
+"""``olga bench deform|render|speech|export|long|serve [--json]``: benchmarks that print figures and ratios
 measured side by side in one run."""
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ import json
 BENCHES = {
     "deform": "olga.tools.bench_deform",
     "export": "olga.tools.bench_export",
+    "long": "olga.speech.bench_long",
     "render": "olga.render.bench",
     "speech": "olga.speech.bench",
     "serve": "olga.server.bench",
