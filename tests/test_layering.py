@@ -117,7 +117,7 @@ def test_only_the_render_package_imports_opengl():
 
 def test_tk_is_imported_only_by_the_gui_the_interpreter_and_the_views():
     # the interpreter, and the headless loops that run its events (olga.headless, the server's)
-    allowed = {"olga.tclbridge", "olga.headless", "olga.server.host", "olga.render.tkview",
+    allowed = {"olga.tclbridge.interp", "olga.headless", "olga.server.host", "olga.render.tkview",
                "olga.render.bench", "olga.evaluation.present"}
     assert violations("olga", TK, exempt=lambda n: under(n, "olga.app") or under(n, APPLICATIONS)
                       or n in ENTRY_POINTS or n in allowed) == []

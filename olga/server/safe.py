@@ -38,7 +38,7 @@ import time
 from pathlib import Path
 
 from olga.errors import OlgaError
-from olga.tclbridge import Interp, Result, TclArgError, quote
+from olga.tclbridge import WRAPPER, Interp, Result, TclArgError, puts_proc, quote
 
 #: words of a safe interpreter hidden from clients on top of Tcl's own safe set
 HIDE = ("interp", "after", "vwait", "update", "pid", "chan", "close", "eof", "fblocked",
@@ -132,42 +132,10 @@ proc ::olga::_srv::Package {child args} {
 
 CHILD_SETUP = r"""
 namespace eval ::olga {namespace eval _py {}}
-proc ::puts args {
-    set nl 1
-    if {[lindex $args 0] eq "-nonewline"} {
-        set nl 0
-        set args [lrange $args 1 end]
-    }
-    switch [llength $args] {
-        1 {set chan stdout; set text [lindex $args 0]}
-        2 {lassign $args chan text}
-        default {
-            return -code error -errorcode {TCL WRONGARGS} \
-                {wrong # args: should be "puts ?-nonewline? ?channelId? string"}
-        }
-    }
-    if {$chan ni {stdout stderr}} {
-        return -code error -errorcode [list TCL LOOKUP CHANNEL $chan] \
-            "can not find channel named \"$chan\""
-    }
-    if {$nl} {append text \n}
-    ::olga::_py::write $chan $text
-    return
-}
-"""
-
-WRAPPER = r"""
-proc {%(name)s} args {
-    lassign [{::olga::_py::%(key)s} {*}$args] code result errorcode errorinfo
-    if {$code} {
-        if {$errorinfo ne ""} {
-            return -code error -errorcode $errorcode -errorinfo $errorinfo $result
-        }
-        return -code error -errorcode $errorcode $result
-    }
-    return $result
-}
-"""
+""" + puts_proc(r"""
+    return -code error -errorcode [list TCL LOOKUP CHANNEL $chan] \
+        "can not find channel named \"$chan\""
+""")
 
 _TAIL = '\n    invoked from within\n"interp eval $child $script"'
 
