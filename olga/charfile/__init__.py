@@ -66,7 +66,6 @@ def load(path) -> Character:
     return from_gltf(path, doc, blob)
 
 
-
 def save(character: Character, path) -> None:
     """Save ``character`` to ``path`` (.glb), atomically."""
     path = Path(path)
@@ -77,7 +76,6 @@ def save(character: Character, path) -> None:
     except (OSError, OlgaError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise CharacterFileError(path, "", f"cannot write: {reason}") from None
-
 
 
 def to_bytes(character: Character) -> bytes:

@@ -91,7 +91,6 @@ class GltfBuffer:
         return b"".join(self.chunks)
 
 
-
 def glb_bytes(doc: dict, blob: bytes) -> bytes:
     """The GLB container (header, JSON chunk, binary chunk) of a glTF document and its binary
     chunk."""
@@ -107,7 +106,6 @@ def glb_bytes(doc: dict, blob: bytes) -> bytes:
             blob,
         ]
     )
-
 
 
 def _parse_int(s: str):

@@ -332,7 +332,6 @@ def obj(r: Reader, value, where) -> dict:
     return value
 
 
-
 def _as_tuple(t):
     return t if isinstance(t, tuple) else (t,)
 

@@ -50,7 +50,6 @@ def _morph_offsets(r, dd, dw, kind, count):
     return off.copy()
 
 
-
 # --------------------------------------------------------------------------- deformators
 #
 # What each deformator kind reads beyond the common fields (type, name, influence, drive):
