@@ -269,6 +269,27 @@ def test_bench_measure_reports_every_stage(gl, toy_character):
     assert result["fps"] > 0
 
 
+def test_bench_p10_is_the_slow_tail_and_the_motion_can_be_chosen(gl):
+    """``fps_p10``: nine frames in ten are at least this fast (the 90th percentile of the frame
+    time), so it never exceeds the median rate; ``fps_best10`` is the fastest tenth.  The
+    ``speaking`` motion moves only the speech and face parameters."""
+    from olga.render import bench
+
+    assert bench._p10_fps(np.array([0.010] * 9 + [0.100])) == (
+        pytest.approx(1000.0 / 19.0, rel=1e-3), 100.0)
+    from olga.character import Character
+    from olga.paths import CHARACTERS
+
+    head = Character.load(CHARACTERS / "olga.glb")  # a body too: it stays still
+    result = bench.measure(head, frames=12, warmup=1, width=160, height=120, view=gl,
+                           motion=bench.speaking_values)
+    assert result["fps_p10"] <= result["fps"] <= result["fps_best10"]
+    moving = bench.speaking_values(head, 0.3)
+    assert moving and set(moving) == {p.name for p in head.parameters
+                                      if p.group in ("speech", "face")}
+    assert len(moving) < len(head.parameters)
+
+
 @pytest.mark.slow
 def test_renders_with_no_x_server(tmp_path):
     """A fresh process without DISPLAY renders the character through an EGL context: a context is

@@ -100,15 +100,32 @@ def moving_values(character, t: float) -> dict:
     return out
 
 
+def speaking_values(character, t: float) -> dict:
+    """The talking case: the speech and face parameters moving as in :func:`moving_values`,
+    the body still (what a character does while it speaks without gesturing)."""
+    moving = moving_values(character, t)
+    return {p.name: moving[p.name] for p in character.parameters if p.group in ("speech", "face")}
+
+
+def _p10_fps(frame_s: np.ndarray) -> tuple[float, float]:
+    """``(fps_p10, fps_best10)`` of frame times in seconds: the 10th percentile of the frame
+    rate (nine frames in ten are at least this fast: the slow tail a viewer notices) and the
+    rate of the fastest tenth (what the loop does when it gets the machine)."""
+    slow = float(np.percentile(frame_s, 90)) * 1000.0
+    fast = float(np.percentile(frame_s, 10)) * 1000.0
+    return round(1000.0 / slow, 1), round(1000.0 / fast, 1)
+
+
 def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-            samples: int | str = "auto", warmup: int = 30, view=None,
+            samples: int | str = "auto", warmup: int = 30, view=None, motion=moving_values,
             **renderer_options) -> dict:
     """Run the animation loop offscreen; median milliseconds per stage and frames per second.
 
     ``samples``: multisampling, or ``"auto"`` for what the Tk view uses for animation frames
     on this GL renderer (:func:`olga.render.scene.animation_samples`).  ``view``: an existing
     :class:`~olga.render.offscreen.OffscreenView` to draw in (resized to ``width x height``),
-    else one is made and released."""
+    else one is made and released.  ``motion(character, t)``: the parameter values at ``t`` s
+    (default :func:`moving_values`, every parameter moving)."""
     from olga.render.offscreen import OffscreenView
 
     own_view = view is None
@@ -134,7 +151,7 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
     for frame in range(-warmup, frames):
         t = frame / 60.0
         t0 = clock()
-        vertices = character.evaluate(moving_values(character, t))
+        vertices = character.evaluate(motion(character, t))
         t1 = clock()
         normals = character.normals(vertices)
         t2 = clock()
@@ -154,10 +171,11 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
         view.resize(*restore)
     ms = np.median(stages, axis=0) * 1000.0  # robust to the odd scheduler hiccup
     total = float(ms.sum())
-    best = float(np.percentile(stages.sum(axis=1), 10)) * 1000.0
+    p10, best10 = _p10_fps(stages.sum(axis=1))
     return {
         "fps": round(1000.0 / total, 1),
-        "fps_p10": round(1000.0 / best, 1),  # the fastest tenth of the frames: less load noise
+        "fps_p10": p10,
+        "fps_best10": best10,
         "deform_ms": round(float(ms[0]), 3),
         "normals_ms": round(float(ms[1]), 3),
         "upload_ms": round(float(ms[2]), 3),
@@ -176,7 +194,7 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
 
 
 def measure_window(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-                   warmup: int = 30) -> dict:
+                   warmup: int = 30, motion=moving_values) -> dict:
     """The same loop in a Tk window (:class:`~olga.render.tkview.TkView`, GLX): each frame
     deforms, computes normals, hands them to the view and draws and swaps at once, then lets
     Tk handle its events.  Needs a display; returns ``{"window_error": why}`` without one.
@@ -216,7 +234,7 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
         starts = []
         for frame in range(-warmup, frames):
             t0 = clock()
-            vertices = character.evaluate(moving_values(character, frame / 60.0))
+            vertices = character.evaluate(motion(character, frame / 60.0))
             t1 = clock()
             normals = character.normals(vertices)
             t2 = clock()
@@ -235,7 +253,8 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
         period = float(np.median(periods))
         return {
             "window_fps": round(1000.0 / period, 1),
-            "window_fps_p10": round(1000.0 / float(np.percentile(periods, 10)), 1),
+            "window_fps_p10": _p10_fps(periods / 1000.0)[0],
+            "window_fps_best10": _p10_fps(periods / 1000.0)[1],
             "window_frame_ms": round(period, 3),
             "window_deform_ms": round(float(ms[0]), 3),
             "window_normals_ms": round(float(ms[1]), 3),
@@ -357,9 +376,10 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
                        ("upload_ms", "upload"), ("draw_ms", "drawing")):
         share = 100.0 * result[key] / total if total else 0.0
         print(f"  {label:<12} {result[key]:8.2f} ms  {share:5.1f} %")
-    verdict = "meets" if result["fps"] >= TARGET_FPS else "misses"
-    print(f"  {'frame':<12} {total:8.2f} ms  -> {result['fps']:.1f} fps ({verdict} the "
-          f"{TARGET_FPS:.0f} fps target); fastest tenth of the frames: {result['fps_p10']:.1f} fps")
+    verdict = "meets" if result["fps_p10"] >= TARGET_FPS else "misses"
+    print(f"  {'frame':<12} {total:8.2f} ms  -> {result['fps']:.1f} fps (median); p10 "
+          f"{result['fps_p10']:.1f} fps (nine frames in ten at least this fast: {verdict} the "
+          f"{TARGET_FPS:.0f} fps target), fastest tenth {result['fps_best10']:.1f} fps")
     print(f"  load average during the run: {result['load_average']:.2f} "
           f"(on {os.cpu_count()} cores; figures are wall-clock)")
     if "msaa4_fps" in result:
@@ -385,7 +405,8 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
               f"{result['window_fps']:.1f} fps ({result['window_frame_ms']:.2f} ms a frame: "
               f"drawing {result['window_draw_ms']:.2f}, rasterising + swap "
               f"{result['window_swap_ms']:.2f}, Tk events {result['window_events_ms']:.2f}); "
-              f"fastest tenth: {result['window_fps_p10']:.1f} fps; load "
+              f"p10 {result['window_fps_p10']:.1f} fps, fastest tenth "
+              f"{result['window_fps_best10']:.1f} fps; load "
               f"{result['window_load_average']:.2f}")
     elif "window_error" in result:
         print(f"window: not measured ({result['window_error']})")

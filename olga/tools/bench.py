@@ -1,4 +1,4 @@
-"""``olga bench deform|render|speech|export|serve [--json]``: benchmarks that print figures and ratios
+"""``olga bench deform|render|speech|export|serve|scale [--json]``: benchmarks that print figures and ratios
 measured side by side in one run."""
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ BENCHES = {
     "render": "olga.render.bench",
     "speech": "olga.speech.bench",
     "serve": "olga.server.bench",
+    "scale": "olga.tools.bench_scale",
 }
 
 

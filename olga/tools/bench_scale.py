@@ -1,0 +1,113 @@
+"""``olga bench scale [--json]``: Olga and a 100,000-vertex Olga side by side.
+
+The dense Olga is made in the run (:func:`olga.subdivide.at_least` on the default character,
+the same as ``characters/build_olga_dense.py``, about 1.5 s) so the two are measured one after
+the other on the same machine state.  For each character:
+
+- ``offscreen``: the render benchmark's loop (:func:`olga.render.bench.measure`, 800 x 600,
+  the window's multisampling), with two motions: ``all`` (every parameter moving: the worst
+  case, the whole body's normals recomputed each frame) and ``speaking`` (the speech and face
+  parameters moving, the body still: a character talking);
+- ``window``: the same loops in a Tk window under the display (GLX), if there is one;
+- ``export``: the export benchmark's sentence (about 5.8 s of speech) to an MP4, 640 x 480 at
+  25 fps, pipelined: ``realtime_factor`` is seconds of speech per second of wall clock.
+
+Goals (issue 16) for the dense one: window at least 30 fps, export at least real time.  The
+load average is given with every figure: they are wall-clock.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+TARGET_WINDOW_FPS = 30.0
+TARGET_REALTIME = 1.0
+VERTICES = 100_000
+
+
+def _export(character, utterance, tracks) -> dict:
+    from olga import video
+    from olga.tools.bench_export import FPS, SIZE
+
+    with tempfile.TemporaryDirectory(prefix="olga-bench-") as folder:
+        c0, t0 = time.process_time(), time.perf_counter()
+        info = video.export_mp4(utterance=utterance, tracks=tracks,
+                                path=Path(folder) / "scale.mp4", fps=FPS, width=SIZE[0],
+                                height=SIZE[1], character=character, progress=False)
+        wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
+    return {"wall_s": round(wall, 3), "cpu_s": round(cpu, 3), "frames": info.frames,
+            "realtime_factor": round(utterance.duration / wall, 3),
+            "fps": round(info.frames / wall, 2), "load_average": round(os.getloadavg()[0], 2)}
+
+
+def run(as_json: bool = False, frames: int = 90) -> dict:
+    from olga import speech
+    from olga.render import bench
+    from olga.render.offscreen import OffscreenView
+    from olga.speech.bench import SENTENCE_20
+    from olga.subdivide import at_least
+
+    small, source = bench.load_character()
+    t0 = time.perf_counter()
+    dense, how = at_least(small, VERTICES)
+    made_s = time.perf_counter() - t0
+    utterance = speech.synthesize(SENTENCE_20)
+    tracks = speech.tracks(utterance)
+    motions = {"all": bench.moving_values, "speaking": bench.speaking_values}
+    result: dict = {"source": source, "dense_made_from": how, "dense_made_s": round(made_s, 2),
+                    "audio_s": round(utterance.duration, 3), "cores": os.cpu_count(),
+                    "targets": {"window_fps": TARGET_WINDOW_FPS,
+                                "export_realtime_factor": TARGET_REALTIME}}
+    for name, character in (("olga", small), ("dense", dense)):
+        r: dict = {"vertices": character.n_vertices, "triangles": int(len(character.triangles))}
+        with OffscreenView(bench.WIDTH, bench.HEIGHT, 4) as view:
+            r["offscreen"] = {m: bench.measure(character, frames=frames, view=view, motion=f)
+                              for m, f in motions.items()}
+        window = {m: bench.measure_window(character, frames=frames, motion=f)
+                  for m, f in motions.items()}
+        if all("window_error" not in w for w in window.values()):
+            r["window"] = window
+        else:
+            r["window_error"] = next(w["window_error"] for w in window.values()
+                                     if "window_error" in w)
+        r["export"] = _export(character, utterance, tracks)
+        result[name] = r
+    if not as_json:
+        _print(result)
+    return result
+
+
+def _print(r: dict) -> None:
+    print(f"scale: {r['source']} and a dense copy ({r['dense_made_from']}, made in "
+          f"{r['dense_made_s']:.1f} s); {os.cpu_count()} cores, figures wall-clock")
+    keys = ("deform_ms", "normals_ms", "upload_ms", "draw_ms")
+    for name in ("olga", "dense"):
+        c = r[name]
+        print(f"  {name}: {c['vertices']:,} vertices, {c['triangles']:,} triangles")
+        for motion, o in c["offscreen"].items():
+            stages = " / ".join(f"{o[k]:.1f}" for k in keys)
+            print(f"    offscreen {motion:<9} {o['fps']:6.1f} fps (p10 {o['fps_p10']:.1f})  "
+                  f"deform / normals / upload / draw {stages} ms  load {o['load_average']:.2f}")
+        for motion, w in c.get("window", {}).items():
+            print(f"    window    {motion:<9} {w['window_fps']:6.1f} fps (p10 "
+                  f"{w['window_fps_p10']:.1f})  deform {w['window_deform_ms']:.1f}, normals "
+                  f"{w['window_normals_ms']:.1f}, draw {w['window_draw_ms']:.1f}, swap "
+                  f"{w['window_swap_ms']:.1f} ms  load {w['window_load_average']:.2f}")
+        if "window_error" in c:
+            print(f"    window: not measured ({c['window_error']})")
+        e = c["export"]
+        print(f"    export    {e['realtime_factor']:.2f}x real time ({e['wall_s']:.2f} s wall, "
+              f"{e['cpu_s']:.2f} s CPU, {e['fps']:.1f} frames/s)  load {e['load_average']:.2f}")
+    d = r["dense"]
+    if "window" in d:
+        w = min(d["window"].values(), key=lambda w: w["window_fps"])
+        verdict = "meets" if w["window_fps"] >= TARGET_WINDOW_FPS else "misses"
+        print(f"  dense window, slower motion: {w['window_fps']:.1f} fps ({verdict} the "
+              f"{TARGET_WINDOW_FPS:g} fps goal)")
+    e = d["export"]["realtime_factor"]
+    print(f"  dense export: {e:.2f}x real time "
+          f"({'meets' if e >= TARGET_REALTIME else 'misses'} the {TARGET_REALTIME:g}x goal)")
