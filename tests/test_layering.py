@@ -80,7 +80,7 @@ TK = ["tkinter", "_tkinter", "pyopengltk"]
 MEDIA = ["av", "sounddevice"]
 #: the data core: character data and its pure maths (docs/architecture.md, layer 1)
 DATA_CORE = ["olga.errors", "olga.fileio", "olga.maths", "olga.wav", "olga.paths", "olga.deform",
-             "olga.geometry", "olga.character", "olga.build", "olga.charfile"]
+             "olga.geometry", "olga.character", "olga.build", "olga.charfile", "olga.subdivide"]
 #: everything above the data core
 ABOVE_DATA = ["olga.anim", "olga.session", "olga.speech", "olga.render", "olga.video",
               "olga.export", "olga.evaluation", "olga.tclbridge", "olga.context", "olga.commands",
