@@ -27,6 +27,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "pose": ("olga.tools.pose", "write a posed mesh, or print posed landmarks"),
     "import": ("olga.tools.import_", "turn any static mesh into a character file"),
     "export": ("olga.tools.export_avatar", "bake a character into a blendshape avatar (ARKit)"),
+    "subdivide": ("olga.tools.subdivide_cli", "a denser character with the same rig (subdivision)"),
     "rig": ("olga.tools.rig", "rig a head mesh from landmarks: the standard parameters, a mouth"),
     "bench": ("olga.tools.bench", "benchmarks: deform, render, speech, export, serve, scale"),
     "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),

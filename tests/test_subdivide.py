@@ -160,3 +160,33 @@ def test_a_weight_split_across_an_edge_is_interpolated():
     # vertex 1 moves 8; the midpoints of its two edges 4; the third midpoint stays
     assert dz[1] == pytest.approx(8.0)
     assert sorted(np.round(dz[3:], 5).tolist()) == [0.0, 4.0, 4.0]
+
+
+def test_the_command_line(tmp_path):
+    from olga.cli import main
+
+    out = tmp_path / "head.glb"
+    src = str(CHARACTERS / "testhead.glb")
+    assert main(["subdivide", src, "-o", str(out), "--times", "1", "--parts", "skin"]) == 0
+    dense = charfile.load(out)
+    small = charfile.load(src)
+    assert dense.part("skin").count == 4 * small.part("skin").count
+    assert dense.part("nose").count == small.part("nose").count
+    assert main(["subdivide", src, "-o", str(tmp_path / "v.glb"), "--vertices", "9000"]) == 0
+    assert charfile.load(tmp_path / "v.glb").n_vertices >= 9000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--times", "9"], "would make about"),
+    (["--parts", "elbow"], "no part elbow"),
+    (["--vertices", "-5"], "is not in 1 .."),
+    (["--vertices", "9000", "--parts", "skin"], "--parts goes with --times"),
+])
+def test_the_command_line_refuses_bad_requests_in_one_line(tmp_path, capsys, args, message):
+    from olga.cli import main
+
+    out = tmp_path / "x.glb"
+    assert main(["subdivide", str(CHARACTERS / "testhead.glb"), "-o", str(out), *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
