@@ -292,6 +292,19 @@ def test_exit_closes_the_window(app):
         app.root.winfo_exists()
 
 
+def test_a_redraw_that_finds_the_application_ended_says_nothing(app):
+    """A script's ``exit`` may run inside a frame (the view runs Tk's idle tasks before it
+    draws); the frame then finds the application gone and returns, instead of a Tk callback
+    traceback on the terminal."""
+    view = getattr(app.view, "view", None)
+    if app.view_kind != "opengl" or view is None:
+        pytest.skip("the OpenGL view is not in use")
+    app.root.after_idle(lambda: app.interp.eval("exit 3"))
+    view._display()  # runs the idle exit, then must not touch the destroyed widget
+    assert app.interp.exit_code == 3
+    assert not view._alive()
+
+
 def test_olga_without_arguments_opens_the_main_window():
     """``olga`` opens the window with the default character; Ctrl+Q (typed with xdotool) quits."""
     import shutil

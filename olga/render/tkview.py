@@ -60,6 +60,8 @@ def _frame_class():
 
 
 def _make_class():
+    import tkinter
+
     OpenGLFrame = _frame_class()
 
     class TkView(OpenGLFrame):
@@ -143,6 +145,8 @@ def _make_class():
                 t0 = clock()
                 self.update_idletasks()  # geometry and widget redraws due before this frame
                 t1 = clock()
+                if not self._alive():  # an event handler ended the application meanwhile
+                    return
                 self.tkMakeCurrent()
                 self.redraw()
                 t2 = clock()
@@ -401,9 +405,17 @@ def _make_class():
                 setattr(self, which, fb)
             return fb
 
+        def _alive(self) -> bool:
+            """The widget still exists (a script may have destroyed the application, e.g.
+            by Tcl's ``exit``, while Tk ran events)."""
+            try:
+                return bool(self.winfo_exists())
+            except tkinter.TclError:
+                return False
+
         def _scheduled_redraw(self):
             self._scheduled = None
-            if self.context_created and self.winfo_ismapped():
+            if self.context_created and self._alive() and self.winfo_ismapped():
                 self._display()
 
         def _draw_frame(self, fine: bool):
