@@ -49,8 +49,22 @@ proc ::olga::options {arglist defaults} {
             return -code error -errorcode [list TCL VALUE NUMBER $option] \
                 "expected a finite number for $option but got \"[::olga::Shown $value]\""
         }
+        if {$option in {-duration -onset -period -rise -back}} {
+            set value [::olga::Seconds $option $value [expr {[dict get $defaults $option] > 0}]]
+        }
         uplevel 1 [list set [string range $option 1 end] $value]
     }
+}
+
+proc ::olga::Seconds {option value positive} {
+    # A time option (-duration, -onset, ...): seconds up to an hour, more than 0 where the
+    # default is (a gesture of no length has no shape), else at least 0.
+    if {($positive ? $value > 0 : $value >= 0) && $value <= 3600} {
+        return $value
+    }
+    set least [expr {$positive ? "more than 0" : "at least 0"}]
+    return -code error -errorcode [list TCL VALUE NUMBER $option] \
+        "expected seconds, $least and at most 3600, for $option but got \"[::olga::Shown $value]\""
 }
 
 proc ::olga::IsNumber {value} {

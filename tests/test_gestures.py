@@ -100,6 +100,29 @@ def test_bad_options_are_tcl_errors(stage):
     assert r.code == 1 and "intensity" in r.result
 
 
+@pytest.mark.parametrize("gesture", ["nod", "shake", "shrug", "beat", "wave", "think", "listen",
+                                     "blink", "lookat {20 10} -hold 0", "point {300 0 400}"])
+@pytest.mark.parametrize("seconds", ["0.01", "0.05", "0.2"])
+def test_any_positive_duration_makes_a_gesture_that_comes_back(stage, gesture, seconds):
+    """Short gestures keep their keys in order (a 0.05 s wave, a quick shake, think with
+    ``-duration`` under twice its ``-onset``, lookat ``-hold 0`` once failed with
+    "trajectory times must increase") and end where they started."""
+    length = stage.start(f"{gesture} -duration {seconds}")
+    stage.play(length + 0.1)
+    _all_back(stage, tol=1e-5)
+
+
+@pytest.mark.parametrize("value, words", [("0", "more than 0"), ("-1", "more than 0"),
+                                          ("1e9", "at most 3600"), ("nan", "finite number")])
+def test_a_duration_out_of_range_is_refused_in_tcl_words(stage, value, words):
+    for gesture in ("nod", "wave", "think", "lookat {20 10}"):
+        r = stage.tcl.evaluate(f"{gesture} -duration {value}")
+        assert r.code == 1 and words in r.result and "-duration" in r.result, (gesture, r.result)
+        assert not stage.session.busy()
+    r = stage.tcl.evaluate("think -onset -0.5")
+    assert r.code == 1 and "for -onset" in r.result
+
+
 # ---------------------------------------------------------------------------- head
 
 

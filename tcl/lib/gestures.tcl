@@ -38,8 +38,11 @@ proc ::olga::lookat {target args} {
         } else {
             set keys [list [expr {0.4 * $te}] $was $duration $goal]
         }
+        if {$hold > 0} {
+            lappend keys [expr {$duration + $hold}] $goal
+        }
         if {$hold >= 0} {
-            lappend keys [expr {$duration + $hold}] $goal [expr {2 * $duration + $hold}] $was
+            lappend keys [expr {2 * $duration + $hold}] $was
         }
         olga::traj $name $keys -interp smooth -layer gesture
     }
@@ -128,7 +131,8 @@ proc ::olga::shake args {
     set end [expr {$times * $p + 0.2}]
     lappend keys $end 0.0
     olga::pulse neck_yaw $keys
-    olga::pulse eyebrow_shape [list 0.2 -25 [expr {$end - 0.1}] -25 $end 0.0] \
+    set br [expr {min(0.2, $end / 3.0)}]  ;# the brows' rise, shorter for a quick shake
+    olga::pulse eyebrow_shape [list $br -25 [expr {$end - 0.5 * $br}] -25 $end 0.0] \
         -scale [expr {[dict get $ef amplitude] / 1.0}]
     return $end
 }
@@ -199,14 +203,16 @@ proc ::olga::point {target args} {
     set extend [expr {0.95 + 0.04 * min(1.0, max(0.0, $effort))}]
     set total [expr {1.3 * $rise + $hold + $back}]
     if {$look} {
-        lookat $target -duration [expr {0.8 * $rise}] -head 0.35 -hold [expr {$rise + $hold}]
+        set glance [lookat $target -duration [expr {0.8 * $rise}] -head 0.35 \
+                        -hold [expr {$rise + $hold}]]
+        set total [expr {max($total, $glance)}]  ;# a quick point: the glance takes longer
     }
     try {
         set pose [olga::armpose $arm -extend $extend -- $target]
     } trap {OLGA IKError} {msg} {
         # no arm to point with: the head points (the look above, held longer)
         if {!$look} {
-            lookat $target -duration $rise -head 0.8 -hold $hold
+            set total [expr {max($total, [lookat $target -duration $rise -head 0.8 -hold $hold])}]
         }
         return $total
     }
@@ -266,7 +272,7 @@ proc ::olga::wave args {
             lappend keys [expr {$t + $period}] [dict get $b $name]
             set t [expr {$t + $period}]
         }
-        lappend keys [expr {$t + 0.15}] [dict get $up $name] $total $was
+        lappend keys [expr {$t + min(0.15, 0.5 * ($total - $t))}] [dict get $up $name] $total $was
         olga::traj $name $keys -interp smooth -layer gesture
     }
     olga::HandShape $arm [expr {0.8 * $rise}] [expr {$total - 0.8 * $rise - $duration}] \
