@@ -79,7 +79,7 @@ GL = ["OpenGL", "pyopengltk"]
 TK = ["tkinter", "_tkinter", "pyopengltk"]
 MEDIA = ["av", "sounddevice"]
 #: the data core: character data and its pure maths (docs/architecture.md, layer 1)
-DATA_CORE = ["olga.errors", "olga.fileio", "olga.maths", "olga.wav", "olga.paths", "olga.deform",
+DATA_CORE = ["olga.blas", "olga.errors", "olga.fileio", "olga.maths", "olga.wav", "olga.paths", "olga.deform",
              "olga.geometry", "olga.character", "olga.build", "olga.charfile", "olga.subdivide"]
 #: everything above the data core
 ABOVE_DATA = ["olga.anim", "olga.session", "olga.speech", "olga.render", "olga.video",
