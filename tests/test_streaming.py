@@ -293,3 +293,48 @@ def test_the_streamed_path_takes_texts_longer_than_the_whole_path_limit():
 def test_nothing_to_say_is_a_clear_error(tmp_path):
     assert cli.main(["say", "   ", "-o", str(tmp_path / "a.json")]) == 2
     assert list(Path(tmp_path).iterdir()) == []
+
+
+def test_live_speech_starts_with_the_first_sentence_and_joins_the_next_without_seams():
+    """``olga::say`` with a player (a real-time clock): the first sentence plays while the
+    later ones are not synthesised yet; each next one is fetched before the sound runs out and
+    its tracks continue the previous ones as the whole would have them."""
+    import warnings
+
+    from olga.anim.clock import RealClock
+    from olga.session import Session
+    from olga.speech.speaker import Request, Speaker, TextSource
+
+    text = "Bob bought a lamp. Maybe a bumpy umbrella for his mum? A papa, a baba, a mama."
+    session = Session(clock=RealClock())
+    speaker = Speaker.of(session)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # no audio device here: the player runs silent
+        speaker.say(Request(TextSource(text)))
+        spoken = speaker.last
+        assert spoken is not None and speaker.player is not None
+        # the first sentence (and the second, its context) synthesised; it alone is playing
+        assert len(spoken.parts) == 1
+        assert speaker.player.duration == pytest.approx(spoken.parts[0][1].duration)
+        deadline = time.monotonic() + 30
+        while speaker.busy and time.monotonic() < deadline:
+            session.tick()
+            time.sleep(0.01)
+    assert not speaker.busy and len(spoken.parts) == 3
+    utterance, tracks = spoken.utterance(), spoken.tracks()
+    ref = get_model("rules").tracks(utterance)
+    joins = np.cumsum([p[1].samples.shape[0] for p in spoken.parts])[:-1] / 22050.0
+    for name in rules.PARAMETERS:
+        a, b = tracks[name], ref[name]
+        assert np.array_equal(np.round(a.times, 9), np.round(b.times, 9))
+        for t in joins:
+            near = np.abs(a.times - t) < 0.2
+            assert np.max(np.abs(a.values[near] - b.values[near])) < 1e-6, (name, t)
+
+
+def test_olga_say_without_outputs_plays_sentence_by_sentence():
+    done = subprocess.run(olga_cmd("say", "A papa. A mama."), capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert len(lines) == 2 and "p" in lines[0] and "m" in lines[1]  # one line per sentence

@@ -65,6 +65,8 @@ if TYPE_CHECKING:
 
 #: fetch the next part this long before the current one ends (seconds)
 LOOKAHEAD = 0.25
+#: live, the first two sentences are cut at a clause or word to at most this many characters
+LIVE_FIRST_CHARS = 120
 #: the mixer layer speech plays on
 LAYER = "speech"
 EVENT_KINDS = frozenset({"start", "part", "phoneme", "mark", "end", "cut"})
@@ -153,6 +155,27 @@ class TextSource:
         return tts.stream(self.text, voice=self.voice, rate=self.rate, pitch=self.pitch,
                           ssml=ssml, backend=self.backend, unit="clause" if live else "sentence")
 
+    def stream_parts(self, live: bool, model: str, smoothing=None) -> Iterator:
+        """The text sentence by sentence with tracks continuous across the joins
+        (:class:`olga.speech.streaming.Part`; live the first sentence is cut at a clause if
+        it is long, so its sound comes sooner)."""
+        from olga.speech import sentences, streaming
+
+        ssml = self.ssml or self.text.lstrip().startswith("<speak")
+        streaming.check_text(self.text, ssml)
+
+        def pieces() -> Iterator:
+            cut = sentences.iter_split(self.text, ssml)
+            if live and not ssml:  # the first two (what the first sound waits for) short
+                for piece in itertools.islice(cut, 2):
+                    for p in sentences.split(piece.text, max_chars=LIVE_FIRST_CHARS):
+                        yield sentences.Piece(p.text, p.start + piece.start, p.end + piece.start)
+            yield from cut
+
+        utterances = streaming.utterances(pieces(), self.voice, self.rate, self.pitch, ssml,
+                                          self.backend)
+        return streaming.TrackStream(model, smoothing=smoothing).parts(utterances)
+
 
 @dataclass
 class UtteranceSource:
@@ -203,6 +226,15 @@ class Request:
         get_model(self.model)
         rules.smoothing_factor(rules.config(), self.smoothing)
         self.source.check()
+
+    def parts(self, live: bool) -> Iterator:
+        """What the speaker plays: the source's sentences with tracks continuous across the
+        joins (``olga.speech.streaming.Part``) where the source can give them (text, no ready
+        tracks), else its Utterances."""
+        stream = getattr(self.source, "stream_parts", None)
+        if stream is not None and self.tracks is None:
+            return stream(live, self.model, self.smoothing)
+        return self.source.parts(live)
 
     def tracks_of(self, part: Utterance) -> dict:
         if self.tracks is not None:
@@ -313,7 +345,7 @@ class Speaker:
         self.session = session
         self.queue: deque[Request] = deque()
         self.current: Request | None = None
-        self._parts: Iterator[Utterance] | None = None
+        self._parts: Iterator | None = None  # Utterances, or streamed Parts
         self._scheduled: list[int] = []
         self._next_start = 0.0  # session time at which the next part starts
         self._listeners: list[tuple[Callable[[SpeechEvent], object], frozenset]] = []
@@ -436,7 +468,7 @@ class Speaker:
 
     def _begin(self, req: Request) -> None:
         self.current = req
-        self._parts = req.source.parts(live=self.player is not None)
+        self._parts = req.parts(live=self.player is not None)
         self._next_start = self.session.now()
         self._scheduled = []
         self._ended()
@@ -456,8 +488,16 @@ class Speaker:
             self._at(end, lambda: self._finish(end))
             return
         start = self._next_start
-        tracks = req.tracks_of(part)
-        put_on_stage(self.session, part, tracks, start)
+        from olga.speech.streaming import Part
+
+        after = before = False
+        if isinstance(part, Part):  # a streamed sentence: its tracks continue its neighbours'
+            after, before = part.index > 0, not part.last
+            tracks = part.tracks()
+            part = part.utterance
+        else:
+            tracks = req.tracks_of(part)
+        put_on_stage(self.session, part, tracks, start, joins_previous=after, joins_next=before)
         if self.session.soundtrack is None and self.player is not None:
             if first:
                 self.player.start(part)
