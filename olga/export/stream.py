@@ -104,18 +104,20 @@ def say(request: Speech, plan: list, plot: str | None = None, progress: bool | N
     "details": {path: line}}``."""
     from olga.speech import sentences, streaming
 
+    show = want_progress(progress)
     count, parts = streaming.stream(
         request.text, voice=request.voice, rate=request.rate, pitch=request.pitch,
         ssml=request.ssml, model=request.model, track_rate=request.track_rate,
         smoothing=request.smoothing,
-        max_chars=sentences.MAX_CHARS if max_chars is None else max_chars)
+        max_chars=sentences.MAX_CHARS if max_chars is None else max_chars,
+        count=show)  # the bar needs the number; without it the first sentence comes sooner
     sinks: list = []
     for path, exporter in plan:
         sink = exporter.stream(request, path)
         sinks.append((path, sink if sink is not None else Collect(exporter, request, path)))
     if plot:
         sinks.append((Path(plot), Collect(None, request, Path(plot), plot=True)))
-    bar = StreamProgress(count, len(request.text)) if want_progress(progress) else None
+    bar = StreamProgress(count, len(request.text)) if show else None
     done = samples = phonemes = 0
     rate = 0
     chars = 0

@@ -39,7 +39,7 @@ import numpy as np
 
 from olga.errors import OlgaError
 from olga.speech import tts
-from olga.speech.sentences import MAX_CHARS, Piece, split
+from olga.speech.sentences import MAX_CHARS, Piece, iter_split, split
 from olga.speech.tts import Segment, Utterance
 
 #: seconds of neighbouring speech a part's tracks are computed with, on each side
@@ -333,18 +333,27 @@ class TrackStream:
 
 def stream(text: str, voice: str = "en", rate: int = 175, pitch: int = 50, ssml: bool = False,
            backend: str = tts.DEFAULT_BACKEND, model: str = "rules", track_rate: float = 200.0,
-           smoothing=None, max_chars: int = MAX_CHARS) -> tuple[int, Iterator[Part]]:
+           smoothing=None, max_chars: int = MAX_CHARS,
+           count: bool = True) -> tuple[int, Iterator[Part]]:
     """``(number of sentences, parts)`` of ``text``: the whole path from text to
     :class:`Part` s, sentence by sentence.  Errors of the input (text, voice, rate, model)
-    are raised here, before the first sentence is synthesised."""
+    are raised here, before the first sentence is synthesised.  ``count`` False: the text is
+    cut as it is read (:func:`olga.speech.sentences.iter_split`; the first sentence comes
+    sooner) and the number is 0 (unknown)."""
     if ssml is False and isinstance(text, str) and text.lstrip().startswith("<speak"):
         ssml = True
-    cut = pieces(text, ssml, max_chars)
+    check_text(text, ssml)
+    if not text.strip():
+        raise OlgaError("nothing to say: the text is empty")
     name, v = tts.parse_voice(voice, backend)
     tts.get_backend(name).check(v, rate, pitch)
     tracks = TrackStream(model, track_rate, smoothing)
-    return len(cut), tracks.parts(utterances(cut, voice, rate, pitch, ssml, backend),
-                                  len(cut))
+    if count:
+        cut: Iterable[Piece] = split(text, ssml=ssml, max_chars=max_chars)
+        n = len(cut)  # type: ignore[arg-type]
+    else:
+        cut, n = iter_split(text, ssml=ssml, max_chars=max_chars), 0
+    return n, tracks.parts(utterances(cut, voice, rate, pitch, ssml, backend), n)
 
 
 def collect(parts: Iterable[Part]) -> tuple[Utterance, dict]:
