@@ -32,6 +32,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),
     "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),
+    "batch": ("olga.batch.cli", "many olga say jobs from a JSON Lines file, on worker processes or Dask"),
     "align": ("olga.speech.align_cli", "align a recording with its transcript: timing, TextGrid"),
     "listen": ("olga.speech.listen_cli", "lips from the microphone (or a file played live)"),
     "edit": ("editor.cli", "open the graphical deformation editor"),

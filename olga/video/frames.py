@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from olga.errors import OlgaError
+from olga.video.studio import current as current_studio
 
 DEFAULT_FPS = 30.0
 #: seconds of animation after which a session that never goes idle is cut
@@ -132,7 +133,11 @@ def manual_session(character=None, fps: float = DEFAULT_FPS):
         file = Path(character).expanduser() if character is not None else paths.default_character()
         if not file.exists():
             raise OlgaError(f"{file}: no such character file")
-        session.load(file)
+        studio = current_studio()
+        if studio is not None:  # a batch worker: each file loaded once (olga.video.studio)
+            session.set_character(studio.character(file), file)
+        else:
+            session.load(file)
     else:
         session.set_character(character)
     return session

@@ -21,6 +21,7 @@ from olga.errors import OlgaError
 from olga.video.encode import Mp4Output
 from olga.video.frames import DEFAULT_FPS, DEFAULT_LIMIT, SessionFrames, check_fps, frame_count
 from olga.video.progress import Progress, want_progress
+from olga.video.studio import current as current_studio
 
 DEFAULT_SIZE = (640, 480)
 
@@ -132,10 +133,14 @@ def render_session(session, path, *, soundtrack=None,
     started = time.perf_counter()
     stages: dict[str, float] = {}
     view = renderer = None
+    studio = current_studio()  # a batch worker keeps its view and renderers between exports
     try:
         with Mp4Output(path, width, height, fps, sample_rate) as mp4:
-            view = offscreen.OffscreenView(width, height)
-            renderer = Renderer(character)
+            if studio is not None:
+                view, renderer = studio.stage(character, width, height)
+            else:
+                view = offscreen.OffscreenView(width, height)
+                renderer = Renderer(character)
             fallback = Camera.preset("face", character, session.tick(0.0), width / height)
             bar = Progress(frames.planned, path.name) if want_progress(progress, frames.planned) else None
             # the session's camera may be moved or replaced by the script (olga::camera)
@@ -161,12 +166,17 @@ def render_session(session, path, *, soundtrack=None,
                 audio = soundtrack.mix(video_duration)
                 sound_end, audio_duration = soundtrack.end, len(audio) / rate
             mp4.finish(audio, rate)
+    except BaseException:
+        if studio is not None:
+            studio.spoil()  # made anew by the next export: no GL state of a failure carried on
+        raise
     finally:
-        if view is not None and renderer is not None:
-            view.make_current()
-            renderer.release()
-        if view is not None:
-            view.release()
+        if studio is None:
+            if view is not None and renderer is not None:
+                view.make_current()
+                renderer.release()
+            if view is not None:
+                view.release()
     info = VideoInfo(path, frames.count, fps, width, height, video_duration, audio_duration,
                      sound_end, rate, time.perf_counter() - started, path.stat().st_size)
     info.extra["stages_ms"] = {name: round(1000.0 * sec, 1) for name, sec in stages.items()}

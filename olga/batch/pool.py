@@ -1,0 +1,233 @@
+"""The engines that run a batch's tasks: worker processes here, or a Dask cluster.
+
+Both give :func:`results` the same thing: an iterator of the results of
+:func:`olga.batch.worker.run_job` in the order they finish.
+
+:class:`LocalPool` starts ``workers`` processes with the ``spawn`` method (a fresh interpreter
+each: no GL context, eSpeak state or thread inherited from the parent by ``fork``), hands each
+one task at a time over its own pipe, and so always knows which job a worker has in hand.  A
+worker that dies (a crash in a driver, the out-of-memory killer) fails its job with the reason
+and is replaced; the others go on.  Closing the pool (at the end, on Ctrl-C, on SIGTERM) sends
+SIGTERM to the workers still busy: each abandons its job the way an interrupted ``olga say``
+does, removing its temporary files, so no file is left half-written; a worker that has not
+ended after :data:`STOP_GRACE` seconds is killed.
+
+:class:`DaskEngine` submits the same tasks to a Dask distributed cluster (``pip install
+'olga[dask]'``): a scheduler's address, or a ``LocalCluster`` of ``workers`` processes started
+for the batch on 127.0.0.1.  The workers must have Olga installed and see the job's files at the
+same paths (a shared filesystem: docs/batch.md).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from collections import deque
+from collections.abc import Iterator
+from typing import Any
+
+from olga.errors import MissingDependency, OlgaError
+
+#: seconds a worker has to end after SIGTERM before it is killed
+STOP_GRACE = 15.0
+
+DASK_INSTALL = "pip install 'olga[dask]'"
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class _Worker:
+    def __init__(self, ctx, number: int):
+        from olga.batch.worker import process_main
+
+        self.number = number
+        self.conn, child = ctx.Pipe(duplex=True)
+        self.process = ctx.Process(target=process_main, args=(child,), daemon=True,
+                                   name=f"olga-batch-{number}")
+        self.process.start()
+        child.close()
+        self.task: dict | None = None
+        self.started = 0.0
+
+    def stop(self) -> None:
+        if self.process.is_alive():
+            try:
+                os.kill(self.process.pid, signal.SIGTERM)
+            except (OSError, TypeError):
+                pass
+
+
+def _death(process) -> str:
+    code = process.exitcode
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"the worker process was killed by {name}"
+    return f"the worker process ended (exit status {code})"
+
+
+class LocalPool:
+    """``workers`` processes on this machine (see the module docstring)."""
+
+    name = "local"
+
+    def __init__(self, workers: int):
+        if workers < 1:
+            raise OlgaError(f"--jobs {workers}: give at least 1 worker")
+        self.workers = int(workers)
+
+    def describe(self) -> str:
+        return f"{self.workers} worker process{'es' if self.workers != 1 else ''}"
+
+    def run(self, tasks: list[dict]) -> Iterator[dict]:
+        import multiprocessing
+        from multiprocessing.connection import wait
+
+        ctx = multiprocessing.get_context("spawn")
+        queue = deque(tasks)
+        n = min(self.workers, len(tasks))
+        pool = [_Worker(ctx, i) for i in range(n)]
+        made = n
+        try:
+            while queue or any(w.task is not None for w in pool):
+                for w in pool:  # hand out work to the idle ones
+                    if w.task is None and queue and w.process.is_alive():
+                        w.task, w.started = queue.popleft(), time.perf_counter()
+                        try:
+                            w.conn.send(w.task)
+                        except (BrokenPipeError, OSError):
+                            pass  # it died: seen below by its sentinel
+                busy = {w.conn: w for w in pool}
+                dead = {w.process.sentinel: w for w in pool}
+                ready_list: list = wait([*busy, *dead], timeout=1.0)
+                for ready in ready_list:
+                    found = busy.get(ready) or dead.get(ready)
+                    if found is None or found not in pool:
+                        continue
+                    w = found
+                    message: Any = None
+                    if ready is w.conn:
+                        try:
+                            message = w.conn.recv()
+                        except (EOFError, OSError):
+                            message = None
+                    if isinstance(message, dict) and "ready" in message:
+                        continue
+                    if message is not None:
+                        w.task = None
+                        yield message
+                        continue
+                    if w.process.is_alive() and ready is w.conn:
+                        w.process.join(5.0)
+                    # the worker is gone: its job fails, a new worker takes its place
+                    task, w.task = w.task, None
+                    w.process.join(1.0)
+                    reason = _death(w.process)
+                    pool.remove(w)
+                    w.conn.close()
+                    if task is not None:
+                        yield {"line": task["line"], "id": task["id"], "status": "failed",
+                               "error": reason, "traceback": None, "log": "",
+                               "seconds": round(time.perf_counter() - w.started, 3),
+                               "worker": f"pid {w.process.pid}"}
+                    if queue:
+                        pool.append(_Worker(ctx, made))
+                        made += 1
+        finally:
+            self._close(pool)
+
+    @staticmethod
+    def _close(pool: list[_Worker]) -> None:
+        for w in pool:  # idle ones end at None, busy ones at SIGTERM
+            if w.task is None:
+                try:
+                    w.conn.send(None)
+                except (BrokenPipeError, OSError):
+                    pass
+            else:
+                w.stop()
+        deadline = time.monotonic() + STOP_GRACE
+        for w in pool:
+            w.process.join(max(0.1, deadline - time.monotonic()))
+            if w.process.is_alive():
+                w.stop()
+                w.process.join(1.0)
+            if w.process.is_alive():
+                w.process.kill()
+                w.process.join(1.0)
+            w.conn.close()
+
+
+def import_dask():
+    """``dask.distributed``, or the install hint."""
+    try:
+        import dask.distributed as distributed
+    except ImportError as exc:
+        raise MissingDependency("Dask distributed (for --engine dask)", DASK_INSTALL) from exc
+    return distributed
+
+
+class DaskEngine:
+    """The tasks on a Dask distributed cluster (see the module docstring)."""
+
+    name = "dask"
+
+    def __init__(self, scheduler: str | None, workers: int):
+        self.scheduler = scheduler
+        self.workers = int(workers)
+        self.distributed = import_dask()
+        self.where = ""
+
+    def describe(self) -> str:
+        return self.where or (f"Dask scheduler {self.scheduler}" if self.scheduler else
+                              f"a Dask LocalCluster of {self.workers} processes")
+
+    def run(self, tasks: list[dict]) -> Iterator[dict]:
+        from olga.batch.worker import run_job
+
+        d = self.distributed
+        cluster = None
+        try:
+            if self.scheduler:
+                try:
+                    client = d.Client(self.scheduler, timeout="20s")
+                except OSError as exc:
+                    raise OlgaError(f"--scheduler {self.scheduler}: cannot reach the Dask "
+                                    f"scheduler ({exc})") from None
+            else:
+                cluster = d.LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                         processes=True, host="127.0.0.1",
+                                         dashboard_address=None, silence_logs=40)
+                client = d.Client(cluster)
+        except ValueError as exc:
+            raise OlgaError(f"--scheduler {self.scheduler}: {exc}") from None
+        try:
+            n = len(client.scheduler_info().get("workers", {}))
+            self.where = (f"Dask scheduler {self.scheduler} ({n} workers)" if self.scheduler
+                          else f"a Dask LocalCluster of {n} processes")
+            futures = {client.submit(run_job, task, pure=False, retries=0,
+                                     key=f"olga-batch-{task['line']}-{task['fingerprint']}"): task
+                       for task in tasks}
+            try:
+                for future in d.as_completed(futures):
+                    task = futures[future]
+                    try:
+                        yield future.result()
+                    except Exception as exc:  # the worker died, or could not run it at all
+                        yield {"line": task["line"], "id": task["id"], "status": "failed",
+                               "error": f"Dask: {type(exc).__name__}: {str(exc)[:300]}",
+                               "traceback": None, "log": "", "seconds": 0.0, "worker": "?"}
+            finally:
+                client.cancel(list(futures), force=True)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()

@@ -1,0 +1,356 @@
+"""``olga batch JOBS.jsonl``: the job list checked up front, jobs on spawned worker processes
+(or a Dask LocalCluster), atomic outputs, resumed from the manifest, failures reported.
+
+Real eSpeak NG, real EGL offscreen rendering in the workers, real PyAV; the texts are short and
+the frames small (64 x 48) so a job takes a second or two on an idle machine."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from olga import cli
+from olga.batch import jobs as joblist
+from olga.errors import OlgaError
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = {"width": 64, "height": 48, "fps": 20}
+
+
+def write_jobs(folder: Path, jobs: list, name: str = "jobs.jsonl") -> Path:
+    path = folder / name
+    path.write_text("".join((j if isinstance(j, str) else json.dumps(j)) + "\n" for j in jobs))
+    return path
+
+
+def olga_batch(*argv, env=None, **kw) -> subprocess.CompletedProcess:
+    full_env = {**os.environ, "EGL_PLATFORM": "surfaceless", **(env or {})}
+    return subprocess.run([sys.executable, "-m", "olga.cli", "batch", *map(str, argv)],
+                          capture_output=True, text=True, env=full_env, timeout=600, **kw)
+
+
+def wav_samples(path) -> tuple[int, int]:
+    with wave.open(str(path)) as w:
+        return w.getnframes(), w.getframerate()
+
+
+def leftovers(folder: Path) -> list[str]:
+    """Temporary files of an atomic write (``.NAME.XXXX.tmp`` and the like)."""
+    return sorted(p.name for p in folder.rglob(".*") if p.is_file())
+
+
+# -- the job list, checked before anything runs -------------------------------------------------
+
+def test_every_bad_line_is_reported_with_its_line_number_and_field(tmp_path):
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [
+        {"text": "Fine.", "outputs": ["out/ok.wav"]},
+        '{"text": "no closing brace", "outputs": ["out/a.wav"]',
+        {"text": "no outputs"},
+        '{"text": "Hi.", "rate": NaN, "outputs": ["out/b.wav"]}',
+        {"text": "Hi.", "colour": "red", "outputs": ["out/c.wav"]},
+        {"text": "Hi.", "rate": "fast", "outputs": ["out/d.wav"]},
+        {"text": "Hi.", "pitch": 500, "outputs": ["out/e.wav"]},
+        {"text": "Hi.", "outputs": ["out/f.xyz"]},
+        {"text": "Hi.", "outputs": ["out/ok.wav"]},
+        {"audio": "missing.wav", "outputs": ["out/g.json"]},
+        {"text": "Hi.", "outputs": ["nofolder/h.wav"]},
+        {"text": "Hi.", "width": 65, "outputs": ["out/i.mp4"]},
+        "[1, 2]",
+        '{"text": "Hi.", "text": "twice", "outputs": ["out/j.wav"]}',
+        {"text": "  ", "outputs": ["out/k.wav"]},
+        {"text": "Hi.", "outputs": []},
+        '{"text": "Hi.", "fps": 1e999, "outputs": ["out/l.mp4"]}',
+    ])
+    with pytest.raises(OlgaError) as info:
+        joblist.read(path)
+    text = str(info.value)
+    src = str(path)
+    assert "16 errors in the job list; nothing was run" in text
+    expected = [
+        (2, "not valid JSON"),
+        (3, "outputs: missing"),
+        (4, "NaN is not a JSON number"),
+        (5, '"colour": unknown key'),
+        (6, 'rate: expected a whole number of words per minute, got a string "fast"'),
+        (7, "pitch: 500 is outside 0..100"),
+        (8, "outputs[0]:"),
+        (9, "is also written by line 1"),
+        (10, "audio:"),
+        (11, "folder"),
+        (12, "even width and height"),
+        (13, "a job is a JSON object"),
+        (14, "the key 'text' is given twice"),
+        (15, "text: nothing to say"),
+        (16, "outputs: empty"),
+        (17, "fps: expected a finite number"),
+    ]
+    for line, what in expected:
+        assert any(row.strip().startswith(f"{src}:{line}: ") and what in row
+                   for row in text.splitlines()), (line, what, text)
+    assert f"{src}:1:" not in text  # the good line is not blamed
+    assert "missing.wav: no such file" in text
+
+
+def test_a_bad_job_list_runs_nothing_and_exits_2(tmp_path, capsys):
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"text": "Fine.", "outputs": ["out/ok.wav"]},
+                                 {"text": "Hi.", "voice": "no-such-voice-xx", "outputs": ["out/b.wav"]}])
+    assert cli.main(["batch", str(path), "--jobs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}:2: voice:" in err and "Traceback" not in err
+    assert list((tmp_path / "out").iterdir()) == []
+    assert not (tmp_path / "jobs.manifest.jsonl").exists()
+
+
+def test_jobs_become_olga_say_arguments_with_paths_from_the_jobs_folder(tmp_path):
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"id": "a", "text": "-dash first", "size": "64x48",
+                                  "voice": "en-us", "outputs": ["out/a.json", "out/a.glb"]}])
+    (job,) = joblist.read(path)
+    args = joblist.say_namespace(job.argv)
+    assert args.text == "-dash first" and (args.width, args.height) == (64, 48)
+    assert args.output == [str(tmp_path / "out/a.json"), str(tmp_path / "out/a.glb")]
+    # the glb's .wav companion counts as an output: a second job may not write it
+    assert str(tmp_path / "out/a.wav") in job.outputs
+    changed = joblist.parse(path.read_text().replace("-dash first", "other"), "x", tmp_path)[0]
+    assert changed.fingerprint != job.fingerprint
+
+
+def test_the_command_line_gives_defaults_that_a_job_overrides(tmp_path):
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"text": "A.", "outputs": ["out/a.wav"]},
+                                 {"text": "B.", "rate": 200, "outputs": ["out/b.wav"]}])
+    a, b = joblist.read(path, defaults={"rate": 120, "voice": "en-us"})
+    assert joblist.say_namespace(a.argv).rate == 120
+    assert joblist.say_namespace(b.argv).rate == 200
+    assert joblist.say_namespace(b.argv).voice == "en-us"
+
+
+# -- running ----------------------------------------------------------------------------------
+
+def check_take(folder: Path, name: str) -> None:
+    """The WAV, the timing JSON and the MP4 of one job agree with each other."""
+    import av
+
+    n, rate = wav_samples(folder / f"{name}.wav")
+    timing = json.loads((folder / f"{name}.json").read_text())
+    assert timing["sample_rate"] == rate
+    assert round(timing["phonemes"][-1]["end"] * rate) == n  # the JSON ends on the WAV's end
+    with av.open(str(folder / f"{name}.mp4")) as f:
+        video, audio = f.streams.video[0], f.streams.audio[0]
+        assert (video.codec_context.width, video.codec_context.height) == (64, 48)
+        assert audio.rate == rate
+        frames = sum(1 for _ in f.decode(video))
+    assert frames >= int(n / rate * SMALL["fps"])  # at least as long as the sound
+
+
+@pytest.mark.gl
+def test_three_jobs_on_two_workers_make_every_file_and_a_second_run_skips_them(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    jobs = [{"id": f"j{i}", "text": text, **SMALL,
+             "outputs": [f"out/j{i}.wav", f"out/j{i}.json", f"out/j{i}.mp4"]}
+            for i, text in enumerate(["Hello.", "A papa.", "Good bye."])]
+    path = write_jobs(tmp_path, jobs)
+    r = olga_batch(path, "--jobs", 2, "--report", tmp_path / "report.json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "3 done, 0 already done, 0 failed of 3 jobs" in r.stdout
+    for i in range(3):
+        check_take(out, f"j{i}")
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["counts"] == {"ok": 3, "skipped": 0, "failed": 0, "not run": 0}
+    workers = {j["worker"] for j in report["jobs"]}
+    assert len(workers) == 2  # both workers took a job
+    # a worker that ran two jobs loaded the character and made its view once
+    for j in report["jobs"]:
+        assert j["studio"]["characters"] == 1 and j["studio"]["views"] == 1
+    assert leftovers(tmp_path) == []
+
+    mtimes = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    r = olga_batch(path, "--jobs", 2)
+    assert r.returncode == 0 and "0 done, 3 already done" in r.stdout, r.stdout + r.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == mtimes
+
+    # a changed job and a deleted output run again; the rest stays as it is
+    jobs[1]["text"] = "A mama."
+    write_jobs(tmp_path, jobs)
+    (out / "j2.json").unlink()
+    r = olga_batch(path, "--jobs", 2)
+    assert r.returncode == 0 and "2 done, 1 already done" in r.stdout, r.stdout + r.stderr
+    now = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    assert all(now[f"j0.{x}"] == mtimes[f"j0.{x}"] for x in ("wav", "json", "mp4"))
+    assert all(now[f"j1.{x}"] != mtimes[f"j1.{x}"] for x in ("wav", "json", "mp4"))
+    check_take(out, "j1")
+    check_take(out, "j2")
+
+    r = olga_batch(path, "--jobs", 1, "--force", "--check")
+    assert r.returncode == 0 and "3 jobs are fine; 0 already done, 3 to run" in r.stdout
+
+
+@pytest.mark.gl
+def test_a_failing_job_is_reported_while_the_others_finish(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (tmp_path / "broken.glb").write_bytes(b"glTF this is not a character")
+    path = write_jobs(tmp_path, [
+        {"id": "good1", "text": "One.", "outputs": ["out/1.wav", "out/1.rhubarb.tsv"]},
+        {"id": "bad", "text": "Two.", "character": "broken.glb", **SMALL,
+         "outputs": ["out/2.mp4"]},
+        {"id": "good3", "text": "Three.", **SMALL, "outputs": ["out/3.mp4"]},
+    ])
+    r = olga_batch(path, "--jobs", 2, "--report", tmp_path / "report.json")
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "2 done, 0 already done, 1 failed of 3 jobs" in r.stdout
+    assert f"{path}:2: bad: " in r.stdout and "broken.glb" in r.stdout
+    assert "Traceback" not in r.stdout + r.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["1.rhubarb.tsv", "1.wav", "3.mp4"]
+    report = json.loads((tmp_path / "report.json").read_text())
+    bad = [j for j in report["jobs"] if j["status"] == "failed"]
+    assert [j["id"] for j in bad] == ["bad"] and "broken.glb" in bad[0]["error"]
+    assert report["exit_status"] == 1
+    # the failed job is tried again next time; the finished ones are not
+    r = olga_batch(path, "--jobs", 2)
+    assert r.returncode == 1 and "0 done, 2 already done, 1 failed" in r.stdout
+
+
+@pytest.mark.gl
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_a_batch_stopped_midway_leaves_no_partial_file_and_resumes(tmp_path, how):
+    out = tmp_path / "out"
+    out.mkdir()
+    jobs = [{"id": f"j{i}", "text": "A papa and a mama.", **SMALL,
+             "outputs": [f"out/j{i}.wav", f"out/j{i}.mp4"]} for i in range(4)]
+    path = write_jobs(tmp_path, jobs)
+    env = {**os.environ, "EGL_PLATFORM": "surfaceless"}
+    proc = subprocess.Popen([sys.executable, "-m", "olga.cli", "batch", str(path), "--jobs", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            start_new_session=True)
+    try:
+        # wait until a video is being written (its temporary file is there), then stop
+        deadline = time.monotonic() + 300
+        while not any(n.endswith(".mp4") and n.startswith(".") for n in leftovers(out)):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "no video was started"
+            time.sleep(0.05)
+        if how == "ctrl-c":  # the terminal sends SIGINT to the whole process group
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stdout + stderr
+    assert "batch interrupted" in stdout and "Traceback" not in stdout + stderr
+    assert leftovers(out) == []  # no temporary file left behind
+    finished = {p.stem for p in out.glob("*.mp4")}
+    assert len(finished) < 4
+    for name in finished:  # what is there is complete
+        check_mp4_plays(out / f"{name}.mp4")
+    done_before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    manifest = [json.loads(x) for x in (tmp_path / "jobs.manifest.jsonl").read_text().splitlines()]
+    recorded = {m["id"] for m in manifest}
+    # the rerun does the rest and leaves what was recorded alone
+    r = olga_batch(path, "--jobs", 2)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"{len(recorded)} already done" in r.stdout
+    for m in manifest:
+        for p in m["outputs"]:
+            assert Path(p).stat().st_mtime_ns == done_before[Path(p).name]
+    assert sorted(p.name for p in out.glob("*.mp4")) == [f"j{i}.mp4" for i in range(4)]
+    assert leftovers(out) == []
+
+
+def check_mp4_plays(path: Path) -> None:
+    import av
+
+    with av.open(str(path)) as f:
+        assert sum(1 for _ in f.decode(f.streams.video[0])) > 10
+
+
+def test_a_missing_dask_gives_the_install_hint(tmp_path):
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"text": "Hi.", "outputs": ["out/a.wav"]}])
+    code = ("import sys\n"
+            "class Block:\n"
+            "    def find_spec(self, name, path=None, target=None):\n"
+            "        if name == 'dask' or name.startswith('dask.') or name == 'distributed':\n"
+            "            raise ImportError('No module named ' + repr(name))\n"
+            "sys.meta_path.insert(0, Block())\n"
+            "from olga import cli\n"
+            f"sys.exit(cli.main(['batch', {str(path)!r}, '--engine', 'dask']))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "pip install 'olga[dask]'" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "out" / "a.wav").exists()
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_the_same_jobs_on_a_dask_local_cluster(tmp_path):
+    pytest.importorskip("dask.distributed", reason="pip install 'olga[dask]'")
+    out = tmp_path / "out"
+    out.mkdir()
+    jobs = [{"id": f"d{i}", "text": text, **SMALL,
+             "outputs": [f"out/d{i}.wav", f"out/d{i}.json", f"out/d{i}.mp4"]}
+            for i, text in enumerate(["Hello.", "A papa.", "Good bye."])]
+    path = write_jobs(tmp_path, jobs)
+    r = olga_batch(path, "--engine", "dask", "--jobs", 2, "--report", tmp_path / "report.json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "a Dask LocalCluster of 2 processes" in r.stdout
+    for i in range(3):
+        check_take(out, f"d{i}")
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["engine"] == "dask" and report["counts"]["ok"] == 3
+    assert len({j["worker"] for j in report["jobs"]}) == 2
+    # the manifest is the client's: the local pool resumes a Dask run
+    r = olga_batch(path, "--jobs", 1)
+    assert r.returncode == 0 and "0 done, 3 already done" in r.stdout
+
+
+# -- the studio: a worker's view, renderer and characters kept between exports ---------------
+
+@pytest.mark.gl
+def test_exports_in_a_studio_reuse_its_view_and_give_the_same_pixels(tmp_path, gl):
+    import av
+
+    from olga import paths, speech, video
+    from olga.video.studio import Studio
+
+    utterance = speech.synthesize("Hi papa.")
+    tracks = speech.tracks(utterance)
+    character = str(paths.default_character())
+
+    def frames(path):
+        with av.open(str(path)) as f:
+            return np.stack([fr.to_ndarray(format="rgb24") for fr in f.decode(f.streams.video[0])])
+
+    alone = video.export_mp4(path=tmp_path / "alone.mp4", utterance=utterance, tracks=tracks,
+                             character=character, width=64, height=48, fps=20)
+    studio = Studio()
+    try:
+        with studio:
+            for i in range(2):
+                video.export_mp4(path=tmp_path / f"s{i}.mp4", utterance=utterance,
+                                 tracks=tracks, character=character, width=64, height=48, fps=20)
+            video.export_mp4(path=tmp_path / "big.mp4", utterance=utterance, tracks=tracks,
+                             character=character, width=96, height=72, fps=20)
+        assert studio.made == {"characters": 1, "views": 1, "renderers": 1}
+    finally:
+        studio.release()
+    gl.make_current()
+    a, s0, s1 = frames(tmp_path / "alone.mp4"), frames(tmp_path / "s0.mp4"), frames(tmp_path / "s1.mp4")
+    assert a.shape[0] == alone.frames and a.shape == s0.shape == s1.shape
+    assert np.array_equal(s0, s1)
+    assert np.array_equal(a, s0)  # the same pixels as an export made alone
+    assert frames(tmp_path / "big.mp4").shape[1:3] == (72, 96)
