@@ -28,7 +28,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "import": ("olga.tools.import_", "turn any static mesh into a character file"),
     "export": ("olga.tools.export_avatar", "bake a character into a blendshape avatar (ARKit)"),
     "rig": ("olga.tools.rig", "rig a head mesh from landmarks: the standard parameters, a mouth"),
-    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech, export"),
+    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech, export, serve, batch"),
     "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),
     "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),

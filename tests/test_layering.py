@@ -83,7 +83,7 @@ DATA_CORE = ["olga.errors", "olga.fileio", "olga.maths", "olga.wav", "olga.paths
              "olga.geometry", "olga.character", "olga.build", "olga.charfile"]
 #: everything above the data core
 ABOVE_DATA = ["olga.anim", "olga.session", "olga.speech", "olga.render", "olga.video",
-              "olga.export", "olga.evaluation", "olga.tclbridge", "olga.context", "olga.commands",
+              "olga.export", "olga.batch", "olga.evaluation", "olga.tclbridge", "olga.context", "olga.commands",
               "olga.toolkit", "olga.headless", "olga.tools", "olga.app", "olga.cli", "olga.demo",
               "editor"]
 
@@ -125,6 +125,10 @@ def test_tk_is_imported_only_by_the_gui_the_interpreter_and_the_views():
 
 def test_video_imports_no_tk_and_no_gl_of_its_own():
     assert violations("olga.video", TK + GL) == []
+
+
+def test_batches_import_no_tk_no_gl_and_no_gui():
+    assert violations("olga.batch", TK + GL + ["olga.app", "editor"]) == []
 
 
 def test_the_checker_sees_lazy_relative_and_from_imports(tmp_path):

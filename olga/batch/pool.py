@@ -1,11 +1,12 @@
 """The engines that run a batch's tasks: worker processes here, or a Dask cluster.
 
-Both give :func:`results` the same thing: an iterator of the results of
-:func:`olga.batch.worker.run_job` in the order they finish.
+Both have ``run(tasks)``: an iterator of the results of :func:`olga.batch.worker.run_job` in
+the order the jobs finish, and ``describe()``: where they run.
 
 :class:`LocalPool` starts ``workers`` processes with the ``spawn`` method (a fresh interpreter
-each: no GL context, eSpeak state or thread inherited from the parent by ``fork``), hands each
-one task at a time over its own pipe, and so always knows which job a worker has in hand.  A
+each: no GL context, eSpeak state or thread inherited from the parent by ``fork``), gives
+each one's Mesa llvmpipe its share of the cores (``LP_NUM_THREADS``: cores / workers, unless
+set), hands each one task at a time over its own pipe, and so always knows which job a worker has in hand.  A
 worker that dies (a crash in a driver, the out-of-memory killer) fails its job with the reason
 and is replaced; the others go on.  Closing the pool (at the end, on Ctrl-C, on SIGTERM) sends
 SIGTERM to the workers still busy: each abandons its job the way an interrupted ``olga say``
@@ -42,13 +43,19 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def raster_threads(workers: int) -> int:
+    """Mesa llvmpipe's rasteriser threads for each of ``workers`` processes: the cores shared
+    out (at least 1), so that N workers do not run N times as many threads as there are cores."""
+    return max(1, default_workers() // max(1, workers))
+
+
 class _Worker:
-    def __init__(self, ctx, number: int):
+    def __init__(self, ctx, number: int, env: dict[str, str]):
         from olga.batch.worker import process_main
 
         self.number = number
         self.conn, child = ctx.Pipe(duplex=True)
-        self.process = ctx.Process(target=process_main, args=(child,), daemon=True,
+        self.process = ctx.Process(target=process_main, args=(child, env), daemon=True,
                                    name=f"olga-batch-{number}")
         self.process.start()
         child.close()
@@ -94,7 +101,8 @@ class LocalPool:
         ctx = multiprocessing.get_context("spawn")
         queue = deque(tasks)
         n = min(self.workers, len(tasks))
-        pool = [_Worker(ctx, i) for i in range(n)]
+        env = {} if "LP_NUM_THREADS" in os.environ else {"LP_NUM_THREADS": str(raster_threads(n))}
+        pool = [_Worker(ctx, i, env) for i in range(n)]
         made = n
         try:
             while queue or any(w.task is not None for w in pool):
@@ -139,7 +147,7 @@ class LocalPool:
                                "seconds": round(time.perf_counter() - w.started, 3),
                                "worker": f"pid {w.process.pid}"}
                     if queue:
-                        pool.append(_Worker(ctx, made))
+                        pool.append(_Worker(ctx, made, env))
                         made += 1
         finally:
             self._close(pool)

@@ -86,12 +86,14 @@ def _on_term(signum, frame):
     raise Stop()
 
 
-def process_main(conn) -> None:
+def process_main(conn, env: dict[str, str] | None = None) -> None:
     """The loop of a worker process of :class:`olga.batch.pool.LocalPool`: receive a task,
-    send its result, until ``None`` (or the pipe closes).  Ctrl-C at the terminal is the
-    parent's to handle (ignored here); SIGTERM stops the job in hand cleanly."""
+    send its result, until ``None`` (or the pipe closes).  ``env``: variables set before
+    anything is imported (``LP_NUM_THREADS``).  Ctrl-C at the terminal is the parent's to
+    handle (ignored here); SIGTERM stops the job in hand cleanly."""
     import signal
 
+    os.environ.update(env or {})
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_term)
     try:

@@ -1,4 +1,4 @@
-"""``olga bench deform|render|speech|export|serve [--json]``: benchmarks that print figures and ratios
+"""``olga bench deform|render|speech|export|serve|batch [--json]``: benchmarks that print figures and ratios
 measured side by side in one run."""
 
 from __future__ import annotations
@@ -7,6 +7,7 @@ import importlib
 import json
 
 BENCHES = {
+    "batch": "olga.batch.bench",
     "deform": "olga.tools.bench_deform",
     "export": "olga.tools.bench_export",
     "render": "olga.render.bench",
