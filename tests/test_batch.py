@@ -354,3 +354,98 @@ def test_exports_in_a_studio_reuse_its_view_and_give_the_same_pixels(tmp_path, g
     assert np.array_equal(s0, s1)
     assert np.array_equal(a, s0)  # the same pixels as an export made alone
     assert frames(tmp_path / "big.mp4").shape[1:3] == (72, 96)
+
+
+def worker_pids(parent: int) -> list[int]:
+    """The batch's worker processes (its spawned children, not multiprocessing's resource
+    tracker), from /proc."""
+    pids = []
+    for task in Path(f"/proc/{parent}/task").iterdir():
+        for pid in (task / "children").read_text().split():
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ")
+            if b"multiprocessing" in cmd and b"resource_tracker" not in cmd:
+                pids.append(int(pid))
+    return pids
+
+
+@pytest.mark.gl
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_a_worker_killed_fails_its_job_and_another_worker_takes_over(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    jobs = [{"id": f"k{i}", "text": "A papa and a mama.", **SMALL,
+             "outputs": [f"out/k{i}.mp4"]} for i in range(3)]
+    path = write_jobs(tmp_path, jobs)
+    env = {**os.environ, "EGL_PLATFORM": "surfaceless"}
+    proc = subprocess.Popen([sys.executable, "-m", "olga.cli", "batch", str(path), "--jobs", "1",
+                             "--report", str(tmp_path / "report.json")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        deadline = time.monotonic() + 300
+        while not any(n.startswith(".k0.mp4") for n in leftovers(out)):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "no video was started"
+            time.sleep(0.05)
+        (victim,) = worker_pids(proc.pid)
+        os.kill(victim, signal.SIGKILL)  # what the out-of-memory killer does
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, stdout + stderr
+    assert "2 done, 0 already done, 1 failed" in stdout
+    assert "k0: the worker process was killed by SIGKILL" in stdout
+    assert "temporary file removed" in stdout  # what the killed worker was writing
+    assert leftovers(out) == []
+    assert sorted(p.name for p in out.glob("*.mp4")) == ["k1.mp4", "k2.mp4"]
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert len({j["worker"] for j in report["jobs"]}) == 2  # a new worker took over
+
+
+def test_the_progress_bar_is_drawn_on_a_terminal_only(tmp_path):
+    import pty
+
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"text": "One.", "outputs": ["out/1.wav"]},
+                                 {"text": "Two.", "outputs": ["out/2.rhubarb.tsv"]}])
+    r = olga_batch(path, "--jobs", 1)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "\r" not in r.stderr and "batch [" not in r.stderr + r.stdout
+
+    master, slave = pty.openpty()
+    env = {**os.environ, "EGL_PLATFORM": "surfaceless"}
+    proc = subprocess.Popen([sys.executable, "-m", "olga.cli", "batch", str(path), "--jobs", "1",
+                             "--force"], stdout=subprocess.PIPE, stderr=slave, env=env, text=True)
+    os.close(slave)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # the terminal closed: the batch has ended
+            break
+        if not chunk:
+            break
+        seen += chunk
+    os.close(master)
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stdout
+    assert b"batch [" in seen and b"2/2 jobs" in seen and b"\r" in seen
+    assert "2 done" in stdout
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_a_job_over_the_timeout_is_stopped_cleanly_and_the_next_one_runs(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    long_text = " ".join(["A papa and a mama went to the market to buy some bread."] * 12)
+    path = write_jobs(tmp_path, [
+        {"id": "long", "text": long_text, "rate": 80, **SMALL, "fps": 120,
+         "outputs": ["out/long.mp4"]},
+        {"id": "short", "text": "Short.", "outputs": ["out/short.wav"]},
+    ])
+    r = olga_batch(path, "--jobs", 1, "--timeout", 20)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "long: timed out after 20 s (stopped)" in r.stdout
+    assert "1 done, 0 already done, 1 failed" in r.stdout
+    assert sorted(p.name for p in out.iterdir()) == ["short.wav"]  # nothing of the long one

@@ -1,5 +1,5 @@
-"""``olga batch JOBS.jsonl [--jobs N] [--engine local|dask] [--scheduler ADDR] [--force]
-[--manifest FILE] [--report report.json] [--check] [--progress|--no-progress]
+"""``olga batch JOBS.jsonl [--jobs N] [--engine local|dask] [--scheduler ADDR] [--timeout S]
+[--force] [--manifest FILE] [--report report.json] [--check] [--progress|--no-progress]
 [--voice V --character F --width W ...]``
 
 Every job of the JSON Lines file is an ``olga say`` (docs/batch.md): the file is checked whole
@@ -11,6 +11,7 @@ job list (nothing run), 130 when interrupted.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 
@@ -29,6 +30,9 @@ def configure(parser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="with --engine dask: the scheduler, e.g. tcp://host:8786 (default: "
                              "a LocalCluster of --jobs processes on this machine)")
+    parser.add_argument("--timeout", type=float, metavar="SECONDS",
+                        help="stop a job that takes longer (its worker is replaced; local "
+                             "engine only)")
     parser.add_argument("--force", action="store_true",
                         help="run every job again, finished or not")
     parser.add_argument("--manifest", metavar="FILE",
@@ -66,8 +70,14 @@ def main(args) -> int:
     workers = pool.default_workers() if args.jobs is None else args.jobs
     if not 1 <= workers <= 1024:
         raise OlgaError(f"--jobs {workers}: give 1 to 1024 workers")
+    if args.timeout is not None:
+        if not (math.isfinite(args.timeout) and args.timeout > 0):
+            raise OlgaError(f"--timeout {args.timeout:g}: give a positive number of seconds")
+        if args.engine == "dask":
+            raise OlgaError("--timeout works with the local engine only (a Dask task cannot "
+                            "be stopped once it runs)")
     engine = (pool.DaskEngine(args.scheduler, workers) if args.engine == "dask"
-              else pool.LocalPool(workers))  # before the jobs: a missing extra is said at once
+              else pool.LocalPool(workers, timeout=args.timeout))  # a missing extra: said now
     defaults = {key: getattr(args, key) for key in joblist.DEFAULTABLE}
     if defaults.get("character"):
         defaults["character"] = os.path.abspath(os.path.expanduser(defaults["character"]))

@@ -61,6 +61,8 @@ class _Worker:
         child.close()
         self.task: dict | None = None
         self.started = 0.0
+        self.started_wall = 0.0
+        self.stopped_at = 0.0
 
     def stop(self) -> None:
         if self.process.is_alive():
@@ -68,6 +70,33 @@ class _Worker:
                 os.kill(self.process.pid, signal.SIGTERM)
             except (OSError, TypeError):
                 pass
+
+
+def remove_temporaries(outputs: list[str], since: float) -> int:
+    """Remove the temporary files of an atomic write of ``outputs`` (``olga.fileio``: a
+    ``.NAME.XXXXXXXX`` file beside each) made at or after ``since`` (seconds since the epoch):
+    what a worker killed by a signal it cannot catch left of the job it had in hand.  The
+    outputs are that job's alone (``olga.batch.jobs`` refuses a file written by two jobs).
+    Returns how many were removed."""
+    removed = 0
+    for out in outputs:
+        folder, name = os.path.split(out)
+        try:
+            entries = os.scandir(folder or ".")
+        except OSError:
+            continue
+        with entries:
+            for entry in entries:
+                rest = entry.name[len(name) + 2:]
+                if not (entry.name.startswith(f".{name}.") and len(rest) >= 8):
+                    continue
+                try:
+                    if entry.is_file(follow_symlinks=False) and entry.stat().st_mtime >= since - 1:
+                        os.unlink(entry.path)
+                        removed += 1
+                except OSError:
+                    pass
+    return removed
 
 
 def _death(process) -> str:
@@ -86,10 +115,12 @@ class LocalPool:
 
     name = "local"
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, timeout: float | None = None):
         if workers < 1:
             raise OlgaError(f"--jobs {workers}: give at least 1 worker")
         self.workers = int(workers)
+        #: seconds a job may take; a worker over it is stopped (SIGTERM) and its job fails
+        self.timeout = timeout
 
     def describe(self) -> str:
         return f"{self.workers} worker process{'es' if self.workers != 1 else ''}"
@@ -109,10 +140,13 @@ class LocalPool:
                 for w in pool:  # hand out work to the idle ones
                     if w.task is None and queue and w.process.is_alive():
                         w.task, w.started = queue.popleft(), time.perf_counter()
+                        w.started_wall = time.time()
                         try:
                             w.conn.send(w.task)
                         except (BrokenPipeError, OSError):
                             pass  # it died: seen below by its sentinel
+                if self.timeout is not None:
+                    self._enforce_timeout(pool)
                 busy = {w.conn: w for w in pool}
                 dead = {w.process.sentinel: w for w in pool}
                 ready_list: list = wait([*busy, *dead], timeout=1.0)
@@ -138,10 +172,14 @@ class LocalPool:
                     # the worker is gone: its job fails, a new worker takes its place
                     task, w.task = w.task, None
                     w.process.join(1.0)
-                    reason = _death(w.process)
+                    reason = (f"timed out after {self.timeout:g} s (stopped)" if w.stopped_at
+                              else _death(w.process))
                     pool.remove(w)
                     w.conn.close()
                     if task is not None:
+                        removed = remove_temporaries(task["outputs"], w.started_wall)
+                        if removed:
+                            reason += f" (its {removed} temporary file{'s' if removed > 1 else ''} removed)"
                         yield {"line": task["line"], "id": task["id"], "status": "failed",
                                "error": reason, "traceback": None, "log": "",
                                "seconds": round(time.perf_counter() - w.started, 3),
@@ -151,6 +189,17 @@ class LocalPool:
                         made += 1
         finally:
             self._close(pool)
+
+    def _enforce_timeout(self, pool: list[_Worker]) -> None:
+        now = time.perf_counter()
+        for w in pool:
+            if w.task is None or self.timeout is None:
+                continue
+            if not w.stopped_at and now - w.started > self.timeout:
+                w.stopped_at = now
+                w.stop()  # the job is abandoned cleanly, the worker ends: seen by its sentinel
+            elif w.stopped_at and now - w.stopped_at > STOP_GRACE and w.process.is_alive():
+                w.process.kill()
 
     @staticmethod
     def _close(pool: list[_Worker]) -> None:
@@ -211,9 +260,11 @@ class DaskEngine:
                     raise OlgaError(f"--scheduler {self.scheduler}: cannot reach the Dask "
                                     f"scheduler ({exc})") from None
             else:
+                env = ({} if "LP_NUM_THREADS" in os.environ
+                       else {"LP_NUM_THREADS": str(raster_threads(self.workers))})
                 cluster = d.LocalCluster(n_workers=self.workers, threads_per_worker=1,
                                          processes=True, host="127.0.0.1",
-                                         dashboard_address=None, silence_logs=40)
+                                         dashboard_address=None, silence_logs=40, env=env)
                 client = d.Client(cluster)
         except ValueError as exc:
             raise OlgaError(f"--scheduler {self.scheduler}: {exc}") from None

@@ -147,8 +147,8 @@ def run_batch(jobs: list, engine, manifest_path, *, force: bool = False,
                         bar.failed += result["status"] == "failed"
                         bar.update(done)
                     elif result["status"] == "failed":
-                        print(f"{jobs_file}:{job.line}: {job.id}: failed: {result['error']}",
-                              file=sys.stderr, flush=True)
+                        print(f"{jobs_file}:{job.line}: {job.id}: failed: "
+                              f"{one_line(result['error'])}", file=sys.stderr, flush=True)
             except KeyboardInterrupt:
                 summary.interrupted = True
             if bar is not None:
@@ -167,13 +167,18 @@ def run_batch(jobs: list, engine, manifest_path, *, force: bool = False,
     return summary
 
 
+def one_line(text) -> str:
+    """An error on one line of the summary (the report keeps it whole)."""
+    return " ".join(str(text).split())
+
+
 def _print_summary(summary: Summary, out, jobs_file: str) -> None:
     print(summary.line(), file=out)
     failed = summary.failed
     if failed:
         print(f"{len(failed)} job{'s' if len(failed) != 1 else ''} failed:", file=out)
         for r in failed:
-            print(f"  {jobs_file}:{r['line']}: {r['id']}: {r['error']}", file=out)
+            print(f"  {jobs_file}:{r['line']}: {r['id']}: {one_line(r['error'])}", file=out)
     if summary.interrupted and summary.count("not run"):
         print("run the same command again to go on: finished jobs are skipped", file=out)
     out.flush()
