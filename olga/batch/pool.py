@@ -1,7 +1,8 @@
 """The engines that run a batch's tasks: worker processes here, or a Dask cluster.
 
 Both have ``run(tasks)``: an iterator of the results of :func:`olga.batch.worker.run_job` in
-the order the jobs finish, and ``describe()``: where they run.
+the order the jobs finish (and ``None`` now and then while nothing finished: a heartbeat for
+the progress bar), and ``describe()``: where they run.
 
 :class:`LocalPool` starts ``workers`` processes with the ``spawn`` method (a fresh interpreter
 each: no GL context, eSpeak state or thread inherited from the parent by ``fork``), gives
@@ -125,7 +126,7 @@ class LocalPool:
     def describe(self) -> str:
         return f"{self.workers} worker process{'es' if self.workers != 1 else ''}"
 
-    def run(self, tasks: list[dict]) -> Iterator[dict]:
+    def run(self, tasks: list[dict]) -> Iterator[dict | None]:
         import multiprocessing
         from multiprocessing.connection import wait
 
@@ -150,6 +151,8 @@ class LocalPool:
                 busy = {w.conn: w for w in pool}
                 dead = {w.process.sentinel: w for w in pool}
                 ready_list: list = wait([*busy, *dead], timeout=1.0)
+                if not ready_list:
+                    yield None  # a heartbeat: the progress bar's clock moves on
                 for ready in ready_list:
                     found = busy.get(ready) or dead.get(ready)
                     if found is None or found not in pool:

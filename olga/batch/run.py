@@ -70,7 +70,7 @@ class _JobsBar(Progress):
 
     def update(self, done: int, force: bool = False) -> None:
         now = time.perf_counter()
-        if not force and now - self._last < 0.2 and done < self.total:
+        if not force and now - self._last < 0.5 and done < self.total:
             return
         self._last = now
         frac = done / self.total
@@ -130,6 +130,10 @@ def run_batch(jobs: list, engine, manifest_path, *, force: bool = False,
             done = 0
             try:
                 for result in engine.run([job.task() for job in todo]):
+                    if result is None:  # nothing finished yet
+                        if bar is not None:
+                            bar.update(done)
+                        continue
                     job = by_line[result["line"]]
                     if result["status"] == "ok":
                         state = output_state(job.outputs)
