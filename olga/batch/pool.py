@@ -255,6 +255,8 @@ class DaskEngine:
 
         d = self.distributed
         cluster = None
+        started = time.time()
+        finished: set[int] = set()  # lines of the jobs whose result came
         try:
             if self.scheduler:
                 try:
@@ -281,6 +283,7 @@ class DaskEngine:
             try:
                 for future in d.as_completed(futures):
                     task = futures[future]
+                    finished.add(task["line"])
                     try:
                         yield future.result()
                     except Exception as exc:  # the worker died, or could not run it at all
@@ -293,3 +296,8 @@ class DaskEngine:
             client.close()
             if cluster is not None:
                 cluster.close()
+                # its worker processes are gone: what a job stopped half-way left is removed
+                # (a remote cluster's jobs in hand go on and write whole files)
+                for task in tasks:
+                    if task["line"] not in finished:
+                        remove_temporaries(task["outputs"], started)
