@@ -449,3 +449,30 @@ def test_a_job_over_the_timeout_is_stopped_cleanly_and_the_next_one_runs(tmp_pat
     assert "long: timed out after 20 s (stopped)" in r.stdout
     assert "1 done, 0 already done, 1 failed" in r.stdout
     assert sorted(p.name for p in out.iterdir()) == ["short.wav"]  # nothing of the long one
+
+
+def test_the_manifest_skips_a_line_cut_short_and_two_batches_cannot_share_it(tmp_path):
+    from olga.batch.manifest import Manifest, output_state
+
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"text": "One.", "outputs": ["out/1.wav"]},
+                                 {"text": "Two.", "outputs": ["out/2.wav"]}])
+    one, two = joblist.read(path)
+    for job in (one, two):
+        Path(job.outputs[0]).write_bytes(b"RIFF")
+    m_path = tmp_path / "jobs.manifest.jsonl"
+    with Manifest(m_path) as manifest:
+        assert not manifest.finished(one)  # the file is there, but no record says it is done
+        manifest.record(one, output_state(one.outputs), 1.0)
+        with pytest.raises(OlgaError, match="another olga batch is running"):
+            Manifest(m_path).__enter__()
+    with open(m_path, "a") as f:  # a kill while the second line was written
+        f.write('{"fingerprint": "' + two.fingerprint + '", "outp')
+    with Manifest(m_path) as manifest:
+        assert manifest.finished(one) and not manifest.finished(two)
+        manifest.record(two, output_state(two.outputs), 1.0)
+    with Manifest(m_path) as manifest:
+        assert manifest.finished(one) and manifest.finished(two)
+    os.utime(one.outputs[0], ns=(1, 1))  # replaced since: made again
+    with Manifest(m_path) as manifest:
+        assert not manifest.finished(one)

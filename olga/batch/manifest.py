@@ -79,7 +79,11 @@ class Manifest:
                 raise OlgaError(f"{self.path}: another olga batch is running with this "
                                 "manifest") from None
         self._file.seek(0)
-        for raw in self._file.read().splitlines():
+        content = self._file.read()
+        if content and not content.endswith("\n"):
+            self._file.write("\n")  # after a line cut short, the next one starts on its own
+            self._file.flush()
+        for raw in content.splitlines():
             try:
                 rec = json.loads(raw)
             except ValueError:
