@@ -106,8 +106,8 @@ def process_main(conn, env: dict[str, str] | None = None) -> None:
             if task is None:
                 break
             conn.send(run_job(task))
-    except (Stop, BrokenPipeError, EOFError):
-        pass
+    except (KeyboardInterrupt, BrokenPipeError, EOFError):
+        pass  # Stop, or a job that ended as interrupted (olga say's own handlers): the end
     finally:
         studio = getattr(_local, "studio", None)
         if studio is not None:
