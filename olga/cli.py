@@ -29,7 +29,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "export": ("olga.tools.export_avatar", "bake a character into a blendshape avatar (ARKit)"),
     "subdivide": ("olga.tools.subdivide_cli", "a denser character with the same rig (subdivision)"),
     "rig": ("olga.tools.rig", "rig a head mesh from landmarks: the standard parameters, a mouth"),
-    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech, export, serve, scale, batch"),
+    "bench": ("olga.tools.bench", "benchmarks: deform, render, speech, export, long, serve, scale, batch"),
     "run": ("olga.app.runner", "run a Tcl script (with the window where a display exists)"),
     "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),

@@ -63,8 +63,10 @@ def blend(times, centres, targets, alpha, ant, car, c, cutoff):
     rate = 1.0 / (times[1] - times[0]) if k > 1 else 1.0
     theta_min = np.minimum(ant, car).min(axis=1)  # (n,)
     reach = (math.log(1.0 / cutoff) / theta_min) ** (1.0 / c) / 1000.0  # s
-    lo = np.clip(np.ceil((centres - reach - times[0]) * rate).astype(np.int64), 0, k)
-    hi = np.clip(np.floor((centres + reach - times[0]) * rate).astype(np.int64) + 1, 0, k)
+    # (a sample on the edge of the reach counts as inside, on any time base: rules.TIE)
+    tie = rules.TIE * rate
+    lo = np.clip(np.ceil((centres - reach - times[0]) * rate - tie).astype(np.int64), 0, k)
+    hi = np.clip(np.floor((centres + reach - times[0]) * rate + tie).astype(np.int64) + 1, 0, k)
     counts = np.maximum(hi - lo, 0)
     seg = np.repeat(np.arange(n), counts)
     starts = np.repeat(lo - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
@@ -102,7 +104,8 @@ class CohenMassaroModel:
         self.cfg = rules.config() if cfg is None else cfg
         self.dom = dominance_config() if dom is None else dom
 
-    def values(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE, smoothing=None):
+    def values(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE, smoothing=None,
+               phase: float = 0.0):
         if not rate >= 100:
             raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
         cfg, dom = self.cfg, self.dom
@@ -118,7 +121,7 @@ class CohenMassaroModel:
             cols = rules.coarticulation_columns(cfg)[None, :] & ~closure
             ant = np.where(cols, ant / factor, ant)
             car = np.where(cols, car / factor, car)
-        times = rules.grid(utterance.duration, rate)
+        times = rules.grid(utterance.duration, rate, phase)
         out = blend(times, centres, filled, alpha, ant, car, float(dom["c"]), float(dom["cutoff"]))
         for name in cfg["occlusions"]:
             j = rules.PARAMETERS.index(name)
@@ -128,6 +131,6 @@ class CohenMassaroModel:
         return times, out
 
     def tracks(self, utterance: Utterance, rate: float = rules.DEFAULT_RATE,
-               smoothing=None) -> dict[str, Track]:
-        times, values = self.values(utterance, rate, smoothing)
+               smoothing=None, phase: float = 0.0) -> dict[str, Track]:
+        times, values = self.values(utterance, rate, smoothing, phase)
         return rules.tracks_from_values(times, values)
