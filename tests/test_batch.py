@@ -476,3 +476,69 @@ def test_the_manifest_skips_a_line_cut_short_and_two_batches_cannot_share_it(tmp
     os.utime(one.outputs[0], ns=(1, 1))  # replaced since: made again
     with Manifest(m_path) as manifest:
         assert not manifest.finished(one)
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_a_dask_cluster_started_as_docs_batch_md_says_runs_the_jobs(tmp_path):
+    """``dask scheduler`` and ``dask worker --nworkers 2 --nthreads 1`` as separate programs
+    (on 127.0.0.1 here), the batch pointed at them with ``--scheduler``."""
+    pytest.importorskip("dask.distributed", reason="pip install 'olga[dask]'")
+    dask = Path(sys.executable).with_name("dask")
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "EGL_PLATFORM": "surfaceless"}
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    out = tmp_path / "out"
+    out.mkdir()
+    procs = []
+    try:
+        procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port",
+                                       str(port), "--no-dashboard"], env=env,
+                                      stdout=open(logs / "s.log", "w"), stderr=subprocess.STDOUT))
+        procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "2",
+                                       "--nthreads", "1", "--no-dashboard", "--host",
+                                       "127.0.0.1"], env=env, stdout=open(logs / "w.log", "w"),
+                                      stderr=subprocess.STDOUT))
+        path = write_jobs(tmp_path, [{"id": f"r{i}", "text": text, **SMALL,
+                                      "outputs": [f"out/r{i}.wav", f"out/r{i}.json",
+                                                  f"out/r{i}.mp4"]}
+                                     for i, text in enumerate(["Hello.", "A papa."])])
+        r = olga_batch(path, "--engine", "dask", "--scheduler", address,
+                       "--report", tmp_path / "report.json")
+        assert r.returncode == 0, r.stdout + r.stderr + (logs / "w.log").read_text()[-2000:]
+        assert f"on Dask scheduler {address}" in r.stdout
+        for i in range(2):
+            check_take(out, f"r{i}")
+        report = json.loads((tmp_path / "report.json").read_text())
+        assert report["engine"] == "dask" and report["counts"]["ok"] == 2
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    r = olga_batch(path, "--engine", "dask", "--scheduler", address)  # all done: no connection
+    assert r.returncode == 0 and "0 done, 2 already done" in r.stdout
+
+
+def test_an_unreachable_dask_scheduler_is_one_clear_error(tmp_path):
+    pytest.importorskip("dask.distributed", reason="pip install 'olga[dask]'")
+    (tmp_path / "out").mkdir()
+    path = write_jobs(tmp_path, [{"text": "Hi.", "outputs": ["out/a.wav"]}])
+    r = olga_batch(path, "--engine", "dask", "--scheduler", "nonsense://x")
+    assert r.returncode == 2 and "--scheduler nonsense://x: unknown address scheme" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = olga_batch(path, "--scheduler", "tcp://127.0.0.1:1")
+    assert r.returncode == 2 and "give --engine dask too" in r.stderr

@@ -129,7 +129,7 @@ def run_batch(jobs: list, engine, manifest_path, *, force: bool = False,
                 bar.update(0, force=True)
             done = 0
             try:
-                for result in engine.run([job.task() for job in todo]):
+                for result in (engine.run([job.task() for job in todo]) if todo else ()):
                     if result is None:  # nothing finished yet
                         if bar is not None:
                             bar.update(done)
