@@ -171,3 +171,22 @@ def test_the_wheel_is_the_whole_product(tmp_path):
         stats = dict(zip(words[::2], words[1::2], strict=False))
         assert stats.get("view") == "opengl", stats
         assert int(stats["frames"]) >= 1, stats
+
+
+def test_a_hanging_test_fails_instead_of_holding_the_run(tmp_path):
+    """pytest-timeout is installed from the lock and configured in pyproject.toml: a test
+    that never returns fails with a timeout and the run goes on."""
+    import subprocess
+    import sys
+
+    from olga.paths import ROOT
+
+    text = (ROOT / "pyproject.toml").read_text()
+    assert "\ntimeout = 600" in text
+    (tmp_path / "test_hang.py").write_text(
+        "import time\n\ndef test_hangs():\n    time.sleep(60)\n\ndef test_after():\n    pass\n")
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                          "-o", "timeout=2", str(tmp_path / "test_hang.py")],
+                         capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert run.returncode == 1, run.stdout + run.stderr
+    assert "Timeout" in run.stdout and "1 failed, 1 passed" in run.stdout, run.stdout
