@@ -24,6 +24,7 @@ from typing import Any
 
 from olga.video.frames import check_fps, frame_count, manual_session, motion_end
 from olga.video.render import DEFAULT_SIZE, check_output, check_size
+from olga.video.studio import current as current_studio
 
 
 class Mp4Stream:
@@ -46,6 +47,7 @@ class Mp4Stream:
         self._mp4: Any = None
         self._view: Any = None
         self._renderer: Any = None
+        self._studio: Any = None
         self._pipe: Any = None
         self.started = time.perf_counter()
 
@@ -68,8 +70,12 @@ class Mp4Stream:
         self._mp4 = Mp4Output(self.path, self.width, self.height, self.fps, self.sample_rate)
         self._mp4.__enter__()
         self._open = True
-        self._view = offscreen.OffscreenView(self.width, self.height)
-        self._renderer = Renderer(character)
+        self._studio = current_studio()  # a batch worker keeps its view and renderers
+        if self._studio is not None:
+            self._view, self._renderer = self._studio.stage(character, self.width, self.height)
+        else:
+            self._view = offscreen.OffscreenView(self.width, self.height)
+            self._renderer = Renderer(character)
         self._pipe = FramePipeline(self._mp4.writer, self._view.framebuffer)
         self._last_vertices = None
         self._drawn = False
@@ -140,9 +146,14 @@ class Mp4Stream:
                 f"{sound_end:.2f} s, AAC {self.sample_rate} Hz; {size / 1024:.0f} KiB; rendered "
                 f"in {wall:.1f} s ({self.frames / max(wall, 1e-9):.0f} frames/s)")
 
-    def _release_gl(self) -> None:
+    def _release_gl(self, failed: bool = False) -> None:
         view, renderer = self._view, self._renderer
         self._view = self._renderer = None
+        studio, self._studio = self._studio, None
+        if studio is not None:  # the studio's: kept for the next export, unless this one failed
+            if failed and view is not None:
+                studio.spoil()
+            return
         if view is not None and renderer is not None:
             view.make_current()
             renderer.release()
@@ -158,7 +169,7 @@ class Mp4Stream:
                 pass
         self._pipe = None
         try:
-            self._release_gl()
+            self._release_gl(failed=True)
         finally:
             if self._open:
                 self._open = False
