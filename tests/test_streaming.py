@@ -338,3 +338,16 @@ def test_olga_say_without_outputs_plays_sentence_by_sentence():
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 2 and "p" in lines[0] and "m" in lines[1]  # one line per sentence
+
+
+def test_piper_streams_by_sentence_the_same_way():
+    pytest.importorskip("piper")
+    count, stream = streaming.stream("Bob bought a lamp. Maybe a bumpy umbrella for his mum? "
+                                     "Please bring me the map of Bombay.", voice="piper")
+    parts = list(stream)
+    assert count == len(parts) == 3
+    assert all(p.utterance.info["backend"] == "piper" for p in parts)
+    utterance, tracks = streaming.collect(parts)
+    ref = get_model("rules").tracks(utterance)
+    for name in rules.PARAMETERS:
+        assert np.max(np.abs(tracks[name].values - ref[name].values)) < 1e-6, name
