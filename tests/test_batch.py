@@ -542,3 +542,19 @@ def test_an_unreachable_dask_scheduler_is_one_clear_error(tmp_path):
     assert "Traceback" not in r.stderr
     r = olga_batch(path, "--scheduler", "tcp://127.0.0.1:1")
     assert r.returncode == 2 and "give --engine dask too" in r.stderr
+
+
+def test_temporary_files_of_a_killed_run_are_removed_when_their_job_runs_again(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    path = write_jobs(tmp_path, [{"text": "Hi.", "outputs": ["out/a.wav", "out/a.json"]}])
+    stale, live = out / ".a.wav.k3j9x0qz.tmp", out / ".a.json.p0o9i8u7.tmp"
+    stale.write_bytes(b"RIFF half")
+    live.write_bytes(b"{")
+    old = time.time() - 3600
+    os.utime(stale, (old, old))  # an hour old: its writer is gone; the other one may be alive
+    r = olga_batch(path, "--jobs", 1)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "removed 1 temporary file of an earlier run that was killed" in r.stdout
+    assert not stale.exists() and live.exists()
+    assert (out / "a.wav").exists() and (out / "a.json").exists()

@@ -73,12 +73,15 @@ class _Worker:
                 pass
 
 
-def remove_temporaries(outputs: list[str], since: float) -> int:
+def remove_temporaries(outputs: list[str], since: float | None = None,
+                       idle: float | None = None) -> int:
     """Remove the temporary files of an atomic write of ``outputs`` (``olga.fileio``: a
     ``.NAME.XXXXXXXX`` file beside each) made at or after ``since`` (seconds since the epoch):
-    what a worker killed by a signal it cannot catch left of the job it had in hand.  The
-    outputs are that job's alone (``olga.batch.jobs`` refuses a file written by two jobs).
-    Returns how many were removed."""
+    what a worker killed by a signal it cannot catch left of the job it had in hand; or, with
+    ``idle``, those not written to for ``idle`` seconds (what a batch killed with its workers
+    left: a live writer's file keeps changing).  The outputs are that job's alone
+    (``olga.batch.jobs`` refuses a file written by two jobs).  Returns how many were removed."""
+    now = time.time()
     removed = 0
     for out in outputs:
         folder, name = os.path.split(out)
@@ -92,7 +95,11 @@ def remove_temporaries(outputs: list[str], since: float) -> int:
                 if not (entry.name.startswith(f".{name}.") and len(rest) >= 8):
                     continue
                 try:
-                    if entry.is_file(follow_symlinks=False) and entry.stat().st_mtime >= since - 1:
+                    mtime = entry.stat().st_mtime
+                    if not entry.is_file(follow_symlinks=False):
+                        continue
+                    if (since is not None and mtime >= since - 1) or (
+                            idle is not None and now - mtime > idle):
                         os.unlink(entry.path)
                         removed += 1
                 except OSError:

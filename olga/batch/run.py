@@ -17,7 +17,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from olga.batch.manifest import Manifest, output_state
+from olga.batch.pool import remove_temporaries
 from olga.video.progress import Progress
+
+#: a temporary file of a job's output not written to for this long (s) is an earlier run's
+STALE_S = 600.0
 
 
 @dataclass
@@ -120,6 +124,10 @@ def run_batch(jobs: list, engine, manifest_path, *, force: bool = False,
                     summary.results[job.line] = {"line": job.line, "id": job.id,
                                                  "status": "not run", "error": None,
                                                  "outputs": job.outputs}
+            stale = sum(remove_temporaries(job.outputs, idle=STALE_S) for job in todo)
+            if stale:
+                print(f"removed {stale} temporary file{'s' if stale != 1 else ''} of an earlier "
+                      "run that was killed", file=out)
             skipped = len(jobs) - len(todo)
             print(f"{len(jobs)} jobs: {skipped} already done, {len(todo)} to run"
                   + (f" on {engine.describe()}" if todo else ""), file=out, flush=True)
