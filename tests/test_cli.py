@@ -66,3 +66,14 @@ def test_olga_errors_keep_their_message(monkeypatch, capsys):
     _fake(monkeypatch, OlgaError("no voice named 'xx'"))
     assert cli.main(["fake"]) == 2
     assert capsys.readouterr().err == "olga fake: no voice named 'xx'\n"
+
+
+def test_bench_character_goes_with_the_benches_that_draw_one(capsys):
+    from olga.cli import main
+    from olga.paths import CHARACTERS
+
+    assert main(["bench", "deform", "--character", str(CHARACTERS / "testhead.glb")]) == 2
+    err = capsys.readouterr().err
+    assert "deform measures its own mesh: --character goes with export, render, scale" in err
+    assert main(["bench", "render", "--character", "/nonexistent/x.glb"]) == 2
+    assert "/nonexistent/x.glb" in capsys.readouterr().err

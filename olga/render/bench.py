@@ -345,7 +345,7 @@ def compare_drawing(character, view, frames: int = 60, width: int = WIDTH, heigh
             "load_average": round(os.getloadavg()[0], 2)}
 
 
-def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
+def run(as_json: bool = False, frames: int = 120, window: bool = True, character=None) -> dict:
     """Measure and return the figures; print them as a table unless ``as_json``.
 
     The main figures are the animation loop as the Tk view runs it (multisampling "auto");
@@ -353,7 +353,10 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
     for still frames and exported images."""
     from olga.render.offscreen import OffscreenView
 
-    character, source = load_character()
+    if character is None:
+        character, source = load_character()
+    else:
+        source = f"{character.name} (given)"
     with OffscreenView(WIDTH, HEIGHT, 4) as view:
         result = measure(character, frames=frames, view=view)
         if result["samples"] < 4:

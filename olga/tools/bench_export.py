@@ -33,7 +33,7 @@ def _frames(path) -> np.ndarray:
         return np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
 
 
-def run(as_json: bool = False) -> dict:
+def run(as_json: bool = False, character=None) -> dict:
     from olga import speech, video
 
     utterance = speech.synthesize(SENTENCE_20)
@@ -49,7 +49,7 @@ def run(as_json: bool = False) -> dict:
             c0, t0 = time.process_time(), time.perf_counter()
             info = video.export_mp4(utterance=utterance, tracks=tracks, path=path, fps=FPS,
                                     width=SIZE[0], height=SIZE[1], progress=False,
-                                    pipeline=pipeline)
+                                    pipeline=pipeline, character=character)
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0
             stages = {k: round(v / info.frames, 3) for k, v in info.extra["stages_ms"].items()}
@@ -71,7 +71,8 @@ def run(as_json: bool = False) -> dict:
     result["target_realtime_factor"] = TARGET_REALTIME
     if not as_json:
         print(f"export: {audio_s:.2f} s of speech ({len(SENTENCE_20.split())} words) -> MP4 "
-              f"{SIZE[0]}x{SIZE[1]} at {FPS:g} fps, {new['frames']} frames, default character")
+              f"{SIZE[0]}x{SIZE[1]} at {FPS:g} fps, {new['frames']} frames, "
+              f"{'default character' if character is None else character.name}")
         for name in ("serial", "pipelined"):
             r = result[name]
             stages = ", ".join(f"{k} {v:.1f}" for k, v in r["stages_ms"].items())

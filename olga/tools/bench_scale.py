@@ -44,14 +44,17 @@ def _export(character, utterance, tracks) -> dict:
             "fps": round(info.frames / wall, 2), "load_average": round(os.getloadavg()[0], 2)}
 
 
-def run(as_json: bool = False, frames: int = 90) -> dict:
+def run(as_json: bool = False, frames: int = 90, character=None) -> dict:
     from olga import speech
     from olga.render import bench
     from olga.render.offscreen import OffscreenView
     from olga.speech.bench import SENTENCE_20
     from olga.subdivide import at_least
 
-    small, source = bench.load_character()
+    if character is None:
+        small, source = bench.load_character()
+    else:
+        small, source = character, f"{character.name} (given)"
     t0 = time.perf_counter()
     dense, how = at_least(small, VERTICES)
     made_s = time.perf_counter() - t0
