@@ -168,6 +168,53 @@ def test_phone_decoding_of_speech_whose_phones_are_known(aligned):
     assert total >= 17 and hit / total >= 0.6, (hit, total)
 
 
+def test_closure_candidates_on_the_waveform():
+    """the detector of the second pass: a 60 ms silence between two vowel-like sounds is a
+    stop closure; a stretch whose oral band drops while the low band stays is a murmur"""
+    from olga.speech.backends import labial
+
+    sr = 16000
+    t = np.arange(int(0.3 * sr)) / sr
+    rng = np.random.default_rng(1)
+    vowel = (8000 * (np.sin(2 * np.pi * 150 * t) + 0.6 * np.sin(2 * np.pi * 700 * t)
+                     + 0.5 * np.sin(2 * np.pi * 1500 * t)))
+    gap = rng.normal(0, 20, int(0.06 * sr))
+    murmur = 8000 * np.sin(2 * np.pi * 150 * np.arange(int(0.08 * sr)) / sr)
+    x = np.concatenate([vowel, gap, vowel, murmur, vowel]).astype(np.int16)
+    found = labial.candidates(x)
+    stops = [c for c in found if c.kind == "stop"]
+    nasals = [c for c in found if c.kind == "nasal"]
+    assert len(stops) == 1 and abs(stops[0].start - 0.30) < 0.015 and \
+        abs(stops[0].end - 0.36) < 0.015, found
+    assert len(nasals) == 1 and abs(nasals[0].start - 0.66) < 0.02 and \
+        abs(nasals[0].end - 0.74) < 0.02, found
+    assert labial.candidates(np.zeros(100, np.int16)) == []
+
+
+def test_second_pass_reaches_closures_the_phone_decoder_missed(aligned):
+    """eSpeak, Piper and a human recording: the second pass (closures on the waveform,
+    labial or not decided by the acoustic model) reaches more /p b m/ than the first pass
+    alone, at a small cost in frames closed where the reference is open"""
+    text = "A papa, a baba, a mama. Maybe the baby bought a lamp and a map."
+    refs = [tts.synthesize(text, voice="en-us"), tts.synthesize(text, voice="piper"),
+            aligned[1][2]]
+    rules = get_model("rules")
+    counts = {}
+    for second in (False, True):
+        hit = total = false = frames = 0
+        for ref in refs:
+            tracks = rules.tracks(recorded.recognize((ref.samples, ref.sample_rate),
+                                                     second_pass=second))
+            h, t = measure.closure_hits(ref, tracks)
+            f, n = measure.false_closures(ref, tracks)
+            hit, total, false, frames = hit + h, total + t, false + f, frames + n
+        counts[second] = (hit, total, false / frames)
+    # (eSpeak and Piper do not say a text quite the same twice in a process: floors)
+    assert counts[True][0] >= counts[False][0] + 2, counts
+    assert counts[True][0] / counts[True][1] >= 0.6, counts
+    assert counts[True][2] <= 0.04, counts
+
+
 def test_textgrid_round_trip_is_exact(aligned, tmp_path):
     _, _, u = aligned[0]
     path = textgrid.write(u, tmp_path / "take.TextGrid")

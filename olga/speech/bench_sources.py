@@ -12,9 +12,12 @@ Keys (None where the extra is not installed):
   audio, alignment real-time factor (wall, CPU; the decoder loaded once, ``align_load_s``), the
   share of word edges within 50 ms of the published alignment and the largest error, the
   share of /p b m f v/ that close;
-- ``phones_*``: audio alone (phone decoding) against references whose phones are known (the
-  aligned recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches
-  the reference's, per kind of reference, and the share of /p b m/ closures reached within 40 ms;
+- ``phones_*``: audio alone (phone decoding with the second pass of
+  :mod:`olga.speech.backends.labial`) against references whose phones are known (the aligned
+  recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches the
+  reference's, per kind of reference, the share of /p b m/ closures reached within 40 ms, and
+  the frames shown closed with no /p b m/ or pause of the reference within 40 ms (the cost);
+  ``phones_first_pass_*`` the same without the second pass;
 - ``listen_*``: the live chain (:func:`live`).
 """
 
@@ -153,23 +156,39 @@ def recordings() -> dict:
     refs["espeak"] = [tts.synthesize(PHONE_TEXT, voice="en-us")]
     if piper_available():
         refs["piper"] = [tts.synthesize(PHONE_TEXT, voice="piper")]
-    hit = total = 0
+    for second, pre in ((True, "phones"), (False, "phones_first_pass")):
+        out.update(_phones(refs, rules, second, pre))
+    return out
+
+
+def _phones(refs: dict, rules, second_pass: bool, pre: str) -> dict:
+    """Audio alone against references whose phones are known (keys ``pre_*``)."""
+    from olga.speech import measure
+    from olga.speech.backends import recorded
+
+    out: dict = {}
+    hit = total = false = frames = 0
     wall = audio = 0.0
     for kind, us in refs.items():
         agree = []
         for ref in us:
-            dec, w, _ = _timed(lambda ref=ref: recorded.recognize((ref.samples,
-                                                                  ref.sample_rate)))
+            dec, w, _ = _timed(lambda ref=ref: recorded.recognize(
+                (ref.samples, ref.sample_rate), second_pass=second_pass))
             wall, audio = wall + w, audio + ref.duration
             agree.append(measure.class_agreement(ref, dec))
-            h, t = measure.closure_hits(ref, rules.tracks(dec))
-            hit, total = hit + h, total + t
-            out[f"phones_closure_hits_{kind}"] = out.get(f"phones_closure_hits_{kind}", 0) + h
-            out[f"phones_closures_{kind}"] = out.get(f"phones_closures_{kind}", 0) + t
-        out[f"phones_frame_agreement_{kind}"] = round(float(np.mean(agree)), 4)
-    out["phones_closure_hits"] = round(hit / total, 4) if total else None
-    out["phones_closures_n"] = total
-    out["phones_realtime_factor"] = round(audio / wall, 2)
+            tracks = rules.tracks(dec)
+            h, t = measure.closure_hits(ref, tracks)
+            f, n = measure.false_closures(ref, tracks)
+            hit, total, false, frames = hit + h, total + t, false + f, frames + n
+            out[f"{pre}_closure_hits_{kind}"] = out.get(f"{pre}_closure_hits_{kind}", 0) + h
+            out[f"{pre}_closures_{kind}"] = out.get(f"{pre}_closures_{kind}", 0) + t
+        out[f"{pre}_frame_agreement_{kind}"] = round(float(np.mean(agree)), 4)
+    out[f"{pre}_closure_hits"] = round(hit / total, 4) if total else None
+    out[f"{pre}_closures_n"] = total
+    # frames shown closed with no /p b m/ (or pause) of the reference within 40 ms
+    out[f"{pre}_false_closed_frames"] = false
+    out[f"{pre}_false_closed_share"] = round(false / frames, 4) if frames else None
+    out[f"{pre}_realtime_factor"] = round(audio / wall, 2)
     return out
 
 

@@ -112,3 +112,18 @@ def closure_hits(reference, tracks, tolerance: float = 0.040,
         hit += float(np.max(t.at(ts))) >= threshold
     return hit, total
 
+
+
+def false_closures(reference, tracks, tolerance: float = 0.040, fps: float = 100.0,
+                   threshold: float = 95.0) -> tuple[int, int]:
+    """``(closed, frames)``: frames ``k / fps`` where ``tracks`` close the lips (bilabial
+    >= ``threshold``) but the reference has no /p b m/ or pause within ``tolerance`` s: the
+    cost side of :func:`closure_hits`."""
+    t = tracks["bilabial_occlusion"]
+    times = np.arange(int(np.floor(reference.duration * fps)) + 1) / fps
+    closed = t.at(times) >= threshold
+    allowed = np.zeros(times.size, bool)
+    for seg in reference.segments:
+        if seg.phoneme in BILABIAL or seg.is_pause:
+            allowed |= (times >= seg.start - tolerance) & (times <= seg.end + tolerance)
+    return int(np.sum(closed & ~allowed)), int(times.size)

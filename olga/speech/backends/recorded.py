@@ -163,31 +163,48 @@ def align(audio, text: str, info: dict | None = None) -> Utterance:
         raise OlgaError(f"nothing to align with{' ' + where if where else ''}: the transcript "
                         f"{text!r} has no words")
     x16 = resample(samples, sr, sphinx.SAMPLE_RATE)
-    with sphinx.shared("align") as dec:
+    items = _align_items(x16, words, text, where, {})
+    if items is None:  # the narrow beams lost the path: the wide ones
+        items = _align_items(x16, words, text, where, sphinx.WIDE_BEAMS)
+    if items is None:
+        raise OlgaError(f"{where or 'the audio'}: PocketSphinx found no alignment of the "
+                        f"transcript with the audio (is it the right recording?)")
+    base = {"backend": "sphinx-align", "alignment": "sphinx", "rate": 175,
+            "source": where}
+    return _utterance(samples, sr, items, text, dict(base, **(info or {})))
+
+
+def _align_items(x16: np.ndarray, words: list[str], text: str, where: str,
+                 beams: dict) -> list | None:
+    """PocketSphinx's word pass, then its phone (state) pass, on the 16 kHz audio:
+    ``[(word or None, [(arpabet, start_s, end_s)])]``, None where no path was found."""
+    from olga.speech.backends import sphinx
+
+    with sphinx.shared("align", sphinx.SAMPLE_RATE, **beams) as dec:
         for w in dict.fromkeys(words):
             sphinx.pronounce(dec, w)
         try:
             dec.set_align_text(" ".join(words))
         except (RuntimeError, ValueError) as exc:
             raise OlgaError(f"PocketSphinx cannot align {text!r}: {exc}") from exc
-        sphinx.process(dec, x16)
-        if dec.hyp() is None:
-            raise OlgaError(f"{where or 'the audio'}: PocketSphinx found no alignment of the "
-                            f"transcript with the audio (is it the right recording?)")
-        dec.set_alignment()
-        sphinx.process(dec, x16)
+        try:
+            sphinx.process(dec, x16)
+            if dec.hyp() is None:
+                return None
+            dec.set_alignment()
+            sphinx.process(dec, x16)
+        except RuntimeError:  # "Failed to stop utterance processing": the path was lost
+            return None
         alignment = dec.get_alignment()
         if alignment is None:
-            raise OlgaError(f"{where or 'the audio'}: PocketSphinx found no phone alignment")
-        items = []  # (word text or None, [(phone, start_s, end_s)])
+            return None
+        items = []
         for w in alignment:
             phones = [(p.name, p.start * sphinx.FRAME_S,
                        (p.start + p.duration) * sphinx.FRAME_S) for p in w]
             name = w.name.split("(")[0]
             items.append((None if name.startswith(("<", "[", "+")) else name, phones))
-    base = {"backend": "sphinx-align", "alignment": "sphinx", "rate": 175,
-            "source": where}
-    return _utterance(samples, sr, items, text, dict(base, **(info or {})))
+    return items
 
 
 def _utterance(samples, sr, items, text, info) -> Utterance:
@@ -243,20 +260,35 @@ def _pause(segs: list, a: float, b: float) -> None:
 
 # -- phone decoding ----------------------------------------------------------------------------
 
-def recognize(audio, info: dict | None = None) -> Utterance:
+def recognize(audio, info: dict | None = None, second_pass: bool = True) -> Utterance:
     """The recording's phones, decoded without a transcript (see the module docstring).
-    Each run of phones between silences counts as one word (for the word-initial rules)."""
-    from olga.speech.backends import sphinx
+    Each run of phones between silences counts as one word (for the word-initial rules).
+    ``second_pass``: look for the lip closures the phone decoder missed
+    (:mod:`olga.speech.backends.labial`)."""
+    from olga.speech.backends import labial, sphinx
 
     samples, sr, where = _audio(audio)
     _check_audio(samples, sr, where)
+    x16 = resample(samples, sr, sphinx.SAMPLE_RATE)
     with sphinx.shared("phones") as dec:
-        sphinx.process(dec, resample(samples, sr, sphinx.SAMPLE_RATE))
-        found = [(s.word, s.start_frame, s.end_frame) for s in dec.seg()]
+        sphinx.process(dec, x16)
+        found = [(s.word, s.start_frame * sphinx.FRAME_S, (s.end_frame + 1) * sphinx.FRAME_S)
+                 for s in dec.seg()]
+    if second_pass:
+        found = labial.rescore(x16, found)
+    items = phone_items(found)
+    base = {"backend": "sphinx-phones", "alignment": "sphinx", "rate": 175, "source": where}
+    u = _utterance(samples, sr, items, "", dict(base, **(info or {})))
+    return Utterance(u.samples, u.sample_rate, u.segments, (), u.sentences, (), "", u.voice, 0.0,
+                     u.info)
+
+
+def phone_items(found: list[tuple[str, float, float]]) -> list:
+    """Decoded ``[(phone, start, end)]`` as ``_utterance`` items: each run of phones between
+    silences one word."""
     items: list = []
     run: list = []
-    for word, f0, f1 in found:
-        a, b = f0 * sphinx.FRAME_S, (f1 + 1) * sphinx.FRAME_S
+    for word, a, b in found:
         if word in ("SIL", "<sil>", "<s>", "</s>") or word.startswith(("+", "[")):
             if run:
                 items.append(("phones", run))
@@ -266,10 +298,7 @@ def recognize(audio, info: dict | None = None) -> Utterance:
             run.append((word, a, b))
     if run:
         items.append(("phones", run))
-    base = {"backend": "sphinx-phones", "alignment": "sphinx", "rate": 175, "source": where}
-    u = _utterance(samples, sr, items, "", dict(base, **(info or {})))
-    return Utterance(u.samples, u.sample_rate, u.segments, (), u.sentences, (), "", u.voice, 0.0,
-                     u.info)
+    return items
 
 
 # -- TextGrid ----------------------------------------------------------------------------------
