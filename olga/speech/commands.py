@@ -20,9 +20,14 @@ starting with ``<speak``), ``-mark script`` is called as ``script NAME`` at the 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from olga.errors import OlgaError
 from olga.speech.speaker import Request, Speaker, SpeechSource, TextSource, UtteranceSource
 from olga.tclbridge import quote
+
+if TYPE_CHECKING:
+    from olga.speech.sources import RecordingSource
 
 
 def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitch: int = 50,
@@ -38,8 +43,10 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
 
     A recording instead of a voice: `-audio FILE -text TRANSCRIPT` (aligned with its
     transcript), `-audio FILE -textgrid FILE` (timed by a Praat TextGrid), `-audio FILE` alone
-    (its phones decoded); the recording plays and is the clock (aligned before the command
-    returns).  `-command` runs when
+    (its phones decoded); the recording plays and is the clock.  The command returns at once:
+    the recording is aligned in the background and starts when ready (the window keeps
+    running meanwhile); a failure is reported on the console and `-command` is not run.
+    `-command` runs when
     the speech has ended.  A second `olga::say` waits for the first; `-interrupt` cuts in
     (as does `olga::stop`).  With `-ssml` (or text starting with `<speak`), `-mark script` is
     called as `script NAME` at each `<mark name="NAME"/>`.
@@ -66,14 +73,28 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
         if mark:
             ctx.run_script(f"{mark} {quote(name)}")
 
+    failed: RecordingSource | None = None
     if audio is not None:
         from olga.speech import sources
 
         if speech is not None and text is not None:
             raise OlgaError("give the transcript once: as the text or with -text")
-        spoken = sources.utterance(text if text is not None else speech, audio=audio,
-                                   textgrid=textgrid)
-        source: SpeechSource = UtteranceSource(spoken)
+
+        def on_error(message: str) -> None:
+            report = getattr(ctx.interp, "background_error", None)
+            if report is not None:
+                report(message, f"olga::say -audio {quote(str(audio))}")
+
+        said = text if text is not None else speech
+        session = ctx.require_session()
+        from olga.anim.clock import ManualClock
+
+        if session.soundtrack is None and not isinstance(session.clock, ManualClock):
+            # live: aligned in a worker process, played when ready (the window runs on)
+            failed = sources.RecordingSource(audio, said, textgrid, on_error)
+            source: SpeechSource = failed
+        else:  # offline (a soundtrack, a manual clock): now, errors as Tcl errors
+            source = UtteranceSource(sources.utterance(said, audio=audio, textgrid=textgrid))
     else:
         if textgrid is not None:
             raise OlgaError("-textgrid times a recording: give -audio FILE too")
@@ -85,7 +106,8 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
         source = TextSource(said, voice, rate, pitch, ssml)
     req = Request(source, model, smoothing,
                   on_mark=on_mark if (table or mark) else None,
-                  on_end=(lambda: ctx.run_script(command)) if command else None)
+                  on_end=(lambda: None if failed is not None and failed.failed else
+                          ctx.run_script(command)) if command else None)
     return Speaker.of(ctx.require_session()).say(req, interrupt=interrupt)
 
 

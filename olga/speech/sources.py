@@ -11,7 +11,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from olga.errors import OlgaError
+
+if TYPE_CHECKING:
+    from concurrent.futures import Future
 
 
 def utterance(text: str | None = None, audio=None, textgrid=None, voice: str = "en",
@@ -41,3 +46,88 @@ def describe(u) -> str:
     kind = {"sphinx-align": "aligned with its transcript", "sphinx-phones": "phones decoded",
             "textgrid": "timed by the TextGrid"}.get(u.info.get("backend", ""), "")
     return kind
+
+
+def _work(text, audio, textgrid):
+    """The Utterance, or ``("error", message)`` (never a traceback): what the worker process
+    (:mod:`olga.speech.recording_worker`) answers."""
+    try:
+        return utterance(text, audio=audio, textgrid=textgrid)
+    except OlgaError as exc:
+        return ("error", str(exc))
+    except Exception as exc:  # noqa: BLE001 - a worker must hand every failure over
+        return ("error", f"{type(exc).__name__}: {exc}")
+
+
+class RecordingSource:
+    """A recording to say (``olga::say -audio FILE``), a speech source of
+    :mod:`olga.speech.speaker`: aligned with ``text``, timed by ``textgrid`` or its phones
+    decoded (:func:`utterance`).
+
+    Live, the work (PocketSphinx: about a tenth of the recording's length, plus the model's
+    load the first time) runs in a worker process (:mod:`olga.speech.recording_worker`: a
+    thread would hold the GIL while PocketSphinx decodes), so the window keeps
+    drawing and answering meanwhile; :meth:`parts` yields ``None`` ("not ready, ask again")
+    until it is done, then the Utterance.  Offline (``live`` False: an exporter, a manual
+    clock) it is done in this process.  A failure is handed to ``on_error(message)`` (the Tcl
+    layer reports it on the console as a background error) and the request ends without
+    sound; :attr:`failed` is then set."""
+
+    def __init__(self, audio, text: str | None = None, textgrid=None, on_error=None):
+        from pathlib import Path
+
+        if textgrid is not None and text:
+            raise OlgaError("give a transcript or a TextGrid for the recording, not both")
+        if isinstance(audio, (str, Path)) and not Path(audio).is_file():
+            raise OlgaError(f"{audio}: no such audio file")
+        if textgrid is not None and not Path(textgrid).is_file():
+            raise OlgaError(f"{textgrid}: no such TextGrid file")
+        self.audio = str(audio) if isinstance(audio, Path) else audio
+        self.transcript = text
+        self.textgrid = str(textgrid) if textgrid is not None else None
+        self.on_error = on_error
+        self.failed: str | None = None
+        self._future: Future | None = None
+
+    @property
+    def text(self) -> str:
+        return self.transcript or ""
+
+    def check(self) -> None:
+        """Nothing to check beyond the constructor's; the live work starts in :meth:`parts`."""
+
+    def start(self) -> None:
+        """Start the work in the worker process (once)."""
+        if self._future is None:
+            from olga.speech.recording_worker import worker
+
+            self._future = worker().submit(self.transcript, self.audio, self.textgrid)
+
+    @property
+    def ready(self) -> bool:
+        return self._future is not None and self._future.done()
+
+    def _outcome(self):
+        assert self._future is not None
+        try:
+            out = self._future.result()
+        except Exception as exc:  # noqa: BLE001 - the worker's thread failed
+            out = ("error", f"the recording's worker failed ({exc})")
+        return out
+
+    def parts(self, live: bool):
+        if not live:
+            out = _work(self.transcript, self.audio, self.textgrid)
+        else:
+            self.start()
+            while not self.ready:
+                yield None
+            out = self._outcome()
+        if isinstance(out, tuple):
+            self.failed = out[1]
+            if not live:
+                raise OlgaError(self.failed)
+            if self.on_error is not None:
+                self.on_error(self.failed)
+            return
+        yield out

@@ -65,6 +65,8 @@ if TYPE_CHECKING:
 
 #: fetch the next part this long before the current one ends (seconds)
 LOOKAHEAD = 0.25
+#: a source whose next part is not ready (yields None) is asked again after this (seconds)
+WAIT = 0.02
 #: the mixer layer speech plays on
 LAYER = "speech"
 EVENT_KINDS = frozenset({"start", "part", "phoneme", "mark", "end", "cut"})
@@ -109,7 +111,9 @@ class SpeechSource(Protocol):
     ``text``: what is said (for the record and the timeline).  ``check()`` raises the error
     saying it would raise (bad voice, empty text), so ``olga::say`` fails at once rather than
     when its turn comes.  ``parts(live)`` yields the Utterances in order, each on its own time
-    base from 0 (``live``: a player waits for the first part, so shorter parts are better);
+    base from 0 (``live``: a player waits for the first part, so shorter parts are better; a
+    live source may yield None for "not ready yet": the speaker asks again after :data:`WAIT`
+    without blocking the loop);
     the speaker closes the iterator when the request is cut."""
 
     @property
@@ -117,7 +121,7 @@ class SpeechSource(Protocol):
 
     def check(self) -> None: ...
 
-    def parts(self, live: bool) -> Iterator[Utterance]: ...
+    def parts(self, live: bool) -> Iterator[Utterance | None]: ...
 
 
 @dataclass
@@ -307,7 +311,7 @@ class Speaker:
         self.session = session
         self.queue: deque[Request] = deque()
         self.current: Request | None = None
-        self._parts: Iterator[Utterance] | None = None
+        self._parts: Iterator[Utterance | None] | None = None
         self._scheduled: list[int] = []
         self._next_start = 0.0  # session time at which the next part starts
         self._listeners: list[tuple[Callable[[SpeechEvent], object], frozenset]] = []
@@ -449,6 +453,14 @@ class Speaker:
             end = self._next_start
             self._at(end, lambda: self._finish(end))
             return
+        # (the clock itself: inside a callback session.now() is its due time, which lags)
+        if part is None:  # not ready yet (a recording being aligned): ask again shortly
+            self._at(self.session.clock.now() + WAIT, lambda: self._play_next(first))
+            return
+        if first and self.session.clock.now() > self._next_start:  # it waited: starts now
+            self._next_start = self.session.clock.now()
+            if self.last is not None and not self.last.parts:
+                self.last.start = self._next_start
         start = self._next_start
         tracks = req.tracks_of(part)
         put_on_stage(self.session, part, tracks, start)

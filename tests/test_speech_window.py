@@ -1,0 +1,118 @@
+"""Recorded speech and live lips in the real main window (Tk under Xvfb, real PocketSphinx):
+``olga::say -audio FILE`` aligns without freezing the window, ``olga listen --window`` drives
+the window's lips from sound."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.gui
+pytest.importorskip("pocketsphinx", reason="olga[pocketsphinx] is part of make setup")
+
+if not os.environ.get("DISPLAY"):
+    pytest.skip("no DISPLAY: the window tests need an X server (run under xvfb-run)",
+                allow_module_level=True)
+
+DATA = Path(__file__).parent / "data" / "speech"
+TAKE = DATA / "librivox-0930.wav"
+
+
+def pump(root, seconds: float = 0.05):
+    import _tkinter
+
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        if not root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
+            time.sleep(0.002)
+
+
+@pytest.fixture(scope="module")
+def app():
+    from olga import paths, toolkit
+    from olga.anim.clock import RealClock
+    from olga.app.window import MainWindow, open_root
+    from olga.session import Session
+
+    root = open_root()
+    session = Session(clock=RealClock())
+    session.load(paths.default_character())
+    interp = toolkit.make_interp(session, root=root)
+    window = MainWindow(root, session, interp, size=(900, 700))
+    interp.context.view = window
+    if "olga::idle" in interp.table:
+        interp.eval("olga::idle off")
+    pump(root, 1.0)
+    yield window
+    window.quit()
+
+
+def test_say_audio_aligns_while_the_window_runs(app):
+    """the command returns at once; Tk keeps handling events (an `after` loop keeps counting)
+    while the worker process aligns; then the recording plays and the lips close on its /m/"""
+    interp, session, root = app.interp, app.session, app.root
+    from olga.speech.speaker import last_spoken
+
+    interp.eval("set ::ticks 0; proc tick {} {incr ::ticks; after 10 tick}; tick")
+    text = TAKE.with_suffix(".txt").read_text().strip()
+    t0 = time.monotonic()
+    interp.eval(f'olga::say -audio "{TAKE}" -text "{text}" -command {{set ::done 1}}')
+    returned = time.monotonic() - t0
+    gaps, last, closed = [], time.monotonic(), 0.0
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        spoken = last_spoken(session)
+        if spoken is not None and spoken.parts:
+            break
+        pump(root, 0.02)
+        now = time.monotonic()
+        gaps.append(now - last)
+        last = now
+    waited = time.monotonic() - t0
+    spoken = last_spoken(session)
+    assert spoken is not None and spoken.parts, "the recording never started"
+    ticks = int(interp.eval("set ::ticks"))
+    # the window ran on: the `after` loop ran all along, no pump was held up
+    assert returned < waited / 2, (returned, waited)
+    assert ticks >= 3 * waited, (ticks, waited)  # (10 ms asked; a loaded machine gives less)
+    # (a single stall would be the whole alignment; llvmpipe's buffer swap alone can take a
+    # second or two on a loaded machine, so the test asks for many short turns, not no long one)
+    assert len(gaps) >= 20 and float(np.median(gaps)) < 0.1, gaps
+    u = spoken.utterance()
+    assert u.info["backend"] == "sphinx-align"
+    m = next(s for s in u.segments if s.phoneme in ("m", "b", "p"))
+    while session.now() - spoken.start < m.end + 0.1:
+        pump(root, 0.005)
+        t = session.now() - spoken.start
+        if m.start - 0.02 <= t <= m.end + 0.02:
+            closed = max(closed, session.value("bilabial_occlusion"))
+    assert closed >= 90
+    interp.eval("olga::stop speech")
+    interp.eval("after cancel tick; set ::ticks 0")
+
+
+def test_say_audio_failure_is_a_console_message(app, tmp_path):
+    """a file that is there but no audio: reported on the console as a Tcl background error
+    naming it, no Python traceback, -command not run"""
+    interp, root = app.interp, app.root
+    bad = tmp_path / "noise.wav"
+    bad.write_bytes(b"RIFF\x00\x00garbage, not audio")
+    written = []
+    interp_write = interp.write
+    interp.write = lambda chan, text: (written.append((chan, text)), interp_write(chan, text))
+    try:
+        interp.eval(f'olga::say -audio "{bad}" -text "hello" -command {{set ::bad 1}}')
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not written:
+            pump(root, 0.05)
+    finally:
+        interp.write = interp_write
+    text = "".join(t for _, t in written)
+    assert "olga::say -audio" in text and "noise.wav" in text, text
+    assert "Traceback" not in text
+    assert interp.eval("info exists ::bad") == "0"
+    assert "noise.wav" in app.console.text.get("1.0", "end")
