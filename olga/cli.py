@@ -33,7 +33,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "render": ("olga.app.runner_render", "run a script headless and render a PNG offscreen"),
     "say": ("olga.speech.say_cli", "speak a text: video, audio, timing JSON or a plot"),
     "align": ("olga.speech.align_cli", "align a recording with its transcript: timing, TextGrid"),
-    "listen": ("olga.speech.listen_cli", "lips from the microphone (or a file played live)"),
+    "listen": ("olga.app.listen", "lips from the microphone (or a file played live)"),
     "edit": ("editor.cli", "open the graphical deformation editor"),
     "avtest": ("olga.evaluation.cli", "the audio-visual intelligibility test (VCV in noise)"),
     "serve": ("olga.server.cli", "Olga as a service: other programs drive her over TCP (JSON, Tcl, BML)"),

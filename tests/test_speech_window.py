@@ -116,3 +116,45 @@ def test_say_audio_failure_is_a_console_message(app, tmp_path):
     assert "Traceback" not in text
     assert interp.eval("info exists ::bad") == "0"
     assert "noise.wav" in app.console.text.get("1.0", "end")
+
+
+def test_listen_drives_the_window_lips(tmp_path):
+    """`olga listen --window --file take.wav` (a recording played as if live; there is no
+    microphone here): the chain's frames pose the window's face as the sound goes, every
+    frame is drawn, the lips close on the recording's /p b m/; the latency from the sound to
+    its drawn lip frame is reported, and the screenshot shows the face with closed lips"""
+    import json
+    import subprocess
+    import sys
+
+    from PIL import Image
+
+    from olga.speech import export, tts
+
+    take = tmp_path / "take.wav"
+    export.write_wav(tts.synthesize("A papa, a baba, a mama. Maybe a map.", voice="en-us"),
+                     take)
+    shot, report = tmp_path / "shot.png", tmp_path / "report.json"
+    olga = str(Path(sys.executable).with_name("olga"))
+    r = subprocess.run([olga, "listen", "--window", "--file", str(take),
+                        "--screenshot", str(shot), "--report", str(report)],
+                       capture_output=True, text=True, timeout=180,
+                       env=dict(os.environ, EGL_PLATFORM="surfaceless"))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr
+    rep = json.loads(report.read_text())
+    assert rep["frames"] >= 250 and rep["frames_closed"] >= 5, rep
+    assert "latency_drawn_ms_median" in rep and 0 < rep["latency_drawn_ms_median"] < 5000, rep
+    assert rep["latency_drawn_ms_median"] >= rep["latency_posed_ms_median"] >= 80, rep
+    assert rep["screenshot_bilabial_occlusion"] >= 95
+    image = np.asarray(Image.open(shot).convert("RGB"))
+    assert image.shape[0] > 300 and image.shape[1] > 400
+    assert image.std() > 20  # a drawn window, not a blank one
+    assert "latency_drawn_ms_median=" in r.stdout
+
+
+def test_listen_options_and_no_microphone(capsys):
+    from olga import cli
+
+    assert cli.main(["listen", "--screenshot", "x.png", "--file", str(TAKE)]) == 2
+    assert "--screenshot goes with --window" in capsys.readouterr().err

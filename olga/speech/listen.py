@@ -61,9 +61,11 @@ class FileSource:
         self.samples = recorded.resample(np.asarray(samples, np.int16), int(sr), SAMPLE_RATE)
         self.block = max(1, int(round(block_s * SAMPLE_RATE)))
         self.realtime = realtime
+        #: ``time.perf_counter()`` when the first sample was heard (set by :meth:`blocks`)
+        self.t0: float | None = None
 
     def blocks(self) -> Iterator[Block]:
-        t0 = time.perf_counter()
+        t0 = self.t0 = time.perf_counter()
         for k in range(0, self.samples.size, self.block):
             chunk = self.samples[k:k + self.block]
             arrival = (k + chunk.size) / SAMPLE_RATE
@@ -76,6 +78,8 @@ class FileSource:
 
 class MicrophoneSource:
     """The default audio input (PortAudio), 16 kHz mono blocks, until ``duration_s``."""
+
+    realtime = True
 
     def __init__(self, block_s: float = DEFAULT_BLOCK_S, duration_s: float | None = None):
         try:
@@ -95,6 +99,7 @@ class MicrophoneSource:
         self.sd = sd
         self.block = max(1, int(round(block_s * SAMPLE_RATE)))
         self.duration = duration_s
+        self.t0: float | None = None
 
     def blocks(self) -> Iterator[Block]:
         import queue
@@ -105,12 +110,13 @@ class MicrophoneSource:
             q.put(np.array(indata[:, 0], np.int16))
 
         n = 0
-        t0 = time.perf_counter()
+        self.t0 = time.perf_counter()
         with self.sd.InputStream(samplerate=SAMPLE_RATE, channels=1, dtype="int16",
                                  blocksize=self.block, callback=callback):
             while self.duration is None or n / SAMPLE_RATE < self.duration:
                 chunk = q.get()
-                yield Block(chunk, n / SAMPLE_RATE, time.perf_counter() - t0)
+                # complete when its last sample was heard (the stream's own count)
+                yield Block(chunk, n / SAMPLE_RATE, (n + chunk.size) / SAMPLE_RATE)
                 n += chunk.size
 
 
@@ -169,16 +175,19 @@ class LiveLips:
                                 {"alignment": "sphinx", "rate": 175, "backend": "live"})
         return u, w0
 
-    def feed(self, block: Block) -> list[Frame]:
-        """Decode one block; the frames now due (sound time <= newest sound - latency)."""
+    def feed(self, block: Block, compute: bool = True) -> list[Frame]:
+        """Decode one block; the frames now due (sound time <= newest sound - latency).
+        ``compute`` False: decode only (the chain is behind the sound: the frames due are made
+        by the next call that computes, all from one evaluation of the tracks)."""
         c0, p0 = time.perf_counter(), time.process_time()
         x = np.ascontiguousarray(block.samples, np.int16)
-        self.decoder.process_raw(x.tobytes(), False, False)
+        if x.size:
+            self.decoder.process_raw(x.tobytes(), False, False)
         self.audio = np.concatenate([self.audio, x])
         now = self.audio.size / SAMPLE_RATE
         last = int(np.floor((now - self.latency) * self.fps + 1e-9))
         frames: list[Frame] = []
-        if last >= self.next_frame:
+        if compute and last >= self.next_frame:
             u, w0 = self._utterance(now)
             times = np.arange(self.next_frame, last + 1) / self.fps
             tracks = self.model.tracks(u)
@@ -193,12 +202,37 @@ class LiveLips:
         return frames
 
 
+#: a real-time source's block that comes this much after its sound was complete is decoded
+#: without computing frames (the chain catches up; see :meth:`LiveLips.feed`)
+BEHIND_S = 0.03
+#: ... but frames are made at least every this much sound
+MAX_SKIP_S = 0.1
+
+
 def run(source, lips: LiveLips, on_frame=None) -> list[Frame]:
-    """Drive the chain to the end of the source; ``on_frame(frame)`` for each lip frame."""
+    """Drive the chain to the end of the source; ``on_frame(frame)`` for each lip frame.
+    When a real-time source's blocks come late (the machine is busy), they are decoded without
+    making frames until the chain has caught up, so the lips do not fall further behind."""
     out = []
+    realtime = getattr(source, "realtime", True)
+    computed = -1.0
+    compute = True
     try:
         for block in source.blocks():
-            for f in lips.feed(block):
+            t0 = getattr(source, "t0", None)
+            late = (realtime and t0 is not None
+                    and time.perf_counter() - t0 - block.arrival > BEHIND_S)
+            # late or not, a frame every MAX_SKIP_S of sound (the face must not freeze)
+            compute = not late or block.arrival - computed >= MAX_SKIP_S
+            if compute:
+                computed = block.arrival
+            for f in lips.feed(block, compute=compute):
+                out.append(f)
+                if on_frame is not None:
+                    on_frame(f)
+            last = block
+        if not compute:  # the last block was decoded only: its frames now
+            for f in lips.feed(Block(np.zeros(0, np.int16), last.start, last.arrival)):
                 out.append(f)
                 if on_frame is not None:
                     on_frame(f)
@@ -245,3 +279,102 @@ def measure_latency(reference, latency_s: float = DEFAULT_LATENCY_S, realtime: b
             "latency_ms_cpu_bound": round(1000 * (latency_s + block + float(np.median(cpu))),
                                           1),
             "set_latency_ms": round(1000 * latency_s, 1)}
+
+
+class ChildChain:
+    """The chain in a child process (``python -m olga.speech.listen``): a window's loop and the
+    decoder then do not share one GIL.  :meth:`frames` yields the child's lip frames as they
+    come; :attr:`t0` is the ``time.perf_counter()`` (system-wide monotonic) at which the
+    child's first sample was heard; an error of the child is raised as :class:`OlgaError`."""
+
+    def __init__(self, file=None, latency_s: float = DEFAULT_LATENCY_S, realtime: bool = True,
+                 duration_s: float | None = None):
+        if not 0.0 <= latency_s <= 2.0:
+            raise OlgaError(f"latency must be 0-2 s, got {latency_s!r}")
+        self.file = None if file is None else str(file)
+        self.latency = float(latency_s)
+        self.realtime = realtime
+        self.duration = duration_s
+        self.t0: float | None = None
+
+    def frames(self) -> Iterator[Frame]:
+        import subprocess
+        import sys
+
+        from olga.speech.recording_worker import _receive
+
+        cmd = [sys.executable, "-m", "olga.speech.listen", "--latency", str(self.latency)]
+        if self.file is not None:
+            cmd += ["--file", self.file]
+        if not self.realtime:
+            cmd.append("--fast")
+        if self.duration is not None:
+            cmd += ["--duration", str(self.duration)]
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE)
+        assert proc.stdout is not None
+        try:
+            while True:
+                try:
+                    msg = _receive(proc.stdout)
+                except EOFError:
+                    raise OlgaError("the listening process ended without a word") from None
+                if msg[0] == "frame":
+                    yield Frame(msg[1], msg[2], msg[3])
+                elif msg[0] == "t0":
+                    self.t0 = msg[1]
+                elif msg[0] == "end":
+                    if msg[1]:
+                        raise OlgaError(msg[1])
+                    return
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+
+
+def _child(argv: list[str]) -> int:
+    """``python -m olga.speech.listen [--file F] [--latency S] [--fast] [--duration S]``: the
+    chain, its frames pickled on stdout (see :class:`ChildChain`)."""
+    import argparse
+    import sys
+
+    from olga.speech.recording_worker import _send
+
+    p = argparse.ArgumentParser(prog="python -m olga.speech.listen")
+    p.add_argument("--file")
+    p.add_argument("--latency", type=float, default=DEFAULT_LATENCY_S)
+    p.add_argument("--fast", action="store_true")
+    p.add_argument("--duration", type=float)
+    a = p.parse_args(argv)
+    out = sys.stdout.buffer
+    sys.stdout = sys.stderr
+    error = None
+    try:
+        source: FileSource | MicrophoneSource
+        if a.file:
+            source = FileSource(a.file, realtime=not a.fast)
+        else:
+            source = MicrophoneSource(duration_s=a.duration)
+        lips = LiveLips(latency_s=a.latency)
+        started = False
+
+        def on_frame(f: Frame) -> None:
+            nonlocal started
+            if not started:
+                _send(out, ("t0", source.t0))
+                started = True
+            _send(out, ("frame", f.time, f.values, f.made))  # (run as __main__: no Frame class)
+
+        run(source, lips, on_frame)
+    except OlgaError as exc:
+        error = str(exc)
+    except Exception as exc:  # noqa: BLE001 - the parent reports it, never a traceback
+        error = f"{type(exc).__name__}: {exc}"
+    _send(out, ("end", error))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(_child(sys.argv[1:]))
