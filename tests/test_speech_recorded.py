@@ -68,7 +68,7 @@ def test_every_phone_of_the_model_maps():
 def test_alignment_of_real_recordings(aligned):
     """the transcript's words in order; boundaries within 50 ms of the published alignment
     (all but at most one edge per recording); every /p b m f v/ closes"""
-    errors = []
+    errors, hand = [], []
     for f, text, u in aligned:
         assert [w.text for w in u.words] == sphinx.words_of(text), f
         assert u.info["alignment"] == "sphinx" and u.sample_rate == 16000
@@ -83,8 +83,16 @@ def test_alignment_of_real_recordings(aligned):
             e = measure.word_boundary_errors(u.words, _reference_words(f))
             assert sum(x > 0.050 for x in e) <= 1, (f, e)
             errors += e
-    errors = np.array(errors)
+            # the second reference: word edges checked by hand on the waveform (README)
+            from olga.speech.bench_sources import hand_checked_words
+
+            checked = hand_checked_words(f)
+            assert checked is not None and [w.text for w in checked] == \
+                [w.text for w in u.words], f
+            hand += measure.word_boundary_errors(u.words, checked)
+    errors, hand = np.array(errors), np.array(hand)
     assert np.median(errors) <= 0.010 and (errors <= 0.050).mean() >= 0.98
+    assert hand.size >= 140 and (hand <= 0.050).mean() >= 0.98
 
 
 def test_any_rate_and_channels(tmp_path):

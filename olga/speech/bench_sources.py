@@ -11,6 +11,7 @@ Keys (None where the extra is not installed):
 - ``align_*``: the recordings of tests/data/speech aligned with their transcripts: seconds of
   audio, alignment real-time factor (wall, CPU; the decoder loaded once, ``align_load_s``), the
   share of word edges within 50 ms of the published alignment and the largest error, the
+  same against the hand-checked word edges (``*_handchecked``: ``NAME.words.TextGrid``), the
   share of /p b m f v/ that close;
 - ``phones_*``: audio alone (phone decoding with the second pass of
   :mod:`olga.speech.backends.labial`) against references whose phones are known (the aligned
@@ -122,7 +123,7 @@ def recordings() -> dict:
     takes = _takes()
     _, load_s, _ = _timed(lambda: sphinx.preload("align"))
     rules = get_model("rules")
-    utts, wall, cpu, errs = [], 0.0, 0.0, []
+    utts, wall, cpu, errs, hand = [], 0.0, 0.0, [], []
     hit = total = 0
     for f, text in takes:
         u, w, c = _timed(lambda f=f, text=text: recorded.align(f, text))
@@ -136,6 +137,9 @@ def recordings() -> dict:
             words = [tts.Boundary(k, x["b"], x["b"] + x["d"], x["t"])
                      for k, x in enumerate(x for x in doc["w"] if not x["t"].startswith("<"))]
             errs += measure.word_boundary_errors(u.words, words)
+        checked = hand_checked_words(f)
+        if checked is not None:
+            hand += measure.word_boundary_errors(u.words, checked)
     audio = sum(u.duration for u in utts)
     e = np.array(errs)
     out = {
@@ -148,6 +152,13 @@ def recordings() -> dict:
         "align_word_within_50ms": round(float(np.mean(e <= 0.050)), 4) if e.size else None,
         "align_word_median_error_ms": round(1000 * float(np.median(e)), 1) if e.size else None,
         "align_word_max_error_ms": round(1000 * float(e.max()), 1) if e.size else None,
+        "align_word_handchecked_edges_n": len(hand),
+        "align_word_within_50ms_handchecked": round(float(np.mean(np.array(hand) <= 0.050)), 4)
+        if hand else None,
+        "align_word_median_error_ms_handchecked": round(1000 * float(np.median(hand)), 1)
+        if hand else None,
+        "align_word_max_error_ms_handchecked": round(1000 * float(np.max(hand)), 1)
+        if hand else None,
         "align_closures": round(hit / total, 4) if total else None,
         "align_closures_n": total,
     }
@@ -190,6 +201,20 @@ def _phones(refs: dict, rules, second_pass: bool, pre: str) -> dict:
     out[f"{pre}_false_closed_share"] = round(false / frames, 4) if frames else None
     out[f"{pre}_realtime_factor"] = round(audio / wall, 2)
     return out
+
+
+def hand_checked_words(recording):
+    """The hand-checked word edges of a test recording (``NAME.words.TextGrid`` beside it,
+    tests/data/speech/README.md says how they were checked), None where there are none."""
+    from olga.speech import tts
+
+    path = recording.with_name(recording.stem + ".words.TextGrid")
+    if not path.exists():
+        return None
+    from praatio import textgrid as ptg
+
+    tier = ptg.openTextgrid(str(path), includeEmptyIntervals=False).getTier("words")
+    return [tts.Boundary(k, e.start, e.end, e.label) for k, e in enumerate(tier.entries)]
 
 
 def piper_available() -> bool:
