@@ -40,6 +40,8 @@ from olga.speech.phonemes import TABLES, _read_tsv, lookup
 from olga.speech.tts import Utterance
 
 DEFAULT_RATE = 200.0
+#: seconds: how close a track sample may come to a segment edge and count as past it
+TIE = 1e-9
 
 
 @lru_cache(maxsize=1)
@@ -340,8 +342,12 @@ def fill_undefined(centres: np.ndarray, targets: np.ndarray, neutral: np.ndarray
 
 
 def sample_steps(times: np.ndarray, starts: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """The step function ``values (n, m)`` (segment i from ``starts[i]``) at ``times (k,)``."""
-    idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+    """The step function ``values (n, m)`` (segment i from ``starts[i]``) at ``times (k,)``.
+
+    A sample within :data:`TIE` of a start counts as after it: the same instant computed on
+    two time bases (a whole text, one of its sentences: ``olga.speech.streaming``) differs in
+    the last bits, and must fall into the same segment."""
+    idx = np.clip(np.searchsorted(starts, times + TIE, side="right") - 1, 0, len(starts) - 1)
     return values[idx]
 
 
@@ -404,8 +410,9 @@ def closure_steps(times, starts, ends, targets, col, threshold, widen, gap_share
         left = np.minimum(w_l, np.concatenate([[np.inf], room]))
         right = np.minimum(w_r, np.concatenate([room, [np.inf]]))
         lo_w, hi_w = lo - left, hi + right
-        idx = np.clip(np.searchsorted(lo_w, times, side="right") - 1, 0, lo.size - 1)
-        inside = (times >= lo_w[idx]) & (times < hi_w[idx])
+        t = times + TIE
+        idx = np.clip(np.searchsorted(lo_w, t, side="right") - 1, 0, lo.size - 1)
+        inside = (t >= lo_w[idx]) & (t < hi_w[idx])
         step = sample_steps(times, starts, v[:, None])[:, 0]
         step = np.where(inside, np.maximum(step, val[idx]), step)
     else:
@@ -425,9 +432,11 @@ def protect_closures(times, curve, lo, hi, val):
     return out
 
 
-def grid(duration: float, rate: float) -> np.ndarray:
-    n = int(math.floor(max(duration, 0.0) * rate + 1e-9)) + 1
-    return np.arange(n) / rate
+def grid(duration: float, rate: float, phase: float = 0.0) -> np.ndarray:
+    """``phase + k / rate`` for every k that lands in ``[0, duration]`` (``0 <= phase < 1 /
+    rate``: a piece of a longer text keeps the whole text's grid, ``olga.speech.streaming``)."""
+    n = int(math.floor(max(duration - phase, 0.0) * rate + 1e-9)) + 1
+    return np.arange(n) / rate + phase
 
 
 def tracks_from_values(times: np.ndarray, values: np.ndarray) -> dict[str, Track]:
@@ -465,8 +474,10 @@ class RulesModel:
     def __init__(self, cfg: dict | None = None):
         self.cfg = config() if cfg is None else cfg
 
-    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE, smoothing=None):
-        """``times (k,)`` and ``values (k, 7)`` in PARAMETERS order."""
+    def values(self, utterance: Utterance, rate: float = DEFAULT_RATE, smoothing=None,
+               phase: float = 0.0):
+        """``times (k,)`` and ``values (k, 7)`` in PARAMETERS order; the times are
+        :func:`grid`'s (``phase``: the grid's offset, 0 for a whole utterance)."""
         if not rate >= 100:
             raise OlgaError(f"track rate must be at least 100 Hz, got {rate!r}")
         cfg = self.cfg
@@ -475,9 +486,9 @@ class RulesModel:
         centres = 0.5 * (vs.starts + vs.ends)
         filled = fill_undefined(centres, vs.targets, target_table()["rest"])
         pad = cfg["edge_rest_ms"] / 1000.0
-        t_out = grid(utterance.duration, rate)
+        t_out = grid(utterance.duration, rate, phase)
         lead = int(math.ceil(pad * rate))
-        times = (np.arange(-lead, t_out.size + lead)) / rate
+        times = (np.arange(-lead, t_out.size + lead)) / rate + phase
         steps = sample_steps(times, vs.starts, filled)
         taus = np.array([cfg["smoothing_ms"][p] / 1000.0 for p in PARAMETERS])
         taus = np.where(coarticulation_columns(cfg), taus * factor, taus)
@@ -496,6 +507,6 @@ class RulesModel:
         return t_out, out[lead:lead + t_out.size]
 
     def tracks(self, utterance: Utterance, rate: float = DEFAULT_RATE,
-               smoothing=None) -> dict[str, Track]:
-        times, values = self.values(utterance, rate, smoothing)
+               smoothing=None, phase: float = 0.0) -> dict[str, Track]:
+        times, values = self.values(utterance, rate, smoothing, phase)
         return tracks_from_values(times, values)
