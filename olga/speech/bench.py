@@ -131,11 +131,16 @@ def run(as_json: bool = False, sources: bool = True) -> dict:
     if sources:  # Piper, recordings, audio alone (olga.speech.bench_sources)
         from olga.speech import bench_sources
 
+        import os
+
+        result["load_average_start"] = [round(x, 2) for x in os.getloadavg()]
         result.update(bench_sources.run())
+        result["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
         result["targets"].update({"piper_closures_min": 0.95, "piper_p_within_15ms_min": 1.0,
                                   "align_realtime_factor_min": 10,
                                   "align_word_within_50ms_min": 1.0, "align_closures_min": 0.95,
-                                  "phones_closure_hits_min": 0.85})
+                                  "phones_closure_hits_min": 0.85,
+                                  "listen_window_latency_drawn_ms_median_max": 150})
     if not as_json:
         print(f"speech: {words} words, {audio_s:.2f} s of audio")
         print(f"  synthesis (eSpeak NG)   {tts_s * 1000:9.2f} ms   {result['tts_realtime_factor']:8.0f}x real time")

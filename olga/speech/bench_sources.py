@@ -19,7 +19,8 @@ Keys (None where the extra is not installed):
   reference's, per kind of reference, the share of /p b m/ closures reached within 40 ms, and
   the frames shown closed with no /p b m/ or pause of the reference within 40 ms (the cost);
   ``phones_first_pass_*`` the same without the second pass;
-- ``listen_*``: the live chain (:func:`live`).
+- ``listen_*``: the live chain (:func:`live`); ``listen_window_*`` the same driving a real
+  main window (:func:`window_listen`, where there is a display).
 """
 
 from __future__ import annotations
@@ -240,12 +241,41 @@ def live() -> dict:
         return {}
     ref = tts.synthesize(PHONE_TEXT, voice="piper" if piper_available() else "en-us")
     r = listen.measure_latency(ref)
-    return {"listen_closures_reached": r["reached"], "listen_closures_n": r["closures"],
+    out = window_listen(ref)
+    return {**out, "listen_closures_reached": r["reached"], "listen_closures_n": r["closures"],
             "listen_latency_ms": r["latency_ms_median"],
             "listen_latency_ms_max": r["latency_ms_max"],
             "listen_latency_ms_cpu_bound": r["latency_ms_cpu_bound"],
             "listen_block_cpu_ms": r["block_cpu_ms_median"],
             "listen_set_latency_ms": r["set_latency_ms"]}
+
+
+def window_listen(ref) -> dict:
+    """``listen_window_*``: ``olga listen --window --file`` on ``ref``'s audio (played as if
+    live) in a real main window, where there is a display: the latency from the sound to the
+    lip frame posed on the face and drawn by the view (median, 95th percentile, largest, ms),
+    frames, frames with the lips closed."""
+    import json
+    import os
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from olga.speech import export
+
+    if not os.environ.get("DISPLAY"):
+        return {}
+    with tempfile.TemporaryDirectory() as tmp:
+        wav, rep = Path(tmp) / "take.wav", Path(tmp) / "report.json"
+        export.write_wav(ref, wav)
+        code = "import sys; from olga import cli; sys.exit(cli.main(sys.argv[1:]))"
+        r = subprocess.run([sys.executable, "-c", code, "listen", "--window", "--file",
+                            str(wav), "--report", str(rep)], capture_output=True, timeout=300)
+        if r.returncode != 0 or not rep.exists():
+            return {"listen_window_error": r.stderr.decode(errors="replace")[-300:]}
+        report = json.loads(rep.read_text())
+    return {f"listen_window_{k}": v for k, v in report.items()}
 
 
 def run() -> dict:
