@@ -129,9 +129,9 @@ def run(as_json: bool = False, sources: bool = True) -> dict:
         "targets": {"rules_realtime_factor_min": 1000, "first_frame_ms_max": 50},
     }
     if sources:  # Piper, recordings, audio alone (olga.speech.bench_sources)
-        from olga.speech import bench_sources
-
         import os
+
+        from olga.speech import bench_sources
 
         result["load_average_start"] = [round(x, 2) for x in os.getloadavg()]
         result.update(bench_sources.run())
