@@ -273,14 +273,15 @@ def test_timeline_panel_in_the_main_window(tmp_path):
         _pump(root, 0.3)
         assert session.value("bilabial_occlusion") >= 95
         assert panel.canvas.coords(panel.playhead)[0] == pytest.approx(x, abs=2)
-        # the screenshot: live speech comes clause by clause; once all three are on the
-        # timeline, catch the lips closed for the first /m/ of "mama"
+        # the screenshot: live speech comes part by part (sentence by sentence, the first
+        # ones cut at clauses when long); once "mama" is on the timeline, catch the lips
+        # closed for its first /m/
         window.console.type_command('olga::say "a papa, a baba, a mama"')
         sp, t_m = panel.model.spoken, None
         deadline = time.monotonic() + 4.0
         while time.monotonic() < deadline and (t_m is None or panel.model.playhead() < t_m):
             _pump(root, 0.01)
-            if t_m is None and len(sp.parts) == 3:
+            if t_m is None and sp.parts and sp.utterance().words[-1].text == "mama":
                 t_m = closure_time(sp.utterance(), sp.tracks(), "m")
         assert sp.text == "a papa, a baba, a mama" and t_m is not None
         _pump(root, 0.03)

@@ -13,7 +13,8 @@ The parts
   :class:`~olga.speech.tts.Utterance` parts (audio plus phoneme segments, words, marks), each on
   its own time base starting at 0.  :class:`TextSource` synthesises text with a TTS backend of
   the registry (``olga.speech.tts``: eSpeak NG, or any backend registered there) sentence by
-  sentence (clause by clause live); :class:`UtteranceSource` plays a ready utterance (one
+  sentence (live, the first two cut at clauses when long; ``olga.speech.streaming``, tracks
+  continuous across the joins); :class:`UtteranceSource` plays a ready utterance (one
   synthesised whole, or recorded audio with its alignment).  A new kind of speech is a new
   source (or a new TTS backend); the speaker does not change.
 - A :class:`Request` is one thing to say: a source, the co-articulation model that turns each
@@ -161,8 +162,8 @@ class TextSource:
 
     def stream_parts(self, live: bool, model: str, smoothing=None) -> Iterator:
         """The text sentence by sentence with tracks continuous across the joins
-        (:class:`olga.speech.streaming.Part`; live the first sentence is cut at a clause if
-        it is long, so its sound comes sooner)."""
+        (:class:`olga.speech.streaming.Part`; live the first two sentences are cut at a
+        clause if they are long, so the first sound comes sooner)."""
         from olga.speech import sentences, streaming
 
         ssml = self.ssml or self.text.lstrip().startswith("<speak")
