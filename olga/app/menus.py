@@ -1,4 +1,5 @@
-"""Menus from a table: the main window and the editor build their menu bars the same way.
+"""Menus from a table: the main window and the editor build their menu bars the same way (and
+:func:`calling`, the one way a widget's command or binding calls a function with arguments).
 
 A table is ``[(label, [(text, action, accelerator) | None, ...]), ...]``; ``None`` is a
 separator.  Each item calls ``invoke(action)``: the main window generates a virtual event, the
@@ -7,7 +8,18 @@ editor runs one of its commands, so a menu item is never more than a name for a 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
+
+
+def calling(fn: Callable[..., object], *args: object) -> Callable[..., object]:
+    """A Tk command or event binding that calls ``fn(*args)``, whatever Tk passes it (an event,
+    a slider's value: nothing of it is used)."""
+
+    def handler(*_given: object) -> object:
+        return fn(*args)
+
+    return handler
 
 
 def add_menus(bar, table: Sequence, invoke: Callable[[str], object]) -> dict:
@@ -22,7 +34,7 @@ def add_menus(bar, table: Sequence, invoke: Callable[[str], object]) -> dict:
                 menu.add_separator()
                 continue
             text, action, accel = item
-            menu.add_command(label=text, accelerator=accel, command=lambda a=action: invoke(a))
+            menu.add_command(label=text, accelerator=accel, command=functools.partial(invoke, action))
         bar.add_cascade(label=label, menu=menu)
         menus[label] = menu
     return menus
