@@ -602,8 +602,9 @@ def test_saving_a_file_changed_on_disk_asks_reload_overwrite_or_save_as(tmp_path
     import tkinter
 
     from editor.commands import make_interp
+    from editor.dialogs import ask_conflict as _ask_conflict
     from editor.model import EditorSession
-    from editor.window import EditorWindow, _ask_conflict
+    from editor.window import EditorWindow
     from olga import charfile
 
     path = tmp_path / "head.glb"
