@@ -10,7 +10,8 @@ Nothing is lost:
   short pause after the last edit (``delay``, 2 s), and while edits keep coming at least every
   ``interval`` seconds (5 s): no edit stays out of it longer than that.  It is removed by a save
   and by a clean quit; :meth:`Files.restore_recovery` restores one left by a crash.
-- One recovery file per editor instance: ``FILE.<instance>.olga-recovery`` next to the file
+- One recovery file per editor instance (where they are and whose: :mod:`editor.recovery`):
+  ``FILE.<instance>.olga-recovery`` next to the file
   (``~/.cache/olga/recovery/`` where that folder cannot be written), ``<instance>`` being the
   process id, its start time and a session number.  Two editors on one file never touch each
   other's; a recovery file whose editor still runs is not offered as a crash's leftover.
@@ -25,27 +26,44 @@ save path, the current parameter and deformator, the time it was written.  Times
 
 from __future__ import annotations
 
-import hashlib
-import itertools
 import os
 import threading
 import time
 import weakref
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from editor import recovery
 from editor.checks import EditorError
+from editor.recovery import (
+    RECOVERY_SUFFIX,
+    TMP_SUFFIX,
+    _unlink,
+    cache_recovery_path,
+    clean_stale_temporaries,
+    discard_recovery_for,
+    instance_alive,
+    is_instance,
+    new_instance,
+    recovery_files,
+    recovery_for,
+    recovery_path,
+)
 from olga.character import Character
 from olga.fileio import AtomicOutput
 
 if TYPE_CHECKING:
     from editor.model import EditorSession
 
-RECOVERY_SUFFIX = ".olga-recovery"
-TMP_SUFFIX = ".olga-tmp"
+__all__ = ["Files", "FileChangedError", "QuickOutput", "open_character", "AUTOSAVE_DELAY",
+           "AUTOSAVE_INTERVAL", "AUTOSAVE_POLL",
+           # from editor.recovery, where they live
+           "RECOVERY_SUFFIX", "TMP_SUFFIX", "recovery_path", "cache_recovery_path",
+           "recovery_files", "recovery_for", "discard_recovery_for", "clean_stale_temporaries",
+           "new_instance", "instance_alive", "is_instance"]
+
 #: seconds of pause after the last edit at which the recovery file is written
 AUTOSAVE_DELAY = 2.0
 #: at most this many seconds between an edit and the recovery file that holds it
@@ -53,19 +71,16 @@ AUTOSAVE_INTERVAL = 5.0
 #: how often the window (and a headless script's event loop) checks whether a write is due
 AUTOSAVE_POLL = 0.25
 
-_sessions = itertools.count(1)
 #: the sessions the autosave thread looks after
 _AUTOSAVING: weakref.WeakSet = weakref.WeakSet()
 _THREAD: threading.Thread | None = None
-#: instances of this process whose editor session is open (not replaced by olga::edit::open)
-_LIVE: set[str] = set()
 
 
 class FileChangedError(EditorError):
     """The file changed on disk since the editor opened or last saved it."""
 
 
-# ---------------------------------------------------------------------------- instances
+# ---------------------------------------------------------------------------- the autosave thread
 
 
 def _start_thread() -> None:
@@ -84,41 +99,6 @@ def _autosave_loop() -> None:
                 files._tick()
             except Exception as exc:  # never let the thread die: the window shows it
                 files.last_error = f"{type(exc).__name__}: {exc}"
-
-
-def _start_ticks(pid: int) -> str | None:
-    """The start time of process ``pid`` (clock ticks since boot, Linux), or None."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    return stat.rsplit(")", 1)[1].split()[19]
-
-
-def new_instance() -> str:
-    """A name for a new editor instance: ``PID-START-N``, unique on this machine."""
-    pid = os.getpid()
-    token = f"{pid}-{_start_ticks(pid) or int(time.time())}-{next(_sessions)}"
-    _LIVE.add(token)
-    return token
-
-
-def is_instance(token: str) -> bool:
-    """Whether ``token`` is the name of an editor instance (``PID-START-N``)."""
-    parts = token.split("-")
-    return len(parts) == 3 and all(x.isdigit() for x in parts)
-
-
-def instance_alive(token: str) -> bool:
-    """Whether the editor instance ``token`` still runs (its process, and in this process its
-    session)."""
-    if not is_instance(token):
-        return False
-    parts = token.split("-")
-    pid = int(parts[0])
-    if pid == os.getpid():
-        return token in _LIVE
-    return _start_ticks(pid) == parts[1]
 
 
 def _stat(path: Path | None) -> tuple | None:
@@ -203,12 +183,12 @@ class Files:
     def release(self) -> None:
         """This session is no longer open (another took its place): its recovery file is
         now a leftover that may be offered; its autosave stops."""
-        _LIVE.discard(self.instance)
+        recovery.LIVE.discard(self.instance)
         _AUTOSAVING.discard(self)
 
     def hold(self) -> None:
         """This session is open again (:meth:`release` undone)."""
-        _LIVE.add(self.instance)
+        recovery.LIVE.add(self.instance)
         if self._running:
             _AUTOSAVING.add(self)
 
@@ -488,111 +468,6 @@ def _short(exc: BaseException) -> str:
     return text if len(text) <= 200 else text[:197] + "..."
 
 
-# ---------------------------------------------------------------------------- finding files
-
-
-def recovery_path(path, instance: str | None = None) -> Path:
-    """Where the recovery file of editor ``instance`` on ``path`` lives: next to it (without an
-    instance: the name editors before per-instance files used)."""
-    path = Path(path).expanduser().absolute()
-    middle = f".{instance}" if instance else ""
-    return path.with_name(f"{path.name}{middle}{RECOVERY_SUFFIX}")
-
-
-def _cache_dir() -> Path:
-    return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "olga" / "recovery"
-
-
-def _cache_stem(path) -> str:
-    path = Path(path).expanduser().absolute()
-    key = hashlib.sha1(str(path).encode()).hexdigest()[:16]
-    return f"{path.name}.{key}"
-
-
-def cache_recovery_path(path, instance: str | None = None) -> Path:
-    """The fallback place of the recovery file: ``~/.cache/olga/recovery/``."""
-    middle = f".{instance}" if instance else ""
-    return _cache_dir() / f"{_cache_stem(path)}{middle}{RECOVERY_SUFFIX}"
-
-
-@dataclass
-class Leftover:
-    """A recovery file found for a path: where, which editor instance wrote it (None: an
-    editor before per-instance files), whether that editor still runs, when it was written."""
-
-    path: Path
-    instance: str | None
-    alive: bool
-    mtime: float
-
-
-def recovery_files(path) -> list[Leftover]:
-    """Every recovery file for ``path`` (next to it and in the cache), newest first."""
-    path = Path(path).expanduser().absolute()
-    found = []
-    for folder, stem in ((path.parent, path.name), (_cache_dir(), _cache_stem(path))):
-        try:
-            names = [p for p in folder.glob(f"{_glob_escape(stem)}*{RECOVERY_SUFFIX}")]
-        except OSError:
-            continue
-        for p in names:
-            middle = p.name[len(stem):-len(RECOVERY_SUFFIX)]
-            if middle and not middle.startswith("."):
-                continue  # another file whose name starts like this one
-            instance = middle[1:] or None
-            if instance is not None and not is_instance(instance):
-                continue  # the recovery file of another file (``t.glb.bak``)
-            try:
-                mtime = p.stat().st_mtime
-            except OSError:
-                continue
-            found.append(Leftover(p, instance, bool(instance) and instance_alive(instance), mtime))
-    return sorted(found, key=lambda r: -r.mtime)
-
-
-def _glob_escape(name: str) -> str:
-    return "".join(f"[{c}]" if c in "*?[]" else c for c in name)
-
-
-def recovery_for(path) -> Path | None:
-    """The newest recovery file a crashed (or killed) editor left for ``path``, or None
-    (recovery files of editors that still run are not leftovers)."""
-    for r in recovery_files(path):
-        if not r.alive:
-            return r.path
-    return None
-
-
-def discard_recovery_for(path) -> list[Path]:
-    """Remove the recovery files crashed editors left for ``path`` (the user declined to
-    restore them); returns those removed.  Those of running editors stay."""
-    removed = []
-    for r in recovery_files(path):
-        if not r.alive:
-            _unlink(r.path)
-            removed.append(r.path)
-    return removed
-
-
-def clean_stale_temporaries(path) -> list[Path]:
-    """Remove the temporary files editors killed during a write left next to ``path`` (and
-    next to its recovery files): only the editor's own (named with its instance), only those
-    whose editor no longer runs.  Returns those removed."""
-    path = Path(path).expanduser().absolute()
-    removed = []
-    for folder, stem in ((path.parent, path.name), (_cache_dir(), _cache_stem(path))):
-        try:
-            names = list(folder.glob(f".{_glob_escape(stem)}*{TMP_SUFFIX}"))
-        except OSError:
-            continue
-        for p in names:
-            instance = p.name[:-len(TMP_SUFFIX)].rsplit(".", 1)[-1]
-            if is_instance(instance) and not instance_alive(instance):
-                _unlink(p)
-                removed.append(p)
-    return removed
-
-
 def open_character(path: Path, scale: float | None = None) -> tuple[Character, bool, list[str]]:
     """Read ``path``: ``(character, is_character_file, messages)``; a .glb that is an Olga
     character is loaded, anything else imported as a mesh (``olga.importer``) at ``scale`` to
@@ -619,10 +494,3 @@ def _is_olga_file(path: Path) -> bool:
     except Exception:
         return False
     return "olga" in (doc.get("extras") or {})
-
-
-def _unlink(path: Path) -> None:
-    try:
-        path.unlink()
-    except OSError:
-        pass
