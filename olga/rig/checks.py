@@ -76,7 +76,7 @@ def run(c, seed: int = 0, shapes: int = 4) -> list[Check]:
                       "missing jaw_rotation, bilabial_occlusion or upper_lip_center")]
     rng = np.random.default_rng(seed)
     have = [n for n in SHAPES if c.has_param(n)]
-    shape_sets = [{}] + [{n: float(rng.uniform(c.param(n).min, c.param(n).max)) for n in have}
+    shape_sets: list[dict[str, float]] = [{}] + [{n: float(rng.uniform(c.param(n).min, c.param(n).max)) for n in have}
                          for _ in range(shapes)]
     pairs = _pairs(c)
     jaws = jaw_values(c)
@@ -128,7 +128,7 @@ def _inside_behind_skin(c) -> Check:
         return Check("mouth inside behind the skin", 0.0, 0.0, True, "(no mouth parts)")
     sf = np.concatenate([c.triangles[p.first:p.first + p.count] for p in skin]).astype(np.int64)
     worst, where = -np.inf, ""
-    poses = [{}] + [{"jaw_rotation": j, "bilabial_occlusion": 100.0} for j in jaw_values(c)[1:]]
+    poses: list[dict[str, float]] = [{}] + [{"jaw_rotation": j, "bilabial_occlusion": 100.0} for j in jaw_values(c)[1:]]
     for pose in poses:
         v = c.evaluate(pose).astype(np.float64)
         for p in c.parts:
@@ -258,7 +258,7 @@ def contact_sheet(c, path, tile: int = 200) -> None:
                 verts = c.evaluate({**base, p.name: value})
                 renderer.update(verts, c.normals(verts))
                 img = Image.fromarray(view.render(renderer, cam)).resize((tile, tile),
-                                                                        Image.LANCZOS)
+                                                                        Image.Resampling.LANCZOS)
                 cells.append((img, f"{caption} {value:g}"))
             rows.append(([p.name, f"{p.group}, {p.unit}", f"{p.min:g} .. {p.max:g}"], cells))
         renderer.release()

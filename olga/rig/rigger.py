@@ -19,169 +19,25 @@ set out.  A documented sequence of stages over plain data (docs/rigging.md):
 Millimetres, degrees; +Y up, the face looks towards +Z, +X is the character's left.
 """
 
+
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from olga.build import CharacterBuilder
 from olga.character import Character
-from olga.errors import OlgaError
 from olga.maths import smoothstep
+from olga.rig import lips
 from olga.rig import mouth as templates
 from olga.rig.landmarks import Landmark, complete, snap
+from olga.rig.model import Model, Part, RigError, RigReport, lip_curve, subdivide
 from olga.rig.surface import HeightField, SurfaceGraph, components, cut, falloff, height_field
 
+__all__ = ["rig", "RigError", "RigReport", "X_AXIS"]
+
 X_AXIS = (1.0, 0.0, 0.0)
-
-
-class RigError(OlgaError):
-    """A mesh or landmarks the rigger cannot work with (the message says what and where)."""
-
-
-@dataclass
-class RigReport:
-    """What the rigger did, for the user to confirm."""
-
-    landmarks: dict[str, Landmark] = field(default_factory=dict)
-    mouth: str = ""
-    notes: list[str] = field(default_factory=list)
-    seconds: float = 0.0
-
-    def lines(self) -> list[str]:
-        from olga.rig.landmarks import describe
-
-        return (["landmarks (how each was placed):", *describe(self.landmarks),
-                 f"mouth: {self.mouth}"] + [f"note: {n}" for n in self.notes]
-                + [f"rigged in {self.seconds:.1f} s"])
-
-
-@dataclass
-class _Part:
-    name: str
-    v: np.ndarray
-    f: np.ndarray
-    color: tuple = (0.8, 0.8, 0.8, 1.0)
-    two_sided: bool = False
-    roughness: float = 0.6
-    role: str = "skin"   # skin, lip, eye, lid, mouth (templates), other
-    vc: np.ndarray | None = None  # (k, 4) vertex colours, if the mesh had them
-
-
-class _Model:
-    """Parts as blocks of one vertex array (the builder's layout), editable before building."""
-
-    def __init__(self, character: Character):
-        self.parts: list[_Part] = []
-        v = character.rest_vertices.astype(np.float64)
-        for p in character.parts:
-            tri = character.triangles[p.first:p.first + p.count].astype(np.int64)
-            used = np.unique(tri)
-            remap = np.full(len(v), -1, np.int64)
-            remap[used] = np.arange(len(used))
-            vc = (None if character.vertex_colors is None
-                  else character.vertex_colors[used].astype(np.float32))
-            pv, pf = v[used].copy(), remap[tri]
-            # one vertex per position (a UV seam or a per-face export would split the surface)
-            key = np.round(pv / max(float(np.ptp(pv)) * 1e-7, 1e-9)).astype(np.int64)
-            _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-            inv = inv.reshape(-1)
-            if len(first) < len(pv):
-                pv, pf = pv[first], inv[pf]
-                vc = None if vc is None else vc[first]
-                pf = pf[(pf[:, 0] != pf[:, 1]) & (pf[:, 1] != pf[:, 2]) & (pf[:, 0] != pf[:, 2])]
-            self.parts.append(_Part(p.name, pv, pf, p.color, p.two_sided, p.roughness, vc=vc))
-
-    def split_pieces(self, share: float = 0.25) -> list[str]:
-        """Detached pieces of a part (eyeballs exported in one mesh with the skin) smaller than
-        ``share`` of its vertices become parts of their own; returns their names."""
-        out = []
-        for part in list(self.parts):
-            labels = components(len(part.v), part.f)
-            counts = np.bincount(labels)
-            if len(counts) < 2:
-                continue
-            main = int(np.argmax(counts))
-            for k in np.flatnonzero((counts < share * len(part.v)) & (counts >= 4)):
-                keep = labels == k
-                remap = np.full(len(part.v), -1, np.int64)
-                remap[keep] = np.arange(int(keep.sum()))
-                fk = keep[part.f].all(axis=1)
-                piece = _Part(f"{part.name}_piece{len(out) + 1}", part.v[keep], remap[part.f[fk]],
-                              part.color, part.two_sided, part.roughness,
-                              vc=None if part.vc is None else part.vc[keep])
-                self.add(piece)
-                out.append(piece.name)
-            rest = labels == main
-            rest |= ~np.isin(labels, np.flatnonzero((counts < share * len(part.v))
-                                                    & (counts >= 4)))
-            remap = np.full(len(part.v), -1, np.int64)
-            remap[rest] = np.arange(int(rest.sum()))
-            fr = rest[part.f].all(axis=1)
-            part.f = remap[part.f[fr]]
-            part.v = part.v[rest]
-            part.vc = None if part.vc is None else part.vc[rest]
-        return out
-
-    def add(self, part: _Part) -> _Part:
-        names = {p.name for p in self.parts}
-        base, k = part.name, 2
-        while part.name in names:
-            part.name = f"{base}_{k}"
-            k += 1
-        self.parts.append(part)
-        return part
-
-    def offsets(self) -> dict[str, int]:
-        out, n = {}, 0
-        for p in self.parts:
-            out[p.name] = n
-            n += len(p.v)
-        return out
-
-    def arrays(self):
-        off = self.offsets()
-        v = np.concatenate([p.v for p in self.parts])
-        f = np.concatenate([p.f + off[p.name] for p in self.parts])
-        return v, f
-
-    def block(self, name) -> np.ndarray:
-        off = self.offsets()[name]
-        p = next(p for p in self.parts if p.name == name)
-        return np.arange(off, off + len(p.v))
-
-    def part(self, name) -> _Part:
-        return next(p for p in self.parts if p.name == name)
-
-
-def _subdivide(v, f, extra=None):
-    """One midpoint subdivision of every face (4 faces each); shared edges share midpoints."""
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    e.sort(axis=1)
-    uniq, inv = np.unique(e, axis=0, return_inverse=True)
-    mid = len(v) + inv.reshape(3, -1).T  # (m, 3): midpoints of edges 01, 12, 20
-    nv = np.vstack([v, 0.5 * (v[uniq[:, 0]] + v[uniq[:, 1]])])
-    if extra is not None:
-        extra = np.vstack([extra, 0.5 * (extra[uniq[:, 0]] + extra[uniq[:, 1]])])
-    a, b, c = f[:, 0], f[:, 1], f[:, 2]
-    ab, bc, ca = mid[:, 0], mid[:, 1], mid[:, 2]
-    nf = np.concatenate([np.stack([a, ab, ca], 1), np.stack([ab, b, bc], 1),
-                         np.stack([ca, bc, c], 1), np.stack([ab, bc, ca], 1)])
-    return nv, nf, extra
-
-
-def _curve(points: np.ndarray):
-    """y(x) and z(x) of the lip line through the right corner, the centre and the left corner
-    (a parabola in each)."""
-    xs, ys, zs = points[:, 0], points[:, 1], points[:, 2]
-    cy = np.polyfit(xs, ys, 2)
-    cz = np.polyfit(xs, zs, 2)
-    lo, hi = float(xs.min()), float(xs.max())
-    # beyond the corners the line goes on level (a parabola would climb up the cheeks)
-    return ((lambda x: np.polyval(cy, np.clip(x, lo, hi))),
-            (lambda x: np.polyval(cz, np.clip(x, lo, hi))))
 
 
 def rig(character: Character, given: dict[str, Landmark] | None = None,
@@ -189,7 +45,7 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     """Rig ``character``'s mesh (its parts; any parameters it had are dropped).  Returns the
     rigged character and a report."""
     t0 = time.perf_counter()
-    model = _Model(character)
+    model = Model(character)
     if not model.parts:
         raise RigError("the mesh has no parts")
     report = RigReport()
@@ -215,18 +71,18 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     up_c, low_c = P["upper_lip_center"], P["lower_lip_center"]
     rest_gap = float(np.linalg.norm(up_c - low_c))
     centre = 0.5 * (up_c + low_c)
-    ycurve, zcurve = _curve(np.array([cr, centre, cl]))
+    ycurve, zcurve = lip_curve(np.array([cr, centre, cl]))
     head_w = float(np.ptp(skin.v[:, 0]))
 
     # ---------------------------------------------------------------- stage 2: the lip line
     comp_of = {}
-    for p in model.parts:
-        comp_of[p.name] = components(len(p.v), p.f)
+    for part in model.parts:
+        comp_of[part.name] = components(len(part.v), part.f)
     v_all, f_all = model.arrays()
     off = model.offsets()
     owner = np.concatenate([[i] * len(p.v) for i, p in enumerate(model.parts)]).astype(int)
 
-    def part_of(point) -> tuple[_Part, int]:
+    def part_of(point) -> tuple[Part, int]:
         vi = snap(v_all, point)
         pt = model.parts[owner[vi]]
         return pt, vi - off[pt.name]
@@ -248,7 +104,7 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
             el = np.linalg.norm(cut_part.v[e[:, 0]] - cut_part.v[e[:, 1]], axis=1)
             if np.median(el) <= 0.2 * wh:
                 break
-            cut_part.v, cut_part.f, cut_part.vc = _subdivide(cut_part.v, cut_part.f, cut_part.vc)
+            cut_part.v, cut_part.f, cut_part.vc = subdivide(cut_part.v, cut_part.f, cut_part.vc)
             report.notes.append(f"{cut_part.name}: subdivided (edges near the mouth were "
                                 f"{np.median(el):.1f} mm)")
         pv, pf = cut_part.v, cut_part.f
@@ -301,15 +157,15 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     for side in ("left", "right"):
         e = P[f"eye_{side}"]
         near = []
-        for p in model.parts:
-            if p is skin or p.role == "lip":
+        for part in model.parts:
+            if part is skin or part.role == "lip":
                 continue
-            labels = comp_of.get(p.name, components(len(p.v), p.f))
+            labels = comp_of.get(part.name, components(len(part.v), part.f))
             for c in np.unique(labels):
-                cv = p.v[labels == c]
+                cv = part.v[labels == c]
                 if len(cv) >= 4 and np.linalg.norm(cv.mean(axis=0) - e) < 0.35 * eye_dist \
                         and np.ptp(cv, axis=0).max() < 0.9 * eye_dist:
-                    near.append((p, cv))
+                    near.append((part, cv))
         if not near:
             continue
         # the eyeball: the roundest, largest; parts close around it move with it
@@ -317,19 +173,19 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
         c = 0.5 * (ball_v.min(axis=0) + ball_v.max(axis=0))
         r = 0.5 * float(np.ptp(ball_v, axis=0).min())
         group, lid = [], None
-        for p, cv in near:
+        for part, cv in near:
             d = np.linalg.norm(cv - c, axis=1)
-            if p is not ball_p and d.min() > 0.98 * r and np.mean(cv[:, 1] > c[1]) > 0.6:
-                lid = p
+            if part is not ball_p and d.min() > 0.98 * r and np.mean(cv[:, 1] > c[1]) > 0.6:
+                lid = part
             elif d.max() < 1.35 * r:
-                group.append(p)
+                group.append(part)
         if ball_p not in group:
             group.append(ball_p)
-        for p in group:
-            p.role = "eye"
+        for part in group:
+            part.role = "eye"
         if lid is None:
             lv, lf = templates.cap(c, 1.12 * r)
-            lid = model.add(_Part(f"eyelid_{side}", lv, lf, skin.color, True, 0.5, "lid"))
+            lid = model.add(Part(f"eyelid_{side}", lv, lf, skin.color, True, 0.5, "lid"))
             report.notes.append(f"eyelid_{side}: added from the template (radius {1.12 * r:.1f} mm)")
         lid.role = "lid"
         eyes[side] = dict(center=c, radius=r, group=[p.name for p in group], lid=lid.name)
@@ -376,7 +232,7 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
                                  ("lower_teeth", lt_v, lt_f, templates.WHITE, False),
                                  ("tongue", tg_v, tg_f, templates.TONGUE, False),
                                  ("palate", pal_v, pal_f, templates.PALATE, False)):
-        model.add(_Part(nm, vv, ff, col, two, 0.9 if nm == "mouth" else 0.4, "mouth"))
+        model.add(Part(nm, vv, ff, col, two, 0.9 if nm == "mouth" else 0.4, "mouth"))
     mouth_names = {p.name: p.name for p in model.parts if p.role == "mouth"}
 
     # ---------------------------------------------------------------- the contours
@@ -390,9 +246,11 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     seeds_u = seeds_l = None
     if lip_parts or cut_part is None:
         if cut_part is not None:  # the skin cut behind separate lips: its two edges seed too
+            assert upper_chain is not None and lower_chain is not None  # set by the cut
             seeds_u, seeds_l = upper_chain[1:-1], lower_chain[1:-1]
-        upper_chain, lower_chain = _contours(model, v_all, f_all, lip_parts, P, wh, ycurve)
-    pairs = _pairs(v_all, upper_chain, lower_chain, 17)
+        upper_chain, lower_chain = lips.contours(model, v_all, f_all, lip_parts, P, wh, ycurve)
+    assert upper_chain is not None and lower_chain is not None  # cut or contoured: both set
+    pairs = lips.pairs(v_all, upper_chain, lower_chain, 17)
 
     # ---------------------------------------------------------------- stage 5: weights
     face_parts = [p for p in model.parts if p.role in ("skin", "lip")]
@@ -404,7 +262,7 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
         link = float(np.median(el)) * 1.5
     graph = SurfaceGraph(v_all, ff, link=link, allowed=face_ids)
     if lip_parts:
-        graph = _link_lips(v_all, ff, face_ids, lip_parts, model, ycurve, wh)
+        graph = lips.link_lips(v_all, ff, face_ids, lip_parts, model, ycurve, wh)
     inner_u = upper_chain[1:-1]
     inner_l = lower_chain[1:-1]
     if seeds_u is not None:
@@ -484,12 +342,12 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
             lm[f"eye_{side}"] = snap(v_all, P[f"eye_{side}"], skin_ids)
 
     # ---------------------------------------------------------------- stage 6: parameters
-    for p in model.parts:
-        b.add_part(p.name, p.v, p.f, color=p.color, two_sided=p.two_sided, roughness=p.roughness,
-                   vertex_colors=p.vc)
+    for part in model.parts:
+        b.add_part(part.name, part.v, part.f, color=part.color, two_sided=part.two_sided,
+                   roughness=part.roughness, vertex_colors=part.vc)
     assert b.n_vertices == n
-    for k, vi in lm.items():
-        b.landmark(k, vi)
+    for landmark, vertex in lm.items():
+        b.landmark(landmark, vertex)
 
     def D(param, kind, weights, **kw):
         w = np.where(weights < 0.005, 0.0, weights)
@@ -712,120 +570,6 @@ def rig(character: Character, given: dict[str, Landmark] | None = None,
     return out, report
 
 
-def _pairs(v, upper_chain, lower_chain, count: int) -> np.ndarray:
-    """``(k, 2)`` (upper, lower) vertex pairs along the mouth: for the cut surface every vertex of
-    the line with its copy, else ``count`` positions from corner to corner."""
-    upper_chain = np.asarray(upper_chain)
-    lower_chain = np.asarray(lower_chain)
-    if len(upper_chain) == len(lower_chain) and np.allclose(
-            v[upper_chain], v[lower_chain], atol=1e-6):
-        return np.stack([upper_chain, lower_chain], 1)
-    x0 = max(v[upper_chain, 0].min(), v[lower_chain, 0].min())
-    x1 = min(v[upper_chain, 0].max(), v[lower_chain, 0].max())
-    xs = np.linspace(x0, x1, count)
-    out = []
-    for x in xs:
-        out.append((int(upper_chain[np.argmin(np.abs(v[upper_chain, 0] - x))]),
-                    int(lower_chain[np.argmin(np.abs(v[lower_chain, 0] - x))])))
-    return np.array(out, np.int64)
-
-
-def _contours(model, v, f, lip_parts, P, wh, ycurve):
-    """Upper and lower lip contours (global vertex ids, right to left) of lips apart at rest:
-    separate lip parts (their edges facing each other) or an opening in the surface (its
-    boundary loop, split at the corners)."""
-    off = model.offsets()
-    cr, cl = P["mouth_corner_right"], P["mouth_corner_left"]
-    xs = np.linspace(cr[0], cl[0], 25)
-    if lip_parts:
-        chains = []
-        for nm, upper in zip(lip_parts, (True, False), strict=True):
-            ids = model.block(nm)
-            pv = v[ids]
-            chain = []
-            for x in xs:
-                near = np.abs(pv[:, 0] - x) < 0.06 * wh + 1e-9
-                if not near.any():
-                    near = np.abs(pv[:, 0] - x) <= np.abs(pv[:, 0] - x).min() + 1e-9
-                cand = np.flatnonzero(near)
-                y = pv[cand, 1]
-                score = -y if upper else y
-                best = cand[score >= score.max() - 0.02 * wh]
-                chain.append(int(ids[best[np.argmax(pv[best, 2])]]))
-            chains.append(np.array(list(dict.fromkeys(chain))))
-        return chains[0], chains[1]
-    # an opening: boundary edges near the mouth
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    es = np.sort(e, axis=1)
-    uniq, counts = np.unique(es, axis=0, return_counts=True)
-    bnd = uniq[counts == 1]
-    centre = 0.5 * (P["upper_lip_center"] + P["lower_lip_center"])
-    near = np.linalg.norm(v[bnd].mean(axis=1) - centre, axis=1) < 1.6 * wh
-    bnd = bnd[near]
-    if not len(bnd):
-        raise RigError("no surface between the lips and no opening at the mouth: check the "
-                       "lip landmarks (upper_lip_center, lower_lip_center)")
-    # the loop (or loops, at a pinched boundary) of the opening itself: the boundary pieces
-    # that hold the edge points nearest to the two lip centres
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    nb = len(v)
-    lab = connected_components(coo_matrix((np.ones(len(bnd)), (bnd[:, 0], bnd[:, 1])),
-                                          shape=(nb, nb)), directed=False)[1]
-    ends = np.unique(bnd)
-    keep = {int(lab[ends[np.argmin(np.linalg.norm(v[ends] - P[k], axis=1))]])
-            for k in ("upper_lip_center", "lower_lip_center")}
-    bnd = bnd[np.isin(lab[bnd[:, 0]], list(keep))]
-    loop_v = np.unique(bnd)
-    del off
-    right = int(loop_v[np.argmin(np.linalg.norm(v[loop_v] - cr, axis=1))])
-    left = int(loop_v[np.argmin(np.linalg.norm(v[loop_v] - cl, axis=1))])
-    # the edge of the opening above the lip line is the upper lip's, below it the lower's
-    inner = loop_v[(loop_v != right) & (loop_v != left)
-                   & (v[loop_v, 0] > v[right, 0]) & (v[loop_v, 0] < v[left, 0])]
-    above = v[inner, 1] >= ycurve(v[inner, 0])
-    chains = []
-    for sel in (above, ~above):
-        part = inner[sel]
-        part = part[np.argsort(v[part, 0])]
-        chains.append(np.concatenate([[right], part, [left]]).astype(np.int64))
-    if min(len(c) for c in chains) < 3:
-        raise RigError("the opening at the mouth has no upper or no lower edge between the "
-                       "mouth corners: check the corner landmarks")
-    return chains[0], chains[1]
-
-
-def _link_lips(v, ff, face_ids, lip_parts, model, ycurve, wh):
-    """The face graph with each lip part tied to the skin on its own side of the lip line (never
-    across it: the upper lip's edge lies closer to the lower skin than its own skin does)."""
-    from scipy.spatial import cKDTree
-
-    g = SurfaceGraph(v, ff, allowed=face_ids)
-    lip_ids = np.concatenate([model.block(nm) for nm in lip_parts])
-    others = np.setdiff1d(face_ids, lip_ids)
-    tree = cKDTree(v[others])
-    rows, cols, data = [], [], []
-    for nm, sign in zip(lip_parts, (1.0, -1.0), strict=True):
-        ids = model.block(nm)
-        side_o = np.sign(v[others, 1] - ycurve(v[others, 0])) == sign
-        sub = others[side_o]
-        if not len(sub):
-            continue
-        t2 = cKDTree(v[sub])
-        d, k = t2.query(v[ids])
-        lim = np.quantile(d, 0.35)
-        sel = d <= lim
-        rows += ids[sel].tolist()
-        cols += sub[k[sel]].tolist()
-        data += (d[sel] + 1e-6).tolist()
-    del tree
-    from scipy.sparse import csr_matrix
-
-    extra = csr_matrix((data + data, (rows + cols, cols + rows)), shape=g.matrix.shape)
-    g.matrix = (g.matrix + extra).tocsr()
-    return g
-
 
 def _regions(model, v, P, eyes, head_w) -> dict:
     """The region each group of parameters may move, as lists of part names and a height limit:
@@ -842,3 +586,4 @@ def _regions(model, v, P, eyes, head_w) -> dict:
         "eyelid_right": {"parts": [eyes["right"]["lid"]] if "right" in eyes else []},
         "gaze": {"parts": [g for e in eyes.values() for g in e["group"]]},
     }
+

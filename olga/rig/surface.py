@@ -159,10 +159,10 @@ def cut(vertices, faces, path: list[int]) -> tuple[np.ndarray, np.ndarray, np.nd
     new_of = dict(zip(interior, copies.tolist(), strict=True))
     # faces around each interior vertex, split into two fans by the path edges at it
     incident: dict[int, list[int]] = {p: [] for p in interior}
-    for fi in np.flatnonzero(np.isin(f, interior).any(axis=1)):
-        for p in f[fi]:
+    for face in np.flatnonzero(np.isin(f, interior).any(axis=1)).tolist():
+        for p in f[face]:
             if int(p) in incident:
-                incident[int(p)].append(int(fi))
+                incident[int(p)].append(face)
     for k, p in enumerate(interior, start=1):
         fans = _split_fan(faces, incident[p], p, {path[k - 1], path[k + 1]})
         if len(fans) < 2:
