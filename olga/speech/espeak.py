@@ -22,7 +22,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from olga.errors import MissingDependency, OlgaError
-from olga.speech.tts import Boundary, Mark, Segment, Utterance, Voice
+from olga.speech.tts import Boundary, Mark, Segment, Utterance, Voice, shared
 
 # espeak_EVENT_TYPE
 EV_LIST_TERMINATED, EV_WORD, EV_SENTENCE, EV_MARK, EV_PLAY, EV_END, EV_MSG_TERMINATED = range(7)
@@ -396,13 +396,5 @@ def _check_text(text) -> None:
         raise OlgaError("nothing to say: the text is empty")
 
 
-_BACKEND: EspeakBackend | None = None
-
-
-def backend() -> EspeakBackend:
-    """The process-wide eSpeak backend."""
-    global _BACKEND
-    with _LOCK:
-        if _BACKEND is None:
-            _BACKEND = EspeakBackend()
-        return _BACKEND
+#: the process-wide eSpeak backend
+backend = shared(EspeakBackend, _LOCK)

@@ -28,9 +28,9 @@ source (``olga.speech.backends.recorded``); docs/speech.md, "Speech sources".
 from __future__ import annotations
 
 import importlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -167,6 +167,23 @@ _REGISTRY: dict[str, tuple[str, str]] = {
 DEFAULT_BACKEND = "espeak"
 #: the voice a backend speaks with when a voice names only the backend (``"piper"``)
 DEFAULT_VOICES = {"espeak": "en", "piper": "en_US-joe-medium"}
+
+
+_B = TypeVar("_B")
+
+
+def shared(make: Callable[[], _B], lock) -> Callable[[], _B]:
+    """A backend's factory for the registry: ``factory()`` returns the one ``make()`` of the
+    process, made on the first call while holding ``lock`` (the backend's engine lock)."""
+    made: list[_B] = []
+
+    def factory() -> _B:
+        with lock:
+            if not made:
+                made.append(make())
+            return made[0]
+
+    return factory
 
 
 def register(name: str, module: str, factory: str) -> None:
