@@ -9,14 +9,10 @@ own (docs/avatars.md reports the difference).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from olga.errors import OlgaError
-from olga.export.base import TakeExporter
-from olga.export.take import write_audio
-from olga.fileio import atomic_write
+from olga.export.glb import AnimationGlbExporter
 
 
 def animation_gltf(take, audio_uri=None):
@@ -46,29 +42,20 @@ def animation_gltf(take, audio_uri=None):
     return doc, blob, figures
 
 
-class ArkitGlbExporter(TakeExporter):
+class ArkitGlbExporter(AnimationGlbExporter):
     suffix = ".arkit.glb"
     description = ("glTF 2.0 binary: the character as an ARKit avatar (52 blendshapes), the take "
                    "as a weights animation")
 
-    def write(self, take, path: Path) -> str:
-        from olga import charfile
+    def build(self, take, audio_uri: str | None) -> tuple[dict, bytes, dict]:
+        return animation_gltf(take, audio_uri)
 
-        path = Path(path)
-        wav = path.with_name(path.name[: -len(".arkit.glb")] + ".wav") \
-            if take.audio() is not None else None
-        doc, blob, fig = animation_gltf(take, wav.name if wav is not None else None)
-        atomic_write(path, charfile.glb_bytes(doc, blob))
-        if wav is not None:
-            write_audio(take, wav)
-        size = path.stat().st_size
-        err = fig["viseme_error_outside_mm"]
-        return (f"{path}: {take.frames} frames at {take.fps:g} fps = {take.duration:.2f} s, "
-                f"52 ARKit targets + {take.frames} x 52 weights; {size / 1024:.0f} KiB "
+    def describe(self, take, figures: dict, size: int) -> str:
+        err = figures["viseme_error_outside_mm"]
+        return (f"52 ARKit targets + {take.frames} x 52 weights; {size / 1024:.0f} KiB "
                 f"({size / take.duration / 1024:.0f} KiB/s, of which the weights "
                 f"{take.frames * 52 * 4 / take.duration / 1024:.1f} KiB/s); basis error on the "
-                f"viseme poses up to {max(err.values()):.1f} mm outside the mouth"
-                + (f"; sound in {wav}" if wav is not None else ""))
+                f"viseme poses up to {max(err.values()):.1f} mm outside the mouth")
 
 
 EXPORTER = ArkitGlbExporter()

@@ -185,27 +185,49 @@ def _morph(mesh: dict, b: charfile.GltfBuffer, ids: np.ndarray, n_vertices: int,
     mesh["extras"] = {"targetNames": [f"frame {i}" for i in range(len(pose_of))]}
 
 
-class GlbExporter(TakeExporter):
+class AnimationGlbExporter(TakeExporter):
+    """An animation as a GLB file, its sound (when the take has one) in a WAV file beside it
+    (``x.glb`` / ``x.arkit.glb`` -> ``x.wav``) that the document names.  A subclass gives
+    ``build(take, audio_uri) -> (doc, blob, figures)`` and ``describe(take, figures, size)``,
+    the figures of the line :meth:`write` returns."""
+
+    def wav_path(self, path: Path) -> Path:
+        return path.with_name(path.name[: -len(self.suffix)] + ".wav")
+
+    def build(self, take: Take, audio_uri: str | None) -> tuple[dict, bytes, dict]:
+        raise NotImplementedError
+
+    def describe(self, take: Take, figures: dict, size: int) -> str:
+        raise NotImplementedError
+
+    def write(self, take: Take, path: Path) -> str:
+        path = Path(path)
+        wav = self.wav_path(path) if take.audio() is not None else None
+        doc, blob, figures = self.build(take, wav.name if wav is not None else None)
+        atomic_write(path, charfile.glb_bytes(doc, blob))
+        if wav is not None:
+            write_audio(take, wav)
+        size = path.stat().st_size
+        return (f"{path}: {take.frames} frames at {take.fps:g} fps = {take.duration:.2f} s, "
+                + self.describe(take, figures, size)
+                + (f"; sound in {wav}" if wav is not None else ""))
+
+
+class GlbExporter(AnimationGlbExporter):
     suffix = ".glb"
     description = "glTF 2.0 binary: the mesh, one morph target per frame, a weights animation"
 
     def companions(self, path: Path) -> list[Path]:
         return [Path(path).with_suffix(".wav")]
 
-    def write(self, take: Take, path: Path) -> str:
-        path = Path(path)
-        wav = path.with_suffix(".wav") if take.audio() is not None else None
-        doc, blob, figures = animation_gltf(take, wav.name if wav is not None else None)
-        atomic_write(path, charfile.glb_bytes(doc, blob))
-        if wav is not None:
-            write_audio(take, wav)
-        size = path.stat().st_size
-        return (f"{path}: {take.frames} frames at {take.fps:g} fps = {take.duration:.2f} s, "
-                f"{figures['poses']} poses; {figures['animated_parts']} parts, "
+    def build(self, take: Take, audio_uri: str | None) -> tuple[dict, bytes, dict]:
+        return animation_gltf(take, audio_uri)
+
+    def describe(self, take: Take, figures: dict, size: int) -> str:
+        return (f"{figures['poses']} poses; {figures['animated_parts']} parts, "
                 f"{figures['animated_vertices']} of {take.character.n_vertices} vertices "
                 f"animated, at most {max(figures['moving'])} moving in a frame; "
-                f"{size / 1024:.0f} KiB ({size / take.duration / 1024:.0f} KiB/s)"
-                + (f"; sound in {wav}" if wav is not None else ""))
+                f"{size / 1024:.0f} KiB ({size / take.duration / 1024:.0f} KiB/s)")
 
 
 EXPORTER = GlbExporter()
