@@ -19,6 +19,8 @@ import os
 import sys
 from pathlib import Path
 
+from olga import cliargs
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="a character file (.glb) or a mesh to import")
@@ -28,8 +30,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--no-recover", dest="recover", action="store_false",
                        help="leave a recovery file alone (it is offered again next time)")
     parser.add_argument("--script", metavar="FILE.tcl", help="editor commands to run after opening")
-    parser.add_argument("--headless", action="store_true",
-                        help="no window: run --script and end (for scripts and tests)")
+    cliargs.add_headless(parser, "no window: run --script and end (for scripts and tests)")
     parser.add_argument("--autosave-delay", type=float, default=None, metavar="SECONDS",
                         help="write the recovery file this long after the last edit (default 2)")
     parser.add_argument("--autosave-interval", type=float, default=None, metavar="SECONDS",

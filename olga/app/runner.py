@@ -21,8 +21,10 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from olga import cliargs
 from olga.errors import OlgaError
 from olga.headless import DEFAULT_LIMIT, Headless, character_path
 
@@ -33,10 +35,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="arguments for the script (Tcl's argv)")
     parser.add_argument("--example", metavar="NAME", nargs="?", const="", default=None,
                         help="run the shipped example NAME (e.g. showcase); alone: list them")
-    parser.add_argument("--character", metavar="FILE", default=None,
-                        help="character file (default: Olga, or the test head before she exists)")
-    parser.add_argument("--headless", action="store_true",
-                        help="never open a window, even where a display exists")
+    cliargs.add_character(parser, "character file (default: Olga, or the test head before she "
+                                  "exists)")
+    cliargs.add_headless(parser, "never open a window, even where a display exists")
     parser.add_argument("--fps", type=float, default=None, metavar="N",
                         help="headless: step the animation clock by 1/N s, without waiting")
     parser.add_argument("--limit", type=float, default=DEFAULT_LIMIT, metavar="SECONDS",
@@ -45,6 +46,26 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def has_display() -> bool:
     return bool(os.environ.get("DISPLAY"))
+
+
+def window_or_none(prog: str, character: Path | None, script: Path | None = None,
+                   argv: Sequence[str] = (), *, headless: bool = False, required: bool = False,
+                   setup: Callable | None = None) -> int | None:
+    """Run the main window (``olga.app.window.run``: ``character``, ``script`` with ``argv``,
+    ``setup(window)``) where a display exists and ``headless`` is not asked for, and return its
+    exit status; None where no window opens, then the caller runs headless (Tk's reason is said
+    on stderr as ``PROG: reason; running headless``).  ``required``: no window is an error."""
+    if headless or not has_display():
+        return None
+    from olga.app import window
+
+    try:
+        return window.run(character, script, argv, setup=setup)
+    except window.NoDisplay as exc:
+        if required:
+            raise OlgaError(f"cannot open the main window: {exc}") from None
+        print(f"{prog}: {exc}; running headless", file=sys.stderr)
+        return None
 
 
 def example_script(name: str) -> Path:
@@ -87,15 +108,10 @@ def main(args) -> int:
     if script is not None and not script.is_file():
         raise OlgaError(f"{script}: no such script")
     character = character_path(args.character)
-    if has_display() and not args.headless:
-        from olga.app import window
-
-        try:
-            return window.run(character, script, args.script_args)
-        except window.NoDisplay as exc:
-            if script is None:
-                raise OlgaError(f"cannot open the main window: {exc}") from None
-            print(f"olga run: {exc}; running headless", file=sys.stderr)
+    status = window_or_none("olga run", character, script, args.script_args,
+                            headless=args.headless, required=script is None)
+    if status is not None:
+        return status
     if script is None:
         raise OlgaError("no display to open the main window on: give a SCRIPT.tcl to run "
                         "headless (or run under xvfb-run)")

@@ -18,6 +18,7 @@ import signal
 import sys
 from pathlib import Path
 
+from olga import cliargs
 from olga.errors import OlgaError
 from olga.server import DEFAULT_PORT
 
@@ -30,10 +31,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--host", default="127.0.0.1",
                         help="address to listen on (default 127.0.0.1, this machine only; "
                              "another address always requires the token)")
-    parser.add_argument("--headless", action="store_true",
-                        help="no window: an offscreen session (speech still plays)")
-    parser.add_argument("--character", metavar="FILE", default=None,
-                        help="character file (default: Olga)")
+    cliargs.add_headless(parser, "no window: an offscreen session (speech still plays)")
+    cliargs.add_character(parser)
     parser.add_argument("--no-token", action="store_true",
                         help="accept clients without the token (only on a loopback address)")
     parser.add_argument("--time-limit", type=float, default=None, metavar="S",
@@ -66,7 +65,6 @@ def _limits(args):
 
 
 def main(args) -> int:
-    import os
 
     from olga.headless import character_path
     from olga.server import net
@@ -103,14 +101,13 @@ def main(args) -> int:
         signal.signal(signal.SIGINT, lambda *a: stop())
 
     try:
-        if os.environ.get("DISPLAY") and not args.headless:
-            from olga.app import window
+        from olga.app.runner import window_or_none
 
-            try:
-                return window.run(character, setup=lambda w: _attach_window(
-                    w, time_limit, start, args.max_time))
-            except window.NoDisplay as exc:
-                print(f"olga serve: {exc}; running headless", file=sys.stderr)
+        status = window_or_none("olga serve", character, headless=args.headless,
+                                setup=lambda w: _attach_window(w, time_limit, start,
+                                                               args.max_time))
+        if status is not None:
+            return status
         return _headless(character, time_limit, start, args.max_time)
     finally:
         if "token" in state:

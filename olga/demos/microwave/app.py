@@ -18,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+from olga import cliargs
 from olga.demos.microwave import dialogue, layout
 from olga.demos.microwave.ovens import BY_KEY, OVENS
 from olga.errors import OlgaError
@@ -152,14 +153,13 @@ def configure(parser) -> None:
                         help="a spoken question from a WAV file (repeat for several)")
     parser.add_argument("--ask", action="append", default=[], metavar="TEXT",
                         help="a typed question (repeat for several)")
-    parser.add_argument("--headless", action="store_true",
-                        help="no window: a manual clock, each answer played to its end")
+    cliargs.add_headless(parser, "no window: a manual clock, each answer played to its end")
     parser.add_argument("--json", action="store_true",
                         help="headless: one JSON line per question (heard, intent, answer, "
                              "where the gaze and the pointing went)")
     parser.add_argument("--screenshot", metavar="FILE.png",
                         help="window: save a picture of the window after the questions, then quit")
-    parser.add_argument("--character", metavar="FILE", default=None)
+    cliargs.add_character(parser, None)
 
 
 def main(args) -> int:
@@ -191,7 +191,8 @@ def run_headless(inputs, args) -> int:
     from olga.headless import character_path
     from olga.session import Session
 
-    session = Session(clock=ManualClock(fps=50))
+    clock = ManualClock(fps=50)
+    session = Session(clock=clock)
     session.load(character_path(args.character))
     interp = toolkit.make_interp(session)
     interp.eval("olga::idle off")
@@ -214,7 +215,7 @@ def run_headless(inputs, args) -> int:
         seen = 0
         end = t_ask + 30.0
         while session.now() < end:
-            session.clock.advance()
+            clock.advance()
             session.tick()
             marks = interp.eval("set ::demo_marks")
             items = interp.tk.splitlist(marks)
