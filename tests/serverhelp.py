@@ -12,6 +12,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 
 class ServerProcess:
     def __init__(self, runtime: Path, *extra: str, max_time: float = 240.0):
@@ -116,3 +118,16 @@ class RawClient:
 
     def close(self) -> None:
         self.sock.close()
+
+
+def server_fixture():
+    """A module-scoped ``server`` fixture: one :class:`ServerProcess` for the tests of a module,
+    stopped after the last (``server = server_fixture()`` at the module's top level)."""
+
+    @pytest.fixture(scope="module")
+    def server(tmp_path_factory):
+        srv = ServerProcess(tmp_path_factory.mktemp("runtime"))
+        yield srv
+        srv.stop()
+
+    return server

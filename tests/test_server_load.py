@@ -10,16 +10,12 @@ import textwrap
 import time
 
 import pytest
-from serverhelp import ServerProcess
+from serverhelp import ServerProcess, server_fixture
 
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    srv = ServerProcess(tmp_path_factory.mktemp("runtime"))
-    yield srv
-    srv.stop()
+server = server_fixture()
 
 
 def test_fifty_clients_while_speaking(server):

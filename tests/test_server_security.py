@@ -10,16 +10,12 @@ import subprocess
 import sys
 
 import pytest
-from serverhelp import RawClient, ServerProcess
+from serverhelp import RawClient, server_fixture
 
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    srv = ServerProcess(tmp_path_factory.mktemp("runtime"))
-    yield srv
-    srv.stop()
+server = server_fixture()
 
 
 @pytest.fixture(scope="module")
