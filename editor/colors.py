@@ -54,7 +54,7 @@ def weight_colors(weights: np.ndarray, selection: np.ndarray | None = None) -> n
     if selection is not None and selection.any():
         sel = np.asarray(selection, dtype=bool)
         base = np.where((w[sel] > 0.0)[:, None], rgba[sel, :3], 0.5)
-        rgba[sel, :3] = (1.0 - SELECTION_MIX) * base + SELECTION_MIX * np.float32(SELECTION_TINT)
+        rgba[sel, :3] = (1.0 - SELECTION_MIX) * base + SELECTION_MIX * np.asarray(SELECTION_TINT, np.float32)
         rgba[sel, 3] = 0.9
     return rgba
 

@@ -270,7 +270,8 @@ class Deformators:
                 return {"vertex": r.vertex}
             return {"point": [round(float(c), 4) for c in r.point]}
 
-        amount = d.amount if d.amount is None or np.ndim(d.amount) == 0 else list(d.amount)
+        amount = (d.amount if d.amount is None or np.ndim(d.amount) == 0
+                  else [float(c) for c in np.asarray(d.amount).reshape(-1)])
         return {"name": d.name, "type": d.kind, "mode": "direct" if d.direct else "target",
                 "influence": int(d.indices.size), "pivot": ref(d.pivot),
                 "prototype": ref(d.prototype), "target": ref(d.target),

@@ -268,13 +268,14 @@ class EditorSession:
         """The preview value of a parameter (clamped to its range); not an edit."""
         p = self.param(name)
         v = p.clamp(float(value))
-        if self.session.mixer.base.get(p.name) != v or self.session.mixer.channels(p.name):
+        mixer = self.session.require_mixer()
+        if mixer.base.get(p.name) != v or mixer.channels(p.name):
             self.session.set_value(p.name, v)  # the session tells the listeners
         return v
 
     def reset_values(self) -> None:
         """Every parameter at its neutral value; what plays (trajectories, speech) stops."""
-        self.session.mixer.reset()
+        self.session.require_mixer().reset()
         self.session.changed()
 
     def value(self, name: str) -> float:

@@ -75,7 +75,7 @@ class Parameters:
         new = check_name(new, "parameter")
         if new != old and e.character.has_param(new):
             raise EditorError(f"there is already a parameter {new}")
-        held = e.session.mixer.base
+        held = e.session.require_mixer().base
         shown = {old: held[old]} if old in held else {}
         with e.edits.edit(f"rename parameter {old} to {new}"):
             self.replace(p, copy_parameter(p, name=new))

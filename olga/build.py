@@ -10,11 +10,15 @@ Units: millimetres, degrees; +Y up, the character looks towards +Z, +X is its le
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
 from olga.character import Character, Joint, Parameter, Part
 from olga.deform import Deformator, PointRef
+
+RGBA = tuple[float, float, float, float]
+Vec3 = tuple[float, float, float]
 
 
 @dataclass
@@ -63,7 +67,7 @@ class CharacterBuilder:
         self._triangles.append((f + self._n).astype(np.uint32))
         self._colors.append(None if vertex_colors is None
                             else np.asarray(vertex_colors, dtype=np.float32).reshape(-1, 4))
-        self.parts.append(Part(name, self._m, len(f), tuple(float(c) for c in color),
+        self.parts.append(Part(name, self._m, len(f), cast(RGBA, tuple(float(c) for c in color)),
                                bool(two_sided), float(roughness)))
         self.blocks[name] = block
         self._n += len(v)
@@ -102,7 +106,7 @@ class CharacterBuilder:
         return p
 
     def joint(self, name, pivot, parent=None) -> Joint:
-        j = Joint(name, tuple(float(c) for c in pivot), parent)
+        j = Joint(name, cast(Vec3, tuple(float(c) for c in pivot)), parent)
         self.joints.append(j)
         return j
 

@@ -146,7 +146,7 @@ class Agent:
         """Send one request (``tcl=...``, ``bml=...``, ``subscribe=...``) and return the
         server's reply as a dict (raises :class:`AgentError` if the reply does not come)."""
         ident = next(self._ids)
-        slot = [threading.Event(), None]
+        slot: list = [threading.Event(), None]  # the event, then the reply
         self._waiting[ident] = slot
         try:
             self._send({"id": ident, **fields})

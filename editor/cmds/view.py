@@ -204,8 +204,9 @@ def overlay_colors(e):
 
 def markers(e) -> list:
     """The control points of the current deformator, and the brush under the mouse (a
-    translucent disc as wide as the brush at that depth)."""
-    out = []
+    translucent disc as wide as the brush at that depth): ``(position mm, RGB or RGBA, size)``
+    each."""
+    out: list[tuple] = []
     for role, pos in e.control_points().items():
         rgb, size = MARKER_STYLE[role]
         out.append((pos, rgb, size))

@@ -59,10 +59,14 @@ import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from olga.anim.trajectory import INTERPOLATIONS, parse_keys, takeover
 from olga.errors import OlgaError, ParameterError
 from olga.maths import smoothstep
+
+if TYPE_CHECKING:
+    from olga.anim.track import Track
 
 SET, ADD = "set", "add"
 MODES = (SET, ADD)
@@ -281,7 +285,7 @@ class Mixer:
         return self._add(Channel(name, lay, mode, traj, t, 0.0, traj.length,
                                  on_end=COMMIT if mode == SET else HOLD))
 
-    def add_tracks(self, tracks: Mapping[str, object], start: float, *, layer: str = "speech",
+    def add_tracks(self, tracks: Mapping[str, Track], start: float, *, layer: str = "speech",
                    mode: str = SET, fade: float = TRACK_FADE,
                    priority: float | None = None) -> list[Channel]:
         """Play sampled curves ``{param: Track}`` from ``start``: a track's time 0 is ``start``.

@@ -71,10 +71,14 @@ def main(args) -> int:
         if status is not None:
             return status
     if args.time is not None:
+        from olga.anim.clock import ManualClock
+
+        clock = h.clock
+        assert isinstance(clock, ManualClock)  # a Headless with an fps steps a manual clock
         while h.session.now() + 1e-9 < args.time and h.interp.exit_code is None:
             h.process_tcl_events()
             h.session.tick()
-            h.clock.advance()
+            clock.advance()
         h.session.tick(args.time)
     else:
         status = h.animate()

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from olga import wav
+from olga.character import Character
 from olga.errors import OlgaError
 from olga.video import DEFAULT_LIMIT, SessionFrames, Soundtrack
 
@@ -40,7 +41,7 @@ class Take:
     utterances); ``text``: what was said, for the record; ``smoothing``: the co-articulation
     control the speech was made with (None: the tables' default)."""
 
-    character: object
+    character: Character
     fps: float
     values: np.ndarray
     sound: SpeechRecord
@@ -86,9 +87,10 @@ class Take:
     def audio(self) -> tuple[np.ndarray, int] | None:
         """``(samples (round(duration * rate),) float32, rate)``: the sound of the take, padded
         with silence to its length (as in the video); None when nothing was said."""
-        if not self.sound.clips:
+        rate = self.sound.sample_rate
+        if not self.sound.clips or rate is None:
             return None
-        return self.sound.mix(self.duration), int(self.sound.sample_rate)
+        return self.sound.mix(self.duration), int(rate)
 
 
 def sample(session, fps: float, sound: SpeechRecord, *, duration: float | None = None,

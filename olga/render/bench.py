@@ -272,8 +272,8 @@ def compare_drawing(character, view, frames: int = 60, width: int = WIDTH, heigh
     view.resize(width, height, samples)
     new, old = Renderer(character), Renderer(character, **BASELINE_OPTIONS)
     camera = Camera.preset("face", character, aspect=width / height)
-    wall = {"baseline": [], "new": []}
-    cpu = {"baseline": [], "new": []}
+    wall: dict[str, list[float]] = {"baseline": [], "new": []}
+    cpu: dict[str, list[float]] = {"baseline": [], "new": []}
     for frame in range(-5, frames):
         vertices = character.evaluate(moving_values(character, frame / 60.0))
         normals = character.normals(vertices)
@@ -338,8 +338,8 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True) -> dict:
     with OffscreenView(WIDTH, HEIGHT, 4) as view:
         result = measure(character, frames=frames, view=view)
         if result["samples"] < 4:
-            msaa = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
-            result["msaa4_fps"], result["msaa4_draw_ms"] = msaa["fps"], msaa["draw_ms"]
+            msaa4 = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
+            result["msaa4_fps"], result["msaa4_draw_ms"] = msaa4["fps"], msaa4["draw_ms"]
         result["compare"] = compare_drawing(character, view, frames=max(frames // 2, 10),
                                             samples=result["samples"])
     result["character"] = source

@@ -7,6 +7,7 @@ Nothing here imports OpenGL.  Colours are linear RGBA floats in [0, 1] (glTF
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -52,9 +53,8 @@ def draw_ranges(character) -> list[DrawRange]:
                 f"part {part.name!r} of the character covers triangles {first}..{first + count - 1}"
                 f" but the mesh has {m} triangles"
             )
-        color = tuple(float(c) for c in part.color)
-        if len(color) == 3:
-            color = (*color, 1.0)
+        rgba = tuple(float(c) for c in part.color)
+        color = cast(tuple[float, float, float, float], rgba if len(rgba) != 3 else (*rgba, 1.0))
         two_sided = bool(getattr(part, "two_sided", False))
         out.append(
             DrawRange(

@@ -16,6 +16,7 @@ import os
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +40,7 @@ def run(as_json: bool = False) -> dict:
     utterance = speech.synthesize(SENTENCE_20)
     tracks = speech.tracks(utterance)
     audio_s = utterance.duration
-    result = {"text": SENTENCE_20, "audio_s": round(audio_s, 3), "fps_video": FPS,
+    result: dict[str, Any] = {"text": SENTENCE_20, "audio_s": round(audio_s, 3), "fps_video": FPS,
               "size": list(SIZE), "load_average": [round(os.getloadavg()[0], 2)],
               "cores": os.cpu_count()}
     with tempfile.TemporaryDirectory(prefix="olga-bench-") as folder:
@@ -74,10 +75,10 @@ def run(as_json: bool = False) -> dict:
               f"{SIZE[0]}x{SIZE[1]} at {FPS:g} fps, {new['frames']} frames, default character")
         for name in ("serial", "pipelined"):
             r = result[name]
-            stages = ", ".join(f"{k} {v:.1f}" for k, v in r["stages_ms"].items())
+            per_frame = ", ".join(f"{k} {v:.1f}" for k, v in r["stages_ms"].items())
             print(f"  {name:<10} {r['wall_s']:7.2f} s wall ({r['cpu_s']:.2f} s CPU)  "
                   f"{r['realtime_factor']:5.2f}x real time  {r['fps']:6.1f} frames/s")
-            print(f"             per frame, ms: {stages}")
+            print(f"             per frame, ms: {per_frame}")
         pd = result["pixel_difference"]
         verdict = "meets" if new["realtime_factor"] >= TARGET_REALTIME else "misses"
         print(f"  pipelined / serial: {result['speedup']:.2f}x; {verdict} the "

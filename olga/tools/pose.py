@@ -55,8 +55,8 @@ def main(args) -> int:
             import trimesh
 
             mesh = trimesh.Trimesh(vertices, character.triangles, process=False)
-            atomic_write(out, mesh.export(file_type=suffix[1:]) if suffix != ".obj"
-                         else mesh.export(file_type="obj").encode())
+            data = mesh.export(file_type=suffix[1:])
+            atomic_write(out, data.encode() if isinstance(data, str) else bytes(data))
         else:
             raise OlgaError(f"{out}: unknown mesh format {suffix!r}; use .obj, .ply, .stl or .glb")
         print(f"wrote {out}")

@@ -25,8 +25,8 @@ def _decoder(jsgf_path: Path):
     try:
         from olga.speech.backends import sphinx
     except ImportError:
-        sphinx = None
-    if sphinx is not None:
+        pass
+    else:
         return sphinx.decoder("grammar", jsgf=str(jsgf_path))
     try:
         import pocketsphinx

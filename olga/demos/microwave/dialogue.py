@@ -234,7 +234,7 @@ def jsgf() -> str:
 
 #: questions for tests and the demo's self-test: (text, intent, oven keys named)
 def test_questions() -> list[tuple[str, str, list[str]]]:
-    qs = [
+    qs: list[tuple[str, str, list[str]]] = [
         ("which one is the cheapest", "cheapest", []),
         ("which oven is the most powerful", "most_powerful", []),
         ("which one is the biggest", "biggest", []),
