@@ -29,6 +29,7 @@ Parameters the character lacks are skipped.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -189,6 +190,10 @@ class _Curve:
         return self.scale * self.func(float(t))
 
 
+def _still(t: float) -> float:
+    return 0.0
+
+
 class Idle:
     """The idle curves of one character (see the module docstring).  ``seed``: None for a new
     random life each time, an integer to repeat one."""
@@ -199,6 +204,13 @@ class Idle:
         self.head = [Drift(self.rng, a) for a in (1.2, 0.8, 0.6)]
         self.eyes = Saccades(self.rng, 2.5, 1.5)
         self.breath = Breathing(self.rng)
+
+    def _eye_at(self, axis: int, t: float) -> float:
+        return self.eyes.at(t, axis)
+
+    def _breathing_over(self, base: Callable[[float], float], t: float) -> float:
+        """``base`` (the head's pitch drift) with the breath's nod on top (no shoulders)."""
+        return base(t) + 0.3 * self.breath.at(t)
 
     def curves(self, parameters) -> dict[str, _Curve]:
         """``{param: curve}`` for the parameters (names -> ``Parameter``) a character has."""
@@ -214,7 +226,7 @@ class Idle:
                 out[n] = _Curve(drift.at)
         for axis, n in enumerate(("gaze_yaw", "gaze_pitch")):
             if n in have:
-                out[n] = _Curve(lambda t, a=axis: self.eyes.at(t, a))
+                out[n] = _Curve(functools.partial(self._eye_at, axis))
         if "breathing" in have:
             p = have["breathing"]
             out["breathing"] = _Curve(self.breath.at, float(p.max - p.neutral))
@@ -223,9 +235,9 @@ class Idle:
                 if n in have:
                     out[n] = _Curve(self.breath.at, 0.5)
             if "neck_pitch" in have:
-                drift = out.get("neck_pitch")
-                base = drift.func if drift is not None else (lambda t: 0.0)
-                out["neck_pitch"] = _Curve(lambda t, f=base: f(t) + 0.3 * self.breath.at(t))
+                turn = out.get("neck_pitch")
+                base = turn.func if turn is not None else _still
+                out["neck_pitch"] = _Curve(functools.partial(self._breathing_over, base))
         return out
 
 

@@ -43,7 +43,7 @@ class TrajectoryError(OlgaError, ValueError):
 
 def parse_keys(keys: Sequence[float] | Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     """``[t0, v0, t1, v1, ...]`` -> ``times (k,), values (k,)``, checked."""
-    flat = list(keys)
+    flat: list[float | str] = list(keys)
     if not flat:
         raise TrajectoryError("a trajectory needs at least one time-value pair, got none")
     if len(flat) % 2:
@@ -148,6 +148,7 @@ class Trajectory:
         h01 = -2 * s3 + 3 * s2
         h11 = s3 - s2
         m = self._slopes
+        assert m is not None  # a smooth trajectory has its slopes
         return h00 * values[i] + h10 * h * m[i] + h01 * values[i + 1] + h11 * h * m[i + 1]
 
     def _scalar(self, t: float) -> float:
@@ -166,6 +167,7 @@ class Trajectory:
             return vs[i] + s * (vs[i + 1] - vs[i])
         s2, s3 = s * s, s * s * s
         m = self._m
+        assert m is not None  # a smooth trajectory has its slopes
         return ((2 * s3 - 3 * s2 + 1) * vs[i] + (s3 - 2 * s2 + s) * h * m[i]
                 + (-2 * s3 + 3 * s2) * vs[i + 1] + (s3 - s2) * h * m[i + 1])
 

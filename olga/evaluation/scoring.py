@@ -91,8 +91,9 @@ def score(rows: list[dict]) -> dict:
         by_cond[r["condition"]].append(r)
     conds = [c for c in CONDITION_ORDER if c in by_cond] + sorted(
         c for c in by_cond if c not in CONDITION_ORDER)
-    out = {"n": len(rows), "subjects": sorted({r.get("subject", "") for r in rows}),
-           "conditions": {}}
+    conditions: dict[str, dict] = {}
+    out: dict = {"n": len(rows), "subjects": sorted({r.get("subject", "") for r in rows}),
+                 "conditions": conditions}
     for c in conds:
         rs = by_cond[c]
         hits = sum(r["response"] == r["consonant"] for r in rs)
@@ -105,14 +106,14 @@ def score(rows: list[dict]) -> dict:
         for s in sorted({r.get("subject", "") for r in rs}):
             ss = [r for r in rs if r.get("subject", "") == s]
             per_subject[s] = percent(sum(r["response"] == r["consonant"] for r in ss), len(ss))
-        out["conditions"][c] = {
+        conditions[c] = {
             "n": len(rs), "correct": hits, "percent": percent(hits, len(rs)),
             "viseme_percent": percent(group_hits, len(rs)), "per_vowel": per_vowel,
             "per_subject": per_subject, "confusion": confusion(rs).tolist(),
         }
-    if "audio" in out["conditions"]:
-        a = out["conditions"]["audio"]["percent"]
-        out["gain"] = {c: visual_gain(d["percent"], a) for c, d in out["conditions"].items()
+    if "audio" in conditions:
+        a = conditions["audio"]["percent"]
+        out["gain"] = {c: visual_gain(d["percent"], a) for c, d in conditions.items()
                        if c.startswith("av")}
     return out
 

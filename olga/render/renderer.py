@@ -37,9 +37,11 @@ from olga.render.camera import Camera
 
 #: key light, eye space, towards the light: from the upper left, in front
 KEY_LIGHT = np.array([-0.60, 0.55, 0.58], dtype=np.float32) / np.linalg.norm([-0.60, 0.55, 0.58])
+#: eye space +Z, towards the viewer
+_EYE_Z = np.array([0, 0, 1], np.float32)
 #: Blinn half vector of the key light and a viewer straight ahead (the highlight and rim take
 #: the view direction as eye-space +Z: cheaper, and the same within the 15 degrees of the fov)
-HALF_VECTOR = (KEY_LIGHT + np.float32([0, 0, 1])) / np.linalg.norm(KEY_LIGHT + np.float32([0, 0, 1]))
+HALF_VECTOR = (KEY_LIGHT + _EYE_Z) / np.linalg.norm(KEY_LIGHT + _EYE_Z)
 
 
 def _shader_source(name: str) -> str:
@@ -128,14 +130,15 @@ class Renderer:
         self._markers = np.zeros((0, 8), dtype=np.float32)
         self._marker_capacity = 0
         self._overlay_on = False
-        self._pending_overlay = None  # (array or None,) waiting for the next draw
+        #: (array or None,) waiting for the next draw
+        self._pending_overlay: tuple[np.ndarray | None] | None = None
         self._markers_dirty = False
         self._released = False
         self.vertices = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
         normals_of = getattr(character, "normals", None)
         self.normals = (
             scene.checked_vertices(normals_of(self.vertices), self.n, "normals")
-            if callable(normals_of) else np.tile(np.float32([0, 0, 1]), (self.n, 1))
+            if callable(normals_of) else np.tile(_EYE_Z, (self.n, 1))
         )
         self._part_vertices = [np.unique(self.layout.triangles[r.first:r.first + r.count])
                                for r in self.ranges]

@@ -34,10 +34,15 @@ import queue
 import select
 import time
 from collections import deque
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from olga.errors import OlgaError
 from olga.server import PROTOCOL
 from olga.server.safe import TIME_LIMIT, Registry
+
+if TYPE_CHECKING:
+    from olga.server.net import Server
 
 log = logging.getLogger("olga.server")
 
@@ -57,7 +62,7 @@ class Host:
         self.session = interp.context.session
         self.registry = Registry(interp)
         self.time_limit = time_limit
-        self.server = None
+        self.server: Server | None = None
         self.queue: queue.SimpleQueue = queue.SimpleQueue()
         self._inbox: dict[int, deque] = {}  # per client, in order
         self._turns: deque[int] = deque()  # clients with messages, whose turn is next
@@ -73,7 +78,8 @@ class Host:
 
         self.speaker = Speaker.of(self.session)
         self.speaker.subscribe(self._on_speech, ("start", "mark", "end", "cut"))
-        self._phonemes = None  # the phoneme subscription, while some client wants them
+        #: the phoneme subscription (its unsubscribe), while some client wants them
+        self._phonemes: Callable[[], object] | None = None
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -96,8 +102,8 @@ class Host:
                limits=None):
         from olga.server.net import Server
 
-        self.server = Server(self.deliver, host, port, token, limits)
-        self.server.start()
+        self.server = server = Server(self.deliver, host, port, token, limits)
+        server.start()
         return self.server
 
     def close(self) -> None:
@@ -155,7 +161,8 @@ class Host:
                                       c, {"event": "error", "message": text}))
             except Exception as exc:  # noqa: BLE001 - refuse this client, keep the others
                 log.exception("cannot make client %d's interpreter", cid)
-                self.server.close(cid, f"cannot make its interpreter: {exc}")
+                if self.server is not None:
+                    self.server.close(cid, f"cannot make its interpreter: {exc}")
         elif kind == "close":
             self.registry.remove(cid)
             self.subs.pop(cid, None)

@@ -35,10 +35,12 @@ import functools
 import hmac
 import secrets
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from olga.errors import OlgaError
 from olga.tclbridge import WRAPPER, Interp, Result, TclArgError, puts_proc, quote
+from olga.tclbridge.interp import dispatcher
 
 #: words of a safe interpreter hidden from clients on top of Tcl's own safe set
 HIDE = ("interp", "after", "vwait", "update", "pid", "chan", "close", "eof", "fblocked",
@@ -233,10 +235,6 @@ class ClientInterp:
     table's functions and ``Context.run_script`` work on it unchanged.
     """
 
-    # the master's argument matching and dispatch, on this interpreter's table and context
-    _select = Interp._select
-    _dispatcher = Interp._dispatcher
-
     def __init__(self, master: Interp, cid: int, templates=None, time_limit: float = TIME_LIMIT,
                  on_output=None, on_error=None, registry: Registry | None = None):
         self.master = master
@@ -251,7 +249,8 @@ class ClientInterp:
         self.on_error = on_error or (lambda text: None)
         #: output of ``puts`` during the request being run (None: none running)
         self.collect: list[str] | None = None
-        self._dispatchers: dict[str, object] = {}
+        #: the master's argument matching and dispatch, on this interpreter's table and context
+        self._dispatchers: dict[str, Callable] = {}
         self._depth = 0  # evaluations running (nested through scheduled scripts)
         self._extended = 0  # ms the limit was moved on in the outermost one
         mctx = master.context
@@ -313,7 +312,7 @@ class ClientInterp:
         if fn is None:
             if tcl_name not in self.table.tcl_commands():
                 return (1, f'invalid command name "{tcl_name}"', "TCL LOOKUP COMMAND", "")
-            fn = self._dispatchers[tcl_name] = self._dispatcher(tcl_name)
+            fn = self._dispatchers[tcl_name] = dispatcher(self, tcl_name)
         t0 = time.perf_counter()
         try:
             return fn(*argv)
@@ -359,8 +358,8 @@ class ClientInterp:
     def _evaluate(self, script: str, ms: int) -> Result:
         # (eval, not call: a string back, whatever object the result is)
         out = self.tk.eval(f"::olga::_srv::Eval {self.name} {ms} {quote(script)}")
-        code, result, info, errcode = (str(x) for x in self.tk.splitlist(out))
-        code = int(code)
+        status, result, info, errcode = (str(x) for x in self.tk.splitlist(out))
+        code = int(status)
         if code == 1:
             if info.endswith(_TAIL):
                 info = info[: -len(_TAIL)]

@@ -11,6 +11,7 @@ import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from olga.errors import OlgaError
 from olga.tclbridge.args import TclArgError, _either, bind, to_tcl
@@ -143,7 +144,8 @@ class Interp:
         self.root = root if root is not None else tkinter.Tcl()
         self.tk = self.root.tk
         self.table = (table or CommandTable()).copy()
-        self.context = context if context is not None else types.SimpleNamespace(interp=self)
+        #: what the rows are called with (``olga.context.Context``; a namespace with ``interp``)
+        self.context: Any = context if context is not None else types.SimpleNamespace(interp=self)
         if getattr(self.context, "interp", None) is None:
             self.context.interp = self
         self.exit_code: int | None = None
@@ -174,56 +176,7 @@ class Interp:
                 self._installed.add(tcl_name)
 
     def _dispatcher(self, tcl_name: str) -> Callable:
-        def dispatch(*argv):
-            try:
-                row, rest = self._select(tcl_name, list(argv))
-                kwargs = bind(row, rest, self)
-                value = row.func(self.context, **kwargs)
-                return (0, to_tcl(value), "", "")
-            except TclArgError as exc:
-                return (1, str(exc), exc.errorcode, "")
-            except (OlgaError, ValueError) as exc:
-                # ValueError: numpy/parsing complaints that carry a readable message
-                kind = type(exc).__name__
-                message = str(exc) if isinstance(exc, OlgaError) else f"{kind}: {exc}"
-                code = getattr(exc, "errorcode", "") or f"OLGA {kind}"
-                info = getattr(exc, "errorinfo", "") if isinstance(exc, TclError) else ""
-                return (1, message, code, info)
-            except OSError as exc:  # a file the user named: their error, in Tcl's words
-                name = f'"{str(exc.filename)[:80]}": ' if exc.filename else ""
-                reason = (exc.strerror or str(exc)).lower()
-                import errno
-
-                symbol = errno.errorcode.get(exc.errno or 0, "EIO")
-                return (1, f"couldn't open {name}{reason}" if name else reason,
-                        f"POSIX {symbol} {{{reason}}}", "")
-            except Exception as exc:  # a bug: keep the Python traceback in errorInfo
-                message = f"{type(exc).__name__}: {exc}"
-                tb = "".join(traceback.format_exception(exc)).rstrip()
-                info = f"{message}\n    (Python traceback of {tcl_name})\n{_indent(tb)}"
-                return (1, message, f"PYTHON {type(exc).__name__}", info)
-
-        return dispatch
-
-    def _select(self, tcl_name: str, argv: list[str]) -> tuple[Command, list[str]]:
-        rows = self.table.tcl_commands().get(tcl_name, [])
-        plain = [r for r in rows if r.sub is None]
-        subs = {r.sub: r for r in rows if r.sub is not None}
-        if subs and argv:
-            word = argv[0]
-            if word in subs:
-                return subs[word], argv[1:]
-            if not word.startswith("-") or not plain:
-                matches = [s for s in subs if s.startswith(word) and not s.startswith("-")]
-                if len(matches) == 1 and word:
-                    return subs[matches[0]], argv[1:]
-                if not plain:
-                    names = sorted(s for s in subs if not s.startswith("-"))
-                    raise TclArgError(
-                        f'unknown or ambiguous subcommand "{word}": must be {_either(names)}')
-        if plain:
-            return plain[0], argv
-        raise TclArgError(f'wrong # args: should be "{tcl_name} subcommand ?arg ...?"')
+        return dispatcher(self, tcl_name)
 
     # ------------------------------------------------------------------ output and exit
 
@@ -292,6 +245,66 @@ class Interp:
         d = Path(tcl_dir) if tcl_dir is not None else paths.TCL
         self.eval(f"lappend ::auto_path {_quote(self, str(d))}")
         return self.eval("package require olga")
+
+
+def dispatcher(interp, tcl_name: str) -> Callable:
+    """The Python side of Tcl command ``tcl_name`` in ``interp`` (an :class:`Interp`, or an
+    interpreter with its ``table``, ``context`` and ``splitlist``): ``dispatch(*argv) -> (code,
+    result, errorcode, errorinfo)``, every exception turned into a Tcl error."""
+
+    def dispatch(*argv):
+        try:
+            row, rest = select_row(interp.table, tcl_name, list(argv))
+            kwargs = bind(row, rest, interp)
+            value = row.func(interp.context, **kwargs)
+            return (0, to_tcl(value), "", "")
+        except TclArgError as exc:
+            return (1, str(exc), exc.errorcode, "")
+        except (OlgaError, ValueError) as exc:
+            # ValueError: numpy/parsing complaints that carry a readable message
+            kind = type(exc).__name__
+            message = str(exc) if isinstance(exc, OlgaError) else f"{kind}: {exc}"
+            code = getattr(exc, "errorcode", "") or f"OLGA {kind}"
+            info = getattr(exc, "errorinfo", "") if isinstance(exc, TclError) else ""
+            return (1, message, code, info)
+        except OSError as exc:  # a file the user named: their error, in Tcl's words
+            name = f'"{str(exc.filename)[:80]}": ' if exc.filename else ""
+            reason = (exc.strerror or str(exc)).lower()
+            import errno
+
+            symbol = errno.errorcode.get(exc.errno or 0, "EIO")
+            return (1, f"couldn't open {name}{reason}" if name else reason,
+                    f"POSIX {symbol} {{{reason}}}", "")
+        except Exception as exc:  # a bug: keep the Python traceback in errorInfo
+            message = f"{type(exc).__name__}: {exc}"
+            tb = "".join(traceback.format_exception(exc)).rstrip()
+            info = f"{message}\n    (Python traceback of {tcl_name})\n{_indent(tb)}"
+            return (1, message, f"PYTHON {type(exc).__name__}", info)
+
+    return dispatch
+
+
+def select_row(table: CommandTable, tcl_name: str, argv: list[str]) -> tuple[Command, list[str]]:
+    """The row of ``table`` that Tcl words ``argv`` of command ``tcl_name`` call (a subcommand,
+    or the command itself), and the words left for its arguments."""
+    rows = table.tcl_commands().get(tcl_name, [])
+    plain = [r for r in rows if r.sub is None]
+    subs = {r.sub: r for r in rows if r.sub is not None}
+    if subs and argv:
+        word = argv[0]
+        if word in subs:
+            return subs[word], argv[1:]
+        if not word.startswith("-") or not plain:
+            matches = [s for s in subs if s.startswith(word) and not s.startswith("-")]
+            if len(matches) == 1 and word:
+                return subs[matches[0]], argv[1:]
+            if not plain:
+                names = sorted(s for s in subs if not s.startswith("-"))
+                raise TclArgError(
+                    f'unknown or ambiguous subcommand "{word}": must be {_either(names)}')
+    if plain:
+        return plain[0], argv
+    raise TclArgError(f'wrong # args: should be "{tcl_name} subcommand ?arg ...?"')
 
 
 def _absolute(name: str) -> str:
