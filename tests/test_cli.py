@@ -66,3 +66,34 @@ def test_olga_errors_keep_their_message(monkeypatch, capsys):
     _fake(monkeypatch, OlgaError("no voice named 'xx'"))
     assert cli.main(["fake"]) == 2
     assert capsys.readouterr().err == "olga fake: no voice named 'xx'\n"
+
+
+def test_the_commands_share_one_character_and_headless_option():
+    """``--character`` and ``--headless`` come from ``olga.cliargs`` and read the same in
+    ``olga run``, ``olga serve``, the editor and the microwave demo."""
+    import argparse
+
+    from editor import cli as editor_cli
+    from olga.app import runner
+    from olga.demos.microwave import app
+    from olga.server import cli as server_cli
+
+    for configure, with_character in ((runner.configure, True), (server_cli.configure, True),
+                                      (app.configure, True), (editor_cli.configure, False)):
+        parser = argparse.ArgumentParser()
+        configure(parser)
+        words = ["--headless"] + (["--character", "c.glb"] if with_character else [])
+        words += ["x.glb"] if configure is editor_cli.configure else []
+        args = parser.parse_args(words)
+        assert args.headless is True
+        assert not with_character or args.character == "c.glb"
+
+
+def test_no_window_without_a_display_or_when_headless(monkeypatch):
+    """``window_or_none`` opens nothing (None: the caller runs headless) when asked not to or
+    when there is no display to open it on."""
+    from olga.app.runner import window_or_none
+
+    assert window_or_none("olga run", None, headless=True) is None
+    monkeypatch.delenv("DISPLAY", raising=False)
+    assert window_or_none("olga run", None, required=True) is None

@@ -120,3 +120,14 @@ def test_errors_name_the_file_and_the_value(tmp_path, capsys):
     assert "fps 500" in capsys.readouterr().err
     assert cli.main(["say", "Hi", "-o", str(tmp_path / "x.ogg")]) == 2
     assert ".arkit.json" in capsys.readouterr().err
+
+
+def test_the_glb_exporters_put_the_sound_beside_the_file():
+    """Both GLB exporters write ``x.wav`` next to ``x.glb`` / ``x.arkit.glb`` (the file the
+    document names), through the one ``AnimationGlbExporter``."""
+    from olga.export import arkit_glb, glb
+
+    for module, name in ((glb, "take.glb"), (arkit_glb, "take.arkit.glb")):
+        exporter = module.EXPORTER
+        assert isinstance(exporter, glb.AnimationGlbExporter)
+        assert exporter.wav_path(Path("/out") / name) == Path("/out/take.wav")

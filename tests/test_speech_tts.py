@@ -142,3 +142,30 @@ def test_import_does_not_load_espeak():
     code = ("import sys, olga.speech, olga.speech.rules, olga.speech.models;"
             "assert not any('espeak' in m for m in sys.modules), sorted(sys.modules)")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_shared_backend_is_made_once_for_all_threads():
+    """``tts.shared``: the registry's factory gives every caller, on any thread, the one instance
+    of the process; it is made on the first call, under the backend's lock."""
+    made = []
+
+    class Engine:
+        def __init__(self):
+            made.append(self)
+
+    lock = threading.RLock()
+    factory = tts.shared(Engine, lock)
+    assert made == []  # nothing is made before it is asked for
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(factory())) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(made) == 1 and all(g is made[0] for g in got) and factory() is made[0]
+
+
+def test_the_espeak_backend_is_one_instance():
+    from olga.speech import espeak
+
+    assert tts.get_backend("espeak") is tts.get_backend("espeak") is espeak.backend()
