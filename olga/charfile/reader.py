@@ -133,6 +133,15 @@ class Reader:
             self.check_name(v, self.at(where, key), limit)
         return v
 
+    def unique_name(self, item: dict, where: str, seen: dict[str, int], i: int, what: str) -> str:
+        """The name of list item ``i`` (a ``what``: parameter, joint) at ``where``, refused when
+        an earlier item has it (``seen``: name -> index, updated)."""
+        name = self.name(item, "name", where)
+        if name in seen:
+            self.fail(f"{where}.name", f"duplicate {what} name {name!r} (also {what}s[{seen[name]}])")
+        seen[name] = i
+        return name
+
     def check_name(self, v, where, limit=MAX_NAME):
         if not isinstance(v, str):
             self.fail(where, f"expected a name (a string), got {kind_of(v)}")

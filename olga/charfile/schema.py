@@ -300,10 +300,7 @@ def from_gltf(path, doc: dict, blob: bytes) -> Character:
     for i, pd in enumerate(r.get(o, "parameters", list, ow)):
         pw = f"{ow}.parameters[{i}]"
         obj(r, pd, pw)
-        pname = r.name(pd, "name", pw)
-        if pname in seen:
-            r.fail(f"{pw}.name", f"duplicate parameter name {pname!r} (also parameters[{seen[pname]}])")
-        seen[pname] = i
+        pname = r.unique_name(pd, pw, seen, i, "parameter")
         unit = r.get(pd, "unit", str, pw)
         if unit not in UNITS:
             r.fail(f"{pw}.unit", f"{short(unit)}, expected one of {', '.join(UNITS)}")
@@ -350,10 +347,7 @@ def _read_joints(r: Reader, o: dict, ow: str) -> list[Joint]:
     for i, jd in enumerate(r.get(o, "joints", list, ow, [])):
         jw = f"{ow}.joints[{i}]"
         obj(r, jd, jw)
-        jname = r.name(jd, "name", jw)
-        if jname in index:
-            r.fail(f"{jw}.name", f"duplicate joint name {jname!r} (also joints[{index[jname]}])")
-        index[jname] = i
+        jname = r.unique_name(jd, jw, index, i, "joint")
         joints.append(Joint(name=jname, pivot=r.vec3(r.get(jd, "pivot", list, jw), f"{jw}.pivot"),
                             parent=r.get(jd, "parent", str, jw, None)))
     parent = {j.name: j.parent for j in joints}
