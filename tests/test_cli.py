@@ -97,3 +97,14 @@ def test_no_window_without_a_display_or_when_headless(monkeypatch):
     assert window_or_none("olga run", None, headless=True) is None
     monkeypatch.delenv("DISPLAY", raising=False)
     assert window_or_none("olga run", None, required=True) is None
+
+
+def test_bench_character_goes_with_the_benches_that_draw_one(capsys):
+    from olga.cli import main
+    from olga.paths import CHARACTERS
+
+    assert main(["bench", "deform", "--character", str(CHARACTERS / "testhead.glb")]) == 2
+    err = capsys.readouterr().err
+    assert "deform measures its own mesh: --character goes with export, render, scale" in err
+    assert main(["bench", "render", "--character", "/nonexistent/x.glb"]) == 2
+    assert "/nonexistent/x.glb" in capsys.readouterr().err

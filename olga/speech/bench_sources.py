@@ -11,11 +11,16 @@ Keys (None where the extra is not installed):
 - ``align_*``: the recordings of tests/data/speech aligned with their transcripts: seconds of
   audio, alignment real-time factor (wall, CPU; the decoder loaded once, ``align_load_s``), the
   share of word edges within 50 ms of the published alignment and the largest error, the
+  same against the hand-checked word edges (``*_handchecked``: ``NAME.words.TextGrid``), the
   share of /p b m f v/ that close;
-- ``phones_*``: audio alone (phone decoding) against references whose phones are known (the
-  aligned recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches
-  the reference's, per kind of reference, and the share of /p b m/ closures reached within 40 ms;
-- ``listen_*``: the live chain (:func:`live`).
+- ``phones_*``: audio alone (phone decoding with the second pass of
+  :mod:`olga.speech.backends.labial`) against references whose phones are known (the aligned
+  recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches the
+  reference's, per kind of reference, the share of /p b m/ closures reached within 40 ms, and
+  the frames shown closed with no /p b m/ or pause of the reference within 40 ms (the cost);
+  ``phones_first_pass_*`` the same without the second pass;
+- ``listen_*``: the live chain (:func:`live`); ``listen_window_*`` the same driving a real
+  main window (:func:`window_listen`, where there is a display).
 """
 
 from __future__ import annotations
@@ -119,7 +124,7 @@ def recordings() -> dict:
     takes = _takes()
     _, load_s, _ = _timed(lambda: sphinx.preload("align"))
     rules = get_model("rules")
-    utts, wall, cpu, errs = [], 0.0, 0.0, []
+    utts, wall, cpu, errs, hand = [], 0.0, 0.0, [], []
     hit = total = 0
     for f, text in takes:
         u, w, c = _timed(lambda f=f, text=text: recorded.align(f, text))
@@ -133,6 +138,9 @@ def recordings() -> dict:
             words = [tts.Boundary(k, x["b"], x["b"] + x["d"], x["t"])
                      for k, x in enumerate(x for x in doc["w"] if not x["t"].startswith("<"))]
             errs += measure.word_boundary_errors(u.words, words)
+        checked = hand_checked_words(f)
+        if checked is not None:
+            hand += measure.word_boundary_errors(u.words, checked)
     audio = sum(u.duration for u in utts)
     e = np.array(errs)
     out = {
@@ -145,6 +153,13 @@ def recordings() -> dict:
         "align_word_within_50ms": round(float(np.mean(e <= 0.050)), 4) if e.size else None,
         "align_word_median_error_ms": round(1000 * float(np.median(e)), 1) if e.size else None,
         "align_word_max_error_ms": round(1000 * float(e.max()), 1) if e.size else None,
+        "align_word_handchecked_edges_n": len(hand),
+        "align_word_within_50ms_handchecked": round(float(np.mean(np.array(hand) <= 0.050)), 4)
+        if hand else None,
+        "align_word_median_error_ms_handchecked": round(1000 * float(np.median(hand)), 1)
+        if hand else None,
+        "align_word_max_error_ms_handchecked": round(1000 * float(np.max(hand)), 1)
+        if hand else None,
         "align_closures": round(hit / total, 4) if total else None,
         "align_closures_n": total,
     }
@@ -153,24 +168,54 @@ def recordings() -> dict:
     refs["espeak"] = [tts.synthesize(PHONE_TEXT, voice="en-us")]
     if piper_available():
         refs["piper"] = [tts.synthesize(PHONE_TEXT, voice="piper")]
-    hit = total = 0
+    for second, pre in ((True, "phones"), (False, "phones_first_pass")):
+        out.update(_phones(refs, rules, second, pre))
+    return out
+
+
+def _phones(refs: dict, rules, second_pass: bool, pre: str) -> dict:
+    """Audio alone against references whose phones are known (keys ``pre_*``)."""
+    from olga.speech import measure
+    from olga.speech.backends import recorded
+
+    out: dict = {}
+    hit = total = false = frames = 0
     wall = audio = 0.0
     for kind, us in refs.items():
         agree = []
         for ref in us:
-            dec, w, _ = _timed(lambda ref=ref: recorded.recognize((ref.samples,
-                                                                  ref.sample_rate)))
+            dec, w, _ = _timed(lambda ref=ref: recorded.recognize(
+                (ref.samples, ref.sample_rate), second_pass=second_pass))
             wall, audio = wall + w, audio + ref.duration
             agree.append(measure.class_agreement(ref, dec))
-            h, t = measure.closure_hits(ref, rules.tracks(dec))
-            hit, total = hit + h, total + t
-            out[f"phones_closure_hits_{kind}"] = out.get(f"phones_closure_hits_{kind}", 0) + h
-            out[f"phones_closures_{kind}"] = out.get(f"phones_closures_{kind}", 0) + t
-        out[f"phones_frame_agreement_{kind}"] = round(float(np.mean(agree)), 4)
-    out["phones_closure_hits"] = round(hit / total, 4) if total else None
-    out["phones_closures_n"] = total
-    out["phones_realtime_factor"] = round(audio / wall, 2)
+            tracks = rules.tracks(dec)
+            h, t = measure.closure_hits(ref, tracks)
+            f, n = measure.false_closures(ref, tracks)
+            hit, total, false, frames = hit + h, total + t, false + f, frames + n
+            out[f"{pre}_closure_hits_{kind}"] = out.get(f"{pre}_closure_hits_{kind}", 0) + h
+            out[f"{pre}_closures_{kind}"] = out.get(f"{pre}_closures_{kind}", 0) + t
+        out[f"{pre}_frame_agreement_{kind}"] = round(float(np.mean(agree)), 4)
+    out[f"{pre}_closure_hits"] = round(hit / total, 4) if total else None
+    out[f"{pre}_closures_n"] = total
+    # frames shown closed with no /p b m/ (or pause) of the reference within 40 ms
+    out[f"{pre}_false_closed_frames"] = false
+    out[f"{pre}_false_closed_share"] = round(false / frames, 4) if frames else None
+    out[f"{pre}_realtime_factor"] = round(audio / wall, 2)
     return out
+
+
+def hand_checked_words(recording):
+    """The hand-checked word edges of a test recording (``NAME.words.TextGrid`` beside it,
+    tests/data/speech/README.md says how they were checked), None where there are none."""
+    from olga.speech import tts
+
+    path = recording.with_name(recording.stem + ".words.TextGrid")
+    if not path.exists():
+        return None
+    from praatio import textgrid as ptg
+
+    tier = ptg.openTextgrid(str(path), includeEmptyIntervals=False).getTier("words")
+    return [tts.Boundary(k, e.start, e.end, e.label) for k, e in enumerate(tier.entries)]
 
 
 def piper_available() -> bool:
@@ -196,12 +241,41 @@ def live() -> dict:
         return {}
     ref = tts.synthesize(PHONE_TEXT, voice="piper" if piper_available() else "en-us")
     r = listen.measure_latency(ref)
-    return {"listen_closures_reached": r["reached"], "listen_closures_n": r["closures"],
+    out = window_listen(ref)
+    return {**out, "listen_closures_reached": r["reached"], "listen_closures_n": r["closures"],
             "listen_latency_ms": r["latency_ms_median"],
             "listen_latency_ms_max": r["latency_ms_max"],
             "listen_latency_ms_cpu_bound": r["latency_ms_cpu_bound"],
             "listen_block_cpu_ms": r["block_cpu_ms_median"],
             "listen_set_latency_ms": r["set_latency_ms"]}
+
+
+def window_listen(ref) -> dict:
+    """``listen_window_*``: ``olga listen --window --file`` on ``ref``'s audio (played as if
+    live) in a real main window, where there is a display: the latency from the sound to the
+    lip frame posed on the face and drawn by the view (median, 95th percentile, largest, ms),
+    frames, frames with the lips closed."""
+    import json
+    import os
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from olga.speech import export
+
+    if not os.environ.get("DISPLAY"):
+        return {}
+    with tempfile.TemporaryDirectory() as tmp:
+        wav, rep = Path(tmp) / "take.wav", Path(tmp) / "report.json"
+        export.write_wav(ref, wav)
+        code = "import sys; from olga import cli; sys.exit(cli.main(sys.argv[1:]))"
+        r = subprocess.run([sys.executable, "-c", code, "listen", "--window", "--file",
+                            str(wav), "--report", str(rep)], capture_output=True, timeout=300)
+        if r.returncode != 0 or not rep.exists():
+            return {"listen_window_error": r.stderr.decode(errors="replace")[-300:]}
+        report = json.loads(rep.read_text())
+    return {f"listen_window_{k}": v for k, v in report.items()}
 
 
 def run() -> dict:
