@@ -392,24 +392,50 @@ def test_camera_moves_of_a_script_are_filmed(tmp_path):
     assert np.abs(frames[8] - frames[0]).mean() > 3.0
 
 
-def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, exported, decoded):
+def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, exported, decoded,
+                                                                   monkeypatch):
     """The exporter reads back through pixel-pack buffers and encodes on a thread; the old
-    serial path (``pipeline=False``) is kept: both give the same decoded frames and audio."""
+    serial path (``pipeline=False``) is kept: both hand the encoder the same frames, exactly,
+    and give the same decoded frames and audio."""
     from olga import video
+    from olga.video import encode
 
+    given: dict[str, list[np.ndarray]] = {"serial": [], "pipelined": []}
+    into = given["serial"]
+    real = encode.Mp4Writer.encode_frame
+
+    def keep(self, frame):  # the yuv420p frames as the encoder gets them
+        into.append(frame.to_ndarray().copy())
+        real(self, frame)
+
+    monkeypatch.setattr(encode.Mp4Writer, "encode_frame", keep)
     info = exported.extra
     serial = video.export_mp4(utterance=info["utterance"], tracks=info["tracks"],
                               path=tmp_path / "serial.mp4", fps=FPS, width=SIZE[0],
                               height=SIZE[1], character=_character(), progress=False,
                               pipeline=False)
+    into = given["pipelined"]
+    video.export_mp4(utterance=info["utterance"], tracks=info["tracks"],
+                     path=tmp_path / "pipelined.mp4", fps=FPS, width=SIZE[0], height=SIZE[1],
+                     character=_character(), progress=False, pipeline=True)
     assert exported.extra["pipeline"] is True and serial.extra["pipeline"] is False
-    assert serial.frames == exported.frames
+    assert serial.frames == exported.frames == len(given["serial"]) == len(given["pipelined"])
+    # bit-identical at the encoder's input: the evaluation plan's vertex order depends on the
+    # rig alone (not on time), and both read-back paths give the same pixels
+    assert all(np.array_equal(a, b) for a, b in zip(given["serial"], given["pipelined"],
+                                                    strict=True))
     frames, _, audio, _ = decoded
     with av.open(str(serial.path)) as c:
         old = np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
     assert old.shape == frames.shape
-    # bit-identical: the evaluation plan's vertex order depends on the rig alone, not on time
-    assert np.array_equal(old, frames)
+    # After the encoder the decoded frames agree but, now and then, for a few edge pixels:
+    # in a process that has drawn other things before, two encodes of the same yuv420p frames
+    # occasionally decode a little differently (seen only after tests/test_render.py's
+    # comparisons, with x264 threaded or not; an open question of the encoding, not of Olga's
+    # frames, which the check above holds exactly).
+    diff = np.abs(old.astype(int) - frames.astype(int))
+    moved = (diff.max(axis=3) > 0).mean(axis=(1, 2))
+    assert moved.max() < 0.01 and diff.mean() < 0.05, (float(moved.max()), float(diff.mean()))
     stages = exported.extra["stages_ms"]
     assert {"tick", "draw", "readback", "copy", "thread_convert", "thread_encode"} <= set(stages)
     assert "encode" in serial.extra["stages_ms"]

@@ -76,8 +76,8 @@ def view_part(app, image):
     return image[y:y + app.view_frame.winfo_height(), x:x + app.view_frame.winfo_width()]
 
 
-@pytest.fixture(scope="module")
-def app():
+def _open_app():
+    """A main window with the default character, drawn once (what ``olga`` opens)."""
     from olga import paths, toolkit
     from olga.anim.clock import RealClock
     from olga.app.window import MainWindow, open_root
@@ -99,6 +99,12 @@ def app():
         if view is None or getattr(view, "frames_drawn", 0) > 0:
             break
     pump(root, 0.3)
+    return window
+
+
+@pytest.fixture(scope="module")
+def app():
+    window = _open_app()
     yield window
     try:
         window.quit()
@@ -240,8 +246,11 @@ def test_stats_give_the_loops_stages(app):
     assert panel.vars["mouth_width"].get() == pytest.approx(app.session.value("mouth_width"),
                                                             abs=0.1)  # caught up at rest
     assert panel.vars["mouth_width"].get() != before
-    gaps = np.diff(shown[:-1])  # the last one: at rest, not throttled
-    assert len(shown) >= 3 and gaps.min() > 1.0 / 15 - 0.01
+    moving = shown[:-1]  # the last one: at rest, not throttled
+    assert len(moving) >= 3
+    # at most 15 a second over the motion (a single gap may come a little short of 1/15 s
+    # when the machine is busy: the write is timed later than the throttle's decision)
+    assert (len(moving) - 1) / (moving[-1] - moving[0]) <= 15.5
     figures = app.frame_stats()
     assert figures["fps"] > 0 and figures["view"] == app.view_kind
     assert figures.get("path") in (None, "direct", "framebuffer + blit")
@@ -292,10 +301,11 @@ def test_exit_closes_the_window(app):
         app.root.winfo_exists()
 
 
-def test_a_redraw_that_finds_the_application_ended_says_nothing(app):
+def test_a_redraw_that_finds_the_application_ended_says_nothing():
     """A script's ``exit`` may run inside a frame (the view runs Tk's idle tasks before it
     draws); the frame then finds the application gone and returns, instead of a Tk callback
-    traceback on the terminal."""
+    traceback on the terminal.  (A window of its own: this one is ended.)"""
+    app = _open_app()
     view = getattr(app.view, "view", None)
     if app.view_kind != "opengl" or view is None:
         pytest.skip("the OpenGL view is not in use")
