@@ -238,6 +238,23 @@ def test_textgrid_round_trip_is_exact(aligned, tmp_path):
     assert again.read_bytes() == path.read_bytes()
 
 
+def test_textgrid_of_overlapping_espeak_words(tmp_path):
+    """eSpeak NG's word events for "I am a ..." overlap (the end of "I" comes after the next
+    word's start); a tier may not hold overlapping intervals, so the word ends where the next
+    starts: ``olga say ... -o x.TextGrid`` once stopped with an internal error here."""
+    from olga import speech
+
+    u = speech.synthesize("I am a different face.")
+    # what eSpeak gives
+    assert any(a.end > b.start for a, b in zip(u.words, u.words[1:], strict=False))
+    assert cli.main(["say", "I am a different face.", "-o", str(tmp_path / "x.TextGrid")]) == 0
+    grid = textgrid.read(tmp_path / "x.TextGrid")
+    assert [w.text for w in grid.words] == [w.text for w in u.words]
+    assert all(a.end <= b.start for a, b in zip(grid.words, grid.words[1:], strict=False))
+    assert all(a.start < b.start for a, b in zip(grid.words, grid.words[1:], strict=False))
+    assert grid.words[-1].end <= grid.end
+
+
 def test_textgrid_from_other_tools(tmp_path):
     """ARPAbet with stress digits and MFA's silence labels; IPA; bad labels name the place"""
     from praatio import textgrid as ptg

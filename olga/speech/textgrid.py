@@ -63,16 +63,31 @@ def write(utterance, path) -> Path:
     textgrid, Interval = _praatio()
     dur = float(utterance.duration)
     tg = textgrid.Textgrid(0.0, dur)
-    phones = [Interval(s.start, min(s.end, dur), s.phoneme)
-              for s in utterance.segments if min(s.end, dur) > s.start]
-    words = [Interval(w.start, min(w.end, dur), w.text or "?")
-             for w in utterance.words if min(w.end, dur) > w.start]
+    phones = _tiled([(s.start, s.end, s.phoneme) for s in utterance.segments], dur, Interval)
+    words = _tiled([(w.start, w.end, w.text or "?") for w in utterance.words], dur, Interval)
     tg.addTier(textgrid.IntervalTier("words", words, 0.0, dur))
     tg.addTier(textgrid.IntervalTier("phones", phones, 0.0, dur))
     p = Path(path)
     tmp_text = _serialise(tg, p)
     atomic_write(p, tmp_text.encode("utf-8"))
     return p
+
+
+def _tiled(spans, dur: float, Interval) -> list:
+    """``(start, end, label)`` spans as intervals one tier can hold: in time order, cut at the
+    utterance's end, and never overlapping (a tier's intervals may not).  eSpeak NG's word
+    events can overlap by a few tens of milliseconds (the end of "I" after the start of "am"):
+    a word then ends where the next one starts, the start being the better-timed edge."""
+    spans = sorted((float(a), min(float(b), dur), t) for a, b, t in spans)
+    out = []
+    for k, (a, b, text) in enumerate(spans):
+        if k + 1 < len(spans):
+            b = min(b, spans[k + 1][0])
+        if out and a < out[-1].end:
+            a = out[-1].end
+        if b > a:
+            out.append(Interval(a, b, text))
+    return out
 
 
 def _serialise(tg, p: Path) -> str:
