@@ -482,7 +482,7 @@ class Speaker:
         self._emit("start", req, self._next_start)
         self._play_next(first=True)
 
-    def _play_next(self, first: bool = False) -> None:
+    def _play_next(self, first: bool = False, waited: bool = False) -> None:
         req = self.current
         if req is None or self._parts is None:
             return
@@ -495,9 +495,11 @@ class Speaker:
             return
         # (the clock itself: inside a callback session.now() is its due time, which lags)
         if part is None:  # not ready yet (a recording being aligned): ask again shortly
-            self._at(self.session.clock.now() + WAIT, lambda: self._play_next(first))
+            self._at(self.session.clock.now() + WAIT, lambda: self._play_next(first, True))
             return
-        if first and self.session.clock.now() > self._next_start:  # it waited: starts now
+        # a first part that kept us waiting starts now; one that was ready starts where it was
+        # planned (a BML block's sync points were computed from that start)
+        if first and waited and self.session.clock.now() > self._next_start:
             self._next_start = self.session.clock.now()
             if self.last is not None and not self.last.parts:
                 self.last.start = self._next_start
