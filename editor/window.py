@@ -428,18 +428,11 @@ class EditorWindow:
 
     def screenshot(self, path: Path) -> Path:
         """The whole window as a PNG (X server grab)."""
-        from PIL import ImageGrab
+        from olga.app.grab import save_window_png
 
         self.root.update()
         self.view.redraw_now()
-        self.root.update_idletasks()
-        x, y = self.root.winfo_rootx(), self.root.winfo_rooty()
-        w, h = self.root.winfo_width(), self.root.winfo_height()
-        image = ImageGrab.grab(bbox=(x, y, x + w, y + h), xdisplay=None)
-        from olga.fileio import write_png
-
-        write_png(path, image)
-        return path
+        return save_window_png(self.root, path)
 
     def measure_slider(self, name: str, frames: int = 120) -> float:
         """Drag parameter ``name``'s slider through its range, one Tk event per step, drawing

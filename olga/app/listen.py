@@ -176,20 +176,9 @@ def closure_latency(lips: WindowLips, reference, tolerance: float = 0.040) -> di
 
 def screenshot(root, path) -> None:
     """The window as it is on the X screen, saved as PNG (atomically)."""
-    import io
-    import os
+    from olga.app.grab import save_window_png
 
-    from PIL import ImageGrab
-
-    from olga.fileio import atomic_write
-
-    root.update_idletasks()
-    x, y = root.winfo_rootx(), root.winfo_rooty()
-    img = ImageGrab.grab(bbox=(x, y, x + root.winfo_width(), y + root.winfo_height()),
-                         xdisplay=os.environ.get("DISPLAY"))
-    buf = io.BytesIO()
-    img.save(buf, format="PNG")
-    atomic_write(path, buf.getvalue())
+    save_window_png(root, path)
 
 
 # -- the command ---------------------------------------------------------------------------
