@@ -72,7 +72,9 @@ def frame_deltas(take: Take, eps: float = EPS) -> tuple[list[int], list[tuple]]:
     character = take.character
     rest = character.rest_vertices
     rest_normals = character.normals(rest)
-    pose_of, poses, seen = [], [], {}
+    pose_of: list[int] = []
+    poses: list[tuple] = []
+    seen: dict = {}
     for k in range(take.frames):
         key = take.values[k].tobytes()
         if key not in seen:
@@ -119,7 +121,8 @@ def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
     k = take.frames
     times = b.add(take.times.astype(np.float32), "SCALAR", minmax=True)
     weights = b.add(np.eye(k, dtype=np.float32).reshape(-1), "SCALAR")
-    nodes, channels = [], []
+    nodes: list[dict] = []
+    channels: list[dict] = []
     for part in animated:
         ids = _part_vertices(character, [part])
         mesh = charfile.add_mesh(doc, character, b, [part], ids, part.name)
@@ -145,9 +148,10 @@ def animation_gltf(take: Take, audio_uri: str | None = None, eps: float = EPS):
             "fps": take.fps, "frames": k, "duration": take.duration, "unit": "mm"}
     if take.text:
         olga["text"] = take.text
-    if audio_uri is not None:
+    rate = take.sound.sample_rate
+    if audio_uri is not None and rate is not None:  # a WAV was written: the take has sound
         olga["audio"] = {"uri": audio_uri, "mimeType": "audio/wav", "start": 0.0,
-                         "sampleRate": int(take.sound.sample_rate)}
+                         "sampleRate": int(rate)}
     doc["extras"] = {"olga": olga}
     figures = {"moving": [int(poses[i][0].size) for i in pose_of], "poses": len(poses),
                "animated_vertices": int(sum(_part_vertices(character, [p]).size

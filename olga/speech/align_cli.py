@@ -37,7 +37,7 @@ def main(args) -> int:
     u = recorded.align(args.audio, args.text)
     took = time.perf_counter() - t0
     tracks = model.tracks(u, rate=args.track_rate)
-    if exporter is not None:
+    if exporter is not None and out is not None:
         request = exporters.Speech(args.text, u, tracks, character=args.character, fps=args.fps,
                                    model=args.model)
         detail = exporter.speech(request, out)

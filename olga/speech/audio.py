@@ -202,7 +202,7 @@ class AudioClock:
     def now(self) -> float:
         p = self._player
         a = p.time() if p is not None else None
-        if a is not None:
+        if p is not None and a is not None:
             t = self._t0 + a
             if a >= p.duration:  # the sound has ended: continue on the wall clock
                 self._player = None

@@ -62,7 +62,7 @@ def piper() -> dict:
     except Exception:  # noqa: BLE001 - no extra: no figures
         return {}
     backend = tts.get_backend("piper")
-    _, load_s, _ = _timed(lambda: backend.load())
+    _, load_s, _ = _timed(lambda: backend.load())  # type: ignore[attr-defined]  # Piper's
     rules = get_model("rules")
     utts, wall, cpu = [], 0.0, 0.0
     for text in PIPER_TEXTS:
@@ -71,7 +71,8 @@ def piper() -> dict:
         wall, cpu = wall + w, cpu + c
     audio = sum(u.duration for u in utts)
     hit = total = 0
-    on, off = [], []
+    on: list[float] = []
+    off: list[float] = []
     for u in utts:
         tr = rules.tracks(u)
         h, t = measure.closures(u, tr)

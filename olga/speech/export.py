@@ -295,16 +295,16 @@ def plot_image(utterance: Utterance, tracks: dict, width: int = 1600, height: in
     d.text((x0 + pw // 2 - 30, y_bottom + (22 if lay.axis_h >= 40 else 18)), "time (s)",
            fill="black", font=f_small)
     # waveform: min/max per pixel column
-    x = utterance.float_samples()
-    if x.size:
-        cols = np.minimum((np.arange(x.size) / x.size * pw).astype(int), pw - 1)
+    wave = utterance.float_samples()
+    if wave.size:
+        cols = np.minimum((np.arange(wave.size) / wave.size * pw).astype(int), pw - 1)
         lo = np.full(pw, np.inf)
         hi = np.full(pw, -np.inf)
-        np.minimum.at(lo, cols, x)
-        np.maximum.at(hi, cols, x)
+        np.minimum.at(lo, cols, wave)
+        np.maximum.at(hi, cols, wave)
         ok = np.isfinite(lo)
         lo[~ok] = hi[~ok] = 0.0
-        scale = (wave_h / 2 - 4) / max(float(np.abs(x).max()), 1e-6)
+        scale = (wave_h / 2 - 4) / max(float(np.abs(wave).max()), 1e-6)
         r_top = np.floor(wave_h / 2 - hi * scale).astype(int)
         r_bot = np.ceil(wave_h / 2 - lo * scale).astype(int)
         rows = np.arange(wave_h)[:, None]

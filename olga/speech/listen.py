@@ -156,7 +156,8 @@ class LiveLips:
 
         w0 = max(0.0, now - self.window)
         a = int(w0 * SAMPLE_RATE)
-        items, run = [], []
+        items: list[tuple[str | None, list]] = []
+        run: list = []
         for s in self.decoder.seg() or []:
             t0, t1 = s.start_frame * sphinx.FRAME_S, (s.end_frame + 1) * sphinx.FRAME_S
             if t1 <= w0:

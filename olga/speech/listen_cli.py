@@ -34,6 +34,7 @@ def _bar(v: float, full: float) -> str:
 def main(args) -> int:
     from olga.speech import listen
 
+    source: listen.FileSource | listen.MicrophoneSource
     if args.file:
         source = listen.FileSource(args.file, realtime=not args.fast)
     else:

@@ -79,7 +79,7 @@ def _tiled(spans, dur: float, Interval) -> list:
     events can overlap by a few tens of milliseconds (the end of "I" after the start of "am"):
     a word then ends where the next one starts, the start being the better-timed edge."""
     spans = sorted((float(a), min(float(b), dur), t) for a, b, t in spans)
-    out = []
+    out: list = []
     for k, (a, b, text) in enumerate(spans):
         if k + 1 < len(spans):
             b = min(b, spans[k + 1][0])
@@ -104,7 +104,7 @@ def _serialise(tg, p: Path) -> str:
         os.unlink(name)
 
 
-def _label(text: str, tier: str, k: int, t: float, where) -> str | None:
+def _label(text: str, tier: str, k: int, t: float, where) -> str:
     """The mnemonic of a phone label, "_" for a pause, or raise."""
     from olga.speech import phonemes
     from olga.speech.backends import phonesets
