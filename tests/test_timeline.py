@@ -150,6 +150,14 @@ def test_join_tracks_drops_overlap():
     ])
     assert joined["a"].times.tolist() == [0.0, 0.5, 1.0, 1.5]
     assert joined["a"].values.tolist() == [0, 10, 20, 40]
+    # the join's grid point computed from another offset (a streamed sentence's): the same
+    # time to rounding, kept once (a near-duplicate once made the joined grid one point longer
+    # than the whole utterance's, now and then)
+    joined = speaker.join_tracks([
+        (0.0, {"a": Track([0.0, 0.5, 1.0], [0, 10, 20])}),
+        (1.0 + 2e-12, {"a": Track([0.0, 0.5], [30, 40])}),
+    ])
+    assert len(joined["a"].times) == 4 and joined["a"].values.tolist() == [0, 10, 20, 40]
 
 
 # ---------------------------------------------------------------------------- scrubbing

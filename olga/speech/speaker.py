@@ -302,7 +302,7 @@ class Spoken:
 
 def join_tracks(parts) -> dict:
     """``[(offset, {param: Track}), ...]`` -> ``{param: Track}`` with each part's times shifted
-    by its offset (samples at or before the previous part's last time are dropped)."""
+    by its offset (samples at or before the previous part's last time, to 1 ns, are dropped)."""
     import numpy as np
 
     from olga.anim.track import Track
@@ -314,7 +314,9 @@ def join_tracks(parts) -> dict:
             t = tr.times + offset
             ts, vs = times.setdefault(name, []), values.setdefault(name, [])
             if ts:
-                keep = t > ts[-1][-1]
+                # a grid point at the join comes in both parts, computed from two offsets: the
+                # same time to rounding (1e-12 s), kept once
+                keep = t > ts[-1][-1] + 1e-9
                 t = t[keep]
                 v = tr.values[keep]
             else:
