@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import os
 import sys
+from collections.abc import Callable
 
 import numpy as np
 
@@ -52,7 +54,23 @@ prepare_platform()
 
 
 class _EGL:
-    """The dozen libEGL functions we need, with their C signatures."""
+    """The dozen libEGL functions we need, with their C signatures.
+
+    Handles (displays, configs, contexts) are ``EGLDisplay``-style pointers: ctypes gives a
+    ``c_void_p`` result as an ``int``, or ``None`` for NULL."""
+
+    eglGetDisplay: Callable[[int | None], int | None]
+    eglInitialize: Callable[[int, object, object], int]
+    eglTerminate: Callable[[int], int]
+    eglQueryString: Callable[[int | None, int], bytes | None]
+    eglChooseConfig: Callable[[int, object, object, int, object], int]
+    eglBindAPI: Callable[[int], int]
+    eglCreateContext: Callable[[int, object, object, object], int | None]
+    eglDestroyContext: Callable[[int, int], int]
+    eglMakeCurrent: Callable[[int | None, int | None, int | None, int | None], int]
+    eglGetCurrentContext: Callable[[], int | None]
+    eglGetError: Callable[[], int]
+    eglGetProcAddress: Callable[[bytes], int | None]
 
     def __init__(self):
         name = ctypes.util.find_library("EGL") or "libEGL.so.1"
@@ -128,24 +146,24 @@ def release_current() -> None:
         _egl.eglMakeCurrent(_display, None, None, None)
 
 
-_glx = None
+@functools.cache
+def _glx_library() -> ctypes.CDLL | None:
+    """libGLX with the three functions :func:`_release_glx_current` calls, or None without it."""
+    try:
+        lib = ctypes.CDLL(ctypes.util.find_library("GLX") or "libGLX.so.0")
+    except OSError:
+        return None
+    lib.glXGetCurrentContext.restype = ctypes.c_void_p
+    lib.glXGetCurrentDisplay.restype = ctypes.c_void_p
+    lib.glXMakeCurrent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_void_p]
+    return lib
 
 
 def _release_glx_current() -> None:
     """Make no GLX context current on this thread (see :func:`release_current`)."""
-    global _glx
-    if _glx is None:
-        try:
-            lib = ctypes.CDLL(ctypes.util.find_library("GLX") or "libGLX.so.0")
-        except OSError:
-            _glx = False
-            return
-        lib.glXGetCurrentContext.restype = ctypes.c_void_p
-        lib.glXGetCurrentDisplay.restype = ctypes.c_void_p
-        lib.glXMakeCurrent.argtypes = [ctypes.c_void_p, ctypes.c_ulong, ctypes.c_void_p]
-        _glx = lib
-    if _glx and _glx.glXGetCurrentContext():
-        _glx.glXMakeCurrent(_glx.glXGetCurrentDisplay(), 0, None)
+    glx = _glx_library()
+    if glx is not None and glx.glXGetCurrentContext():
+        glx.glXMakeCurrent(glx.glXGetCurrentDisplay(), 0, None)
 
 
 def _attribs(*values) -> ctypes.Array:

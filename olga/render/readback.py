@@ -66,7 +66,7 @@ class PixelPackRing:
             raise OlgaError("glMapBufferRange of the pixel-pack buffer failed")
         try:
             data = (ctypes.c_ubyte * self.size).from_address(int(address))
-            image = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
+            image = np.frombuffer(memoryview(data), dtype=np.uint8).reshape(self.height, self.width, 3)
             np.copyto(out, image[::-1])
         finally:
             GL.glUnmapBuffer(GL.GL_PIXEL_PACK_BUFFER)
@@ -107,7 +107,7 @@ class FramePipeline:
         self.frames = 0  # frames handed on
         self.frames_read = 0  # frames read into the ring
         self._pending: int | None = None  # ring index of a read not yet copied
-        self._last = None  # the last filled av frame (for repeat)
+        self._last: av.VideoFrame | None = None  # the last filled frame (for repeat)
         self._repeats = 0  # repeats of the frame still being read
         self._error: BaseException | None = None
         self.ms = {"readback": 0.0, "copy": 0.0, "queue_wait": 0.0, "convert": 0.0,

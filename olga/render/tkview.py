@@ -25,11 +25,15 @@ import contextlib
 import io
 import sys
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from olga.errors import MissingDependency, OlgaError
 from olga.render.camera import ORBIT_PER_PIXEL, ZOOM_STEP
+
+if TYPE_CHECKING:
+    from olga.render.renderer import Renderer
 
 #: after this many milliseconds without a change, redraw once with full multisampling
 REFINE_AFTER_MS = 200
@@ -94,9 +98,10 @@ def _make_class():
             self.samples = samples
             self.still_samples = int(still_samples)
             self.renderer_options = dict(renderer_options or {})
-            self.renderer = None
+            self.renderer: Renderer | None = None
             self.on_camera_change = None  #: called with the camera after a mouse move
-            self._pending_vertices = None
+            #: ``(vertices, normals)``, each ``(n, 3) float32``, not uploaded yet
+            self._pending_vertices: tuple[np.ndarray, np.ndarray] | None = None
             self._state: dict = {"wireframe": False, "visible": {}, "overlay": None,
                                  "markers": []}
             self._fast = None  # Framebuffer of the animation frames
@@ -114,7 +119,7 @@ def _make_class():
             #: glFinish after drawing, so that ``draw_ms`` holds the rasterising (measurements)
             self.exact_stages = False
             self._last_samples = 0
-            self._window_depth = None
+            self._window_depth: bool | None = None
             self._in_display = False
             self._bind_mouse()
 
@@ -340,14 +345,15 @@ def _make_class():
                 return self.renderer.vertices
             return self.character.rest_vertices
 
-        def _make_renderer(self):
+        def _make_renderer(self) -> Renderer:
             from olga.render.camera import Camera
             from olga.render.renderer import Renderer
 
-            self.renderer = Renderer(self.character, **self.renderer_options)
+            renderer = self.renderer = Renderer(self.character, **self.renderer_options)
             if self.camera is None:
                 self.camera = Camera.preset("face", self.character, aspect=self._aspect())
             self._apply_state(overlay=True, markers=True)
+            return renderer
 
         def _apply_state(self, overlay: bool = False, markers: bool = False) -> None:
             r = self.renderer
@@ -419,7 +425,8 @@ def _make_class():
                 self._display()
 
         def _draw_frame(self, fine: bool):
-            if self.renderer is None:
+            renderer = self.renderer
+            if renderer is None:
                 if self.character is None:
                     from OpenGL import GL
 
@@ -427,7 +434,7 @@ def _make_class():
                     GL.glClearColor(0.5, 0.5, 0.55, 1.0)
                     GL.glClear(GL.GL_COLOR_BUFFER_BIT)
                     return
-                self._make_renderer()
+                renderer = self._make_renderer()
             self._flush_vertices()
             if isinstance(self.samples, str):
                 self.samples = self._fast_samples() if self.samples == "auto" else int(self.samples)
@@ -438,7 +445,7 @@ def _make_class():
                 from OpenGL import GL
 
                 GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-                self.renderer.draw(self.camera, *self._size())
+                renderer.draw(self.camera, *self._size())
                 if self.exact_stages:
                     GL.glFinish()
                 self._last = None
@@ -450,7 +457,7 @@ def _make_class():
                 else:
                     fb = self._framebuffer("_fast", self.samples)
                 fb.bind()
-                self.renderer.draw(self.camera, fb.width, fb.height)
+                renderer.draw(self.camera, fb.width, fb.height)
                 if self.exact_stages:
                     from OpenGL import GL
 

@@ -78,7 +78,7 @@ def _read_av(p: Path) -> tuple[np.ndarray, int]:
 
     try:
         with av.open(str(p)) as container:
-            streams = [s for s in container.streams if s.type == "audio"]
+            streams = container.streams.audio
             if not streams:
                 raise OlgaError(f"{p}: no audio stream in the file")
             stream = streams[0]
