@@ -16,12 +16,17 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from olga import charfile
 from olga.build import CharacterBuilder
 from olga.errors import CharacterFileError, OlgaError
+
+if TYPE_CHECKING:
+    import trimesh
 
 FORMATS = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb", ".dae", ".3mf")
 
@@ -45,18 +50,35 @@ class ImportReport:
         return out
 
 
-def _material_color(visual, notes: list[str], name: str):
-    """(rgba linear color or None, vertex colours or None) of a trimesh visual."""
-    kind = getattr(visual, "kind", None)
-    if kind == "vertex":
+def _face_colors_on_vertices(faces: np.ndarray, face_colors: np.ndarray,
+                             n_vertices: int) -> NDArray[np.float32]:
+    """``(n_vertices, 4) float32``: each vertex the mean of the colours of the faces that use
+    it (``faces (m, 3)`` indices, ``face_colors (m, 4)``); 0 for a vertex no face uses."""
+    acc = np.zeros((n_vertices, 4))
+    cnt = np.zeros(n_vertices)
+    for c in range(3):
+        np.add.at(acc, faces[:, c], face_colors)
+        np.add.at(cnt, faces[:, c], 1)
+    return (acc / np.maximum(cnt, 1)[:, None]).astype(np.float32)
+
+
+def _material_color(mesh: trimesh.Trimesh, notes: list[str], name: str
+                    ) -> tuple[tuple[float, ...] | None, NDArray[np.float32] | None]:
+    """(rgba linear color or None, ``(n, 4)`` vertex colours or None) of a trimesh mesh's
+    visual; varying face colours become vertex colours."""
+    from trimesh.visual import ColorVisuals
+
+    visual = mesh.visual
+    if isinstance(visual, ColorVisuals) and visual.kind == "vertex":
         colors = np.asarray(visual.vertex_colors, dtype=np.float32) / 255.0
         return None, colors
-    if kind == "face":
+    if isinstance(visual, ColorVisuals) and visual.kind == "face":
         fc = np.asarray(visual.face_colors, dtype=np.float32) / 255.0
         if np.allclose(fc, fc[0], atol=1 / 255):
             return tuple(float(c) for c in fc[0]), None
         notes.append(f"{name}: face colours became vertex colours (averaged at shared vertices)")
-        return None, "face"
+        fc64 = np.asarray(visual.face_colors, dtype=np.float64) / 255.0
+        return None, _face_colors_on_vertices(mesh.faces, fc64, len(mesh.vertices))
     material = getattr(visual, "material", None)
     if material is None:
         return None, None
@@ -155,6 +177,9 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
     except Exception as exc:  # trimesh raises many kinds; report them as one
         raise CharacterFileError(path, "", f"trimesh cannot read it: {type(exc).__name__}: "
                                            f"{str(exc)[:200]}") from None
+    if not isinstance(scene, trimesh.Scene):  # what force="scene" promises
+        raise CharacterFileError(path, "", f"trimesh read it as a {type(scene).__name__}, "
+                                           "not as a scene")
     if suffix == ".glb":  # a blendshape avatar: its morph targets become morph deformators
         from olga.avatar import import_avatar
 
@@ -180,7 +205,7 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
         scale = 1000.0 if suffix in (".gltf", ".glb") else 1.0
     report = ImportReport(source=str(path), scale=scale)
     builder = CharacterBuilder(name or path.stem)
-    used = set()
+    used: set[str] = set()
     for node in scene.graph.nodes_geometry:
         transform, geom_name = scene.graph[node]
         geom = scene.geometry[geom_name]
@@ -210,15 +235,7 @@ def import_mesh(path, scale: float | None = None, name: str | None = None):
                 f"scale x{scale:g}: give a smaller --scale (the numbers are taken as mm)")
         part = str(node if node not in used else f"{node}_{len(used)}")
         used.add(part)
-        color, vcolors = _material_color(mesh.visual, report.notes, part)
-        if isinstance(vcolors, str):  # face colours: average onto vertices
-            fc = np.asarray(mesh.visual.face_colors, dtype=np.float64) / 255.0
-            acc = np.zeros((len(mesh.vertices), 4))
-            cnt = np.zeros(len(mesh.vertices))
-            for c in range(3):
-                np.add.at(acc, mesh.faces[:, c], fc)
-                np.add.at(cnt, mesh.faces[:, c], 1)
-            vcolors = (acc / np.maximum(cnt, 1)[:, None]).astype(np.float32)
+        color, vcolors = _material_color(mesh, report.notes, part)
         builder.add_part(
             part,
             scaled,

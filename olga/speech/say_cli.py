@@ -27,8 +27,12 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from olga.errors import OlgaError
+
+if TYPE_CHECKING:
+    from olga.export.base import Exporter
 
 
 def configure(parser) -> None:
@@ -112,7 +116,7 @@ def check_args(args) -> None:
             raise OlgaError(f"--character {path}: no such file")
 
 
-def plan_outputs(outputs, plot=None) -> list[tuple[Path, object]]:
+def plan_outputs(outputs, plot=None) -> list[tuple[Path, Exporter]]:
     """``(path, exporter)`` of each ``-o``, checked before anything is synthesised: a known
     suffix each, and no file written twice (two ``-o`` of one file, a glb's ``.wav`` companion,
     the ``--plot``)."""
@@ -120,7 +124,8 @@ def plan_outputs(outputs, plot=None) -> list[tuple[Path, object]]:
 
     from olga import export as exporters
 
-    plan, claimed = [], {}
+    plan: list[tuple[Path, Exporter]] = []
+    claimed: dict[str, str] = {}  # normalised absolute path -> the option that writes it
 
     def claim(path: Path, by: str) -> None:
         key = os.path.normcase(os.path.abspath(path))
@@ -192,7 +197,7 @@ def main(args) -> int:
     return 0
 
 
-def _streamed(args, text: str, plan) -> int:
+def _streamed(args, text: str, plan: list[tuple[Path, Exporter]]) -> int:
     """``olga say`` of a text, sentence by sentence (``olga.export.stream``): the outputs are
     written as the sentences come, or, without outputs, played as they come."""
     import signal

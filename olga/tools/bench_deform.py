@@ -51,10 +51,10 @@ def bench_character(n_vertices=100_000, n_deformators=40, share=0.05, seed=7) ->
         proto = int(idx[np.argmin(d2[idx])])
         kind = KINDS[i % 4]
         target = PointRef.at(centre + rng.normal(0, 30, 3))
-        extra = {"axis": (0.0, 0.0, 1.0)} if kind == "rotation" else {}
+        axis = (0.0, 0.0, 1.0) if kind == "rotation" else None
         pivot = PointRef.at(centre + (40.0, 0.0, 0.0)) if kind in ("rotation", "scaling") else None
         d = Deformator(kind, idx, w, pivot=pivot, prototype=PointRef(vertex=proto), target=target,
-                       **extra)
+                       axis=axis)
         params.append(Parameter(f"p{i}", "%", 0, 100, 0, "other", "", [d]))
     return Character("bench", v, tris, [Part("sheet", 0, len(tris))], params)
 
@@ -103,8 +103,8 @@ def side_by_side(fns: dict, rounds: int, every: dict | None = None) -> dict:
     every = every or {}
     for fn in fns.values():
         fn()
-    wall = {name: [] for name in fns}
-    cpu = {name: [] for name in fns}
+    wall: dict[str, list[float]] = {name: [] for name in fns}
+    cpu: dict[str, list[float]] = {name: [] for name in fns}
     for r in range(rounds):
         for name, fn in fns.items():
             if r % every.get(name, 1):

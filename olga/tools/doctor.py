@@ -10,6 +10,7 @@ reported with their fix but do not fail.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import platform
@@ -19,6 +20,10 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from packaging.requirements import Requirement
 
 #: seconds a probe may take before it is reported as hung
 TIMEOUT = 45.0
@@ -197,15 +202,16 @@ def _requirements():
     return dist, list(dist.requires or [])
 
 
-def _parse(req: str):
-    try:
-        from packaging.requirements import Requirement
-    except ImportError:
+def _parse(req: str) -> Requirement | None:
+    """``req`` parsed by packaging, else by pip's copy of packaging (a venv may have pip and not
+    packaging); None with neither."""
+    for name in ("packaging.requirements", "pip._vendor.packaging.requirements"):
         try:
-            from pip._vendor.packaging.requirements import Requirement
+            module = importlib.import_module(name)
         except ImportError:
-            return None
-    return Requirement(req)
+            continue
+        return module.Requirement(req)
+    return None
 
 
 def _installed(name: str) -> str | None:
@@ -242,20 +248,22 @@ def packages_part() -> tuple[Part, Part]:
                      "make setup (a checkout) or pip install olga"),
                 Part("extras", "warn", "unknown (olga is not installed)"))
     env = {"extra": ""}
-    have, bad, extras = [], [], {}
+    have: list[str] = []
+    bad: list[str] = []
+    extras: dict[str, list[tuple[str, str | None]]] = {}
     for text in reqs:
         req = _parse(text)
         if req is None:
             continue
-        marker = str(req.marker) if req.marker else ""
-        if "extra ==" in marker:
-            extra = marker.split("extra ==")[-1].strip().strip("'\"")
-            ok_env = req.marker.evaluate({"extra": extra})
-            if ok_env:
-                extras.setdefault(extra, []).append((req.name, _installed(req.name)))
-            continue
-        if req.marker is not None and not req.marker.evaluate(env):
-            continue
+        if req.marker is not None:
+            marker = str(req.marker)
+            if "extra ==" in marker:
+                extra = marker.split("extra ==")[-1].strip().strip("'\"")
+                if req.marker.evaluate({"extra": extra}):
+                    extras.setdefault(extra, []).append((req.name, _installed(req.name)))
+                continue
+            if not req.marker.evaluate(env):
+                continue
         version = _installed(req.name)
         if version is None:
             bad.append(f"{req.name} missing")
@@ -438,11 +446,11 @@ def diagnose(timeout: float = TIMEOUT) -> list[Part]:
         "av": Probe(AV_PROBE, env),
         "tk": Probe(TK_PROBE, env),
         "audio": Probe(AUDIO_PROBE, env),
-        "glx": Probe(GLX_PROBE, env) if os.environ.get("DISPLAY") else None,
     }
+    glx = Probe(GLX_PROBE, env) if os.environ.get("DISPLAY") else None
     parts = [python_part(), olga_part(), *packages_part()]
     parts += egl_parts(probes["egl"], probes["egl_default"], timeout)
-    parts.append(glx_part(probes["glx"], timeout))
+    parts.append(glx_part(glx, timeout))
     parts.append(tk_part(probes["tk"], timeout))
     parts.append(espeak_part(probes["espeak"], timeout))
     parts.append(av_part(probes["av"], timeout))
