@@ -25,8 +25,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 KINDS = ("rotation", "scaling", "translation", "pull", "morph")
+
+#: a point or a direction in mm, as plain floats (see "maths" below)
+Vec3 = tuple[float, float, float]
 
 _EPS = 1e-9
 #: the largest multiple of its offsets a morph takes in target mode
@@ -42,7 +46,7 @@ class PointRef:
     """
 
     vertex: int | None = None
-    point: tuple[float, float, float] | None = None
+    point: Vec3 | None = None
     landmark: str | None = None
 
     def __post_init__(self):
@@ -54,11 +58,13 @@ class PointRef:
         x, y, z = (float(c) for c in xyz)
         return cls(point=(x, y, z))
 
-    def resolve(self, positions: np.ndarray) -> tuple[float, float, float]:
+    def resolve(self, positions: np.ndarray) -> Vec3:
         """The point's current position (a 3-tuple of floats, mm)."""
         if self.vertex is not None:
             row = positions[self.vertex]
             return (float(row[0]), float(row[1]), float(row[2]))
+        if self.point is None:  # __post_init__ refuses it; a field assigned since can do it
+            raise ValueError("a control point with neither a vertex nor a point")
         return self.point
 
 
@@ -95,19 +101,21 @@ class Deformator:
     pivot: PointRef | None = None
     prototype: PointRef | None = None
     target: PointRef | None = None
-    axis: tuple[float, float, float] | None = None
+    axis: Vec3 | None = None
     axes: tuple[bool, bool, bool] = (True, True, True)
-    amount: float | tuple[float, float, float] | None = None
+    amount: float | Vec3 | None = None
     drive: tuple[float, float] = (0.0, 100.0)
     name: str = ""
     offsets: np.ndarray | None = None
-    # derived, rebuilt by prepare(): never saved
-    _index: object = field(default=None, init=False, repr=False, compare=False)
-    _w1: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
-    _w4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    # derived, rebuilt by prepare() (which __post_init__ calls): never saved
+    #: the influence as a slice when it is contiguous, else ``indices``
+    _index: slice | np.ndarray = field(init=False, repr=False, compare=False)
+    _w1: NDArray[np.float32] = field(init=False, repr=False, compare=False)  # (k,)
+    _w4: NDArray[np.float32] = field(init=False, repr=False, compare=False)  # (k, 4), w = 0
     _rigid: bool = field(default=False, init=False, repr=False, compare=False)
     _direct_xp: object = field(default=None, init=False, repr=False, compare=False)
-    _off4: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _off4: NDArray[np.float32] | None = field(default=None, init=False, repr=False,
+                                              compare=False)  # morph: (k, 4) weighted offsets
     _proto_row: int = field(default=-1, init=False, repr=False, compare=False)
     #: bumped by every :meth:`prepare`: derived data (evaluation plans) made from this
     #: deformator is stale when its version moved (weights or points changed in place)
@@ -140,6 +148,8 @@ class Deformator:
         self._w4[:, :3] = self._w1[:, None]
         self._rigid = bool(np.all(self.weights == 1.0))
         if self.kind == "morph":
+            if self.offsets is None:
+                raise ValueError(_check_morph(self) or "a morph needs offsets")
             self._off4 = np.zeros((idx.size, 4), dtype=np.float32)
             self._off4[:, :3] = self.offsets * self._w1[:, None]
             if self.prototype is not None and self.prototype.vertex is not None:
@@ -147,10 +157,12 @@ class Deformator:
                 self._proto_row = k if k < idx.size and idx[k] == self.prototype.vertex else -1
             return
         if self.direct and self.kind == "rotation":
+            if self.axis is None:
+                raise ValueError("a direct rotation needs an axis")
             angle = math.radians(float(np.asarray(self.amount).reshape(-1)[0]))
             self._direct_xp = (_unit(self.axis), angle)
         elif self.direct:
-            self._direct_xp = tuple(float(c) for c in self.amount)
+            self._direct_xp = tuple(float(c) for c in np.asarray(self.amount).reshape(-1))
 
     def activation(self, value: float) -> float:
         v0, v1 = self.drive
@@ -233,25 +245,32 @@ def _check_morph(d: Deformator) -> str | None:
 # deformator per frame.  The per-vertex work is numpy (see apply).
 
 
-def _sub(a, b):
+def _sub(a: Vec3, b: Vec3) -> Vec3:
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-def _dot(a, b) -> float:
+def _dot(a: Vec3, b: Vec3) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _cross(a, b):
+def _cross(a: Vec3, b: Vec3) -> Vec3:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def _scale(a, s: float):
+def _scale(a: Vec3, s: float) -> Vec3:
     return (a[0] * s, a[1] * s, a[2] * s)
 
 
-def _unit(a):
+def _unit(a: Vec3) -> Vec3:
     n = math.sqrt(_dot(a, a))
     return (a[0] / n, a[1] / n, a[2] / n)
+
+
+def missing_point(d: Deformator, what: str) -> ValueError:
+    """The error of a deformator evaluated without a control point its kind needs (:func:`check`
+    refuses such a definition; one edited in place after it was checked can get here)."""
+    name = f" {d.name!r}" if d.name else ""
+    return ValueError(f"the {d.kind} deformator{name} has no {what} point")
 
 
 def rotation_angle(pivot, proto, target, axis=None) -> tuple[tuple, float]:
@@ -338,15 +357,19 @@ def amount(d: Deformator, pos: np.ndarray):
     translation: mm; pull: the target point."""
     if d.kind == "morph":
         return morph_scale(d, pos)
-    if d.direct:
+    if d.target is None:  # direct mode
         return d._direct_xp
     target = d.target.resolve(pos)
     if d.kind == "pull":
         return target
+    if d.prototype is None:
+        raise missing_point(d, "prototype")
     proto = d.prototype.resolve(pos)
-    if d.kind == "rotation":
-        return rotation_angle(d.pivot.resolve(pos), proto, target, d.axis)
-    if d.kind == "scaling":
+    if d.kind in ("rotation", "scaling"):
+        if d.pivot is None:
+            raise missing_point(d, "pivot")
+        if d.kind == "rotation":
+            return rotation_angle(d.pivot.resolve(pos), proto, target, d.axis)
         return scale_factors(d.pivot.resolve(pos), proto, target, d.axes)
     delta = _sub(target, proto)  # translation
     if d.axis is not None:
@@ -362,6 +385,10 @@ def morph_scale(d: Deformator, pos: np.ndarray) -> float:
     a little is still matched; a far target does not blow the shape up)."""
     if d.target is None:
         return 1.0
+    if d.prototype is None:
+        raise missing_point(d, "prototype")
+    if d._off4 is None:
+        raise ValueError(_check_morph(d) or "a morph without offsets")
     o = d._off4[d._proto_row]
     t = d.target.resolve(pos)
     p = d.prototype.resolve(pos)
@@ -377,6 +404,8 @@ def _apply_morph(pos4: np.ndarray, d: Deformator, activation: float) -> None:
     k = activation * morph_scale(d, pos4)
     if k == 0.0:
         return
+    if d._off4 is None:
+        raise ValueError(_check_morph(d) or "a morph without offsets")
     pos4[d._index] += d._off4 * np.float32(k)  # a slice, or unique sorted indices
 
 
@@ -388,18 +417,23 @@ def full_transform(d: Deformator, xp, activation: float, pos: np.ndarray) -> np.
         axis, angle = xp
         if angle == 0.0:
             return None
+        if d.pivot is None:
+            raise missing_point(d, "pivot")
         return affine(rotation_rows(axis, angle * activation), d.pivot.resolve(pos))
     if d.kind == "translation":
         return affine(_IDENTITY, _ORIGIN, _scale(xp, activation))
     if d.kind == "scaling":
+        if d.pivot is None:
+            raise missing_point(d, "pivot")
         sx, sy, sz = (1.0 + (f - 1.0) * activation for f in xp)
         return affine(((sx, 0.0, 0.0), (0.0, sy, 0.0), (0.0, 0.0, sz)), d.pivot.resolve(pos))
     # pull: x + A (t - x), or only along the axis: x + A k k^T (t - x); affine in x
     if d.axis is None:
         proj = _IDENTITY
     else:
-        k = _unit(d.axis)
-        proj = tuple(tuple(k[r] * k[c] for c in range(3)) for r in range(3))
+        kx, ky, kz = _unit(d.axis)
+        proj = ((kx * kx, kx * ky, kx * kz), (ky * kx, ky * ky, ky * kz),
+                (kz * kx, kz * ky, kz * kz))
     linear = tuple(tuple((r == c) - activation * proj[r][c] for c in range(3)) for r in range(3))
     shift = tuple(activation * _dot(proj[r], xp) for r in range(3))
     return affine(linear, _ORIGIN, shift)
@@ -463,6 +497,8 @@ def _rotate_weighted(x4: np.ndarray, d: Deformator, xp, activation: float, pos4)
     """Rotation where each vertex turns by its own angle, theta * A * wi, about the axis
     through the pivot: into a frame (u, v, k) around the pivot, turn (u, v), back."""
     axis, angle = xp
+    if d.pivot is None:
+        raise missing_point(d, "pivot")
     frame = orthonormal_frame(axis)
     pivot = np.asarray(d.pivot.resolve(pos4))
     to_frame = np.eye(4)

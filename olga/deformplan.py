@@ -38,8 +38,10 @@ from __future__ import annotations
 
 import copy
 import threading
+from collections.abc import Callable, Iterator
 
 import numpy as np
+from numpy.typing import NDArray
 
 from olga import deform
 from olga.deform import Deformator, PointRef
@@ -81,8 +83,8 @@ def membership_cells(n: int, influences: list[np.ndarray]) -> tuple[np.ndarray, 
         records = np.ascontiguousarray(keys).view(np.dtype((np.void, 8 * words))).reshape(-1)
         cells, cell_of = np.unique(records, return_inverse=True)
         cells = cells.view(np.uint64).reshape(-1, words)
-    j = np.arange(m)
-    members = (cells[:, j // 63] >> (j % 63).astype(np.uint64)) & np.uint64(1)
+    bit = np.arange(m)
+    members = (cells[:, bit // 63] >> (bit % 63).astype(np.uint64)) & np.uint64(1)
     return np.asarray(cell_of).reshape(-1).astype(np.int64), members.astype(bool)
 
 
@@ -165,6 +167,11 @@ def _remap(ref: PointRef | None, rank: np.ndarray) -> PointRef | None:
     return PointRef(vertex=int(rank[ref.vertex]), landmark=ref.landmark)
 
 
+#: what :meth:`Step.blocks` gives per block of rows: ``write_back(y4)`` stores the new rows of
+#: gathered ones; None when the rows are a view of the working array (written in place)
+WriteBack = Callable[[np.ndarray], None] | None
+
+
 class Step:
     """One deformator on the working array.  ``d`` is the original; ``work`` the same
     deformator with its influence and control points in working positions (what the maths of
@@ -172,13 +179,15 @@ class Step:
 
     def __init__(self, d: Deformator, rank: np.ndarray):
         self.d = d
+        #: the deformator's version when the step was made (the step is stale once it moved)
+        self.version = d.version
         positions = rank[d.indices]
         sort = np.argsort(positions, kind="stable")
         positions = positions[sort]
         weights = d.weights[sort]
         work = copy.copy(d)  # checked already: only the vertex numbering changes
         work.indices, work.weights = positions, weights
-        if getattr(d, "offsets", None) is not None:  # per-influence rows follow the sort
+        if d.offsets is not None:  # per-influence rows follow the sort
             work.offsets = np.ascontiguousarray(d.offsets[sort])
         work.pivot, work.prototype, work.target = (
             _remap(d.pivot, rank), _remap(d.prototype, rank), _remap(d.target, rank))
@@ -186,11 +195,13 @@ class Step:
         self.work = work
         self.runs = runs(positions)
         self.gather = len(self.runs) > MAX_RUNS
+        #: ``(k,) int64`` working positions of the influence, sorted (a gathered step reads
+        #: and writes its rows through them)
+        self.index = positions
+        self.run_weights: list[NDArray[np.float32]] = []
         if self.gather:
-            self.index = positions
             self.run_weights = [weights]
         else:
-            self.run_weights = []
             for a, b in self.runs:
                 w = np.zeros(b - a, dtype=np.float32)
                 lo, hi = np.searchsorted(positions, (a, b))
@@ -201,19 +212,30 @@ class Step:
     def prepare(self) -> None:
         """Per-run data of the kind (called once, after ``runs`` and ``run_weights``)."""
 
-    def blocks(self, pos4: np.ndarray):
-        """``(rows (k, 4) float32 view or gathered copy, weights (k,), write_back)`` per run."""
+    def blocks(self, pos4: np.ndarray) -> Iterator[tuple[np.ndarray, int, WriteBack]]:
+        """``(rows (k, 4) float32 view or gathered copy, run number, write_back)`` per run."""
         if self.gather:
             rows = pos4.view(_ROW).reshape(-1)
             x4 = rows[self.index].view(np.float32).reshape(-1, 4)
 
-            def back(y4, rows=rows, index=self.index):
+            def back(y4: np.ndarray, rows: np.ndarray = rows, index: np.ndarray = self.index
+                     ) -> None:
                 rows[index] = y4.view(_ROW).reshape(-1)
 
             yield x4, 0, back
             return
         for i, (a, b) in enumerate(self.runs):
             yield pos4[a:b], i, None
+
+    @staticmethod
+    def add_shift(x4: np.ndarray, shift: np.ndarray, back: WriteBack) -> None:
+        """Add ``shift (k, 4) float32`` to the rows ``x4`` of a block of :meth:`blocks`: in
+        place on a view, else through ``back`` (``shift`` is overwritten with the sum)."""
+        if back is None:
+            x4 += shift
+        else:
+            shift += x4
+            back(shift)
 
     def apply(self, pos4: np.ndarray, activation: float) -> None:
         """Apply the step with activation A to the working rows ``pos4`` in place."""
@@ -249,11 +271,7 @@ class AffineStep(Step):
                 continue
             y4 -= x4  # the reference's blend, x + w (x M - x), with the same roundings
             y4 *= self.w4[i]
-            if back is None:
-                x4 += y4
-            else:
-                y4 += x4
-                back(y4)
+            self.add_shift(x4, y4, back)
 
 
 class WeightedRotationStep(Step):
@@ -270,6 +288,8 @@ class WeightedRotationStep(Step):
         axis, angle = deform.amount(d, pos4)
         if angle == 0.0:
             return
+        if d.pivot is None:
+            raise deform.missing_point(d, "pivot")
         frame = deform.orthonormal_frame(axis)  # columns u, v, k
         pivot = np.asarray(d.pivot.resolve(pos4))
         to_plane = np.zeros((4, 2), dtype=np.float32)
@@ -290,12 +310,7 @@ class WeightedRotationStep(Step):
             db = a * sin
             db += b * cos_1
             ab[0], ab[1] = da, db
-            t = ab.T @ from_plane
-            if back is None:
-                x4 += t
-            else:
-                t += x4
-                back(t)
+            self.add_shift(x4, ab.T @ from_plane, back)
 
 
 class MorphStep(Step):
@@ -303,8 +318,10 @@ class MorphStep(Step):
     the offsets laid out per run like the weights (zero rows in the gaps)."""
 
     def prepare(self) -> None:
-        self.off4 = []
+        self.off4: list[NDArray[np.float32]] = []
         positions, off4 = self.work.indices, self.work._off4
+        if off4 is None:
+            raise ValueError(deform.check(self.work) or "a morph without offsets")
         if self.gather:
             self.off4.append(off4)
             return
@@ -318,12 +335,12 @@ class MorphStep(Step):
         k = activation * deform.morph_scale(self.work, pos4)
         if k == 0.0:
             return
-        k = np.float32(k)
+        k32 = np.float32(k)
         if self.gather:
-            pos4[self.index] += self.off4[0] * k
+            pos4[self.index] += self.off4[0] * k32
             return
         for (a, b), o in zip(self.runs, self.off4, strict=True):
-            pos4[a:b] += o * k
+            pos4[a:b] += o * k32
 
 
 class ReferenceStep(Step):
@@ -350,9 +367,7 @@ STEPS = {
 
 
 def step_for(d: Deformator, rank: np.ndarray) -> Step:
-    step = STEPS.get(d.kind, ReferenceStep)(d, rank)
-    step.version = d.version  # the deformator as it was prepared when the step was made
-    return step
+    return STEPS.get(d.kind, ReferenceStep)(d, rank)
 
 
 # --------------------------------------------------------------------------- the plan
