@@ -42,6 +42,7 @@ def _reference_words(path: Path):
 
 def test_the_recordings_are_there():
     assert len(LIBRIVOX) == 5 and GOFORWARD[0].stat().st_size > 50000
+    assert len(sorted(DATA.glob("cards-*.wav"))) == 5
     total = sum(f.stat().st_size for f in DATA.iterdir())
     assert total < 2_000_000
     assert "Licence" in (DATA / "README.md").read_text() or "licence" in (
@@ -221,6 +222,78 @@ def test_second_pass_reaches_closures_the_phone_decoder_missed(aligned):
     assert counts[True][0] >= counts[False][0] + 2, counts
     assert counts[True][0] / counts[True][1] >= 0.6, counts
     assert counts[True][2] <= 0.04, counts
+
+
+def test_the_spectral_classifier_hears_labial_closures_in_held_out_speech():
+    """the labial-vs-not frame classifier (trained on other texts) on eSpeak NG and Piper
+    speech of a held-out sentence: most /p b m/ closures get a closure interval, and few
+    closure intervals fall where the sentence has no /p b m/"""
+    from olga.speech.backends import labial_model
+    from olga.speech.bench_sources import HELDOUT_TEXTS
+
+    found = labials = stray = runs = 0
+    for voice in ("en-us", "piper"):
+        ref = tts.synthesize(HELDOUT_TEXTS[1], voice=voice)
+        x16 = recorded.resample(ref.samples, ref.sample_rate, 16000)
+        got = labial_model.closures(x16)
+        marks = [s for s in ref.segments if s.phoneme in ("p", "b", "m")]
+        found += sum(any(a < s.end + 0.04 and b > s.start - 0.04 for a, b, _ in got)
+                     for s in marks)
+        labials += len(marks)
+        stray += sum(not any(a < s.end + 0.04 and b > s.start - 0.04 for s in marks)
+                     for a, b, _ in got)
+        runs += len(got)
+    assert labials >= 20 and found / labials >= 0.55, (found, labials, stray, runs)
+    assert stray <= 0.3 * runs, (stray, runs)
+
+
+def test_the_second_pass_on_held_out_speech():
+    """audio alone on sentences and a speaker nothing was tuned or trained on (eSpeak NG and
+    Piper saying bench_sources.HELDOUT_TEXTS, CMU's cards recordings): the second pass reaches
+    more /p b m/ closures than the phone decoder alone, and closes the lips where the reference
+    has no /p b m/ or pause on at most 6 % of frames (4.3 % seen in a run)"""
+    from olga.speech.bench_sources import HELDOUT_TEXTS
+
+    refs = [tts.synthesize(HELDOUT_TEXTS[k], voice=v) for k in (0, 3) for v in ("en-us",
+                                                                                "piper")]
+    refs.append(recorded.align(DATA / "cards-005.wav", (DATA / "cards-005.txt").read_text()))
+    rules = get_model("rules")
+    counts = {}
+    for second in (False, True):
+        hit = total = false = frames = 0
+        for ref in refs:
+            tracks = rules.tracks(recorded.recognize((ref.samples, ref.sample_rate),
+                                                     second_pass=second))
+            h, t = measure.closure_hits(ref, tracks)
+            f, n = measure.false_closures(ref, tracks)
+            hit, total, false, frames = hit + h, total + t, false + f, frames + n
+        counts[second] = (hit, total, false / frames)
+    assert counts[True][1] >= 35, counts
+    assert counts[True][0] >= counts[False][0] + 4, counts
+    assert counts[True][0] / counts[True][1] >= 0.65, counts
+    assert counts[True][2] <= 0.06, counts
+
+
+def test_a_broken_labial_model_table_is_a_clear_error(tmp_path, monkeypatch):
+    from olga.speech.backends import labial_model
+
+    bad = tmp_path / "labial_model.json"
+    bad.write_text('{"mean": [0.0], "scale": [1.0], "weights": [1.0], "bias": 0, '
+                   '"threshold": 0.9, "shortest_s": 0.02, "longest_s": 0.25}')
+    monkeypatch.setattr(labial_model, "TABLE", bad)
+    labial_model.model.cache_clear()
+    try:
+        with pytest.raises(OlgaError, match=r"labial_model.json.*\(1,\) weights, expected "
+                                            r"\(112,\)"):
+            labial_model.model()
+        bad.write_text("{")
+        labial_model.model.cache_clear()
+        with pytest.raises(OlgaError, match="cannot be read.*train_labial.py"):
+            labial_model.model()
+    finally:
+        labial_model.model.cache_clear()
+    monkeypatch.undo()
+    assert labial_model.model().weights.shape == (112,)
 
 
 def test_textgrid_round_trip_is_exact(aligned, tmp_path):

@@ -18,7 +18,9 @@ Keys (None where the extra is not installed):
   recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches the
   reference's, per kind of reference, the share of /p b m/ closures reached within 40 ms, and
   the frames shown closed with no /p b m/ or pause of the reference within 40 ms (the cost);
-  ``phones_first_pass_*`` the same without the second pass;
+  ``phones_first_pass_*`` the same without the second pass; ``phones_heldout_*`` (and
+  ``phones_heldout_first_pass_*``) the same on material nothing was tuned or trained on:
+  ``HELDOUT_TEXTS`` said by eSpeak NG and Piper, goforward.raw and CMU's cards recordings;
 - ``listen_*``: the live chain (:func:`live`); ``listen_window_*`` the same driving a real
   main window (:func:`window_listen`, where there is a display).
 """
@@ -41,6 +43,14 @@ PIPER_TEXTS = (
     "Five vivid violets survived the fever of February, if a fine view appears.",
 )
 PHONE_TEXT = "A papa, a baba, a mama. Maybe the baby bought a lamp and a map."
+#: audio alone, held out: texts no threshold or model of the phone decoding was chosen or
+#: trained on (tools/train_labial.py refuses them), said by eSpeak NG and Piper
+HELDOUT_TEXTS = (
+    "Bring me a bottle of warm milk from the cupboard, but keep the lamp lit.",
+    "My brother bought a bumpy blue bike; maybe we will ride it by the pond.",
+    "Combine the apples and plums, then pour the mixture into a big bowl.",
+    "Imagine a moment of calm: bubbles pop, a small boat drifts, birds hum.",
+)
 #: the real recordings of the tests (a checkout only: the figures are left out elsewhere)
 DATA = paths.ROOT / "tests" / "data" / "speech"
 
@@ -113,6 +123,13 @@ def _takes():
     return takes
 
 
+def _heldout_takes():
+    """Human recordings no part of the phone decoding was tuned or trained on: CMU's cards
+    (another speaker) and goforward.raw."""
+    return [(f, f.with_suffix(".txt").read_text().strip())
+            for f in sorted(DATA.glob("cards-*.wav"))]
+
+
 def recordings() -> dict:
     import json
 
@@ -171,6 +188,13 @@ def recordings() -> dict:
         refs["piper"] = [tts.synthesize(PHONE_TEXT, voice="piper")]
     for second, pre in ((True, "phones"), (False, "phones_first_pass")):
         out.update(_phones(refs, rules, second, pre))
+    # held out: texts, voices' sentences and recordings not used for choosing or training
+    held = {"recordings": utts[5:] + [recorded.align(f, text) for f, text in _heldout_takes()],
+            "espeak": [tts.synthesize(t, voice="en-us") for t in HELDOUT_TEXTS]}
+    if piper_available():
+        held["piper"] = [tts.synthesize(t, voice="piper") for t in HELDOUT_TEXTS]
+    for second, pre in ((True, "phones_heldout"), (False, "phones_heldout_first_pass")):
+        out.update(_phones(held, rules, second, pre))
     return out
 
 

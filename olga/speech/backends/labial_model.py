@@ -1,0 +1,191 @@
+"""Lip closures heard in the spectrum: a labial-vs-not classifier of 10 ms frames (audio alone).
+
+The phone decoder (first pass) and the forced re-scoring of waveform closures
+(:mod:`olga.speech.backends.labial`, second pass) decide "labial or not" from PocketSphinx's
+acoustic model, which hears eSpeak's weak /m b/ murmurs as silence and puts many /b m/ in the
+wrong place.  The acoustics of a bilabial closure are simple and speaker-independent enough
+for a small linear model to see them:
+
+- a low-frequency murmur (nasal, or the voice bar of /b/) or a silence, with little energy
+  above 1 kHz;
+- formant transitions into and out of the closure that *fall* (the lips lengthen the vocal
+  tract: F2 and F3 drop towards a low locus), where alveolars and velars rise or pinch;
+- a weak release burst with a flat or falling spectrum (alveolar bursts rise to 4-6 kHz,
+  velar bursts are compact at 1.5-3 kHz).
+
+:func:`features` describes every 10 ms frame (PocketSphinx's frames: frame ``k`` is the 25 ms
+Hann window starting at sample ``160 k`` of the 16 kHz audio) by 16 log band energies
+(mel-spaced, 80-7600 Hz) relative to the loudest sound of the recording, at seven offsets
+from -80 to +80 ms (so the transitions and the burst on both sides are seen), 112 numbers.
+:func:`probability` is a logistic model over those (weights in ``tables/labial_model.json``,
+written by ``tools/train_labial.py`` from synthetic speech of many eSpeak NG voices and Piper
+and from the aligned LibriVox recordings; the texts of ``olga bench speech``'s held-out figures
+are not among them).  :func:`closures` turns the frame probabilities into closure intervals,
+and :func:`add_closures` puts them into a decoded phone list where it has no labial.
+
+Times in seconds; audio ``int16`` mono at 16 kHz.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from olga.errors import OlgaError
+
+SR = 16000
+HOP = 160  # 10 ms: PocketSphinx's frame
+WIN = 400  # 25 ms
+NFFT = 512
+N_BANDS = 16
+OFFSETS = (-8, -4, -2, 0, 2, 4, 8)  # frames (10 ms) of context
+FLOOR_DB = -60.0  # band levels relative to the recording's loud frames are clipped here
+TABLE = Path(__file__).resolve().parent.parent / "tables" / "labial_model.json"
+LABIAL = frozenset({"P", "B", "M"})
+#: what the phone decoder calls a bilabial closure it misplaces (a stop, a nasal, a silence,
+#: the weak /v/ and /dh/); a closure is put only where these cover MIN_CLOSURE_LIKE of it
+CLOSURE_LIKE = frozenset({"P", "T", "K", "B", "D", "G", "M", "N", "NG", "V", "DH"})
+MIN_CLOSURE_LIKE = 0.5
+_SILENCE = ("SIL", "<sil>", "<s>", "</s>")
+
+
+def frame_times(n: int) -> np.ndarray:
+    """``(n,)`` the centre (s) of each of ``n`` frames."""
+    return (np.arange(n) * HOP + WIN / 2) / SR
+
+
+def _mel_filters() -> np.ndarray:
+    """``(N_BANDS, NFFT // 2 + 1)`` triangular filters, mel-spaced over 80-7600 Hz."""
+    def mel(f):
+        return 2595.0 * np.log10(1.0 + np.asarray(f) / 700.0)
+
+    def hz(m):
+        return 700.0 * (10.0 ** (np.asarray(m) / 2595.0) - 1.0)
+
+    edges = hz(np.linspace(mel(80.0), mel(7600.0), N_BANDS + 2))
+    f = np.fft.rfftfreq(NFFT, 1.0 / SR)
+    lo, mid, hi = edges[:-2, None], edges[1:-1, None], edges[2:, None]
+    return np.maximum(0.0, np.minimum((f - lo) / (mid - lo), (hi - f) / (hi - mid)))
+
+
+def band_levels(x16: np.ndarray) -> np.ndarray:
+    """``(n, N_BANDS) float32``: log band energies (dB) of each frame, relative to the 98th
+    percentile of the recording's frame energies, clipped below at ``FLOOR_DB``."""
+    x = np.asarray(x16, np.float32)
+    if x.size < WIN:
+        x = np.pad(x, (0, WIN - x.size))
+    n = 1 + (x.size - WIN) // HOP
+    idx = np.arange(WIN)[None, :] + HOP * np.arange(n)[:, None]
+    frames = x[idx] * np.hanning(WIN).astype(np.float32)
+    power = np.abs(np.fft.rfft(frames, NFFT, axis=1)) ** 2
+    bands = 10.0 * np.log10(power @ _mel_filters().T + 1.0)
+    total = 10.0 * np.log10(power.sum(axis=1) + 1.0)
+    top = float(np.percentile(total, 98))
+    return np.maximum(bands - top, FLOOR_DB).astype(np.float32)
+
+
+def features(x16: np.ndarray) -> np.ndarray:
+    """``(n, len(OFFSETS) * N_BANDS) float32``: each frame's band levels and its neighbours'
+    (see the module docstring); beyond the ends the floor level."""
+    b = band_levels(x16)
+    n = b.shape[0]
+    far = max(abs(o) for o in OFFSETS)
+    pad = np.concatenate([np.full((far, N_BANDS), FLOOR_DB, np.float32), b,
+                          np.full((far, N_BANDS), FLOOR_DB, np.float32)])
+    return np.concatenate([pad[far + o:far + o + n] for o in OFFSETS], axis=1)
+
+
+@dataclass(frozen=True)
+class Model:
+    """The classifier: ``z = (features - mean) / scale``, log-odds ``z @ weights + bias``
+    (``mean, scale, weights (d,) float32``); closures are runs of frames at ``threshold`` or
+    more, ``shortest_s`` to ``longest_s`` long."""
+
+    mean: np.ndarray
+    scale: np.ndarray
+    weights: np.ndarray
+    bias: float
+    threshold: float
+    shortest_s: float
+    longest_s: float
+
+
+@lru_cache(maxsize=1)
+def model() -> Model:
+    """The trained model of ``tables/labial_model.json``."""
+    try:
+        doc = json.loads(TABLE.read_text())
+        m = Model(np.array(doc["mean"], np.float32), np.array(doc["scale"], np.float32),
+                  np.array(doc["weights"], np.float32), float(doc["bias"]),
+                  float(doc["threshold"]), float(doc["shortest_s"]), float(doc["longest_s"]))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise OlgaError(f"{TABLE}: the labial model cannot be read ({exc}); "
+                        f"python tools/train_labial.py writes it") from exc
+    d = len(OFFSETS) * N_BANDS
+    if not m.mean.shape == m.scale.shape == m.weights.shape == (d,):
+        raise OlgaError(f"{TABLE}: the labial model has {m.weights.shape} weights, "
+                        f"expected ({d},)")
+    return m
+
+
+def logit(feats: np.ndarray, m: Model | None = None) -> np.ndarray:
+    """``(n,)`` the model's log-odds of a labial closure at each frame of ``feats``."""
+    m = m if m is not None else model()
+    return ((feats - m.mean) / m.scale) @ m.weights + m.bias
+
+
+def probability(x16: np.ndarray, m: Model | None = None) -> np.ndarray:
+    """``(n,)`` the probability of a labial closure at each 10 ms frame of ``x16``."""
+    return 1.0 / (1.0 + np.exp(-logit(features(x16), m)))
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
+                    strict=True))
+
+
+def closures(x16: np.ndarray, m: Model | None = None) -> list[tuple[float, float, float]]:
+    """``[(start, end, mean probability)]``: runs of frames whose probability (smoothed over
+    three frames) is at least the model's threshold, ``shortest_s`` to ``longest_s`` long."""
+    m = m if m is not None else model()
+    p = probability(x16, m)
+    if p.size >= 3:
+        p = np.convolve(np.pad(p, 1, mode="edge"), np.ones(3) / 3.0, mode="valid")
+    out = []
+    t = frame_times(p.size)
+    half = HOP / SR / 2
+    for a, z in _runs(p >= m.threshold):
+        length = (z - a) * HOP / SR
+        if m.shortest_s - 1e-9 <= length <= m.longest_s + 1e-9:
+            out.append((float(t[a] - half), float(t[z - 1] + half), float(p[a:z].mean())))
+    return out
+
+
+def _is_silence(phone: str) -> bool:
+    return phone in _SILENCE or phone.startswith(("+", "["))
+
+
+def add_closures(x16: np.ndarray, phones: list[tuple[str, float, float]],
+                 m: Model | None = None) -> list[tuple[str, float, float]]:
+    """``phones`` (decoded ``[(ARPAbet or SIL, start, end)]``) with a labial put over every
+    closure :func:`closures` finds that no decoded /P B M/ overlaps: "M" where the decoder
+    heard a nasal there, else "B"."""
+    from olga.speech.backends.labial import _put
+
+    out = list(phones)
+    for a, b, _ in closures(x16, m):
+        over = [p for p, s, e in phones if s < b and e > a]
+        if any(p in LABIAL for p in over):
+            continue
+        like = sum(min(b, e) - max(a, s) for p, s, e in phones
+                   if s < b and e > a and (p in CLOSURE_LIKE or _is_silence(p)))
+        if like < MIN_CLOSURE_LIKE * (b - a):  # the decoder heard a vowel, a glide, a
+            continue  # fricative there: its manner of articulation wins
+        name = "M" if any(p in ("N", "NG") for p in over) else "B"
+        out = _put(out, name, a, b)
+    return out

@@ -1,0 +1,161 @@
+"""Train the labial-vs-not frame classifier of olga/speech/backends/labial_model.py.
+
+    python tools/train_labial.py [--out olga/speech/tables/labial_model.json]
+
+Training material, all with known phones:
+- eSpeak NG speech of TRAIN_TEXTS in nine English voices at two rates (phoneme truth from the
+  synthesizer's events);
+- Piper speech of the same texts (its own alignments), when olga[piper] is installed;
+- the five LibriVox recordings of tests/data/speech, aligned with their transcripts.
+The texts of ``olga bench speech``'s held-out figures (``bench_sources.HELDOUT_TEXTS``), the
+cards recordings and goforward.raw are not used here; the check below refuses an overlap.
+
+Labels per 10 ms frame: 1 inside the acoustic closure of a /p b m/ (olga.speech.align's
+landmarks: the silence, voice bar or murmur on the waveform); left out (weight 0) near the
+closure's edges and over the rest of the labial segment; 0 everywhere else (pauses included).
+The model: logistic regression on standardised features, L2-regularised, classes weighted to
+balance, fitted with L-BFGS (scipy).  Deterministic for the same synthesized audio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from olga.speech.backends import labial_model as lm  # noqa: E402
+
+TRAIN_TEXTS = (
+    "A papa, a baba, a mama. Happy puppy, stop it.",
+    "The upper apple is a pipe. Keep the map up, Pam.",
+    "Ample lamps, simple hoops, a tip, a cup of pepper, spin the top, apart, deep pool.",
+    "Peter picked a peck of pickled peppers; a pair of pink pigs sleep in the park.",
+    "Please pass the paper, pay the porter, and open the pale purple parcel.",
+    "Five vivid violets survived the fever of February, if a fine view appears.",
+    "Good morning, my name is Olga. I am a cartoon robot, and I can tell you almost everything "
+    "about microwave ovens.",
+    "Put the food in the middle of the plate, cover it, and choose a power level that suits "
+    "the dish. Metal pans must never go inside, because they make sparks.",
+    "Bob grabbed a tub of butter and a bag of beans; the cab was humming above the mob.",
+    "Tom and Tim made some jam. The numb thumb of the lamb. Ben, Dan and Meg nodded.",
+    "Debbie dug a deep ditch; Gabby gave a good gift. Rob ate a ripe tomato and a bun.",
+    "Sam's mum hummed a tune at the summit, a gentle song from the amber hills of home.",
+    "Never mind the noon gong, Nina; the men and women went down to the tent by the dam.",
+    "Abby, Eddie and Aggie sat by the tub, the tug and the tide, dabbing, daubing, digging.",
+)
+VOICES = ("en-us", "en", "en-us+f3", "en+m3", "en-gb-x-rp", "en-us+m5", "en-029",
+          "en-gb-scotland", "en+f4")
+RATES = (150, 195)
+
+
+def labels(u) -> tuple[np.ndarray, np.ndarray]:
+    """``(y (n,), w (n,))`` per frame of ``u``'s 16 kHz audio: target and weight."""
+    from olga.speech import align
+    from olga.speech.backends import recorded
+
+    x16 = recorded.resample(u.samples, u.sample_rate, lm.SR)
+    n = lm.band_levels(x16).shape[0]
+    t = lm.frame_times(n)
+    y = np.zeros(n)
+    w = np.ones(n)
+    for seg in u.segments:
+        if seg.phoneme in ("p", "b", "m"):
+            w[(t >= seg.start - 0.02) & (t <= seg.end + 0.02)] = 0.0
+    for mark in align.acoustic_landmarks(u.samples, u.sample_rate, u.segments,
+                                         ("p", "b", "m")):
+        a, b = mark.onset + 0.01, mark.release - 0.01
+        if b <= a:
+            a = b = (mark.onset + mark.release) / 2
+        inside = (t >= a - 0.005) & (t <= b + 0.005)
+        y[inside] = 1.0
+        w[inside] = 1.0
+    return y, w
+
+
+def material() -> list:
+    from olga.speech import bench_sources, tts
+    from olga.speech.backends import recorded
+
+    overlap = set(TRAIN_TEXTS) & set(bench_sources.HELDOUT_TEXTS)
+    if overlap:
+        raise SystemExit(f"training texts overlap the held-out ones: {overlap}")
+    utts = []
+    for voice in VOICES:
+        for rate in RATES:
+            utts += [tts.synthesize(text, voice=voice, rate=rate) for text in TRAIN_TEXTS]
+    if bench_sources.piper_available():
+        utts += [tts.synthesize(text, voice="piper") for text in TRAIN_TEXTS]
+    for f in sorted(bench_sources.DATA.glob("librivox-*.wav")):
+        utts.append(recorded.align(f, f.with_suffix(".txt").read_text().strip()))
+    return utts
+
+
+def fit(X: np.ndarray, y: np.ndarray, w: np.ndarray, l2: float = 1.0) -> tuple[np.ndarray,
+                                                                                 float]:
+    """Weighted, class-balanced, L2 logistic regression on standardised ``X``."""
+    from scipy.optimize import minimize
+
+    pos = w * (y > 0.5)
+    neg = w * (y <= 0.5)
+    sw = pos / max(pos.sum(), 1.0) + neg / max(neg.sum(), 1.0)
+    sw = sw / sw.sum()
+
+    def loss(theta):
+        beta, b0 = theta[:-1], theta[-1]
+        z = X @ beta + b0
+        # log(1 + e^z) - y z, stably
+        f = np.logaddexp(0.0, z) - y * z
+        p = 1.0 / (1.0 + np.exp(-z))
+        g = sw * (p - y)
+        value = float(sw @ f) + 0.5 * l2 / X.shape[0] * float(beta @ beta)
+        grad = np.concatenate([X.T @ g + l2 / X.shape[0] * beta, [g.sum()]])
+        return value, grad
+
+    r = minimize(loss, np.zeros(X.shape[1] + 1), jac=True, method="L-BFGS-B",
+                 options={"maxiter": 2000})
+    return r.x[:-1], float(r.x[-1])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(lm.TABLE))
+    ap.add_argument("--l2", type=float, default=1.0)
+    ap.add_argument("--threshold", type=float, default=0.92)
+    args = ap.parse_args(argv)
+    from olga.speech.backends import recorded
+
+    Xs, ys, ws = [], [], []
+    utts = material()
+    for u in utts:
+        x16 = recorded.resample(u.samples, u.sample_rate, lm.SR)
+        y, w = labels(u)
+        Xs.append(lm.features(x16))
+        ys.append(y)
+        ws.append(w)
+    X, y, w = np.concatenate(Xs), np.concatenate(ys), np.concatenate(ws)
+    mean = X[w > 0].mean(axis=0)
+    scale = X[w > 0].std(axis=0) + 1e-3
+    beta, b0 = fit((X - mean) / scale, y, w, args.l2)
+    doc = {"about": "labial-vs-not frame classifier (olga/speech/backends/labial_model.py), "
+                    "written by tools/train_labial.py",
+           "utterances": len(utts), "frames": int(w.sum()), "closure_frames": int(y.sum()),
+           "l2": args.l2, "threshold": args.threshold, "shortest_s": 0.02, "longest_s": 0.25,
+           "mean": [round(float(v), 4) for v in mean],
+           "scale": [round(float(v), 4) for v in scale],
+           "weights": [round(float(v), 5) for v in beta], "bias": round(b0, 5)}
+    from olga.fileio import atomic_write
+
+    text = "{\n" + ",\n".join(f"{json.dumps(k)}: {json.dumps(v)}" for k, v in doc.items()) + "\n}\n"
+    atomic_write(args.out, text.encode())
+    print(f"{len(utts)} utterances, {int(w.sum())} frames ({int(y.sum())} closed) -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
