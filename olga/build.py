@@ -16,9 +16,9 @@ import numpy as np
 
 from olga.character import Character, Joint, Parameter, Part
 from olga.deform import Deformator, PointRef
+from olga.maths import vec3
 
 RGBA = tuple[float, float, float, float]
-Vec3 = tuple[float, float, float]
 
 
 @dataclass
@@ -106,7 +106,7 @@ class CharacterBuilder:
         return p
 
     def joint(self, name, pivot, parent=None) -> Joint:
-        j = Joint(name, cast(Vec3, tuple(float(c) for c in pivot)), parent)
+        j = Joint(name, vec3(pivot), parent)
         self.joints.append(j)
         return j
 

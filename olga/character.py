@@ -86,6 +86,11 @@ class Joint:
     parent: str | None = None
 
 
+#: what :meth:`Character.replace` may change: the constructor's arguments
+_FIELDS = frozenset({"name", "rest_vertices", "triangles", "parts", "parameters", "landmarks",
+                     "joints", "vertex_colors", "metadata"})
+
+
 class Character:
     """A mesh plus its ordered parameters and named landmarks.  See the module docstring."""
 
@@ -135,19 +140,23 @@ class Character:
         no one writes them in place).  The derived data (normal solver, homogeneous rest
         positions) is kept when the mesh it depends on is unchanged, so an editor that makes a
         new character per edit does not rebuild it."""
-        fields = {"name": self.name, "rest_vertices": self.rest_vertices,
-                  "triangles": self.triangles, "parts": self.parts,
-                  "parameters": self.parameters, "landmarks": self.landmarks,
-                  "joints": self.joints, "vertex_colors": self.vertex_colors,
-                  "metadata": self.metadata}
-        unknown = set(changes) - set(fields)
+        unknown = set(changes) - _FIELDS
         if unknown:
             raise TypeError(f"Character.replace: unknown field(s) {', '.join(sorted(unknown))}")
-        fields.update(changes)
         # a deformator of this character was checked when it was made; its vertices are
         # checked again against the (maybe new) mesh
         checked = frozenset(id(d) for p in self.parameters for d in p.deformators)
-        new = Character(**fields, _checked=checked)
+        new = Character(
+            changes.get("name", self.name),
+            changes.get("rest_vertices", self.rest_vertices),
+            changes.get("triangles", self.triangles),
+            changes.get("parts", self.parts),
+            changes.get("parameters", self.parameters),
+            changes.get("landmarks", self.landmarks),
+            changes.get("joints", self.joints),
+            changes.get("vertex_colors", self.vertex_colors),
+            changes.get("metadata", self.metadata),
+            _checked=checked)
         if new.triangles is self.triangles:
             new._normals = self._normals  # it depends on the triangles only
         if new.rest_vertices is self.rest_vertices:
@@ -240,9 +249,9 @@ class Character:
                     ref = getattr(d, role)
                     if ref is not None and ref.vertex is not None and not 0 <= ref.vertex < n:
                         return f"{dw}.{role}: vertex {ref.vertex} out of range (n = {n})"
-        for i, j in enumerate(self.joints):
-            if j.parent is not None and j.parent not in joint_names:
-                return f"joints[{i}] ({j.name}).parent: no joint named {j.parent!r}"
+        for i, joint in enumerate(self.joints):
+            if joint.parent is not None and joint.parent not in joint_names:
+                return f"joints[{i}] ({joint.name}).parent: no joint named {joint.parent!r}"
         return None
 
     # ------------------------------------------------------------------ look-ups

@@ -27,10 +27,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from olga.maths import Vec3, vec3
+
 KINDS = ("rotation", "scaling", "translation", "pull", "morph")
 
-#: a point or a direction in mm, as plain floats (see "maths" below)
-Vec3 = tuple[float, float, float]
 
 _EPS = 1e-9
 #: the largest multiple of its offsets a morph takes in target mode
@@ -55,8 +55,7 @@ class PointRef:
 
     @classmethod
     def at(cls, xyz) -> PointRef:
-        x, y, z = (float(c) for c in xyz)
-        return cls(point=(x, y, z))
+        return cls(point=vec3(xyz))
 
     def resolve(self, positions: np.ndarray) -> Vec3:
         """The point's current position (a 3-tuple of floats, mm)."""

@@ -3,7 +3,9 @@ each.
 
 - :func:`smoothstep`: GLSL's cubic step (fades, blinks, weight maps; the editor's brush
   profiles, ``editor.meshops.falloff``, are built on the same curve);
-- :func:`unit`: vectors scaled to length 1 (normals, directions).
+- :func:`unit`: vectors scaled to length 1 (normals, directions);
+- :data:`Vec3`, :func:`vec3`: a point or direction as three Python floats (the per-frame
+  control-point maths of :mod:`olga.deform` works on these).
 
 Scalars in, scalars out where the callers are per-frame (Python arithmetic beats numpy for one
 number); arrays in, arrays out otherwise.  No loops over elements.
@@ -12,6 +14,16 @@ number); arrays in, arrays out otherwise.  No loops over elements.
 from __future__ import annotations
 
 import numpy as np
+
+#: a point (mm) or a direction as plain floats
+Vec3 = tuple[float, float, float]
+
+
+def vec3(xyz) -> Vec3:
+    """``xyz`` (three numbers: a sequence, a ``(3,)`` array) as a :data:`Vec3`; ValueError
+    unless there are exactly three."""
+    x, y, z = (float(c) for c in xyz)
+    return (x, y, z)
 
 
 def smoothstep(edge0: float, edge1: float, x):

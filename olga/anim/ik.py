@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from olga.errors import OlgaError
-from olga.maths import unit
+from olga.maths import unit, vec3
 
 DIRECTIONS = {
     "left": (1.0, 0.0, 0.0),
@@ -151,7 +151,7 @@ class Kinematics:
                 self._extra[v] = len(self.probes) + len(self._extra)
                 anchors.append(v)
         all_probes = self.probes + [
-            Probe(tuple(float(c) for c in character.rest_vertices[v]), v) for v in self._extra]
+            Probe(vec3(character.rest_vertices[v]), v) for v in self._extra]
         self._all = all_probes
         self.rest = np.array([pr.rest for pr in all_probes], dtype=np.float64).reshape(-1, 3)
         weights, rotations, params = [], [], []
@@ -305,7 +305,7 @@ class Arm:
         if tip_name not in character.landmarks:
             raise IKError(f"character {character.name!r} has no landmark {tip_name!r} to point with")
         tip = int(character.landmarks[tip_name])
-        rest_tip = tuple(float(c) for c in character.rest_vertices[tip])
+        rest_tip = vec3(character.rest_vertices[tip])
         probe = Kinematics(character, [Probe(rest_tip, tip)])
         chain = [n for n in names if n in probe.params]
         if len(chain) < 2:
@@ -317,7 +317,7 @@ class Arm:
         probes = [Probe(rest_tip, tip)]
         if wrist is not None:
             after = max(_last_order(character, n) for n in wrist_params)
-            probes.append(Probe(tuple(wrist), tip, after))
+            probes.append(Probe(wrist, tip, after))
         self.kin = Kinematics(character, probes)
         self.chain = chain
         self.free = np.array([n in chain for n in self.kin.params])
@@ -555,5 +555,10 @@ def cached(character, kind: str, side: str | None = None):
     cache = character.__dict__.setdefault("_ik_cache", {})
     key = (kind, side)
     if key not in cache:
-        cache[key] = Arm(character, side) if kind == "arm" else Gaze(character)
+        if kind != "arm":
+            cache[key] = Gaze(character)
+        elif side is None:
+            raise IKError("an arm is on one side: give side 'left' or 'right'")
+        else:
+            cache[key] = Arm(character, side)
     return cache[key]

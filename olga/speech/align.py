@@ -303,17 +303,17 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
         core_hi = max(core_lo + 1, min(int(np.searchsorted(times, seg.end)), hi))
         k = core_lo + int(np.argmin(db[core_lo:core_hi]))
         # reference levels of the adjacent sounds (their sounding part)
-        sounding_prev = prev is not None and not prev.is_pause
-        sounding_next = nxt is not None and not nxt.is_pause
-        ref_l = _ref(times, db, prev.start, times[k]) if sounding_prev else None
-        ref_r = _ref(times, db, times[k], nxt.end) if sounding_next else None
+        left = prev if prev is not None and not prev.is_pause else None  # None: silence
+        right = nxt if nxt is not None and not nxt.is_pause else None
+        ref_l = _ref(times, db, left.start, times[k]) if left is not None else None
+        ref_r = _ref(times, db, times[k], right.end) if right is not None else None
         if ref_l is None and ref_r is None:
             continue
         # between vowels the louder one sets the level (as the tables were measured); next to
         # a consonant or a pause, the adjacent sound alone
         louder = max(r for r in (ref_l, ref_r) if r is not None)
-        vowel_l = ref_l is not None and _is_vowel(prev.phoneme)
-        vowel_r = ref_r is not None and _is_vowel(nxt.phoneme)
+        vowel_l = left is not None and ref_l is not None and _is_vowel(left.phoneme)
+        vowel_r = right is not None and ref_r is not None and _is_vowel(right.phoneme)
         both = vowel_l and vowel_r
         thr_l = (louder if both or ref_l is None else ref_l) - drop
         thr_r = (louder if both or ref_r is None else ref_r) - drop
@@ -340,8 +340,8 @@ def acoustic_landmarks(samples, sample_rate, segments, names=("p", "b", "m"), se
         # anywhere in the silence: no edge is seen, the estimate is the bound (or the event)
         # after another stop the silence may be that stop's closure: the lips' part is hidden
         after_stop = prev is not None and prev.phoneme in STOPS and how != "frication"
-        onset_seen = bool(db[k] < thr_l and not cut_a and sounding_prev and not after_stop)
-        release_seen = bool(db[k] < thr_r and not cut_b and (sounding_next or how == "silence"))
+        onset_seen = bool(db[k] < thr_l and not cut_a and left is not None and not after_stop)
+        release_seen = bool(db[k] < thr_r and not cut_b and (right is not None or how == "silence"))
         onset = float(times[a]) - edge if onset_seen else (
             float(times[a]) if ref_l is None else seg.start)
         release = float(times[b]) + edge if release_seen else (
@@ -397,8 +397,8 @@ class SyncRow:
 
     @property
     def errors(self) -> tuple[float | None, float | None]:
-        return tuple(v - a if s else None
-                     for v, a, s in zip(self.visual, self.acoustic, self.seen, strict=True))
+        (v0, v1), (a0, a1), (s0, s1) = self.visual, self.acoustic, self.seen
+        return (v0 - a0 if s0 else None, v1 - a1 if s1 else None)
 
 
 def synchrony(samples, sample_rate, segments, track_times, track_values,
