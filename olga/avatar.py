@@ -49,7 +49,7 @@ def avatar_table() -> dict:
 def _sample_poses(c, rng, count=160) -> list[dict]:
     """Poses the basis is fitted on: each parameter alone at four values, the jaw with the
     closures, and random speech combinations."""
-    poses = [{}]
+    poses: list[dict[str, float]] = [{}]
     for p in c.parameters:
         if p.group == "body":
             continue
@@ -274,7 +274,10 @@ def read_morph_gltf(path) -> dict | None:
     nodes = doc.get("nodes", [])
     scene = doc.get("scenes", [{}])[doc.get("scene", 0)] if doc.get("scenes") else {
         "nodes": list(range(len(nodes)))}
-    verts, parts, targets, base = [], [], {}, 0
+    verts: list[np.ndarray] = []  # (k, 3) mm per POSITION accessor
+    parts: list[tuple[str, np.ndarray, tuple, bool]] = []  # name, faces, rgba, double-sided
+    targets: dict[str, list[tuple[int, np.ndarray]]] = {}  # name -> (first vertex, deltas)
+    base = 0
     materials = doc.get("materials", [])
     found_landmarks = {}
 
@@ -367,12 +370,14 @@ def import_avatar(path, name: str | None = None):
         while pname in seen:
             pname, k = f"{base}_{k}", k + 1
         seen.add(pname)
-        parts.append(Part(pname, first, len(faces), tuple(float(c) for c in rgba), bool(two)))
+        r, g, b, a = (float(c) for c in rgba)
+        parts.append(Part(pname, first, len(faces), (r, g, b, a), bool(two)))
         tris.append(faces)
         first += len(faces)
     lm = dict(data["landmarks"])
     table = avatar_table()
-    system = max(("arkit", "oculus"), key=lambda s: len(set(targets) & set(table[s]["names"])))
+    system: str | None = max(("arkit", "oculus"),
+                             key=lambda s: len(set(targets) & set(table[s]["names"])))
     if not set(targets) & set(table[system]["names"]):
         system = None
     if system and not {"upper_lip_center", "lower_lip_center"} <= set(lm):
@@ -398,30 +403,34 @@ def import_avatar(path, name: str | None = None):
             defs = []
             for t in live:
                 d = targets[t["target"]] * t.get("gain", 1.0)
-                kw = {"drive": (float(t.get("from", 0.0)), float(t["to"]))}
+                drive = (float(t.get("from", 0.0)), float(t["to"]))
                 mode = t.get("mode", "direct")
+                prototype: PointRef | None = None
+                target: PointRef | None = None
+                lower_lip: int | None = None  # target mode: the prototype vertex
                 if mode == "target":
                     low, up = lm.get("lower_lip_center"), lm.get("upper_lip_center")
                     if low is None or up is None or np.abs(d[low]).max() < 1e-6:
                         notes.append(f"{param}: no lip landmarks, {t['target']} in direct mode")
                     else:
-                        kw.update(prototype=PointRef(vertex=low, landmark="lower_lip_center"),
-                                  target=PointRef(vertex=up, landmark="upper_lip_center"))
+                        lower_lip = low
+                        prototype = PointRef(vertex=low, landmark="lower_lip_center")
+                        target = PointRef(vertex=up, landmark="upper_lip_center")
                 elif mode == "remaining":  # closes what is still open: its own end as target
                     pv = int(np.argmax(np.linalg.norm(d, axis=1)))
-                    kw.update(prototype=PointRef(vertex=pv), target=PointRef.at(v[pv] + d[pv]))
-                dd = morph(t["target"], d, **kw)
+                    prototype, target = PointRef(vertex=pv), PointRef.at(v[pv] + d[pv])
+                dd = morph(t["target"], d, drive=drive, prototype=prototype, target=target)
                 if dd is not None:
                     defs.append(dd)
                     used.add(t["target"])
-                if dd is not None and mode == "target" and "prototype" in kw:
+                if dd is not None and lower_lip is not None:
                     # what a linear shape cannot reach over a turned jaw: the lower lip's
                     # region moved the rest of the way (weights: the closing shape's own size)
                     size = np.linalg.norm(d, axis=1)
-                    w = np.clip(size / max(size[kw["prototype"].vertex], 1e-9), 0.0, 1.0)
+                    w = np.clip(size / max(size[lower_lip], 1e-9), 0.0, 1.0)
                     idx = np.flatnonzero(w > 0.01)
                     defs.append(Deformator("translation", idx, w[idx].astype(np.float32),
-                                           prototype=kw["prototype"], target=kw["target"],
+                                           prototype=prototype, target=target,
                                            name=f"{t['target']}: the rest of the way"))
             params.append(Parameter(param, spec["unit"], float(spec["min"]), float(spec["max"]),
                                     0.0, spec["group"], f"{system} blendshapes: "

@@ -277,25 +277,26 @@ def solve(block: Block, plans: dict) -> tuple[dict[str, float], list[str]]:
         refs = ([c.ref] if c.ref is not None else []) + c.refs
         lead = refs[0]
         for r in refs[1:]:
-            _check_ref(block, plans, r, c.where)
-            if r.behaviour is None:
+            point = _check_ref(block, plans, r, c.where)
+            if point is None:
                 raise BMLError(f"{c.where}: <sync ref=\"{r}\">: a time cannot be moved; "
                                "put it first (it leads)")
-            if r.sync in cons[r.behaviour]:
+            bid, sync = point
+            if sync in cons[bid]:
                 warnings.append(f"{c.where}: {r} is constrained twice; the behaviour's own "
                                 "attribute wins")
                 continue
-            cons[r.behaviour][r.sync] = Ref(lead.behaviour, lead.sync, lead.offset - r.offset,
-                                            lead.block)
+            cons[bid][sync] = Ref(lead.behaviour, lead.sync, lead.offset - r.offset, lead.block)
     starts: dict[str, float] = {}
     visiting: list[str] = []
 
     def time_of(ref: Ref, where: str) -> float:
-        if ref.behaviour is None:
+        point = _check_ref(block, plans, ref, where)
+        if point is None:  # seconds after the block's start
             return ref.offset
-        _check_ref(block, plans, ref, where)
-        resolve(ref.behaviour)
-        return starts[ref.behaviour] + _offset(plans[ref.behaviour], ref.sync) + ref.offset
+        bid, sync = point
+        resolve(bid)
+        return starts[bid] + _offset(plans[bid], sync) + ref.offset
 
     def resolve(bid: str) -> None:
         if bid in starts:
@@ -305,6 +306,8 @@ def solve(block: Block, plans: dict) -> tuple[dict[str, float], list[str]]:
             raise BMLError(f"block {block.id}: the constraints form a cycle ({cycle})")
         visiting.append(bid)
         b = block.get(bid)
+        if b is None:  # plans and constraints are made from the block's own behaviours
+            raise BMLError(f"block {block.id}: no behaviour {bid!r}")
         own = sorted(cons[bid].items(), key=lambda kv: _order(plans[bid], kv[0]))
         if not own:
             starts[bid] = 0.0
@@ -339,6 +342,8 @@ def solve(block: Block, plans: dict) -> tuple[dict[str, float], list[str]]:
     for c in block.constraints:
         if c.kind == "synchronize":
             continue
+        if c.ref is None:  # the parser refuses it
+            raise BMLError(f"{c.where}: attribute ref is missing")
         pivot = time_of(c.ref, c.where) - (shift if c.ref.behaviour is None else 0)
         for r in c.refs:
             t = time_of(r, c.where)
@@ -371,9 +376,11 @@ def _check_sync(plan, sync: str, where: str) -> None:
                        f"(it has {', '.join(names)})")
 
 
-def _check_ref(block: Block, plans: dict, ref: Ref, where: str) -> None:
+def _check_ref(block: Block, plans: dict, ref: Ref, where: str) -> tuple[str, str] | None:
+    """``(behaviour id, sync point)`` of a reference to a behaviour of ``block``, checked
+    (BMLError); None for a time in seconds."""
     if ref.behaviour is None:
-        return
+        return None
     if ref.block is not None and ref.block != block.id:
         raise BMLError(f'{where}: "{ref}" refers to block {ref.block}: references to other '
                        'blocks are not supported (use composition="APPEND")')
@@ -381,4 +388,7 @@ def _check_ref(block: Block, plans: dict, ref: Ref, where: str) -> None:
         known = ", ".join(plans) or "none"
         raise BMLError(f'{where}: "{ref}": no behaviour "{ref.behaviour}" in block '
                        f"{block.id} (it has {known})")
+    if ref.sync is None:  # the parser gives one with every behaviour
+        raise BMLError(f'{where}: "{ref}" names no sync point')
     _check_sync(plans[ref.behaviour], ref.sync, where)
+    return ref.behaviour, ref.sync

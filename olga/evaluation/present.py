@@ -13,16 +13,24 @@ that was answered; running again with the same subject resumes after the last an
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import re
 import sys
 import time
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from olga import wav
 from olga.errors import OlgaError
 from olga.evaluation import stimuli as S
+
+if TYPE_CHECKING:
+    import tkinter as tk
+
+    from PIL import ImageTk
 
 RESPONSE_FIELDS = ["subject", "trial", "index", "file", "consonant", "vowel", "condition", "snr",
                    "response", "correct", "rt_s", "time"]
@@ -167,6 +175,17 @@ def audio_available() -> str | None:
 # ---------------------------------------------------------------------------- the window
 
 
+@dataclass
+class _Showing:
+    """The trial on screen in :func:`run_window` (its Tk callbacks share it)."""
+
+    frames: list = field(default_factory=list)  # [(h, w, 3) uint8]
+    fps: float = 25.0
+    t0: float = 0.0  # time.perf_counter() when it started
+    t_end: float | None = None  # when its last frame was shown: the reaction time starts
+    photo: ImageTk.PhotoImage | None = None  # on screen (Tk shows it while Python holds it)
+
+
 def run_window(study: Study, *, silent: bool = False, pause: float = 0.6, hook=None) -> int:
     """Present the remaining trials of ``study`` in a Tk window.  Returns an exit status.
 
@@ -208,16 +227,16 @@ def run_window(study: Study, *, silent: bool = False, pause: float = 0.6, hook=N
     grid = tk.Frame(root)
     grid.pack(padx=8, pady=8)
     player = Player()
-    state = {"t0": 0.0, "photo": None, "media": None, "after": None}
-    buttons = {}
+    showing = _Showing()
+    buttons: dict[str, tk.Button] = {}
 
     def enable(on: bool) -> None:
         for b in buttons.values():
             b.configure(state=tk.NORMAL if on else tk.DISABLED)
 
     def show(frame) -> None:
-        state["photo"] = ImageTk.PhotoImage(Image.fromarray(frame))
-        picture.configure(image=state["photo"])
+        photo = showing.photo = ImageTk.PhotoImage(Image.fromarray(frame))
+        picture.configure(image=photo)
 
     def start_trial() -> None:
         cur = study.current()
@@ -230,39 +249,40 @@ def run_window(study: Study, *, silent: bool = False, pause: float = 0.6, hook=N
         status.set(f"trial {trial} of {study.total}")
         enable(False)
         frames, fps, samples, sr = load_media(study.folder / stim.file)
-        state["media"] = (frames, fps)
+        showing.frames, showing.fps = frames, fps
         show(frames[0])
         if len(samples) and not reason:
             player.start(Utterance(samples, sr, ()))
-        state["t0"] = time.perf_counter()
+        showing.t0 = time.perf_counter()
         tick()
 
     def now() -> float:
         t = player.time() if not reason else None
-        return t if t is not None else time.perf_counter() - state["t0"]
+        return t if t is not None else time.perf_counter() - showing.t0
 
     def tick() -> None:
-        frames, fps = state["media"]
+        frames, fps = showing.frames, showing.fps
         k = int(now() * fps)
         if k >= len(frames):
             show(frames[-1])
             player.stop()
-            state["t_end"] = time.perf_counter()
+            showing.t_end = time.perf_counter()
             enable(True)
             return
         show(frames[k])
-        state["after"] = root.after(max(1, int(1000 / fps / 2)), tick)
+        root.after(max(1, int(1000 / fps / 2)), tick)
 
     def answer(consonant: str) -> None:
         enable(False)
-        rt = time.perf_counter() - state.get("t_end", time.perf_counter())
+        end = showing.t_end if showing.t_end is not None else time.perf_counter()
+        rt = time.perf_counter() - end
         study.answer(consonant, rt)
         root.after(int(pause * 1000), start_trial)
 
     for i, c in enumerate(S.CONSONANTS):
         label, word = S.LABELS[c]
         b = tk.Button(grid, text=f"{label}\n({word})", width=7, height=2,
-                      command=lambda c=c: answer(c), state=tk.DISABLED)
+                      command=functools.partial(answer, c), state=tk.DISABLED)
         b.grid(row=i // 9, column=i % 9, padx=3, pady=3)
         buttons[c] = b
     root.protocol("WM_DELETE_WINDOW", root.destroy)

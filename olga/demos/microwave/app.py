@@ -17,12 +17,16 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from olga import cliargs
 from olga.demos.microwave import dialogue, layout
 from olga.demos.microwave.ovens import BY_KEY, OVENS
 from olga.errors import OlgaError
 from olga.tclbridge import quote
+
+if TYPE_CHECKING:
+    from olga.demos.microwave.asr import Recognizer
 
 #: Tcl procedures the demo defines in its interpreter (its own: in a client's interpreter
 #: when remote) and then uses
@@ -174,7 +178,7 @@ def main(args) -> int:
     return window.run(inputs, args)
 
 
-def recogniser():
+def recogniser() -> Recognizer:
     from olga.demos.microwave.asr import Recognizer
 
     return Recognizer(dialogue.jsgf())

@@ -4,12 +4,20 @@ it.  With ``--remote`` Olga is in the server's window and this one shows the res
 
 from __future__ import annotations
 
+import functools
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from olga.demos.microwave import app, layout
 from olga.demos.microwave.ovens import OVENS
 from olga.errors import OlgaError
+
+if TYPE_CHECKING:
+    import numpy as np
+    import sounddevice as sd
+
+    from olga.demos.microwave.asr import Recognizer
 
 BG = "#f4f1ea"
 
@@ -60,11 +68,11 @@ class DemoWindow:
         if session is not None:
             from olga.app.window import Animator, make_view
 
-            self.view = make_view(self.view_frame, session)
-            self.view.widget.pack(fill="both", expand=True)
+            view = self.view = make_view(self.view_frame, session)
+            view.widget.pack(fill="both", expand=True)
             from olga.anim import idle
 
-            self.animator = Animator(session, lambda v, vals: self.view.show(v), root.after,
+            self.animator = Animator(session, lambda v, vals: view.show(v), root.after,
                                      root.after_cancel, keep_alive=lambda: idle.active(session))
             self.animator.wake()
         else:
@@ -77,7 +85,7 @@ class DemoWindow:
                                 font=("TkDefaultFont", 16, "bold"))
         for o, (x, y) in zip(OVENS, layout.SLOTS, strict=True):
             draw_oven(self.canvas, o, x, y)
-            self.canvas.tag_bind(o.key, "<Button-1>", lambda e, k=o.key: self.clicked(k))
+            self.canvas.tag_bind(o.key, "<Button-1>", functools.partial(self._click, o.key))
         bottom = tk.Frame(root, background=BG)
         bottom.pack(fill="x")
         self.entry = tk.Entry(bottom, font=("TkDefaultFont", 12))
@@ -92,8 +100,9 @@ class DemoWindow:
                                   background="#fffdf8")
         self.transcript.pack(fill="x", padx=6, pady=(0, 6))
         self.controller = app.Controller(stage, geom, report=self.say)
-        self.recorder = None
-        self._rec = None
+        self.recorder: sd.InputStream | None = None  # while the talk button is held
+        self._chunks: list[np.ndarray] = []  # (k, 1) int16 blocks recorded so far
+        self._rec: Recognizer | None = None
         root.update_idletasks()
         self.controller.setup()
 
@@ -126,6 +135,9 @@ class DemoWindow:
         except OlgaError as exc:
             self.say(f"(error: {exc})")
         self._after_answer()
+
+    def _click(self, key: str, _event) -> None:
+        self.clicked(key)
 
     def clicked(self, key: str) -> None:
         self.highlight(key)
@@ -218,7 +230,11 @@ def run(inputs, args) -> int:
             root.after(delay, spoken)
         delay += 4500
     if args.screenshot:
-        root.after(delay + 1200, lambda: (_screenshot(root, args.screenshot), root.destroy()))
+        def shoot_and_close() -> None:
+            _screenshot(root, args.screenshot)
+            root.destroy()
+
+        root.after(delay + 1200, shoot_and_close)
     try:
         root.mainloop()
     except tkinter.TclError:
