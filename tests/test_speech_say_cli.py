@@ -8,7 +8,7 @@ import corrupt
 import pytest
 
 from olga import cli
-from olga.speech import ssml
+from olga.speech import ssml, streaming
 
 #: (label, arguments after "say", what the one-line message says)
 BAD_SAYS = [
@@ -22,7 +22,12 @@ BAD_SAYS = [
     ("plot not .png", ["hello", "--plot", "out/p.txt"], "ending in .png"),
     ("plot .txt here", ["hello", "--plot", "p.txt"], "ending in .png"),
     ("text not UTF-8", ["\udcff\udcfe hello", "-o", "x.wav"], "not valid UTF-8 (byte 0xff"),
-    ("text too long", ["a" * (ssml.MAX_TEXT + 1), "-o", "x.wav"], "characters; at most"),
+    ("text too long whole", ["a" * (ssml.MAX_TEXT + 1), "--no-stream", "-o", "x.wav"],
+     "characters; at most 50000 are spoken at once"),
+    ("text too long streamed", ["a" * (streaming.MAX_STREAM_TEXT + 1), "-o", "x.wav"],
+     "characters; at most 5000000 are spoken in one stream"),
+    ("transcript too long", ["--audio", "a.wav", "--text", "a" * (ssml.MAX_TEXT + 1), "-o",
+                             "x.json"], "characters; at most 50000 are spoken at once"),
     ("track rate 1e9", ["hello", "-o", "x.json", "--track-rate", "1e9"], "--track-rate 1e+09 is outside 1..2000"),
     ("track rate nan", ["hello", "-o", "x.json", "--track-rate", "nan"], "--track-rate nan is outside 1..2000"),
     ("track rate 0", ["hello", "-o", "x.json", "--track-rate", "0"], "--track-rate 0 is outside 1..2000"),
@@ -86,3 +91,17 @@ def test_a_break_within_the_limit_is_spoken(tmp_path):
 @pytest.mark.skipif(os.geteuid() != 0, reason="/sys is read-only only for root in a container")
 def test_sys_is_refused_for_root_too(tmp_path, capsys):
     assert cli.main(["say", "hi", "-o", "/sys/x.wav"]) == 2
+
+
+def test_a_text_over_the_whole_path_limit_is_taken_when_streamed(tmp_path):
+    """Sentence by sentence (the default) a text may be 100 times longer than said whole."""
+    from olga.batch.jobs import say_namespace
+    from olga.errors import OlgaError
+    from olga.speech import say_cli
+
+    long = "A papa and a baba. " * (ssml.MAX_TEXT // 19 + 100)
+    out = str(tmp_path / "x.wav")
+    say_cli.check_args(say_namespace([long, "-o", out]))  # no error: the stream's limit
+    with pytest.raises(OlgaError, match="at most 50000 are spoken at once"):
+        say_cli.check_args(say_namespace([long, "--no-stream", "-o", out]))
+    assert list(tmp_path.iterdir()) == []

@@ -87,7 +87,8 @@ LIMITS = (("rate", 80, 450), ("pitch", 0, 100), ("smoothing", 0.25, 4.0),
 
 def check_args(args) -> None:
     """Refuse bad arguments before anything is spoken or written: numbers out of range (NaN
-    and infinities too), text that cannot be spoken (``olga.speech.ssml``), outputs that
+    and infinities too), text that cannot be spoken (``olga.speech.ssml``; a text said sentence
+    by sentence, the default, up to ``streaming.MAX_STREAM_TEXT`` characters), outputs that
     cannot be written or have no exporter, a plot that is not a .png, a character file that
     is not there."""
     import math
@@ -101,9 +102,16 @@ def check_args(args) -> None:
         value = getattr(args, name, None)
         if value is not None and not (math.isfinite(value) and lo <= value <= hi):
             raise OlgaError(f"--{name.replace('_', '-')} {value:g} is outside {lo:g}..{hi:g}")
-    for text in (args.text, getattr(args, "transcript", None)):
-        if text is not None:
-            check_text(text, args.ssml)
+    if args.text is not None:
+        if args.audio is None and getattr(args, "stream", False):
+            from olga.speech.streaming import check_text as check_streamed
+
+            check_streamed(args.text, args.ssml)  # said sentence by sentence: its own limit
+        else:
+            check_text(args.text, args.ssml)
+    transcript = getattr(args, "transcript", None)
+    if transcript is not None:
+        check_text(transcript, args.ssml)
     outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
     for out in outputs:
         exporters.for_path(out)
