@@ -354,3 +354,88 @@ def test_piper_streams_by_sentence_the_same_way():
     ref = get_model("rules").tracks(utterance)
     for name in rules.PARAMETERS:
         assert np.max(np.abs(tracks[name].values - ref[name].values)) < 1e-6, name
+
+
+def test_the_first_sentence_is_written_before_anything_passes_over_the_whole_text(
+        tmp_path, monkeypatch):
+    """With the progress bar on (a terminal) the sentences are counted once the first one is
+    in the files, not before: the first audio of a long text does not wait for its length."""
+    import io
+
+    from olga import export as exporters
+    from olga.export import stream
+
+    seen: list[str] = []
+
+    class Order:
+        def stream(self, request, path):
+            return self
+
+        def add(self, part):
+            seen.append(f"part {part.index}")
+
+        def close(self):
+            return None
+
+        def abort(self):
+            pass
+
+    counted = streaming.sentence_count
+
+    def count(*args, **kw):
+        seen.append("count")
+        return counted(*args, **kw)
+
+    monkeypatch.setattr(streaming, "sentence_count", count)
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    wav_path = tmp_path / "a.wav"
+    plan = [(wav_path, exporters.for_path(wav_path)), ("order", Order())]
+    result = stream.say(exporters.Speech(TEXT, None, {}), plan, progress=True)
+    assert seen == ["part 0", "count", "part 1", "part 2", "part 3", "part 4"]
+    assert result["sentences"] == 5 and "5/5 sentences" in sys.stderr.getvalue()
+    assert wave.open(str(wav_path)).getnframes() == result["samples"]
+
+
+def test_olga_say_plays_the_sentences_it_writes_to_a_file(capsys):
+    """``olga say TEXT`` (no outputs) plays the sentences of ``olga say TEXT -o x.wav``: the
+    same pieces, phonemes and pauses between them (eSpeak NG's length varies by a few ms from
+    one synthesis to the next, so not sample for sample), each started or queued as soon as it
+    is synthesised."""
+    import warnings
+
+    from olga import export as exporters
+    from olga.speech import say_cli
+    from olga.speech.audio import Player
+
+    class Heard(Player):  # the real player (silent here: no sound card), what it was given
+        def __init__(self):
+            super().__init__(open_stream=self._no_device)
+            self.given: list = []
+
+        @staticmethod
+        def _no_device(sample_rate, callback):
+            raise RuntimeError("no sound card in the test")
+
+        def start(self, utterance):
+            self.given.append(utterance)
+            super().start(utterance)
+
+        def enqueue(self, utterance):
+            self.given.append(utterance)
+            super().enqueue(utterance)
+
+    text = "A papa. A baba, a mama."
+    _n, stream = streaming.stream(text)
+    written = [p.utterance for p in stream]
+    player = Heard()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert say_cli._play_streamed(exporters.Speech(text, None, {}), player=player) == 0
+    assert len(player.given) == len(written) == 2
+    for heard, file in zip(player.given, written, strict=True):
+        assert [s.phoneme for s in heard.segments] == [s.phoneme for s in file.segments]
+        assert abs(heard.duration - file.duration) < 0.02
+    assert player.duration == pytest.approx(sum(u.duration for u in written), abs=0.03)
+    printed = capsys.readouterr().out.splitlines()
+    assert printed == [" ".join(s.phoneme for s in u.segments if not s.is_pause)
+                       for u in written]

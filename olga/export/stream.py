@@ -105,19 +105,21 @@ def say(request: Speech, plan: list, plot: str | None = None, progress: bool | N
     from olga.speech import sentences, streaming
 
     show = want_progress(progress)
+    t0 = time.perf_counter()
+    cut = sentences.MAX_CHARS if max_chars is None else max_chars
+    # the text is cut as it is read: nothing passes over the whole text before the first
+    # sentence is out (the bar's count of sentences is made after it)
     count, parts = streaming.stream(
         request.text, voice=request.voice, rate=request.rate, pitch=request.pitch,
         ssml=request.ssml, model=request.model, track_rate=request.track_rate,
-        smoothing=request.smoothing,
-        max_chars=sentences.MAX_CHARS if max_chars is None else max_chars,
-        count=show)  # the bar needs the number; without it the first sentence comes sooner
+        smoothing=request.smoothing, max_chars=cut, count=False)
     sinks: list = []
     for path, exporter in plan:
         sink = exporter.stream(request, path)
         sinks.append((path, sink if sink is not None else Collect(exporter, request, path)))
     if plot:
         sinks.append((Path(plot), Collect(None, request, Path(plot), plot=True)))
-    bar = StreamProgress(count, len(request.text)) if show else None
+    bar: StreamProgress | None = None
     done = samples = phonemes = 0
     rate = 0
     chars = 0
@@ -131,6 +133,10 @@ def say(request: Speech, plan: list, plot: str | None = None, progress: bool | N
             samples += part.samples
             rate = part.sample_rate
             phonemes += len(part.utterance.segments)
+            if show and bar is None:  # the first sentence is written: now count them all
+                count = streaming.sentence_count(request.text, request.ssml, cut)
+                bar = StreamProgress(count, len(request.text))
+                bar.t0 = t0
             chars = _chars_done(request.text, part, done, count)
             if bar is not None:
                 bar.update(done, chars, samples / rate)

@@ -32,7 +32,8 @@ from typing import TYPE_CHECKING
 from olga.errors import OlgaError
 
 if TYPE_CHECKING:
-    from olga.export.base import Exporter
+    from olga.export.base import Exporter, Speech
+    from olga.speech.audio import Player
 
 
 def configure(parser) -> None:
@@ -249,29 +250,35 @@ def _streamed(args, text: str, plan: list[tuple[Path, Exporter]]) -> int:
     return 0
 
 
-def _play_streamed(request) -> int:
+def _play_streamed(request: Speech, player: Player | None = None) -> int:
     """Play the text through the speakers as its sentences are synthesised (each fetched
-    shortly before the sound before it runs out) and print its phonemes."""
-    from olga.speech import streaming
-    from olga.speech.audio import Player
+    shortly before the sound before it runs out) and print its phonemes.  The same sentences
+    and sound as ``olga say TEXT -o x.wav``; no tracks are computed (nothing shows them), so
+    the first sound waits only for the first sentence's synthesis.  ``player``: an
+    ``olga.speech.audio.Player`` (a new one by default)."""
+    from olga.speech import audio, sentences, streaming
 
-    _count, parts = streaming.stream(request.text, voice=request.voice, rate=request.rate,
-                                     pitch=request.pitch, ssml=request.ssml,
-                                     model=request.model, track_rate=request.track_rate,
-                                     smoothing=request.smoothing)
-    player = Player()
+    ssml = request.ssml or request.text.lstrip().startswith("<speak")
+    streaming.check_text(request.text, ssml)
+    if not request.text.strip():
+        raise OlgaError("nothing to say: the text is empty")
+    cut = sentences.iter_split(request.text, ssml=ssml)  # as it is read: no pass over the whole
+    said = streaming.utterances(cut, request.voice, request.rate, request.pitch, ssml)
+    player = audio.Player() if player is None else player
     queued = 0.0
     try:
-        for part in parts:
+        for utterance in said:
             if queued == 0.0:
-                player.start(part.utterance)
+                player.start(utterance)
             else:
                 while (player.time() or 0.0) < queued - 2.0:
                     time.sleep(0.02)
-                player.enqueue(part.utterance)
-            queued += part.utterance.duration
-            print(" ".join(s.phoneme for s in part.utterance.segments if not s.is_pause),
+                player.enqueue(utterance)
+            queued += utterance.duration
+            print(" ".join(s.phoneme for s in utterance.segments if not s.is_pause),
                   flush=True)
+        if queued == 0.0:
+            raise OlgaError("nothing to say: the text gave no sound")
         while not player.done:
             time.sleep(0.02)
     finally:

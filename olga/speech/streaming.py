@@ -356,6 +356,14 @@ def stream(text: str, voice: str = "en", rate: int = 175, pitch: int = 50, ssml:
     return n, tracks.parts(utterances(cut, voice, rate, pitch, ssml, backend), n)
 
 
+def sentence_count(text: str, ssml: bool = False, max_chars: int = MAX_CHARS) -> int:
+    """How many pieces :func:`stream` cuts ``text`` into (a pass over the whole text: what a
+    progress bar asks for once the first sentence is out, not before)."""
+    if ssml is False and isinstance(text, str) and text.lstrip().startswith("<speak"):
+        ssml = True
+    return len(split(text, ssml=ssml, max_chars=max_chars))
+
+
 def collect(parts: Iterable[Part]) -> tuple[Utterance, dict]:
     """The parts joined: one Utterance and ``{param: Track}`` on the whole text's grid (what
     the exporters that need the whole take, a glb or a TextGrid, are given)."""
