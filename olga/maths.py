@@ -3,6 +3,8 @@ each.
 
 - :func:`smoothstep`: GLSL's cubic step (fades, blinks, weight maps; the editor's brush
   profiles, ``editor.meshops.falloff``, are built on the same curve);
+- :func:`falloff`: a weight by distance, 1 at the centre, smoothly 0 at a radius (the
+  character builders' and the rigger's influence maps);
 - :func:`unit`: vectors scaled to length 1 (normals, directions);
 - :data:`Vec3`, :func:`vec3`: a point or direction as three Python floats (the per-frame
   control-point maths of :mod:`olga.deform` works on these).
@@ -36,6 +38,12 @@ def smoothstep(edge0: float, edge1: float, x):
         return s * s * (3.0 - 2.0 * s)
     t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
+
+
+def falloff(d, radius: float):
+    """1 at distance ``d`` = 0, falling smoothly (``1 - smoothstep``) to 0 at ``radius``, 0
+    beyond (and at ``inf``); a float, or a float64 array of ``d``'s shape."""
+    return smoothstep(radius, 0.0, d)
 
 
 def unit(v, out: np.ndarray | None = None) -> np.ndarray:

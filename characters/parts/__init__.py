@@ -29,7 +29,7 @@ package as ``parts`` (the folder is on their ``sys.path``) and use the names bel
 
 from __future__ import annotations
 
-from olga.maths import smoothstep
+from olga.maths import falloff, smoothstep
 
 from .body import ARM_STAGES, ArmSpec, arm_parameters, build_arm, neck_parameters
 from .face import DEFAULT_COLORS, Face, FaceSpec
@@ -37,7 +37,6 @@ from .geometry import (
     capsule,
     cylinder,
     ellipsoid,
-    falloff,
     fan,
     grid_faces,
     hair_shell,

@@ -1,6 +1,6 @@
 """Mesh primitives of the built characters: grids, fans, ellipsoids, caps, tubes, capsules,
-cylinders, surfaces of revolution, shells, sweeps, and small helpers (rotation matrices, a
-smooth falloff, merging meshes).
+cylinders, surfaces of revolution, shells, sweeps, and small helpers (rotation matrices,
+merging meshes; the smooth falloff is :func:`olga.maths.falloff`).
 
 Each returns ``(vertices (k, 3) float64, faces (f, 3) int64)`` in millimetres with outward
 (counter-clockwise) faces.  Conventions: +Y up, the character looks towards +Z, +X is its left;
@@ -10,8 +10,6 @@ degrees.  Deterministic: no random numbers.
 from __future__ import annotations
 
 import numpy as np
-
-from olga.maths import smoothstep
 
 
 def grid_faces(rows: int, cols: int, wrap: bool = True, offset: int = 0) -> np.ndarray:
@@ -306,6 +304,3 @@ def frame_from_normal(n):
     return side, up, n
 
 
-def falloff(d, radius):
-    """1 at distance 0, 0 from ``radius`` on, smooth."""
-    return smoothstep(radius, 0.0, d)

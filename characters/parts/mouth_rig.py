@@ -12,9 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from olga.build import CharacterBuilder
-from olga.maths import smoothstep
+from olga.maths import falloff, smoothstep
 
-from .geometry import falloff
 from .mouth import Mouth
 
 

@@ -28,12 +28,12 @@ import numpy as np
 
 from olga.build import CharacterBuilder
 from olga.character import Character
-from olga.maths import smoothstep
+from olga.maths import falloff, smoothstep
 from olga.rig import lips
 from olga.rig import mouth as templates
 from olga.rig.landmarks import Landmark, complete, snap
 from olga.rig.model import Model, Part, RigError, RigReport, lip_curve, subdivide
-from olga.rig.surface import HeightField, SurfaceGraph, components, cut, falloff, height_field
+from olga.rig.surface import HeightField, SurfaceGraph, components, cut, height_field
 
 __all__ = ["rig", "RigError", "RigReport", "X_AXIS"]
 

@@ -202,12 +202,6 @@ def _split_fan(f, around: list[int], p: int, barrier: set[int]) -> list[list[int
     return list(fans.values())
 
 
-def falloff(d, radius: float) -> np.ndarray:
-    """1 at distance 0, a smooth cubic to 0 at ``radius`` (0 beyond, 0 at inf)."""
-    t = np.clip(np.asarray(d, np.float64) / radius, 0.0, 1.0)
-    return 1.0 - t * t * (3.0 - 2.0 * t)
-
-
 def signed_depth(vertices, faces, points) -> np.ndarray:
     """How far (mm) each point lies in front of the front surface along +Z (negative: behind
     it, i.e. inside a head looking along +Z); NaN where no surface is in front of or behind it."""
