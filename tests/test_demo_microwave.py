@@ -34,8 +34,8 @@ def test_it_refers_to_the_last_oven_or_the_clicked_one():
 
 def test_spoken_questions_closed_loop(tmp_path):
     pytest.importorskip("pocketsphinx", reason="pip install 'olga[pocketsphinx]'")
-    from olga.demos.microwave.asr import write_wav
     from olga.speech import tts
+    from olga.wav import write_wav
 
     questions = dialogue.test_questions()
     assert len(questions) >= 30

@@ -117,16 +117,3 @@ def read_wav(path) -> tuple[np.ndarray, int]:
         data = data.reshape(-1, ch)
     return data, rate
 
-
-def write_wav(path, samples: np.ndarray, rate: int) -> Path:
-    import io
-
-    from olga.fileio import atomic_write
-
-    buf = io.BytesIO()
-    with wave.open(buf, "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(int(rate))
-        w.writeframes(np.asarray(samples, dtype="<i2").tobytes())
-    return atomic_write(path, buf.getvalue())
