@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from windowhelp import open_main_window, pump
 
 pytestmark = pytest.mark.gui
 pytest.importorskip("pocketsphinx", reason="olga[pocketsphinx] is part of make setup")
@@ -22,31 +23,9 @@ DATA = Path(__file__).parent / "data" / "speech"
 TAKE = DATA / "librivox-0930.wav"
 
 
-def pump(root, seconds: float = 0.05):
-    import _tkinter
-
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if not root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
-            time.sleep(0.002)
-
-
 @pytest.fixture(scope="module")
 def app():
-    from olga import paths, toolkit
-    from olga.anim.clock import RealClock
-    from olga.app.window import MainWindow, open_root
-    from olga.session import Session
-
-    root = open_root()
-    session = Session(clock=RealClock())
-    session.load(paths.default_character())
-    interp = toolkit.make_interp(session, root=root)
-    window = MainWindow(root, session, interp, size=(900, 700))
-    interp.context.view = window
-    if "olga::idle" in interp.table:
-        interp.eval("olga::idle off")
-    pump(root, 1.0)
+    window = open_main_window(size=(900, 700))
     yield window
     window.quit()
 

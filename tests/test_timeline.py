@@ -9,8 +9,9 @@ import time
 import numpy as np
 import pytest
 from tclhelp import headless_interp, run_frames
+from windowhelp import open_main_window, pump
 
-from olga import paths, toolkit
+from olga import paths
 from olga.anim.clock import ManualClock
 from olga.session import Session
 from olga.speech import export, speaker, timeline, tts
@@ -219,15 +220,6 @@ def test_save_headless(character, tmp_path):
 # ---------------------------------------------------------------------------- the panel (GUI)
 
 
-def _pump(root, seconds: float):
-    import _tkinter
-
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if not root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
-            time.sleep(0.002)
-
-
 def _grab(widget):
     from PIL import ImageGrab
 
@@ -240,28 +232,18 @@ def _grab(widget):
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="no DISPLAY: run under xvfb-run")
 def test_timeline_panel_in_the_main_window(tmp_path):
     """With ``OLGA_DOC_IMAGES=1`` the screenshot also goes to docs/images/timeline.png."""
-    from olga.anim.clock import RealClock
-    from olga.app.window import MainWindow, open_root
-
-    root = open_root()
-    session = Session(clock=RealClock())
-    session.load(paths.default_character())
-    interp = toolkit.make_interp(session, root=root)
-    window = MainWindow(root, session, interp)  # the default size: the window grows for it
-    interp.context.view = window
+    window = open_main_window()  # the default size: the window grows for it
+    root, session, interp = window.root, window.session, window.interp
     try:
-        interp.eval("olga::idle off")
-        root.geometry("+0+0")
-        _pump(root, 1.0)
         root.event_generate("<<timeline>>", when="tail")  # Animation -> Timeline
-        _pump(root, 0.3)
+        pump(root, 0.3)
         assert window.timeline_shown and interp.eval("dict get [olga::timeline info] shown") == "1"
         panel = window.timeline
         window.console.type_command('olga::say "a papa"')
         heads = []
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline:
-            _pump(root, 0.05)
+            pump(root, 0.05)
             if panel.canvas.itemcget(panel.playhead, "state") == "normal":
                 heads.append(panel.canvas.coords(panel.playhead)[0])
             if not panel.model.playing() and heads:
@@ -278,7 +260,7 @@ def test_timeline_panel_in_the_main_window(tmp_path):
         x = int(round(float(lay.x(closure_time(panel.model.spoken.utterance(),
                                                 panel.model.spoken.tracks())))))
         panel.canvas.event_generate("<ButtonPress-1>", x=x, y=lay.row_top(2), when="tail")
-        _pump(root, 0.3)
+        pump(root, 0.3)
         assert session.value("bilabial_occlusion") >= 95
         assert panel.canvas.coords(panel.playhead)[0] == pytest.approx(x, abs=2)
         # the screenshot: live speech comes part by part (sentence by sentence, the first
@@ -288,18 +270,18 @@ def test_timeline_panel_in_the_main_window(tmp_path):
         sp, t_m = panel.model.spoken, None
         deadline = time.monotonic() + 4.0
         while time.monotonic() < deadline and (t_m is None or panel.model.playhead() < t_m):
-            _pump(root, 0.01)
+            pump(root, 0.01)
             if t_m is None and sp.parts and sp.utterance().words[-1].text == "mama":
                 t_m = closure_time(sp.utterance(), sp.tracks(), "m")
         assert sp.text == "a papa, a baba, a mama" and t_m is not None
-        _pump(root, 0.03)
+        pump(root, 0.03)
         image = _grab(root)
         image.save(tmp_path / "timeline.png")
         if os.environ.get("OLGA_DOC_IMAGES") == "1":
             image.save(paths.DOCS / "images" / "timeline.png")
         height = root.winfo_height()
         window.command("olga::timeline hide", echo=False)
-        _pump(root, 0.2)
+        pump(root, 0.2)
         assert not window.timeline_shown and root.winfo_height() < height
     finally:
         window.quit()

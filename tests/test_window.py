@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pytest
 from tclhelp import pump_until
+from windowhelp import open_main_window, pump
 
 pytestmark = pytest.mark.gui
 
@@ -23,17 +24,6 @@ KEYSYMS = {" ": "space", "_": "underscore", ".": "period", "-": "minus", "{": "b
            "}": "braceright", "$": "dollar", "[": "bracketleft", "]": "bracketright",
            ":": "colon", '"': "quotedbl", ";": "semicolon", "*": "asterisk", "/": "slash",
            "'": "apostrophe", "+": "plus", "=": "equal", "\\": "backslash"}
-
-
-def pump(root, seconds: float = 0.05):
-    """Run Tk's event loop for ``seconds`` (one event at a time: ``update`` would not return
-    while the animation loop always has a frame due)."""
-    import _tkinter
-
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        if not root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
-            time.sleep(0.002)
 
 
 def type_keys(widget, text: str):
@@ -78,28 +68,7 @@ def view_part(app, image):
 
 def _open_app():
     """A main window with the default character, drawn once (what ``olga`` opens)."""
-    from olga import paths, toolkit
-    from olga.anim.clock import RealClock
-    from olga.app.window import MainWindow, open_root
-    from olga.session import Session
-
-    root = open_root()
-    session = Session(clock=RealClock())
-    session.load(paths.default_character())
-    interp = toolkit.make_interp(session, root=root)
-    window = MainWindow(root, session, interp, size=(1100, 760))
-    interp.context.view = window
-    if "olga::idle" in interp.table:  # still pictures: idle life is tested on its own
-        interp.eval("olga::idle off")
-    root.geometry("+0+0")
-    deadline = time.monotonic() + 15
-    while time.monotonic() < deadline:
-        pump(root, 0.05)
-        view = getattr(window.view, "view", None)
-        if view is None or getattr(view, "frames_drawn", 0) > 0:
-            break
-    pump(root, 0.3)
-    return window
+    return open_main_window(size=(1100, 760))
 
 
 @pytest.fixture(scope="module")
