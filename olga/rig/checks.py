@@ -217,6 +217,18 @@ def report(checks: list[Check]) -> str:
     return "\n".join([head, *(ch.line() for ch in checks)])
 
 
+def check_and_print(c, sheet=None) -> int:
+    """Run the checks on character ``c`` and print :func:`report`; with ``sheet``, also write
+    the :func:`contact_sheet` there.  Returns the exit status of ``olga rig`` and ``olga check
+    --rig``: 0 when every check passed, else 1."""
+    result = run(c)
+    print(report(result))
+    if sheet:
+        contact_sheet(c, sheet)
+        print(f"wrote {sheet}")
+    return 0 if all(ch.ok for ch in result) else 1
+
+
 # --------------------------------------------------------------------------- contact sheet
 
 

@@ -92,9 +92,4 @@ def _rig_checks(character, args) -> int:
         return 0
     from olga.rig import checks
 
-    result = checks.run(character)
-    print(checks.report(result))
-    if args.sheet:
-        checks.contact_sheet(character, args.sheet)
-        print(f"wrote {args.sheet}")
-    return 0 if all(c.ok for c in result) else 1
+    return checks.check_and_print(character, args.sheet)

@@ -46,9 +46,4 @@ def main(args) -> int:
     if args.write_landmarks:
         lmk.write(args.write_landmarks, report.landmarks)
         print(f"wrote {args.write_landmarks}")
-    result = checks.run(rigged)
-    print(checks.report(result))
-    if args.sheet:
-        checks.contact_sheet(rigged, args.sheet)
-        print(f"wrote {args.sheet}")
-    return 0 if all(c.ok for c in result) else 1
+    return checks.check_and_print(rigged, args.sheet)
