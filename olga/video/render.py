@@ -8,6 +8,8 @@ draws again only when the vertices or the camera changed.  Sizes in pixels, time
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 import time
 from collections.abc import Callable, Iterator
@@ -204,50 +206,70 @@ def _serial(frames, renderer, view, camera_of, mp4, stages, shown) -> None:
 
 
 def _pipelined(frames, renderer, view, camera_of, writer, stages, shown) -> None:
-    """The frame loop of :func:`frame_images` with frame k+1 drawn while frame k is read back
-    and encoded on the encoder thread (``olga.render.readback.FramePipeline``).  ``stages``:
-    seconds per stage on this thread (``tick``, ``normals_upload``, ``draw``, ``drain``) and on
-    the encoder thread (``thread_*``)."""
+    """The frame loop of :func:`frame_images` with the stages of consecutive frames overlapped:
+    this thread ticks the session, deforms and computes the normals of frame k+1 while a GL
+    thread (:class:`olga.render.glthread.GLThread`, the view's context current there) uploads,
+    draws and rasterises frame k and reads it back, and frame k-1 is encoded on the encoder
+    thread (:class:`olga.render.readback.FramePipeline`).  ``stages``: seconds per stage on
+    this thread (``tick``, ``normals``, ``handoff``: waiting for the GL thread to take the
+    frame), on the GL thread (``upload``, ``draw`` (with the rasterising: ``readback`` and
+    ``copy`` are parts of it), ``queue_wait``) and on the encoder thread (``thread_*``)."""
+    from olga.render.glthread import GLThread
     from olga.render.readback import FramePipeline
 
     clock = time.perf_counter
     character = frames.session.require_character()
-    stages.update(tick=0.0, normals_upload=0.0, draw=0.0)
-    pipe = FramePipeline(writer, view.framebuffer)
-    try:
-        last_vertices, last_view, drawn = None, None, False
-        t_tick = clock()
-        for k, _t, vertices in frames:
-            t0 = clock()
-            stages["tick"] += t0 - t_tick
-            cam = camera_of()
-            view_key = (id(cam), repr(cam.as_dict()))
-            if vertices is not last_vertices or view_key != last_view or not drawn:
-                if vertices is not last_vertices:
-                    renderer.update(vertices, character.normals(vertices))
-                t1 = clock()
-                view.make_current()
-                fb = view.framebuffer
-                fb.bind()
-                renderer.draw(cam, fb.width, fb.height)
-                fb.resolve()
-                pipe.submit()
-                stages["normals_upload"] += t1 - t0
-                stages["draw"] += clock() - t1
-                last_vertices, last_view, drawn = vertices, view_key, True
-            else:
-                pipe.repeat()  # a held pose: the last image again
-            shown(k)
-            t_tick = clock()
+    stages.update(tick=0.0, normals=0.0, handoff=0.0)
+    gl_ms = {"upload": 0.0, "draw": 0.0}
+
+    def draw(vertices, normals, cam) -> None:
         t0 = clock()
-        pipe.close()
-        stages["drain"] = clock() - t0
-        for name, ms in pipe.ms.items():  # readback and copy here; convert, encode on the thread
-            stages[name if name not in ("convert", "encode") else f"thread_{name}"] = ms / 1000.0
-    except BaseException:
-        view.make_current()
-        pipe.abort()
-        raise
+        if vertices is not None:
+            renderer.update(vertices, normals)
+        t1 = clock()
+        fb = view.framebuffer
+        fb.bind()
+        renderer.draw(cam, fb.width, fb.height)
+        fb.resolve()
+        pipe.submit()
+        gl_ms["upload"] += t1 - t0
+        gl_ms["draw"] += clock() - t1
+
+    with GLThread(view.context) as gl:
+        pipe = gl.call(lambda: FramePipeline(writer, view.framebuffer))
+        try:
+            last_vertices, last_view, drawn = None, None, False
+            t_tick = clock()
+            for k, _t, vertices in frames:
+                t0 = clock()
+                stages["tick"] += t0 - t_tick
+                cam = camera_of()
+                view_key = (id(cam), repr(cam.as_dict()))
+                if vertices is not last_vertices or view_key != last_view or not drawn:
+                    fresh = vertices is not last_vertices
+                    normals = character.normals(vertices) if fresh else None
+                    t1 = clock()
+                    # the camera as it is now: the session may move it while this frame is drawn
+                    gl.submit(functools.partial(draw, vertices if fresh else None, normals,
+                                                cam.copy()))
+                    stages["normals"] += t1 - t0
+                    stages["handoff"] += clock() - t1
+                    last_vertices, last_view, drawn = vertices, view_key, True
+                else:
+                    gl.submit(pipe.repeat)  # a held pose: the last image again
+                shown(k)
+                t_tick = clock()
+            t0 = clock()
+            gl.call(pipe.close)
+            stages["drain"] = clock() - t0
+        except BaseException:
+            with contextlib.suppress(BaseException):
+                gl.close(drop=True)
+                pipe.abort()  # the context is current here again
+            raise
+    stages.update({name: sec for name, sec in gl_ms.items()})
+    for name, ms in pipe.ms.items():  # readback and copy on the GL thread; convert, encode
+        stages[name if name not in ("convert", "encode") else f"thread_{name}"] = ms / 1000.0
 
 
 def render_still(path, image: np.ndarray, duration: float, *, soundtrack=None,
