@@ -413,3 +413,72 @@ def test_frustum_culling_skips_the_parts_outside_the_view(gl):
         assert np.array_equal(image, background_image(gl, r, away))
     finally:
         r.release()
+
+
+@pytest.mark.parametrize("samples", [0, 4])
+def test_drawing_only_the_changes_gives_the_pixels_of_a_full_draw(gl, samples):
+    """``draw(changes_only=True)`` into a framebuffer that keeps the last picture: Olga
+    speaking (face and speech parameters moving, the body still), then a camera move, a hidden
+    part and a still frame, each compared with a full draw into another framebuffer."""
+    from olga.render import bench
+    from olga.render.renderer import Framebuffer, Renderer
+
+    olga = _olga()
+    gl.resize(W, H, samples)
+    kept_fb, full_fb = Framebuffer(W, H, samples), Framebuffer(W, H, samples)
+    kept, full = Renderer(olga), Renderer(olga)
+    cam = Camera.preset("face", olga, aspect=W / H)
+    rects = []
+    try:
+        steps = [("speak", t / 25.0) for t in range(8)]
+        steps += [("orbit", 0.3), ("speak", 0.35), ("hide", 0.4), ("speak", 0.45),
+                  ("still", 0.45)]
+        for i, (what, t) in enumerate(steps):
+            if what == "orbit":
+                cam.orbit(10.0, 4.0)
+            if what == "hide":
+                for r in (kept, full):
+                    r.set_part_visible("nose", False)
+            v = olga.evaluate(bench.speaking_values(olga, t))
+            n = olga.normals(v)
+            for r in (kept, full):
+                r.update(v, n)
+            kept_fb.bind()
+            rect = kept.draw(cam, W, H, keep_picture=True, changes_only=i > 0)
+            if rect is not None:
+                kept_fb.resolve(rect)
+            rects.append((what, rect))
+            full_fb.bind()
+            full.draw(cam, W, H)
+            full_fb.resolve()
+            a, b = full_fb.read(), kept_fb.read()
+            assert np.array_equal(a, b), (what, t, rect, int(np.abs(a.astype(int) - b).max()))
+    finally:
+        for x in (kept, full, kept_fb, full_fb):
+            x.release()
+    whole = (0, 0, W, H)
+    assert rects[0][1] == whole  # nothing kept yet
+    speaking = [rect for what, rect in rects[1:8]]
+    assert all(rect is not None and rect[2] * rect[3] < 0.5 * W * H for rect in speaking)
+    assert dict(rects)["orbit"] == whole and dict(rects)["hide"] == whole  # camera, setting
+    assert rects[-1] == ("still", None)  # nothing moved: nothing drawn
+
+
+def test_drawing_only_the_changes_skips_the_parts_outside_them(gl):
+    from olga.render import bench
+    from olga.render.renderer import Renderer
+
+    olga = _olga()
+    r = Renderer(olga)
+    cam = Camera.preset("body", olga, aspect=W / H)
+    try:
+        for i, t in enumerate((0.0, 0.04)):
+            v = olga.evaluate(bench.speaking_values(olga, t))
+            r.update(v, olga.normals(v))
+            gl.framebuffer.bind()
+            r.draw(cam, W, H, keep_picture=True, changes_only=i > 0)
+        culled = {r.ranges[i].name for i in r._culled}
+        assert {"belt", "palm_left", "palm_right"} <= culled  # far below the mouth
+        assert "upper_lip" not in culled
+    finally:
+        r.release()

@@ -149,6 +149,16 @@ class Renderer:
         self._bounds_offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])[self._bounds_parts]
         self._part_bounds: np.ndarray | None = None  # (parts, 2, 3) of the current positions
         self._culled: tuple = ()
+        #: settings changed so far (wireframe, visibility, overlay, markers): part of what a
+        #: kept picture was drawn with
+        self._settings = 0
+        #: the picture the target holds, if the last draw kept it: (what it was drawn with,
+        #: positions, normals)
+        self._picture: tuple | None = None
+        self._damage_regions: dict[bytes, np.ndarray] = {}  # moved vertices -> their triangles' vertices
+        #: the rectangle the last draw covered, ``(x, y, w, h)`` window pixels (y up); None
+        #: when nothing had changed
+        self.drawn_rect: tuple[int, int, int, int] | None = None
         self._create_gl()
 
     # ------------------------------------------------------------------ GL setup
@@ -186,6 +196,7 @@ class Renderer:
             raise OlgaError(
                 f"the triangles index vertex {int(indices.max())} but the mesh has {self.n} vertices"
             )
+        self._indices = indices  # (m, 3), the triangles as drawn
         self.index_buffer = GL.glGenBuffers(1)
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.index_buffer)
         GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(indices.nbytes, 4), indices, GL.GL_STATIC_DRAW)
@@ -246,6 +257,7 @@ class Renderer:
     def set_wireframe(self, on: bool) -> None:
         """Draw the triangle edges over the shaded surface."""
         self.wireframe = bool(on)
+        self._settings += 1
 
     def set_part_visible(self, name: str, visible: bool) -> None:
         if name not in self._visible:
@@ -254,6 +266,7 @@ class Renderer:
             )
         self._visible[name] = bool(visible)
         self._spans = None
+        self._settings += 1
 
     def part_visible(self, name: str) -> bool:
         return self._visible[name]
@@ -265,6 +278,7 @@ class Renderer:
         current)."""
         self._check_alive()
         self._pending_overlay = (None if rgba is None else scene.overlay_array(rgba, self.n),)
+        self._settings += 1
 
     def set_markers(self, markers) -> None:
         """Point markers ``[(xyz, rgba, size_px), ...]`` drawn over the mesh (``[]`` clears).
@@ -272,6 +286,7 @@ class Renderer:
         self._check_alive()
         self._markers = scene.marker_array(markers)
         self._markers_dirty = True
+        self._settings += 1
 
     def _upload_pending(self) -> None:
         if self._pending_overlay is not None:
@@ -305,16 +320,102 @@ class Renderer:
 
     # ------------------------------------------------------------------ drawing
 
-    def draw(self, camera: Camera, width: int, height: int, *, scale: float = 1.0) -> None:
+    def draw(self, camera: Camera, width: int, height: int, *, scale: float = 1.0,
+             keep_picture: bool = False, changes_only: bool = False
+             ) -> tuple[int, int, int, int] | None:
         """Clear and draw the character into the bound framebuffer, a ``width x height``
         viewport at the origin.  ``scale``: device pixels per logical pixel (outline width and
-        marker sizes follow it)."""
+        marker sizes follow it).
+
+        ``keep_picture``: the caller keeps the target's picture for the next draw (a video
+        export's framebuffer): the renderer remembers what it drew (the camera, the size, the
+        settings, the positions and normals).  ``changes_only``: the bound target still holds
+        that kept picture; only the rectangle that the vertices and normals changed since then
+        can differ (every triangle with a moved corner, before and after, widened by the
+        outline's push and two pixels), so only it is cleared and drawn, scissored; parts
+        wholly outside it are skipped.  Every pixel is the one a full draw gives.  A full draw
+        is made whenever that cannot be known (no kept picture, another camera, size or
+        setting, a moved vertex behind the eye).  Returns the rectangle drawn, ``(x, y, w, h)``
+        in window pixels (y up), or None when nothing changed (nothing is drawn); also in
+        :attr:`drawn_rect`.
+        """
         self._check_alive()
         self._upload_pending()
         width, height = max(int(width), 1), max(int(height), 1)
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height)
+        drawn_with = (view.tobytes(), projection.tobytes(), width, height, float(scale),
+                      self._settings)
+        rect = self._changed_rect(drawn_with, view, projection, width, height, scale) \
+            if changes_only else None
+        self._picture = None
+        if keep_picture:  # copies: the caller may change its arrays in place
+            self._picture = (drawn_with, self._positions().copy(), self._directions().copy())
+        if rect is not None and rect[2] * rect[3] == 0:
+            self.drawn_rect = None
+            return None
+        whole = (0, 0, width, height)
+        part = rect if rect is not None and rect != whole else None
         GL.glViewport(0, 0, width, height)
+        if part is not None:
+            GL.glEnable(GL.GL_SCISSOR_TEST)
+            GL.glScissor(*part)
+        try:
+            self._draw_all(view, projection, width, height, scale, part)
+        finally:
+            if part is not None:
+                GL.glDisable(GL.GL_SCISSOR_TEST)
+        self.drawn_rect = whole if part is None else part
+        return self.drawn_rect
+
+    def _positions(self) -> np.ndarray:
+        source = getattr(self, "_bounds_source", None)
+        return self.layout.gather(self.vertices) if source is None else source
+
+    def _directions(self) -> np.ndarray:
+        source = getattr(self, "_normals_source", None)
+        return self.layout.gather(self.normals) if source is None else source
+
+    def _changed_rect(self, drawn_with, view, projection, width, height, scale
+                      ) -> tuple[int, int, int, int] | None:
+        """What :meth:`draw` with ``changes_only`` draws: None everything, else ``(x, y, w,
+        h)``, empty when nothing changed."""
+        nothing = (0, 0, 0, 0)
+        if self._picture is None or self._picture[0] != drawn_with:
+            return None
+        _, old_pos, old_dir = self._picture
+        pos, nrm = self._positions(), self._directions()
+        moved = np.flatnonzero((pos != old_pos).any(axis=1) | (nrm != old_dir).any(axis=1))
+        if not len(moved):
+            return nothing
+        key = moved.tobytes()
+        around = self._damage_regions.get(key)
+        if around is None:
+            mask = np.zeros(len(pos), dtype=bool)
+            mask[moved] = True
+            touched = mask[self._indices].any(axis=1)
+            around = np.unique(self._indices[touched]).astype(np.int64)
+            if len(self._damage_regions) >= 8:
+                self._damage_regions.pop(next(iter(self._damage_regions)))
+            self._damage_regions[key] = around
+        points = np.concatenate([pos[around], old_pos[around]]).astype(np.float64)
+        m = np.asarray(projection, np.float64) @ np.asarray(view, np.float64)
+        clip = points @ m[[0, 1, 3], :3].T + m[[0, 1, 3], 3]
+        w = clip[:, 2]
+        if not (w > 1e-6 * max(float(np.abs(w).max()), 1e-30)).all():
+            return None  # behind the eye: the projected box would not hold the triangles
+        x = (clip[:, 0] / w * 0.5 + 0.5) * width
+        y = (clip[:, 1] / w * 0.5 + 0.5) * height
+        margin = self._outline_px(height, scale) + 2.0
+        x0 = max(int(np.floor(x.min() - margin)), 0)
+        y0 = max(int(np.floor(y.min() - margin)), 0)
+        x1 = min(int(np.ceil(x.max() + margin)), width)
+        y1 = min(int(np.ceil(y.max() + margin)), height)
+        if x1 <= x0 or y1 <= y0:
+            return nothing  # the changes are all outside the view
+        return (x0, y0, x1 - x0, y1 - y0)
+
+    def _draw_all(self, view, projection, width, height, scale, rect) -> None:
         GL.glDepthMask(GL.GL_TRUE)
         GL.glColorMask(GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
         gradient = np.shape(self.background) != (3,)
@@ -329,8 +430,8 @@ class Renderer:
         GL.glFrontFace(GL.GL_CCW)
         GL.glCullFace(GL.GL_BACK)
         GL.glDisable(GL.GL_BLEND)
-        culled = (self._outside_view(view, projection, width, height, scale)
-                  if self.frustum_cull else ())
+        culled = (self._outside_view(view, projection, width, height, scale, rect)
+                  if self.frustum_cull or rect is not None else ())
         if self._spans is None or culled != self._culled:
             shown = self._visible
             if culled:
@@ -368,10 +469,11 @@ class Renderer:
             self._part_bounds = np.stack([lo, hi], axis=1)
         return self._part_bounds
 
-    def _outside_view(self, view, projection, width, height, scale) -> tuple:
+    def _outside_view(self, view, projection, width, height, scale, rect=None) -> tuple:
         """Indices of the parts whose bounding box lies wholly on the outer side of one clip
         plane, the side planes widened by the outline's push (plus a pixel): a linear test in
-        clip space, exact for any box, also one partly behind the camera."""
+        clip space, exact for any box, also one partly behind the camera.  With ``rect``
+        ``(x, y, w, h)`` (a scissored draw) the side planes are those of the rectangle."""
         b = self._bounds()
         if not len(b):
             return ()
@@ -380,12 +482,24 @@ class Renderer:
         clip_from_world = (np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
         clip = corners @ clip_from_world[:3, :3].T + clip_from_world[:3, 3]
         w = corners @ clip_from_world[3, :3] + clip_from_world[3, 3]
-        push = 2.0 * (self.outline_width * max(height / 600.0, 0.75 * scale) + 1.0)
+        push = 2.0 * (self._outline_px(height, scale) + 1.0)
         mx, my = 1.0 + push / width, 1.0 + push / height
+        # the side planes in NDC: [-1, 1] widened by the push, or the rectangle's
+        left, right, bottom, top = -mx, mx, -my, my
+        if rect is not None:
+            rx, ry, rw, rh = rect
+            left = max(left, 2.0 * rx / width - 1.0 - push / width)
+            right = min(right, 2.0 * (rx + rw) / width - 1.0 + push / width)
+            bottom = max(bottom, 2.0 * ry / height - 1.0 - push / height)
+            top = min(top, 2.0 * (ry + rh) / height - 1.0 + push / height)
         x, y, z = clip[..., 0], clip[..., 1], clip[..., 2]
-        out = ((x < -mx * w).all(1) | (x > mx * w).all(1) | (y < -my * w).all(1)
-               | (y > my * w).all(1) | (z < -w).all(1) | (z > w).all(1))
+        out = ((x < left * w).all(1) | (x > right * w).all(1) | (y < bottom * w).all(1)
+               | (y > top * w).all(1) | (z < -w).all(1) | (z > w).all(1))
         return tuple(int(i) for i in self._bounds_parts[out])
+
+    def _outline_px(self, height: int, scale: float) -> float:
+        """How far the outline's hull pushes each vertex, in window pixels."""
+        return self.outline_width * max(height / 600.0, 0.75 * scale)
 
     def _draw_background(self):
         bg = np.asarray(self.background, dtype=np.float64)
@@ -463,7 +577,7 @@ class Renderer:
         GL.glUniform1f(p.loc["u_shade"], float(shade))
 
     def _draw_outline(self, one_sided, view, projection, width, height, scale):
-        line_width = self.outline_width * max(height / 600.0, 0.75 * scale)
+        line_width = self._outline_px(height, scale)
         # a dark shade (12 %) of each part's own colour
         self._line_uniforms(view, projection, width, height, line_width, (0, 0, 0, 1), 0.12)
         GL.glEnable(GL.GL_CULL_FACE)
@@ -551,12 +665,14 @@ class Framebuffer:
         """Bind for drawing (the multisampled buffer when there is one)."""
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.draw_fbo)
 
-    def resolve(self) -> None:
-        """Resolve the multisampled colour into the single-sampled buffer."""
+    def resolve(self, rect: tuple[int, int, int, int] | None = None) -> None:
+        """Resolve the multisampled colour into the single-sampled buffer: all of it, or the
+        rectangle ``(x, y, w, h)`` (window pixels, y up) when only that was drawn."""
         if self.draw_fbo != self.resolve_fbo:
+            x0, y0, w, h = rect if rect is not None else (0, 0, self.width, self.height)
             GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.draw_fbo)
             GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.resolve_fbo)
-            GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, self.width, self.height,
+            GL.glBlitFramebuffer(x0, y0, x0 + w, y0 + h, x0, y0, x0 + w, y0 + h,
                                  GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.resolve_fbo)
 

@@ -181,7 +181,10 @@ def render_session(session, path, *, soundtrack=None,
                 view.release()
     info = VideoInfo(path, frames.count, fps, width, height, video_duration, audio_duration,
                      sound_end, rate, time.perf_counter() - started, path.stat().st_size)
+    drawn_area = stages.pop("drawn_area", None)
     info.extra["stages_ms"] = {name: round(1000.0 * sec, 1) for name, sec in stages.items()}
+    if drawn_area is not None:  # the mean share of the view drawn again, per frame
+        info.extra["drawn_share"] = round(drawn_area / max(frames.count, 1), 3)
     info.extra["pipeline"] = bool(pipeline)
     return info
 
@@ -213,14 +216,18 @@ def _pipelined(frames, renderer, view, camera_of, writer, stages, shown) -> None
     thread (:class:`olga.render.readback.FramePipeline`).  ``stages``: seconds per stage on
     this thread (``tick``, ``normals``, ``handoff``: waiting for the GL thread to take the
     frame), on the GL thread (``upload``, ``draw`` (with the rasterising: ``readback`` and
-    ``copy`` are parts of it), ``queue_wait``) and on the encoder thread (``thread_*``)."""
+    ``copy`` are parts of it), ``queue_wait``) and on the encoder thread (``thread_*``);
+    ``drawn_area``: the shares of the view drawn, summed (only what changed is drawn again:
+    ``Renderer.draw(changes_only=True)``)."""
     from olga.render.glthread import GLThread
     from olga.render.readback import FramePipeline
 
     clock = time.perf_counter
     character = frames.session.require_character()
     stages.update(tick=0.0, normals=0.0, handoff=0.0)
-    gl_ms = {"upload": 0.0, "draw": 0.0}
+    gl_ms = {"upload": 0.0, "draw": 0.0, "drawn_area": 0.0}
+
+    kept = [False]  # the framebuffer holds the renderer's last picture
 
     def draw(vertices, normals, cam) -> None:
         t0 = clock()
@@ -229,11 +236,17 @@ def _pipelined(frames, renderer, view, camera_of, writer, stages, shown) -> None
         t1 = clock()
         fb = view.framebuffer
         fb.bind()
-        renderer.draw(cam, fb.width, fb.height)
-        fb.resolve()
+        # only what moved is drawn again (the mouth, while she speaks): the same pixels
+        rect = renderer.draw(cam, fb.width, fb.height, keep_picture=True,
+                             changes_only=kept[0])
+        kept[0] = True
+        if rect is not None:
+            fb.resolve(rect)
         pipe.submit()
+        area = rect[2] * rect[3] if rect is not None else 0
         gl_ms["upload"] += t1 - t0
         gl_ms["draw"] += clock() - t1
+        gl_ms["drawn_area"] += area / (fb.width * fb.height)
 
     with GLThread(view.context) as gl:
         pipe = gl.call(lambda: FramePipeline(writer, view.framebuffer))
@@ -267,7 +280,7 @@ def _pipelined(frames, renderer, view, camera_of, writer, stages, shown) -> None
                 gl.close(drop=True)
                 pipe.abort()  # the context is current here again
             raise
-    stages.update({name: sec for name, sec in gl_ms.items()})
+    stages.update(gl_ms)  # drawn_area: the shares of the view drawn, summed over the frames
     for name, ms in pipe.ms.items():  # readback and copy on the GL thread; convert, encode
         stages[name if name not in ("convert", "encode") else f"thread_{name}"] = ms / 1000.0
 
