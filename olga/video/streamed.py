@@ -90,8 +90,11 @@ class Mp4Stream:
             view.make_current()
             fb = view.framebuffer
             fb.bind()
-            renderer.draw(self.camera, fb.width, fb.height)
-            fb.resolve()
+            # only what moved since the last frame is drawn again: the same pixels
+            rect = renderer.draw(self.camera, fb.width, fb.height, keep_picture=True,
+                                 changes_only=self._drawn)
+            if rect is not None:
+                fb.resolve(rect)
             self._pipe.submit()
             self._last_vertices, self._drawn = vertices, True
         else:
