@@ -17,15 +17,14 @@ def pump(root, seconds: float = 0.05) -> None:
 
 
 def open_main_window(size: tuple[int, int] | None = None, view: str | None = None,
-                     first_frame_within: float = 15.0, settle: float = 1.0):
+                     first_frame_within: float = 15.0, settle: float = 0.3):
     """The main window as ``olga`` opens it (:func:`olga.app.window.run`: the default
     character, a real clock, ``interp.context.view`` the window), idle life off (still pictures:
     idle life is tested on its own), at the screen's top left.  Returns once the 3D view has
     drawn its first frame (or ``first_frame_within`` seconds passed; a view that is no GL
-    widget draws no frames) and then ``settle`` seconds of Tk events have run (the start-up
-    frames and redraws are over: a test that counts turns of the event loop sees a quiet
-    window).  ``size`` and ``view`` go to :class:`~olga.app.window.MainWindow` (its defaults
-    when None); the caller quits it."""
+    widget draws no frames) and then ``settle`` seconds of Tk events have run.  ``size`` and
+    ``view`` go to :class:`~olga.app.window.MainWindow` (its defaults when None); the caller
+    quits it."""
     from olga import paths, toolkit
     from olga.anim.clock import RealClock
     from olga.app.window import MainWindow, open_root
