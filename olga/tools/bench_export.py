@@ -2,8 +2,10 @@
 
 The sentence of ``olga bench speech`` (20 words, about 5.8 s) is synthesised once and exported
 twice with the default character, 640 x 480 at 25 fps, in one run: by the serial path
-(``render_session(pipeline=False)``: draw, read back, convert, encode one after the other) and
-by the pipelined one (pixel-pack buffers, encoder thread).  For each: ``wall_s``, the process's
+(``render_session(pipeline=False)``: the whole picture drawn, read back, converted and encoded
+one frame after the other, as before issue 16) and by the pipelined one (the drawing on a GL
+thread while the next frame is ticked, only what changed drawn again, pixel-pack buffers, an
+encoder thread).  For each: ``wall_s``, the process's
 ``cpu_s``, ``realtime_factor`` (``audio_s / wall_s``), ``fps`` (frames per wall-clock second)
 and ``stages_ms`` per frame (``thread_*`` ran on the encoder thread, beside the others).  Then
 the two MP4s are decoded and their frames compared (``pixel_difference``), and the load
@@ -58,6 +60,8 @@ def run(as_json: bool = False, character=None) -> dict:
                             "realtime_factor": round(audio_s / wall, 3),
                             "fps": round(info.frames / wall, 2), "frames": info.frames,
                             "stages_ms": stages}
+            if "drawn_share" in info.extra:  # only what changed is drawn again
+                result[name]["drawn_share"] = info.extra["drawn_share"]
             result["load_average"].append(round(os.getloadavg()[0], 2))
             paths[name] = path
         a, b = _frames(paths["serial"]), _frames(paths["pipelined"])
@@ -69,6 +73,7 @@ def run(as_json: bool = False, character=None) -> dict:
     for key in ("wall_s", "realtime_factor", "fps", "frames", "stages_ms"):  # the headline
         result[key] = new[key]
     result["speedup"] = round(old["wall_s"] / new["wall_s"], 3)
+    result["cpu_ratio"] = round(new["cpu_s"] / old["cpu_s"], 3)
     result["target_realtime_factor"] = TARGET_REALTIME
     if not as_json:
         print(f"export: {audio_s:.2f} s of speech ({len(SENTENCE_20.split())} words) -> MP4 "
@@ -82,8 +87,12 @@ def run(as_json: bool = False, character=None) -> dict:
             print(f"             per frame, ms: {per_frame}")
         pd = result["pixel_difference"]
         verdict = "meets" if new["realtime_factor"] >= TARGET_REALTIME else "misses"
-        print(f"  pipelined / serial: {result['speedup']:.2f}x; {verdict} the "
+        print(f"  pipelined / serial: {result['speedup']:.2f}x wall, "
+              f"{result['cpu_ratio']:.2f} of the CPU; {verdict} the "
               f"{TARGET_REALTIME:g}x real-time target")
+        if "drawn_share" in new:
+            print(f"  pipelined: {100 * new['drawn_share']:.0f} % of the view drawn per frame "
+                  "(only what changed); the serial path draws it all")
         print(f"  decoded frames, serial vs pipelined: max difference {pd.get('max')}, mean "
               f"{pd.get('mean')} over {pd.get('frames')} frames")
         print(f"  load average {' -> '.join(f'{x:.2f}' for x in result['load_average'])} on "
