@@ -373,8 +373,7 @@ class Renderer:
         return self.layout.gather(self.vertices) if source is None else source
 
     def _directions(self) -> np.ndarray:
-        source = getattr(self, "_normals_source", None)
-        return self.layout.gather(self.normals) if source is None else source
+        return self.layout.gather(self.normals)
 
     def _changed_rect(self, drawn_with, view, projection, width, height, scale
                       ) -> tuple[int, int, int, int] | None:
