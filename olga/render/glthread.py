@@ -1,9 +1,9 @@
 """A thread that owns an offscreen GL context and runs the drawing handed to it, in order.
 
-Why: llvmpipe rasterises a frame synchronously when it is flushed (``glFlush``, a readback),
-on its own threads, while the calling thread waits in the GL call with the GIL released.  A
-video export that ticks the session, deforms and computes normals on the same thread as it
-draws leaves a core idle while it binds the triangles and again while it does its numpy work.
+Why: llvmpipe rasterises a frame when it is flushed or read back, on its own threads, and the
+calling thread waits in that GL call with the GIL released.  A video export that ticks the
+session, deforms and computes normals on the same thread as it draws leaves a core idle
+while it sets up the triangles (one thread) and again while it does its numpy work.
 With the drawing on this thread, the exporting thread prepares frame ``k + 1`` while frame
 ``k`` is set up and rasterised.
 
