@@ -34,6 +34,8 @@ from OpenGL.raw.GL.VERSION.GL_2_0 import glVertexAttribPointer as _attrib_pointe
 from olga.errors import OlgaError
 from olga.render import scene
 from olga.render.camera import Camera
+from olga.render.framebuffer import Framebuffer  # also imported from here, its first home
+from olga.render.partial import KeptPicture
 
 #: key light, eye space, towards the light: from the upper left, in front
 KEY_LIGHT = np.array([-0.60, 0.55, 0.58], dtype=np.float32) / np.linalg.norm([-0.60, 0.55, 0.58])
@@ -152,9 +154,8 @@ class Renderer:
         #: settings changed so far (wireframe, visibility, overlay, markers): part of what a
         #: kept picture was drawn with
         self._settings = 0
-        #: the picture the target holds, if the last draw kept it: (what it was drawn with,
-        #: positions, normals)
-        self._picture: tuple | None = None
+        #: the picture the target holds, if the last draw kept it
+        self._picture: KeptPicture | None = None
         self._damage_regions: dict[bytes, np.ndarray] = {}  # moved vertices -> their triangles' vertices
         #: the rectangle the last draw covered, ``(x, y, w, h)`` window pixels (y up); None
         #: when nothing had changed
@@ -349,8 +350,8 @@ class Renderer:
         rect = self._changed_rect(drawn_with, view, projection, width, height, scale) \
             if changes_only else None
         self._picture = None
-        if keep_picture:  # copies: the caller may change its arrays in place
-            self._picture = (drawn_with, self._positions().copy(), self._directions().copy())
+        if keep_picture:
+            self._picture = KeptPicture(drawn_with, self._positions(), self._directions())
         if rect is not None and rect[2] * rect[3] == 0:
             self.drawn_rect = None
             return None
@@ -377,42 +378,15 @@ class Renderer:
 
     def _changed_rect(self, drawn_with, view, projection, width, height, scale
                       ) -> tuple[int, int, int, int] | None:
-        """What :meth:`draw` with ``changes_only`` draws: None everything, else ``(x, y, w,
-        h)``, empty when nothing changed."""
-        nothing = (0, 0, 0, 0)
-        if self._picture is None or self._picture[0] != drawn_with:
+        """What :meth:`draw` with ``changes_only`` draws (:mod:`olga.render.partial`): None
+        everything, else ``(x, y, w, h)``, empty when nothing changed."""
+        if self._picture is None:
             return None
-        _, old_pos, old_dir = self._picture
-        pos, nrm = self._positions(), self._directions()
-        moved = np.flatnonzero((pos != old_pos).any(axis=1) | (nrm != old_dir).any(axis=1))
-        if not len(moved):
-            return nothing
-        key = moved.tobytes()
-        around = self._damage_regions.get(key)
-        if around is None:
-            mask = np.zeros(len(pos), dtype=bool)
-            mask[moved] = True
-            touched = mask[self._indices].any(axis=1)
-            around = np.unique(self._indices[touched]).astype(np.int64)
-            if len(self._damage_regions) >= 8:
-                self._damage_regions.pop(next(iter(self._damage_regions)))
-            self._damage_regions[key] = around
-        points = np.concatenate([pos[around], old_pos[around]]).astype(np.float64)
-        m = np.asarray(projection, np.float64) @ np.asarray(view, np.float64)
-        clip = points @ m[[0, 1, 3], :3].T + m[[0, 1, 3], 3]
-        w = clip[:, 2]
-        if not (w > 1e-6 * max(float(np.abs(w).max()), 1e-30)).all():
-            return None  # behind the eye: the projected box would not hold the triangles
-        x = (clip[:, 0] / w * 0.5 + 0.5) * width
-        y = (clip[:, 1] / w * 0.5 + 0.5) * height
-        margin = self._outline_px(height, scale) + 2.0
-        x0 = max(int(np.floor(x.min() - margin)), 0)
-        y0 = max(int(np.floor(y.min() - margin)), 0)
-        x1 = min(int(np.ceil(x.max() + margin)), width)
-        y1 = min(int(np.ceil(y.max() + margin)), height)
-        if x1 <= x0 or y1 <= y0:
-            return nothing  # the changes are all outside the view
-        return (x0, y0, x1 - x0, y1 - y0)
+        clip_from_world = np.asarray(projection, np.float64) @ np.asarray(view, np.float64)
+        return self._picture.changed_rect(
+            drawn_with, self._positions(), self._directions(), self._indices,
+            self._damage_regions, clip_from_world, width, height,
+            self._outline_px(height, scale) + 2.0)
 
     def _draw_all(self, view, projection, width, height, scale, rect) -> None:
         GL.glDepthMask(GL.GL_TRUE)
@@ -611,93 +585,6 @@ class Renderer:
         GL.glBindVertexArray(0)
         GL.glDisable(GL.GL_BLEND)
         GL.glEnable(GL.GL_DEPTH_TEST)
-
-
-class Framebuffer:
-    """An offscreen target of ``width x height`` pixels: a multisampled colour + depth FBO
-    (``samples`` > 1 and supported) resolved into a single-sampled RGBA8 one, which is what
-    :meth:`read` and :meth:`blit_to` read.  Needs a current context."""
-
-    def __init__(self, width: int, height: int, samples: int = 4):
-        if width < 1 or height < 1:
-            raise OlgaError(f"a framebuffer needs a positive size, got {width} x {height}")
-        self.width, self.height = int(width), int(height)
-        max_samples = int(GL.glGetIntegerv(GL.GL_MAX_SAMPLES))
-        self.samples = min(int(samples), max_samples) if samples > 1 else 0
-        self._fbos: list[int] = []
-        self._buffers: list[int] = []
-        # the resolve target needs its own depth only when it is also the draw target
-        self.resolve_fbo = self._framebuffer(0, depth=not self.samples)
-        self.draw_fbo = self._framebuffer(self.samples, depth=True) if self.samples else self.resolve_fbo
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-
-    def _framebuffer(self, samples: int, depth: bool) -> int:
-        fbo = GL.glGenFramebuffers(1)
-        self._fbos.append(fbo)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fbo)
-        self._renderbuffer(samples, GL.GL_RGBA8, GL.GL_COLOR_ATTACHMENT0)
-        if depth:
-            self._renderbuffer(samples, GL.GL_DEPTH_COMPONENT24, GL.GL_DEPTH_ATTACHMENT)
-        self._check()
-        return fbo
-
-    def _renderbuffer(self, samples, fmt, attachment):
-        rb = GL.glGenRenderbuffers(1)
-        GL.glBindRenderbuffer(GL.GL_RENDERBUFFER, rb)
-        if samples:
-            GL.glRenderbufferStorageMultisample(GL.GL_RENDERBUFFER, samples, fmt, self.width, self.height)
-        else:
-            GL.glRenderbufferStorage(GL.GL_RENDERBUFFER, fmt, self.width, self.height)
-        GL.glFramebufferRenderbuffer(GL.GL_FRAMEBUFFER, attachment, GL.GL_RENDERBUFFER, rb)
-        self._buffers.append(rb)
-        return rb
-
-    def _check(self):
-        status = GL.glCheckFramebufferStatus(GL.GL_FRAMEBUFFER)
-        if status != GL.GL_FRAMEBUFFER_COMPLETE:
-            raise OlgaError(
-                f"offscreen framebuffer {self.width} x {self.height} with {self.samples} samples "
-                f"is incomplete (status 0x{int(status):04x})"
-            )
-
-    def bind(self) -> None:
-        """Bind for drawing (the multisampled buffer when there is one)."""
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.draw_fbo)
-
-    def resolve(self, rect: tuple[int, int, int, int] | None = None) -> None:
-        """Resolve the multisampled colour into the single-sampled buffer: all of it, or the
-        rectangle ``(x, y, w, h)`` (window pixels, y up) when only that was drawn."""
-        if self.draw_fbo != self.resolve_fbo:
-            x0, y0, w, h = rect if rect is not None else (0, 0, self.width, self.height)
-            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.draw_fbo)
-            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.resolve_fbo)
-            GL.glBlitFramebuffer(x0, y0, x0 + w, y0 + h, x0, y0, x0 + w, y0 + h,
-                                 GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.resolve_fbo)
-
-    def read(self) -> np.ndarray:
-        """The resolved image ``(h, w, 3) uint8``, top row first (call :meth:`resolve` first)."""
-        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.resolve_fbo)
-        GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
-        data = GL.glReadPixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
-        image = np.frombuffer(data, dtype=np.uint8).reshape(self.height, self.width, 3)
-        return np.ascontiguousarray(image[::-1])
-
-    def blit_to(self, target: int = 0, width: int | None = None, height: int | None = None) -> None:
-        """Copy the resolved image into framebuffer ``target`` (0 = the window)."""
-        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.resolve_fbo)
-        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, target)
-        GL.glBlitFramebuffer(0, 0, self.width, self.height, 0, 0, width or self.width,
-                             height or self.height, GL.GL_COLOR_BUFFER_BIT, GL.GL_NEAREST)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, target)
-
-    def release(self) -> None:
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        if self._buffers:
-            GL.glDeleteRenderbuffers(len(self._buffers), self._buffers)
-        if self._fbos:
-            GL.glDeleteFramebuffers(len(self._fbos), self._fbos)
-        self._buffers, self._fbos = [], []
 
 
 def render_image(renderer: Renderer, camera: Camera, framebuffer: Framebuffer) -> np.ndarray:
