@@ -177,33 +177,10 @@ def test_phone_decoding_of_speech_whose_phones_are_known(aligned):
     assert total >= 17 and hit / total >= 0.6, (hit, total)
 
 
-def test_closure_candidates_on_the_waveform():
-    """the detector of the second pass: a 60 ms silence between two vowel-like sounds is a
-    stop closure; a stretch whose oral band drops while the low band stays is a murmur"""
-    from olga.speech.backends import labial
-
-    sr = 16000
-    t = np.arange(int(0.3 * sr)) / sr
-    rng = np.random.default_rng(1)
-    vowel = (8000 * (np.sin(2 * np.pi * 150 * t) + 0.6 * np.sin(2 * np.pi * 700 * t)
-                     + 0.5 * np.sin(2 * np.pi * 1500 * t)))
-    gap = rng.normal(0, 20, int(0.06 * sr))
-    murmur = 8000 * np.sin(2 * np.pi * 150 * np.arange(int(0.08 * sr)) / sr)
-    x = np.concatenate([vowel, gap, vowel, murmur, vowel]).astype(np.int16)
-    found = labial.candidates(x)
-    stops = [c for c in found if c.kind == "stop"]
-    nasals = [c for c in found if c.kind == "nasal"]
-    assert len(stops) == 1 and abs(stops[0].start - 0.30) < 0.015 and \
-        abs(stops[0].end - 0.36) < 0.015, found
-    assert len(nasals) == 1 and abs(nasals[0].start - 0.66) < 0.02 and \
-        abs(nasals[0].end - 0.74) < 0.02, found
-    assert labial.candidates(np.zeros(100, np.int16)) == []
-
-
 def test_second_pass_reaches_closures_the_phone_decoder_missed(aligned):
-    """eSpeak, Piper and a human recording: the second pass (closures on the waveform,
-    labial or not decided by the acoustic model) reaches more /p b m/ than the first pass
-    alone, at a small cost in frames closed where the reference is open"""
+    """eSpeak, Piper and a human recording: the second pass (the spectral classifier of
+    lip closures) reaches more /p b m/ than the first pass alone, at a small cost in frames
+    closed where the reference is open"""
     text = "A papa, a baba, a mama. Maybe the baby bought a lamp and a map."
     refs = [tts.synthesize(text, voice="en-us"), tts.synthesize(text, voice="piper"),
             aligned[1][2]]
@@ -274,17 +251,39 @@ def test_the_second_pass_on_held_out_speech():
     assert counts[True][2] <= 0.06, counts
 
 
+def test_a_closure_goes_only_where_the_decoder_heard_a_closure_like_sound():
+    """the decoder's manner wins: with a model that hears a closure everywhere, a /d/ becomes
+    /b/, an /n/ becomes /m/, a silence gets a /b/, and a vowel, an /l/ or a decoded /m/ stay"""
+    from dataclasses import replace
+
+    from olga.speech.backends import labial_model
+
+    m = labial_model.model()
+    always = replace(m, w2=np.zeros_like(m.w2), b2=10.0)
+    x = np.zeros(1600, np.int16)  # 0.1 s: 8 frames, one closure of 80 ms
+    [(a, b, p)] = labial_model.closures(x, always)
+    assert a == pytest.approx(0.0075) and b == pytest.approx(0.0875) and p > 0.99
+    for heard, now in (("D", "B"), ("N", "M"), ("SIL", "B"), ("AH", "AH"), ("L", "L"),
+                       ("M", "M")):
+        got = labial_model.add_closures(x, [(heard, 0.0, 0.1)], always)
+        assert now in [g[0] for g in got], (heard, got)
+        if now != heard:  # cut back around the closure
+            assert got == [(heard, 0.0, a), (now, a, b), (heard, b, 0.1)], got
+    never = replace(m, w2=np.zeros_like(m.w2), b2=-10.0)
+    assert labial_model.add_closures(x, [("D", 0.0, 0.1)], never) == [("D", 0.0, 0.1)]
+
+
 def test_a_broken_labial_model_table_is_a_clear_error(tmp_path, monkeypatch):
     from olga.speech.backends import labial_model
 
     bad = tmp_path / "labial_model.json"
-    bad.write_text('{"mean": [0.0], "scale": [1.0], "weights": [1.0], "bias": 0, '
-                   '"threshold": 0.9, "shortest_s": 0.02, "longest_s": 0.25}')
+    bad.write_text('{"mean": [0.0], "scale": [1.0], "w1": [[1.0]], "b1": [0.0], "w2": [1.0], '
+                   '"b2": 0, "threshold": 0.9, "shortest_s": 0.02, "longest_s": 0.25}')
     monkeypatch.setattr(labial_model, "TABLE", bad)
     labial_model.model.cache_clear()
     try:
-        with pytest.raises(OlgaError, match=r"labial_model.json.*\(1,\) weights, expected "
-                                            r"\(112,\)"):
+        with pytest.raises(OlgaError, match=r"labial_model.json.*shapes \(1,\), \(1, 1\), "
+                                            r"\(1,\); expected \(112,\)"):
             labial_model.model()
         bad.write_text("{")
         labial_model.model.cache_clear()
@@ -293,7 +292,7 @@ def test_a_broken_labial_model_table_is_a_clear_error(tmp_path, monkeypatch):
     finally:
         labial_model.model.cache_clear()
     monkeypatch.undo()
-    assert labial_model.model().weights.shape == (112,)
+    assert labial_model.model().w1.shape == (112, 16)
 
 
 def test_textgrid_round_trip_is_exact(aligned, tmp_path):

@@ -13,8 +13,12 @@ cards recordings and goforward.raw are not used here; the check below refuses an
 Labels per 10 ms frame: 1 inside the acoustic closure of a /p b m/ (olga.speech.align's
 landmarks: the silence, voice bar or murmur on the waveform); left out (weight 0) near the
 closure's edges and over the rest of the labial segment; 0 everywhere else (pauses included).
-The model: logistic regression on standardised features, L2-regularised, classes weighted to
-balance, fitted with L-BFGS (scipy).  Deterministic for the same synthesized audio.
+The model: one hidden layer of 16 tanh units on standardised features, cross-entropy with the
+classes weighted to balance and L2 on the weights, fitted with L-BFGS (scipy; seed 0; about
+two minutes).  A linear (logistic) model of the same features was tried first: at the same
+share of closure frames found it had 10-25x the false positives on frames of utterances left
+out of its fit.  eSpeak NG and Piper do not say a text quite the same twice, so two runs give
+slightly different weights.
 """
 
 from __future__ import annotations
@@ -96,36 +100,48 @@ def material() -> list:
     return utts
 
 
-def fit(X: np.ndarray, y: np.ndarray, w: np.ndarray, l2: float = 1.0) -> tuple[np.ndarray,
-                                                                                 float]:
-    """Weighted, class-balanced, L2 logistic regression on standardised ``X``."""
+def fit(X: np.ndarray, y: np.ndarray, w: np.ndarray, hidden: int, l2: float,
+        iterations: int = 400, seed: int = 0) -> dict:
+    """A network with one hidden tanh layer on standardised ``X (n, d)``: weighted,
+    class-balanced cross-entropy with L2 on the weights, by L-BFGS (scipy).  Returns the
+    arrays of :class:`olga.speech.backends.labial_model.Model`."""
     from scipy.optimize import minimize
 
-    pos = w * (y > 0.5)
-    neg = w * (y <= 0.5)
+    n, d = X.shape
+    h = hidden
+    pos, neg = w * (y > 0.5), w * (y <= 0.5)
     sw = pos / max(pos.sum(), 1.0) + neg / max(neg.sum(), 1.0)
     sw = sw / sw.sum()
+    rng = np.random.default_rng(seed)
+    theta0 = np.concatenate([rng.normal(0, 1 / np.sqrt(d), d * h), np.zeros(h),
+                             rng.normal(0, 1 / np.sqrt(h), h), [0.0]])
 
-    def loss(theta):
-        beta, b0 = theta[:-1], theta[-1]
-        z = X @ beta + b0
-        # log(1 + e^z) - y z, stably
+    def unpack(th):
+        return (th[:d * h].reshape(d, h), th[d * h:d * h + h], th[d * h + h:d * h + 2 * h],
+                th[-1])
+
+    def loss(th):
+        w1, b1, w2, b2 = unpack(th)
+        hid = np.tanh(X @ w1 + b1)
+        z = hid @ w2 + b2
         f = np.logaddexp(0.0, z) - y * z
-        p = 1.0 / (1.0 + np.exp(-z))
-        g = sw * (p - y)
-        value = float(sw @ f) + 0.5 * l2 / X.shape[0] * float(beta @ beta)
-        grad = np.concatenate([X.T @ g + l2 / X.shape[0] * beta, [g.sum()]])
+        gz = sw * (1.0 / (1.0 + np.exp(-z)) - y)
+        value = float(sw @ f) + 0.5 * l2 * (float((w1 ** 2).sum()) + float(w2 @ w2))
+        gh = np.outer(gz, w2) * (1.0 - hid ** 2)
+        grad = np.concatenate([(X.T @ gh + l2 * w1).ravel(), gh.sum(axis=0),
+                               hid.T @ gz + l2 * w2, [gz.sum()]])
         return value, grad
 
-    r = minimize(loss, np.zeros(X.shape[1] + 1), jac=True, method="L-BFGS-B",
-                 options={"maxiter": 2000})
-    return r.x[:-1], float(r.x[-1])
+    r = minimize(loss, theta0, jac=True, method="L-BFGS-B", options={"maxiter": iterations})
+    w1, b1, w2, b2 = unpack(r.x)
+    return {"w1": w1, "b1": b1, "w2": w2, "b2": float(b2)}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(lm.TABLE))
-    ap.add_argument("--l2", type=float, default=1.0)
+    ap.add_argument("--hidden", type=int, default=16)
+    ap.add_argument("--l2", type=float, default=1e-4)
     ap.add_argument("--threshold", type=float, default=0.92)
     args = ap.parse_args(argv)
     from olga.speech.backends import recorded
@@ -141,14 +157,17 @@ def main(argv=None) -> int:
     X, y, w = np.concatenate(Xs), np.concatenate(ys), np.concatenate(ws)
     mean = X[w > 0].mean(axis=0)
     scale = X[w > 0].std(axis=0) + 1e-3
-    beta, b0 = fit((X - mean) / scale, y, w, args.l2)
+    net = fit((X[w > 0] - mean) / scale, y[w > 0], w[w > 0], args.hidden, args.l2)
+
+    def r(a, k=5):
+        return np.round(np.asarray(a, float), k).tolist()
+
     doc = {"about": "labial-vs-not frame classifier (olga/speech/backends/labial_model.py), "
                     "written by tools/train_labial.py",
            "utterances": len(utts), "frames": int(w.sum()), "closure_frames": int(y.sum()),
-           "l2": args.l2, "threshold": args.threshold, "shortest_s": 0.02, "longest_s": 0.25,
-           "mean": [round(float(v), 4) for v in mean],
-           "scale": [round(float(v), 4) for v in scale],
-           "weights": [round(float(v), 5) for v in beta], "bias": round(b0, 5)}
+           "hidden": args.hidden, "l2": args.l2, "threshold": args.threshold,
+           "shortest_s": 0.02, "longest_s": 0.25, "mean": r(mean, 4), "scale": r(scale, 4),
+           "w1": r(net["w1"]), "b1": r(net["b1"]), "w2": r(net["w2"]), "b2": round(net["b2"], 5)}
     from olga.fileio import atomic_write
 
     text = "{\n" + ",\n".join(f"{json.dumps(k)}: {json.dumps(v)}" for k, v in doc.items()) + "\n}\n"

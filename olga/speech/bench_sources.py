@@ -14,7 +14,7 @@ Keys (None where the extra is not installed):
   same against the hand-checked word edges (``*_handchecked``: ``NAME.words.TextGrid``), the
   share of /p b m f v/ that close;
 - ``phones_*``: audio alone (phone decoding with the second pass of
-  :mod:`olga.speech.backends.labial`) against references whose phones are known (the aligned
+  :mod:`olga.speech.backends.labial_model`) against references whose phones are known (the aligned
   recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches the
   reference's, per kind of reference, the share of /p b m/ closures reached within 40 ms, and
   the frames shown closed with no /p b m/ or pause of the reference within 40 ms (the cost);

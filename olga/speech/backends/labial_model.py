@@ -1,9 +1,11 @@
-"""Lip closures heard in the spectrum: a labial-vs-not classifier of 10 ms frames (audio alone).
+"""The second pass of phone decoding (audio alone): lip closures heard in the spectrum, by a
+labial-vs-not classifier of 10 ms frames.
 
-The phone decoder (first pass) and the forced re-scoring of waveform closures
-(:mod:`olga.speech.backends.labial`, second pass) decide "labial or not" from PocketSphinx's
-acoustic model, which hears eSpeak's weak /m b/ murmurs as silence and puts many /b m/ in the
-wrong place.  The acoustics of a bilabial closure are simple and speaker-independent enough
+PocketSphinx's phone decoder (:func:`olga.speech.backends.recorded.recognize`, first pass)
+hears many stop closures as silence (eSpeak's and Piper's /p/ above all), eSpeak's weak /m b/
+murmurs as silence too, and often gives a /b/ or /m/ the wrong place (/d/, /g/, /n/, /v/, /w/).
+The lips must close on every /p b m/.  The acoustics of a bilabial closure are simple and
+speaker-independent enough for a small network to see them:The acoustics of a bilabial closure are simple and speaker-independent enough
 for a small linear model to see them:
 
 - a low-frequency murmur (nasal, or the voice bar of /b/) or a silence, with little energy
@@ -13,11 +15,18 @@ for a small linear model to see them:
 - a weak release burst with a flat or falling spectrum (alveolar bursts rise to 4-6 kHz,
   velar bursts are compact at 1.5-3 kHz).
 
+The decoder usually gets the *manner* right where it gets the place wrong, so a closure is put
+in only where it heard a stop, a nasal, a silence, /v/ or /dh/ (``CLOSURE_LIKE``).  (An
+earlier second pass found closures as energy dips on the waveform and re-scored each by a
+short forced alignment; on held-out speech it reached fewer closures (56 of 94 against 74)
+and closed the lips in error on more frames (2.3 % against 2.0 %); docs/speech.md.)
+
 :func:`features` describes every 10 ms frame (PocketSphinx's frames: frame ``k`` is the 25 ms
 Hann window starting at sample ``160 k`` of the 16 kHz audio) by 16 log band energies
 (mel-spaced, 80-7600 Hz) relative to the loudest sound of the recording, at seven offsets
 from -80 to +80 ms (so the transitions and the burst on both sides are seen), 112 numbers.
-:func:`probability` is a logistic model over those (weights in ``tables/labial_model.json``,
+:func:`probability` is a small network over those (one hidden layer of 16 tanh units, 1,825
+numbers in ``tables/labial_model.json``,
 written by ``tools/train_labial.py`` from synthetic speech of many eSpeak NG voices and Piper
 and from the aligned LibriVox recordings; the texts of ``olga bench speech``'s held-out figures
 are not among them).  :func:`closures` turns the frame probabilities into closure intervals,
@@ -101,14 +110,17 @@ def features(x16: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Model:
-    """The classifier: ``z = (features - mean) / scale``, log-odds ``z @ weights + bias``
-    (``mean, scale, weights (d,) float32``); closures are runs of frames at ``threshold`` or
+    """The classifier, a network with one hidden layer: ``z = (features - mean) / scale``,
+    ``hidden = tanh(z @ w1 + b1)``, log-odds ``hidden @ w2 + b2`` (``mean, scale (d,)``,
+    ``w1 (d, h)``, ``b1, w2 (h,)`` float32); closures are runs of frames at ``threshold`` or
     more, ``shortest_s`` to ``longest_s`` long."""
 
     mean: np.ndarray
     scale: np.ndarray
-    weights: np.ndarray
-    bias: float
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: float
     threshold: float
     shortest_s: float
     longest_s: float
@@ -119,23 +131,27 @@ def model() -> Model:
     """The trained model of ``tables/labial_model.json``."""
     try:
         doc = json.loads(TABLE.read_text())
-        m = Model(np.array(doc["mean"], np.float32), np.array(doc["scale"], np.float32),
-                  np.array(doc["weights"], np.float32), float(doc["bias"]),
-                  float(doc["threshold"]), float(doc["shortest_s"]), float(doc["longest_s"]))
+        mean, scale, w1, b1, w2 = (np.array(doc[k], np.float32)
+                                   for k in ("mean", "scale", "w1", "b1", "w2"))
+        m = Model(mean, scale, w1, b1, w2, float(doc["b2"]), float(doc["threshold"]),
+                  float(doc["shortest_s"]), float(doc["longest_s"]))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise OlgaError(f"{TABLE}: the labial model cannot be read ({exc}); "
                         f"python tools/train_labial.py writes it") from exc
     d = len(OFFSETS) * N_BANDS
-    if not m.mean.shape == m.scale.shape == m.weights.shape == (d,):
-        raise OlgaError(f"{TABLE}: the labial model has {m.weights.shape} weights, "
-                        f"expected ({d},)")
+    h = m.b1.shape[0] if m.b1.ndim == 1 else -1
+    if not (m.mean.shape == m.scale.shape == (d,) and m.w1.shape == (d, h)
+            and m.w2.shape == (h,)):
+        raise OlgaError(f"{TABLE}: the labial model's arrays have shapes {m.mean.shape}, "
+                        f"{m.w1.shape}, {m.w2.shape}; expected ({d},), ({d}, h), (h,)")
     return m
 
 
 def logit(feats: np.ndarray, m: Model | None = None) -> np.ndarray:
     """``(n,)`` the model's log-odds of a labial closure at each frame of ``feats``."""
     m = m if m is not None else model()
-    return ((feats - m.mean) / m.scale) @ m.weights + m.bias
+    hidden = np.tanh(((feats - m.mean) / m.scale) @ m.w1 + m.b1)
+    return hidden @ m.w2 + m.b2
 
 
 def probability(x16: np.ndarray, m: Model | None = None) -> np.ndarray:
@@ -175,8 +191,6 @@ def add_closures(x16: np.ndarray, phones: list[tuple[str, float, float]],
     """``phones`` (decoded ``[(ARPAbet or SIL, start, end)]``) with a labial put over every
     closure :func:`closures` finds that no decoded /P B M/ overlaps: "M" where the decoder
     heard a nasal there, else "B"."""
-    from olga.speech.backends.labial import _put
-
     out = list(phones)
     for a, b, _ in closures(x16, m):
         over = [p for p, s, e in phones if s < b and e > a]
@@ -187,5 +201,21 @@ def add_closures(x16: np.ndarray, phones: list[tuple[str, float, float]],
         if like < MIN_CLOSURE_LIKE * (b - a):  # the decoder heard a vowel, a glide, a
             continue  # fricative there: its manner of articulation wins
         name = "M" if any(p in ("N", "NG") for p in over) else "B"
-        out = _put(out, name, a, b)
+        out = put(out, name, a, b)
     return out
+
+
+def put(phones: list[tuple[str, float, float]], phone: str, a: float,
+        b: float) -> list[tuple[str, float, float]]:
+    """``phone`` over ``[a, b]``: what overlaps is cut back."""
+    new = []
+    for p, s, e in phones:
+        if e <= a or s >= b:
+            new.append((p, s, e))
+            continue
+        if s < a:
+            new.append((p, s, a))
+        if e > b:
+            new.append((p, b, e))
+    new.append((phone, a, b))
+    return sorted(new, key=lambda t: t[1])

@@ -263,10 +263,9 @@ def _pause(segs: list, a: float, b: float) -> None:
 def recognize(audio, info: dict | None = None, second_pass: bool = True) -> Utterance:
     """The recording's phones, decoded without a transcript (see the module docstring).
     Each run of phones between silences counts as one word (for the word-initial rules).
-    ``second_pass``: look for the lip closures the phone decoder missed (waveform closures
-    re-scored by :mod:`olga.speech.backends.labial`, then the spectral classifier of
-    :mod:`olga.speech.backends.labial_model`)."""
-    from olga.speech.backends import labial, labial_model, sphinx
+    ``second_pass``: look for the lip closures the phone decoder missed (the spectral
+    classifier of :mod:`olga.speech.backends.labial_model`)."""
+    from olga.speech.backends import labial_model, sphinx
 
     samples, sr, where = _audio(audio)
     _check_audio(samples, sr, where)
@@ -276,7 +275,6 @@ def recognize(audio, info: dict | None = None, second_pass: bool = True) -> Utte
         found = [(s.word, s.start_frame * sphinx.FRAME_S, (s.end_frame + 1) * sphinx.FRAME_S)
                  for s in dec.seg()]
     if second_pass:
-        found = labial.rescore(x16, found)
         found = labial_model.add_closures(x16, found)
     items = phone_items(found)
     base = {"backend": "sphinx-phones", "alignment": "sphinx", "rate": 175, "source": where}
