@@ -71,3 +71,122 @@ def test_olga_listen(capsys):
         assert "no audio input device" in capsys.readouterr().err
     else:
         assert rc == 0
+
+
+def test_a_posed_lip_frame_counts_as_drawn_only_when_a_draw_shows_it():
+    """olga listen --window's figure: a frame posed on the face is "drawn" when the view has
+    drawn vertices handed to it after the pose (a draw of older vertices, e.g. one already
+    queued when the frame was posed, does not count)"""
+    import time
+
+    from olga.app.listen import WindowLips
+
+    class View:
+        drawn_vertices_at = 0.0
+
+    class Root:
+        def __init__(self):
+            self.jobs = []
+
+        def after(self, ms, fn):
+            self.jobs.append(fn)
+
+    class Session:
+        class mixer:
+            parameters = {"bilabial_occlusion": None}
+
+        def __init__(self):
+            self.posed = []
+
+        def pose(self, values):
+            self.posed.append(values)
+
+    class Window:
+        def __init__(self):
+            self.session, self.root = Session(), Root()
+            self.view = type("Holder", (), {"view": View()})()
+
+    class Chain:
+        latency = 0.08
+        t0 = 0.0
+
+    window = Window()
+    lips = WindowLips(window, Chain())
+    view = window.view.view
+    view.drawn_vertices_at = time.perf_counter()  # a draw handed its vertices before the pose
+    lips._queue.put(listen.Frame(0.0, {"bilabial_occlusion": 100.0}, 0.0))
+    lips._poll()
+    assert window.session.posed == [{"bilabial_occlusion": 100.0}]
+    assert lips.drawn == [None]
+    lips._poll()  # that older draw is on screen: still not drawn
+    assert lips.drawn == [None]
+    view.drawn_vertices_at = time.perf_counter()  # vertices handed after the pose, drawn
+    lips._poll()
+    assert lips.drawn[0] is not None and lips.drawn[0] >= lips.posed[0]
+
+
+def test_a_lip_frame_posed_while_a_draw_is_queued_is_ticked_into_that_draw():
+    """when the view waits to draw vertices ticked before the pose, the window ticks again at
+    once (Animator.frame_now: the scheduled frame is replaced, not doubled), so the queued
+    draw shows the new lip frame"""
+    import itertools
+
+    from olga.app.animator import Animator
+    from olga.app.listen import WindowLips
+
+    jobs: dict = {}
+    ids = itertools.count(1)
+
+    def schedule(ms, fn):
+        token = next(ids)
+        jobs[token] = fn
+        return token
+
+    class Session:
+        time = 0.0
+        mixer = type("M", (), {"parameters": {"bilabial_occlusion": None}})()
+
+        def __init__(self):
+            self.change_listeners: list = []
+            self.ticks = 0
+            self.value = 0.0
+
+        def pose(self, values):
+            self.value = values["bilabial_occlusion"]
+
+        def tick(self):
+            self.ticks += 1
+            return self.value
+
+        values: dict = {}
+
+        def next_event(self, t):
+            return t
+
+        def now(self):
+            return 0.0
+
+    session = Session()
+    drawn = []
+    animator = Animator(session, lambda v, values: drawn.append(v), schedule,
+                        lambda token: jobs.pop(token))
+
+    class View:
+        drawn_vertices_at = 0.0
+        draw_queued = True
+
+    window = type("W", (), {})()
+    window.session, window.animator = session, animator
+    window.root = type("R", (), {"after": staticmethod(schedule)})()
+    window.view = type("Holder", (), {"view": View()})()
+    animator.wake()
+    scheduled = set(jobs)
+    lips = WindowLips(window, type("C", (), {"latency": 0.08, "t0": 0.0})())
+    lips._queue.put(listen.Frame(0.0, {"bilabial_occlusion": 100.0}, 0.0))
+    lips._poll()
+    assert session.ticks == 1 and drawn == [100.0]  # ticked at once, with the new pose
+    assert not scheduled & set(jobs)  # the frame that was scheduled is gone (replaced)
+    window.view.view.draw_queued = False
+    lips._queue.put(listen.Frame(0.01, {"bilabial_occlusion": 50.0}, 0.0))
+    lips._poll()
+    assert session.ticks == 1  # no draw waiting: the loop's next frame shows it

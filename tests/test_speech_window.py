@@ -141,7 +141,7 @@ def test_listen_drives_the_window_lips(tmp_path):
     rep = json.loads(report.read_text())
     assert rep["frames"] >= 250 and rep["frames_closed"] >= 5, rep
     assert "latency_drawn_ms_median" in rep and 0 < rep["latency_drawn_ms_median"] < 5000, rep
-    assert rep["latency_drawn_ms_median"] >= rep["latency_posed_ms_median"] >= 80, rep
+    assert rep["latency_drawn_ms_median"] >= rep["latency_posed_ms_median"] >= 70, rep
     assert rep["screenshot_bilabial_occlusion"] >= 95
     image = np.asarray(Image.open(shot).convert("RGB"))
     assert image.shape[0] > 300 and image.shape[1] > 400

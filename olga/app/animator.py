@@ -92,6 +92,14 @@ class Animator:
             self.unschedule(self.token)  # (an orphan would also outlive stop())
         self.token = self.schedule(int(wait * 1000), self.frame)
 
+    def frame_now(self) -> None:
+        """A frame at once, in place of the one scheduled (a change that must reach the
+        screen soon: a live lip frame posed while the view waits to draw older vertices)."""
+        if self.token is not None:
+            self.unschedule(self.token)
+            self.token = None
+        self.frame()
+
     def stop(self) -> None:
         if self.token is not None:
             self.unschedule(self.token)

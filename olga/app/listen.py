@@ -94,14 +94,29 @@ class WindowLips:
         n = getattr(view, "frames_drawn", None)
         return int(n) if n is not None else -1
 
+    def _shown_at(self) -> float | None:
+        """When the vertices the view has drawn last were handed to it (None: a view that
+        does not say)."""
+        view = getattr(self.window.view, "view", None)
+        at = getattr(view, "drawn_vertices_at", None)
+        return float(at) if at is not None else None
+
     def _poll(self) -> None:
         now = time.perf_counter()
-        drawn = self._frames_drawn()
-        if drawn != self._drawn_count and self._undrawn:  # the view drew what was posed
+        shown = self._shown_at()
+        if shown is not None:  # drawn: the view's last frame shows vertices made after it
+            still = [k for k in self._undrawn if self.posed[k] >= shown]
             for k in self._undrawn:
-                self.drawn[k] = now
-            self._undrawn = []
-        self._drawn_count = drawn
+                if self.posed[k] < shown:
+                    self.drawn[k] = now
+            self._undrawn = still
+        else:
+            drawn = self._frames_drawn()
+            if drawn != self._drawn_count and self._undrawn:  # the view drew something
+                for k in self._undrawn:
+                    self.drawn[k] = now
+                self._undrawn = []
+            self._drawn_count = drawn
         newest, ended = None, False
         while True:
             try:
@@ -118,6 +133,12 @@ class WindowLips:
             newest = frame
         if newest is not None:
             self.session.pose({k: v for k, v in newest.values.items() if k in self._known})
+            view = getattr(self.window.view, "view", None)
+            animator = getattr(self.window, "animator", None)
+            if getattr(view, "draw_queued", False) and animator is not None:
+                # the view is about to draw vertices ticked before this pose: tick again now,
+                # so that draw shows it (else it waits for the draw after: a frame more)
+                animator.frame_now()
         if ended and not self._undrawn:
             self.done = True
             if self.on_done is not None:
@@ -148,6 +169,13 @@ class WindowLips:
                 out[f"latency_{kind}_ms_p95"] = round(1000 * float(np.percentile(lat, 95)), 1)
                 out[f"latency_{kind}_ms_max"] = round(1000 * float(lat.max()), 1)
         out["set_latency_ms"] = round(1000 * self.chain.latency, 1)
+        stats = getattr(self.window, "frame_stats", None)
+        if stats is not None:  # where the window's frame time goes (medians, ms)
+            st = stats()
+            for key in ("fps", "period_ms", "tick_ms", "upload_ms", "draw_ms", "blit_ms",
+                        "swap_ms", "sliders_ms", "load_average"):
+                if isinstance(st.get(key), (int, float)):
+                    out[f"window_{key}"] = st[key]
         return out
 
 

@@ -111,6 +111,12 @@ def _make_class():
             self._refine_job = None
             self._drag = None
             self.frames_drawn = 0
+            #: ``time.perf_counter()`` when the vertices on screen were handed to
+            #: :meth:`update_vertices` (0.0 before any): what a drawn frame shows is known
+            #: (``olga listen --window`` times its lip frames by it)
+            self.drawn_vertices_at = 0.0
+            self._pending_at = 0.0
+            self._uploaded_at = 0.0
             #: the last frame's stages in ms: ``upload_ms``, ``draw_ms`` (issuing the draw
             #: calls; with ``exact_stages`` also waiting for the rasteriser), ``blit_ms`` (0 on
             #: the direct path), ``swap_ms`` (the rest of the rasterising, and the copy to the
@@ -195,6 +201,7 @@ def _make_class():
             n = len(self.character.rest_vertices)
             self._pending_vertices = (checked_vertices(vertices, n),
                                       checked_vertices(normals, n, "normals"))
+            self._pending_at = time.perf_counter()
             self.request_redraw()
 
         def set_wireframe(self, on: bool) -> None:
@@ -240,6 +247,12 @@ def _make_class():
             """Schedule one redraw on Tk's idle queue (several requests make one frame)."""
             if self._scheduled is None:
                 self._scheduled = self.after_idle(self._scheduled_redraw)
+
+        @property
+        def draw_queued(self) -> bool:
+            """Whether new vertices wait for a redraw already on Tk's idle queue (vertices
+            handed over now, before it runs, are the ones it draws)."""
+            return self._scheduled is not None and self._pending_vertices is not None
 
         def redraw_now(self) -> None:
             """Draw and swap at once (tests, screenshots)."""
@@ -371,6 +384,7 @@ def _make_class():
             if self._pending_vertices is not None and self.renderer is not None:
                 vertices, normals = self._pending_vertices
                 self._pending_vertices = None
+                self._uploaded_at = self._pending_at
                 t0 = time.perf_counter()
                 self.renderer.update(vertices, normals)
                 self.stats["upload_ms"] = 1000.0 * (time.perf_counter() - t0)
@@ -472,6 +486,7 @@ def _make_class():
             self.stats["blit_ms"] = 1000.0 * (t2 - t1)
             self.stats["path"] = "framebuffer + blit" if self._last is not None else "direct"
             self.frames_drawn += 1
+            self.drawn_vertices_at = self._uploaded_at
             if not fine and self.samples < self.still_samples:
                 if self._refine_job is not None:
                     self.after_cancel(self._refine_job)

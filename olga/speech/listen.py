@@ -30,7 +30,9 @@ from olga.errors import MissingDependency, OlgaError
 
 SAMPLE_RATE = 16000
 DEFAULT_BLOCK_S = 0.02
-DEFAULT_LATENCY_S = 0.08
+#: the decoder's and the smoothing's look-ahead: 70 ms reaches the same /p b m/ closures as
+#: 80 ms (61 of 82 on Piper and eSpeak speech of five sentences), 60 ms two fewer
+DEFAULT_LATENCY_S = 0.07
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""``olga listen [--file take.wav] [--latency 0.08] [--duration S] [--json]``: lips from sound.
+"""``olga listen [--file take.wav] [--latency 0.07] [--duration S] [--json]``: lips from sound.
 
 The streaming chain of :mod:`olga.speech.listen`: audio blocks from the microphone (or, with
 ``--file``, a recording played in real time), decoded into phones as they come, turned into
@@ -16,9 +16,11 @@ import json
 def configure(parser) -> None:
     parser.add_argument("--file", metavar="AUDIO", help="play this recording through the chain "
                         "in real time instead of listening to the microphone")
-    parser.add_argument("--latency", type=float, default=0.08,
+    from olga.speech.listen import DEFAULT_LATENCY_S
+
+    parser.add_argument("--latency", type=float, default=DEFAULT_LATENCY_S,
                         help="seconds the lips run behind the sound (decoder and smoothing "
-                             "look-ahead; default 0.08)")
+                             f"look-ahead; default {DEFAULT_LATENCY_S})")
     parser.add_argument("--duration", type=float, default=None,
                         help="stop after this many seconds (microphone)")
     parser.add_argument("--fast", action="store_true",
