@@ -175,7 +175,7 @@ class WindowLips:
             for key in ("fps", "period_ms", "tick_ms", "upload_ms", "draw_ms", "blit_ms",
                         "swap_ms", "sliders_ms", "load_average"):
                 if isinstance(st.get(key), (int, float)):
-                    out[f"window_{key}"] = st[key]
+                    out[f"view_{key}"] = st[key]
         return out
 
 
