@@ -76,8 +76,9 @@ def test_say_audio_aligns_while_the_window_runs(app):
     assert returned < waited / 2, (returned, waited)
     assert ticks >= 3 * waited, (ticks, waited)  # (10 ms asked; a loaded machine gives less)
     # (a single stall would be the whole alignment; llvmpipe's buffer swap alone can take a
-    # second or two on a loaded machine, so the test asks for many short turns, not no long one)
-    assert len(gaps) >= 20 and float(np.median(gaps)) < 0.1, gaps
+    # second or two on a loaded machine, so the test asks for many short turns, not no long one;
+    # on a quiet machine the alignment takes well under a second: a turn per 100 ms waited)
+    assert len(gaps) >= max(5.0, waited / 0.1) and float(np.median(gaps)) < 0.1, (gaps, waited)
     u = spoken.utterance()
     assert u.info["backend"] == "sphinx-align"
     m = next(s for s in u.segments if s.phoneme in ("m", "b", "p"))
