@@ -197,6 +197,43 @@ def test_three_jobs_on_two_workers_make_every_file_and_a_second_run_skips_them(t
     assert r.returncode == 0 and "3 jobs are fine; 0 already done, 3 to run" in r.stdout
 
 
+def test_the_cost_of_a_job_grows_with_its_text_its_rate_and_its_video(tmp_path):
+    (tmp_path / "out").mkdir()
+    words = "A papa and a mama bought a lamp in Bombay. "
+    path = write_jobs(tmp_path, [
+        {"id": "short", "text": "Hi.", "outputs": ["out/a.wav"]},
+        {"id": "long", "text": words * 4, "outputs": ["out/b.wav"]},
+        {"id": "fast", "text": words * 4, "rate": 350, "outputs": ["out/c.wav"]},
+        {"id": "video", "text": words * 4, "size": "320x240", "outputs": ["out/d.mp4"]},
+        {"id": "big", "text": words * 4, "width": 640, "height": 480, "outputs": ["out/e.mp4"]},
+    ])
+    cost = {job.id: job.cost for job in joblist.read(path)}
+    assert 0 < cost["short"] < cost["fast"] < cost["long"] < cost["video"] < cost["big"]
+    assert cost["fast"] == pytest.approx(cost["long"] / 2)
+    assert cost["big"] - cost["long"] == pytest.approx(4 * (cost["video"] - cost["long"]))
+
+
+@pytest.mark.gl
+def test_the_longest_jobs_are_handed_out_first_and_reported_in_their_order(tmp_path):
+    """So that the last job, run while the other workers have nothing left, is a short one."""
+    (tmp_path / "out").mkdir()
+    words = "A papa and a mama bought a lamp in Bombay. "
+    jobs = [{"id": "short", "text": "Hi.", "outputs": ["out/a.wav"]},
+            {"id": "video", "text": "A papa.", **SMALL, "outputs": ["out/b.mp4"]},
+            {"id": "long", "text": words * 3, "outputs": ["out/c.wav", "out/c.json"]}]
+    path = write_jobs(tmp_path, jobs)
+    cost = {job.id: job.cost for job in joblist.read(path)}
+    r = olga_batch(path, "--jobs", 1, "--report", tmp_path / "report.json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert [j["id"] for j in report["jobs"]] == ["short", "video", "long"]  # by line
+    started = [j["id"] for j in sorted(report["jobs"], key=lambda j: j["started_at"])]
+    assert started == sorted(cost, key=lambda k: -cost[k])
+    for j in report["jobs"]:
+        assert j["seconds"] > 0 and 0 < j["cpu_s"]
+        assert abs(j["started_at"] - time.time()) < 600
+
+
 @pytest.mark.gl
 def test_a_failing_job_is_reported_while_the_others_finish(tmp_path):
     out = tmp_path / "out"

@@ -77,6 +77,8 @@ class Job:
     inputs: list[str] = field(default_factory=list)
     fingerprint: str = ""
     spec: dict = field(default_factory=dict)
+    #: a rough measure of its work (:func:`estimate_cost`): the longest jobs are handed out first
+    cost: float = 0.0
 
     def task(self) -> dict:
         """What a worker needs (plain data: pickled to worker processes or Dask workers)."""
@@ -347,7 +349,35 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
         return None
     job_id = spec.get("id", f"line {number}")
     fingerprint = _fingerprint(argv, inputs, default_character="character" not in options)
-    return Job(number, job_id, argv, written, inputs, fingerprint, spec)
+    return Job(number, job_id, argv, written, inputs, fingerprint, spec, estimate_cost(args))
+
+
+#: characters of English text per second of speech at 175 words per minute (eSpeak NG)
+CHARS_PER_SECOND = 15.0
+#: the work of a second of 320 x 240 video at 25 fps, in seconds of speech of a WAV and a JSON
+#: (a batch job's CPU on this machine: ~0.04 s per second of speech without video, ~0.8 s with)
+VIDEO_WEIGHT = 20.0
+
+
+def estimate_cost(args) -> float:
+    """A rough measure of the work of ``olga say`` with ``args``: the seconds of speech (the
+    text's length at its rate, or a recording's size as 16-bit 16 kHz samples), times the
+    weight of its video (frames per second and pixels), if it writes one.  Only to order the
+    jobs, longest first, so that the last one a worker has alone at the end is a short one."""
+    if args.audio is not None:
+        try:
+            speech = os.path.getsize(args.audio) / 32000.0
+        except OSError:
+            speech = 0.0
+    else:
+        speech = len(args.text or "") / CHARS_PER_SECOND * 175.0 / float(args.rate or 175)
+    outputs = [str(o).lower() for o in (args.output or [])]
+    weight = 1.0
+    if any(o.endswith(".mp4") for o in outputs):
+        fps = float(args.fps or 30.0)
+        pixels = float(args.width) * float(args.height)
+        weight += VIDEO_WEIGHT * fps / 25.0 * pixels / (320.0 * 240.0)
+    return speech * weight
 
 
 def say_namespace(argv: list[str]):

@@ -129,6 +129,9 @@ def run_batch(jobs: list, engine, manifest_path, *, force: bool = False,
                 print(f"removed {stale} temporary file{'s' if stale != 1 else ''} of an earlier "
                       "run that was killed", file=out)
             skipped = len(jobs) - len(todo)
+            # the longest first: the last job, that one worker runs while the others have
+            # nothing left, is then a short one (the results are reported by line anyway)
+            todo.sort(key=lambda job: -job.cost)
             print(f"{len(jobs)} jobs: {skipped} already done, {len(todo)} to run"
                   + (f" on {engine.describe()}" if todo else ""), file=out, flush=True)
             want = sys.stderr.isatty() if progress is None else bool(progress)

@@ -10,8 +10,13 @@ terminal); an error becomes the result's ``error``, one line, as ``olga say`` wo
 The result is plain data (it crosses processes and machines)::
 
     {"line": 3, "id": "greeting", "status": "ok" | "failed", "error": None | "…",
-     "traceback": None | "…" (a bug's), "log": "wrote …", "seconds": 4.2,
-     "worker": "host:pid", "studio": {"characters": 1, "views": 1, "renderers": 1}}
+     "traceback": None | "…" (a bug's), "log": "wrote …", "seconds": 4.2, "cpu_s": 5.1,
+     "started_at": 1798000000.123, "worker": "host:pid",
+     "studio": {"characters": 1, "views": 1, "renderers": 1}}
+
+``seconds``: the job's wall time in the worker; ``cpu_s``: the worker process's CPU time over
+it, all its threads (Mesa's rasteriser threads, the encoder); ``started_at``: when it started
+(seconds since the epoch, the worker's clock).
 
 Speech, GL and the encoder are imported on a worker's first job, not by this module.
 """
@@ -45,10 +50,11 @@ def run_job(task: dict) -> dict:
     (they are in the result), only for an interruption (KeyboardInterrupt, SystemExit)."""
     from olga.batch.jobs import say_namespace
 
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     out = io.StringIO()
     result = {"line": task["line"], "id": task["id"], "status": "ok", "error": None,
-              "traceback": None, "log": "", "seconds": 0.0,
+              "traceback": None, "log": "", "seconds": 0.0, "cpu_s": 0.0,
+              "started_at": round(time.time(), 3),
               "worker": f"{socket.gethostname()}:{os.getpid()}"}
     studio = _studio()
     try:
@@ -71,6 +77,7 @@ def run_job(task: dict) -> dict:
                       f"{str(exc)[:300]}", traceback=traceback.format_exc())
     result["log"] = out.getvalue()[-4000:]
     result["seconds"] = round(time.perf_counter() - started, 3)
+    result["cpu_s"] = round(time.process_time() - cpu, 3)  # every thread of the worker
     result["studio"] = dict(studio.made)
     return result
 
