@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from windowhelp import pump
+from windowhelp import open_main_window, pump
 
 pytestmark = pytest.mark.gui
 pytest.importorskip("pocketsphinx", reason="olga[pocketsphinx] is part of make setup")
@@ -25,24 +25,7 @@ TAKE = DATA / "librivox-0930.wav"
 
 @pytest.fixture(scope="module")
 def app():
-    # not tests/windowhelp.open_main_window: the alignment test below counts turns of the event
-    # loop while the recording is aligned (>= 20), and that count depends on what the window
-    # does meanwhile; with the helper's wait for the first frame and its placement it came out
-    # at 13-18 in the full suite
-    from olga import paths, toolkit
-    from olga.anim.clock import RealClock
-    from olga.app.window import MainWindow, open_root
-    from olga.session import Session
-
-    root = open_root()
-    session = Session(clock=RealClock())
-    session.load(paths.default_character())
-    interp = toolkit.make_interp(session, root=root)
-    window = MainWindow(root, session, interp, size=(900, 700))
-    interp.context.view = window
-    if "olga::idle" in interp.table:
-        interp.eval("olga::idle off")
-    pump(root, 1.0)
+    window = open_main_window(size=(900, 700), settle=1.0)
     yield window
     window.quit()
 
