@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from olga import cli, wav
 from olga.speech import export, rules, streaming
@@ -60,8 +62,10 @@ def test_the_tracks_at_the_joins_are_those_of_the_sentences_said_as_one_utteranc
     utterance, tracks = streaming.collect(ours)
     ref = get_model(model).tracks(utterance)
     joins = [p.k0 for p in ours[1:]]
+    # each part alone, on its own grid from its own start, over as many samples as it owns in
+    # the whole (its own grid may hold one more: floor(d) + 1 >= floor(s + d) - ceil(s) + 1)
     alone = np.concatenate([get_model(model).values(p.utterance)[1][:p.k1 - p.k0]
-                            for p in ours[:-1]] + [get_model(model).values(ours[-1].utterance)[1]])
+                            for p in ours])
     for name in rules.PARAMETERS:
         a, b = tracks[name], ref[name]
         assert np.array_equal(a.times, b.times)
@@ -76,6 +80,26 @@ def test_the_tracks_at_the_joins_are_those_of_the_sentences_said_as_one_utteranc
     worst = max(np.abs(alone[:, j] - ref[name].values).max()
                 for j, name in enumerate(rules.PARAMETERS))
     assert worst > 5.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(pads=st.lists(st.integers(0, 230), min_size=3, max_size=3))
+def test_the_parts_grids_are_the_whole_grid_for_any_sample_counts(parts, pads):
+    """Whatever the sentences' lengths in samples (eSpeak's vary by a few cycles with what it
+    said before), the parts own every sample of the whole text's grid once, hold their own
+    values, and each part's own grid from its start is at least as long as its share."""
+    us = [streaming.joinable(p.utterance, False, pad) for p, pad in zip(parts[2:], pads,
+                                                                        strict=True)]
+    ours = list(streaming.TrackStream("rules").parts(us))
+    total = sum(int(u.samples.shape[0]) for u in us)
+    whole = rules.grid(total / us[0].sample_rate, 200.0)
+    ks = np.concatenate([np.arange(p.k0, p.k1) for p in ours])
+    assert np.array_equal(ks, np.arange(whole.shape[0]))
+    for p in ours:
+        assert p.own_values().shape == (p.k1 - p.k0, len(rules.PARAMETERS))
+        assert rules.grid(p.utterance.duration, 200.0).shape[0] >= p.k1 - p.k0
+    _utterance, tracks = streaming.collect(ours)
+    assert np.array_equal(tracks[rules.PARAMETERS[0]].times, whole)
 
 
 def test_parts_overlap_their_neighbours_by_one_equal_sample(parts):
