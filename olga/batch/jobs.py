@@ -31,6 +31,7 @@ from olga.errors import OlgaError
 KEYS: dict[str, tuple[tuple[type, ...], str]] = {
     "id": ((str,), "a string"),
     "text": ((str,), "a string"),
+    "text_file": ((str,), "a file name (UTF-8 text)"),
     "audio": ((str,), "a file name"),
     "textgrid": ((str,), "a file name"),
     "outputs": ((list,), "a list of file names"),
@@ -274,19 +275,25 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
             if not isinstance(name, str) or not name.strip():
                 problems.add(number, f"outputs[{i}]", f"expected a file name, got {json.dumps(name)}")
     text = options.get("text")
+    text_file = options.get("text_file")
     audio, textgrid = options.get("audio"), options.get("textgrid")
     if audio is None and textgrid is not None:
         problems.add(number, "textgrid", "a TextGrid times a recording: give \"audio\" too")
-    if audio is None and (text is None or not text.strip()):
-        problems.add(number, "text", "nothing to say: give a non-empty \"text\", or \"audio\"")
-    if audio is not None and textgrid is not None and text:
-        problems.add(number, "text", "give the recording a transcript (\"text\") or a "
+    if text is not None and text_file is not None:
+        problems.add(number, "text_file", "give the text once: \"text\" or \"text_file\", "
+                     "not both")
+    elif audio is None and text_file is None and (text is None or not text.strip()):
+        problems.add(number, "text", "nothing to say: give a non-empty \"text\", a "
+                     "\"text_file\", or \"audio\"")
+    if audio is not None and textgrid is not None and (text or text_file is not None):
+        problems.add(number, "text_file" if text_file is not None else "text",
+                     "give the recording a transcript (\"text\" or \"text_file\") or a "
                      "\"textgrid\", not both")
     if len(problems.items) > before:
         return None
 
     inputs: list[str] = []
-    for key in ("audio", "textgrid", "character"):
+    for key in ("audio", "textgrid", "character", "text_file"):
         if key in options:
             path = _resolve(base, options[key])
             if not path.is_file():
@@ -316,6 +323,8 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
             argv.append(f"--textgrid={options['textgrid']}")
         if text is not None:
             argv.append(f"--text={text}")
+        if text_file is not None:
+            argv.append(f"--text-file={options['text_file']}")
     if "character" in options:
         argv.append(f"--character={options['character']}")
     for key, option in VALUE_OPTIONS:
@@ -324,14 +333,28 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
             argv.append(f"{option}={value!r}" if isinstance(value, float) else f"{option}={value}")
     if options.get("ssml"):
         argv.append("--ssml")
-    if audio is None:
+    if audio is None and text_file is not None:
+        argv.append(f"--text-file={options['text_file']}")
+    elif audio is None:
         argv += ["--", str(text)]
     if len(problems.items) > before:
         return None
+    loaded = None
+    if text_file is not None:  # read once here, with the checks of olga say --text-file
+        from olga.speech import ssml, streaming, textfile
+
+        limit = ssml.MAX_TEXT if audio is not None else streaming.MAX_STREAM_TEXT
+        try:
+            loaded = textfile.read(options["text_file"], limit, label=options["text_file"])
+        except OlgaError as exc:
+            problems.add(number, "text_file", str(exc))
+            return None
 
     # the checks of olga say itself, on exactly what the worker will run
     try:
         args = say_namespace(argv)
+        if loaded is not None:
+            args.text, args.text_file = loaded, None
         say_cli.check_args(args)
         if any(o.lower().endswith(".mp4") for o in args.output):
             from olga.video import check_size
@@ -342,7 +365,10 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
 
         get_model(args.model)
     except OlgaError as exc:
-        problems.add(number, None, str(exc))
+        from olga.speech.ssml import SpeechInputError
+
+        about_file = loaded is not None and isinstance(exc, SpeechInputError)
+        problems.add(number, "text_file" if about_file else None, str(exc))
         return None
     if str(spec.get("id", "")).strip() == "" and "id" in spec:
         problems.add(number, "id", "an id must not be empty")

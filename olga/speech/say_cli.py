@@ -39,6 +39,10 @@ if TYPE_CHECKING:
 def configure(parser) -> None:
     parser.add_argument("text", nargs="?", default=None,
                         help="what to say (SSML with --ssml); with --audio, its transcript")
+    parser.add_argument("--text-file", metavar="FILE", default=None,
+                        help="read the text (or --audio's transcript) from FILE instead, UTF-8; "
+                             "- reads standard input (for texts longer than one argument "
+                             "may be)")
     parser.add_argument("-o", "--output", metavar="FILE", action="append", default=[],
                         help="write out.wav (audio), out.json (timing), out.mp4 (video), "
                              "out.glb (animated glTF), out.arkit.json, out.visemes.json, "
@@ -97,19 +101,25 @@ def check_args(args) -> None:
     from olga import export as exporters
     from olga.errors import OlgaError
     from olga.fileio import check_output
-    from olga.speech.ssml import check_text
+    from olga.speech.ssml import SpeechInputError, check_text
 
     for name, lo, hi in LIMITS:
         value = getattr(args, name, None)
         if value is not None and not (math.isfinite(value) and lo <= value <= hi):
             raise OlgaError(f"--{name.replace('_', '-')} {value:g} is outside {lo:g}..{hi:g}")
+    source = load_text_file(args)
     if args.text is not None:
-        if args.audio is None and getattr(args, "stream", False):
-            from olga.speech.streaming import check_text as check_streamed
+        try:
+            if args.audio is None and getattr(args, "stream", False):
+                from olga.speech.streaming import check_text as check_streamed
 
-            check_streamed(args.text, args.ssml)  # said sentence by sentence: its own limit
-        else:
-            check_text(args.text, args.ssml)
+                check_streamed(args.text, args.ssml)  # said sentence by sentence: its own limit
+            else:
+                check_text(args.text, args.ssml)
+        except SpeechInputError as exc:
+            if source is None:
+                raise
+            raise SpeechInputError(f"{source}: {exc}") from None
     transcript = getattr(args, "transcript", None)
     if transcript is not None:
         check_text(transcript, args.ssml)
@@ -123,6 +133,30 @@ def check_args(args) -> None:
         path = Path(args.character)
         if not path.is_file():
             raise OlgaError(f"--character {path}: no such file")
+
+
+def load_text_file(args) -> str | None:
+    """``--text-file FILE`` (or ``-``, standard input) read into ``args.text`` (once: then
+    ``args.text_file`` is None), within the limit of the path that will say it: refused if
+    TEXT or ``--text`` is given too (``olga.speech.textfile`` has the checks).  Returns how
+    errors name the file (None: no file was read)."""
+    from olga.speech import ssml, streaming, textfile
+
+    name = getattr(args, "text_file", None)
+    if name is None:
+        return None
+    if args.text is not None:
+        raise OlgaError("give the text once: as TEXT or with --text-file FILE, not both")
+    if getattr(args, "transcript", None) is not None:
+        raise OlgaError("give the transcript once: with --text or with --text-file, not both")
+    if args.audio is not None and getattr(args, "textgrid", None) is not None:
+        raise OlgaError("--text-file gives the transcript of --audio; with --textgrid the "
+                        "TextGrid times the recording: give one of them")
+    streamed = args.audio is None and getattr(args, "stream", False)
+    limit = streaming.MAX_STREAM_TEXT if streamed else ssml.MAX_TEXT
+    args.text = textfile.read(name, limit)
+    args.text_file = None
+    return textfile.describe(name)
 
 
 def plan_outputs(outputs, plot=None) -> list[tuple[Path, Exporter]]:
@@ -215,7 +249,7 @@ def _streamed(args, text: str, plan: list[tuple[Path, Exporter]]) -> int:
     from olga import export as exporters
 
     if text is None:
-        raise OlgaError("nothing to say: give a TEXT (or --audio FILE)")
+        raise OlgaError("nothing to say: give a TEXT, --text-file FILE (or --audio FILE)")
     quiet = getattr(args, "quiet", False)
     request = exporters.Speech(
         text, None, {}, character=args.character, fps=args.fps, width=args.width,
