@@ -1,4 +1,5 @@
-"""``olga say "TEXT" [-o FILE] [--plot out.png] ...``
+"""``olga say "TEXT" [-o FILE] [--plot out.png] ...`` (or ``olga say --text-file FILE``, ``-``
+for standard input: a text longer than one argument may be; ``olga.speech.textfile``)
 
 ``-o FILE`` goes to the exporter of its suffix (``olga.export``; docs/export.md):
 

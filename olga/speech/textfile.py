@@ -36,7 +36,9 @@ def read(name: str, max_chars: int, stdin: BinaryIO | None = None, label: str | 
     where = describe(name) if label is None else label
     limit = max_chars * MAX_BYTES_PER_CHAR + len(BOM)
     if name == "-":
-        stream = sys.stdin.buffer if stdin is None else stdin
+        stream = getattr(sys.stdin, "buffer", None) if stdin is None else stdin
+        if stream is None:
+            raise OlgaError(f"{where}: there is no standard input to read")
         data = _read_bounded(stream, limit, where, max_chars)
     else:
         path = os.path.expanduser(name)
