@@ -177,6 +177,20 @@ def test_phone_decoding_of_speech_whose_phones_are_known(aligned):
     assert total >= 17 and hit / total >= 0.6, (hit, total)
 
 
+def closure_counts(refs, second_pass: bool) -> tuple[int, int, float]:
+    """audio alone on each reference's waveform: ``(closures reached, closures, share of frames
+    closed where the reference has no /p b m/ or pause)`` summed over ``refs``"""
+    rules = get_model("rules")
+    hit = total = false = frames = 0
+    for ref in refs:
+        tracks = rules.tracks(recorded.recognize((ref.samples, ref.sample_rate),
+                                                 second_pass=second_pass))
+        h, t = measure.closure_hits(ref, tracks)
+        f, n = measure.false_closures(ref, tracks)
+        hit, total, false, frames = hit + h, total + t, false + f, frames + n
+    return hit, total, false / frames
+
+
 def test_second_pass_reaches_closures_the_phone_decoder_missed(aligned):
     """eSpeak, Piper and a human recording: the second pass (the spectral classifier of
     lip closures) reaches more /p b m/ than the first pass alone, at a small cost in frames
@@ -184,17 +198,7 @@ def test_second_pass_reaches_closures_the_phone_decoder_missed(aligned):
     text = "A papa, a baba, a mama. Maybe the baby bought a lamp and a map."
     refs = [tts.synthesize(text, voice="en-us"), tts.synthesize(text, voice="piper"),
             aligned[1][2]]
-    rules = get_model("rules")
-    counts = {}
-    for second in (False, True):
-        hit = total = false = frames = 0
-        for ref in refs:
-            tracks = rules.tracks(recorded.recognize((ref.samples, ref.sample_rate),
-                                                     second_pass=second))
-            h, t = measure.closure_hits(ref, tracks)
-            f, n = measure.false_closures(ref, tracks)
-            hit, total, false, frames = hit + h, total + t, false + f, frames + n
-        counts[second] = (hit, total, false / frames)
+    counts = {second: closure_counts(refs, second) for second in (False, True)}
     # (eSpeak and Piper do not say a text quite the same twice in a process: floors)
     assert counts[True][0] >= counts[False][0] + 2, counts
     assert counts[True][0] / counts[True][1] >= 0.6, counts
@@ -234,17 +238,7 @@ def test_the_second_pass_on_held_out_speech():
     refs = [tts.synthesize(HELDOUT_TEXTS[k], voice=v) for k in (0, 3) for v in ("en-us",
                                                                                 "piper")]
     refs.append(recorded.align(DATA / "cards-005.wav", (DATA / "cards-005.txt").read_text()))
-    rules = get_model("rules")
-    counts = {}
-    for second in (False, True):
-        hit = total = false = frames = 0
-        for ref in refs:
-            tracks = rules.tracks(recorded.recognize((ref.samples, ref.sample_rate),
-                                                     second_pass=second))
-            h, t = measure.closure_hits(ref, tracks)
-            f, n = measure.false_closures(ref, tracks)
-            hit, total, false, frames = hit + h, total + t, false + f, frames + n
-        counts[second] = (hit, total, false / frames)
+    counts = {second: closure_counts(refs, second) for second in (False, True)}
     assert counts[True][1] >= 35, counts
     assert counts[True][0] >= counts[False][0] + 4, counts
     assert counts[True][0] / counts[True][1] >= 0.65, counts

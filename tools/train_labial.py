@@ -33,15 +33,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from olga.speech import bench_sources  # noqa: E402
 from olga.speech.backends import labial_model as lm  # noqa: E402
 
-TRAIN_TEXTS = (
-    "A papa, a baba, a mama. Happy puppy, stop it.",
-    "The upper apple is a pipe. Keep the map up, Pam.",
-    "Ample lamps, simple hoops, a tip, a cup of pepper, spin the top, apart, deep pool.",
-    "Peter picked a peck of pickled peppers; a pair of pink pigs sleep in the park.",
-    "Please pass the paper, pay the porter, and open the pale purple parcel.",
-    "Five vivid violets survived the fever of February, if a fine view appears.",
+#: the bench's /p/ sentences (olga.speech.bench_sources.PIPER_TEXTS) and more
+TRAIN_TEXTS = bench_sources.PIPER_TEXTS + (
     "Good morning, my name is Olga. I am a cartoon robot, and I can tell you almost everything "
     "about microwave ovens.",
     "Put the food in the middle of the plate, cover it, and choose a power level that suits "
@@ -83,7 +79,7 @@ def labels(u) -> tuple[np.ndarray, np.ndarray]:
 
 
 def material() -> list:
-    from olga.speech import bench_sources, tts
+    from olga.speech import tts
     from olga.speech.backends import recorded
 
     overlap = set(TRAIN_TEXTS) & set(bench_sources.HELDOUT_TEXTS)
