@@ -142,6 +142,9 @@ class Renderer:
             scene.checked_vertices(normals_of(self.vertices), self.n, "normals")
             if callable(normals_of) else np.tile(_EYE_Z, (self.n, 1))
         )
+        #: the positions and normals in the buffers, in GPU vertex order (what the part boxes
+        #: and a kept picture are made of; set by :meth:`update`)
+        self._uploaded = (self.layout.gather(self.vertices), self.layout.gather(self.normals))
         self._part_vertices = [np.unique(self.layout.triangles[r.first:r.first + r.count])
                                for r in self.ranges]
         self._bounds_index = (np.concatenate(self._part_vertices).astype(np.int64)
@@ -248,7 +251,7 @@ class Renderer:
         positions = self.layout.gather(self.vertices)
         directions = self.layout.gather(self.normals)
         self._part_bounds = None
-        self._bounds_source = positions
+        self._uploaded = (positions, directions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.normal_buffer)
@@ -351,7 +354,7 @@ class Renderer:
             if changes_only else None
         self._picture = None
         if keep_picture:
-            self._picture = KeptPicture(drawn_with, self._positions(), self._directions())
+            self._picture = KeptPicture(drawn_with, *self._uploaded)
         if rect is not None and rect[2] * rect[3] == 0:
             self.drawn_rect = None
             return None
@@ -369,13 +372,6 @@ class Renderer:
         self.drawn_rect = whole if part is None else part
         return self.drawn_rect
 
-    def _positions(self) -> np.ndarray:
-        source = getattr(self, "_bounds_source", None)
-        return self.layout.gather(self.vertices) if source is None else source
-
-    def _directions(self) -> np.ndarray:
-        return self.layout.gather(self.normals)
-
     def _changed_rect(self, drawn_with, view, projection, width, height, scale
                       ) -> tuple[int, int, int, int] | None:
         """What :meth:`draw` with ``changes_only`` draws (:mod:`olga.render.partial`): None
@@ -384,7 +380,7 @@ class Renderer:
             return None
         clip_from_world = np.asarray(projection, np.float64) @ np.asarray(view, np.float64)
         return self._picture.changed_rect(
-            drawn_with, self._positions(), self._directions(), self._indices,
+            drawn_with, *self._uploaded, self._indices,
             self._damage_regions, clip_from_world, width, height,
             self._outline_px(height, scale) + 2.0)
 
@@ -433,10 +429,7 @@ class Renderer:
         """``(parts with vertices, 2, 3)``: min and max corner of each part's box, of the
         positions last uploaded."""
         if self._part_bounds is None:
-            source = getattr(self, "_bounds_source", None)
-            if source is None:
-                source = self.layout.gather(self.vertices)
-            rows = source[self._bounds_index]
+            rows = self._uploaded[0][self._bounds_index]
             lo = np.minimum.reduceat(rows, self._bounds_offsets, axis=0)
             hi = np.maximum.reduceat(rows, self._bounds_offsets, axis=0)
             self._part_bounds = np.stack([lo, hi], axis=1)
