@@ -96,6 +96,80 @@ def test_alignment_of_real_recordings(aligned):
     assert hand.size >= 140 and (hand <= 0.050).mean() >= 0.98
 
 
+ISSUE_TEXT = "Bob bought a lamp. A papa, a baba, a mama."
+
+
+def _tts_take_aligned(tmp_path, voice: str):
+    """A take made by ``olga say`` (its words as the TTS timed them, in a TextGrid of the same
+    synthesis), aligned again by ``olga align`` from the WAV alone: (TTS words, aligned words,
+    the aligned Utterance)."""
+    take, ref = tmp_path / f"{voice[:5]}.wav", tmp_path / f"{voice[:5]}.tts.TextGrid"
+    out = tmp_path / f"{voice[:5]}.aligned.TextGrid"
+    assert cli.main(["say", ISSUE_TEXT, "--voice", voice, "-o", str(take), "-o", str(ref)]) == 0
+    assert cli.main(["align", str(take), ISSUE_TEXT, "-o", str(out)]) == 0
+    return textgrid.read(ref).words, textgrid.read(out).words, recorded.align(take, ISSUE_TEXT)
+
+
+def test_alignment_of_an_espeak_take(tmp_path, capsys):
+    """eSpeak NG's take of the issue's sentence was not aligned at all ("PocketSphinx found no
+    alignment"): its pauses and stop closures are digital zeros.  Now it aligns: every word in
+    order, most of its 10 words within 50 ms of eSpeak's own word times at both edges (measured:
+    10 of 10 in 5 of 6 syntheses in a row, 8 of 10 in the other: eSpeak says the text a little
+    differently each time, and then "baba, a mama" can lose its "a" to the pause's other
+    side; docs/speech.md), and every /p b m/ closes"""
+    tts_words, words, u = _tts_take_aligned(tmp_path, "en")
+    assert "aligned in" in capsys.readouterr().out
+    assert [w.text for w in words] == sphinx.words_of(ISSUE_TEXT)
+    assert [w.text.lower() for w in tts_words] == [w.text for w in words]
+    good = [max(abs(a.start - b.start), abs(a.end - b.end)) <= 0.050
+            for a, b in zip(words, tts_words, strict=True)]
+    assert sum(good) >= 7, list(zip(words, tts_words, strict=True))
+    # the pauses after "lamp." and "papa," are pauses, not parts of the words around them
+    pauses = [s for s in u.segments if s.is_pause and 0.1 < s.start < u.duration - 0.1]
+    assert len(pauses) >= 2 and all(p.end - p.start >= 0.08 for p in pauses)
+    hit, total = measure.closures(u, get_model("rules").tracks(u))
+    assert hit == total >= 11
+
+
+def test_alignment_of_a_piper_take(tmp_path):
+    pytest.importorskip("piper", reason="olga[piper] is part of make setup")
+    tts_words, words, u = _tts_take_aligned(tmp_path, "piper:en_US-joe-medium")
+    assert [w.text for w in words] == sphinx.words_of(ISSUE_TEXT)
+    assert len(tts_words) == len(words)
+    good = [max(abs(a.start - b.start), abs(a.end - b.end)) <= 0.050
+            for a, b in zip(words, tts_words, strict=True)]
+    assert sum(good) >= 8, list(zip(words, tts_words, strict=True))
+    hit, total = measure.closures(u, get_model("rules").tracks(u))
+    assert hit == total >= 11
+
+
+def test_what_pocketsphinx_hears():
+    """digital silence gets a noise floor 45 dB under the loud frames (seeded: the same copy
+    each time); a microphone's recording is heard as it is"""
+    u = tts.synthesize(ISSUE_TEXT)
+    x = recorded.resample(u.samples, u.sample_rate, sphinx.SAMPLE_RATE)
+    assert (x == 0).mean() > 0.1
+    y = sphinx.noise_floor(x)
+    assert np.array_equal(y, sphinx.noise_floor(x)) and not (y == 0).mean() > 0.01
+    quiet = (x == 0)
+    loud = np.percentile(np.sqrt((x[: x.size // 160 * 160].reshape(-1, 160).astype(float) ** 2)
+                                 .mean(axis=1)), 98)
+    level = 20 * np.log10(np.sqrt((y[quiet].astype(float) ** 2).mean()) / loud)
+    assert abs(level - sphinx.FLOOR_DB) < 1.0
+    for f in LIBRIVOX:
+        r, _ = recorded.read(f)
+        assert sphinx.noise_floor(r) is r
+
+
+def test_a_transcript_that_is_not_said_is_a_clear_error(tmp_path):
+    f, _ = GOFORWARD
+    with pytest.raises(OlgaError) as err:
+        recorded.align(f, "the quick brown fox jumps over the lazy dog")
+    msg = str(err.value)
+    assert "goforward.raw" in msg and "'the quick brown fox ...'" in msg
+    assert "is the transcript what is said" in msg
+
+
 def test_any_rate_and_channels(tmp_path):
     """a 44.1 kHz stereo copy aligns to the same words (resampled for PocketSphinx; the
     Utterance keeps the file's rate)"""

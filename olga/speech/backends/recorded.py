@@ -162,42 +162,78 @@ def align(audio, text: str, info: dict | None = None) -> Utterance:
     if not words:
         raise OlgaError(f"nothing to align with{' ' + where if where else ''}: the transcript "
                         f"{text!r} has no words")
-    x16 = resample(samples, sr, sphinx.SAMPLE_RATE)
-    items = _align_items(x16, words, text, where, {})
-    if items is None:  # the narrow beams lost the path: the wide ones
-        items = _align_items(x16, words, text, where, sphinx.WIDE_BEAMS)
-    if items is None:
-        raise OlgaError(f"{where or 'the audio'}: PocketSphinx found no alignment of the "
-                        f"transcript with the audio (is it the right recording?)")
+    x16 = sphinx.noise_floor(resample(samples, sr, sphinx.SAMPLE_RATE))
+    found = _align_items(x16, words, text, {})
+    if isinstance(found, _Lost):  # the narrow beams lost the path: the wide ones
+        found = _align_items(x16, words, text, sphinx.WIDE_BEAMS)
+    if isinstance(found, _Lost):
+        raise OlgaError(found.message(where or "the audio", words, samples.size / sr))
     base = {"backend": "sphinx-align", "alignment": "sphinx", "rate": 175,
             "source": where}
-    return _utterance(samples, sr, items, text, dict(base, **(info or {})))
+    return _utterance(samples, sr, found, text, dict(base, **(info or {})))
 
 
-def _align_items(x16: np.ndarray, words: list[str], text: str, where: str,
-                 beams: dict) -> list | None:
+class _Lost:
+    """Where a forced alignment lost its way: the transcript's words it had followed (from the
+    start) and the time it had reached, and which pass lost it."""
+
+    def __init__(self, reached: list[str], until_s: float, phones: bool = False):
+        self.reached, self.until_s, self.phones = reached, until_s, phones
+
+    def message(self, where: str, words: list[str], duration: float) -> str:
+        head = f"{where}: PocketSphinx found no alignment of the transcript with the audio"
+        if self.phones:
+            return (f"{head}: the words were found, but not the phones inside them (the "
+                    f"recording is {duration:.2f} s long; is it cut inside a word?)")
+        k = len(self.reached)
+        def some(ws: list[str]) -> str:
+            return " ".join(ws[:4]) + (" ..." if len(ws) > 4 else "")
+
+        if k == 0:
+            return (f"{head}: no path through the words {some(words)!r} fits the "
+                    f"{duration:.2f} s of the recording; is the transcript what is said in it?")
+        rest = some(words[k:])
+        return (f"{head}: it followed the words up to {words[k - 1]!r} (word {k} of "
+                f"{len(words)}, until {self.until_s:.2f} s of {duration:.2f} s) and then "
+                f"lost them at {rest!r}; is the transcript what is said in the recording?")
+
+
+def _align_items(x16: np.ndarray, words: list[str], text: str, beams: dict) -> list | _Lost:
     """PocketSphinx's word pass, then its phone (state) pass, on the 16 kHz audio:
-    ``[(word or None, [(arpabet, start_s, end_s)])]``, None where no path was found."""
+    ``[(word or None, [(arpabet, start_s, end_s)])]``, or where the path was lost
+    (:class:`_Lost`).  The word pass counts only when it found every word of the transcript
+    in order: where it loses its way PocketSphinx still gives the path it had (the words up to
+    there), which would be an alignment of part of the text."""
     from olga.speech.backends import sphinx
 
     with sphinx.shared("align", sphinx.SAMPLE_RATE, **beams) as dec:
         for w in dict.fromkeys(words):
             sphinx.pronounce(dec, w)
+            sphinx.add_variants(dec, w)
         try:
             dec.set_align_text(" ".join(words))
         except (RuntimeError, ValueError) as exc:
             raise OlgaError(f"PocketSphinx cannot align {text!r}: {exc}") from exc
         try:
             sphinx.process(dec, x16)
-            if dec.hyp() is None:
-                return None
+        except RuntimeError:  # "Failed to stop utterance processing": the path was lost
+            return _Lost([], 0.0)
+        segs = [(s.word.split("(")[0], s.end_frame) for s in (dec.seg() or [])
+                if not s.word.startswith(("<", "[", "+"))]
+        got = [w for w, _ in segs]
+        if dec.hyp() is None or got != words:
+            k = 0
+            while k < min(len(got), len(words)) and got[k] == words[k]:
+                k += 1
+            return _Lost(words[:k], (segs[k - 1][1] + 1) * sphinx.FRAME_S if k else 0.0)
+        try:
             dec.set_alignment()
             sphinx.process(dec, x16)
-        except RuntimeError:  # "Failed to stop utterance processing": the path was lost
-            return None
+        except RuntimeError:
+            return _Lost(words, x16.size / sphinx.SAMPLE_RATE, phones=True)
         alignment = dec.get_alignment()
         if alignment is None:
-            return None
+            return _Lost(words, x16.size / sphinx.SAMPLE_RATE, phones=True)
         items = []
         for w in alignment:
             phones = [(p.name, p.start * sphinx.FRAME_S,
