@@ -101,6 +101,37 @@ def test_every_bad_line_is_reported_with_its_line_number_and_field(tmp_path):
     assert "missing.wav: no such file" in text
 
 
+def test_ssml_errors_name_the_job_file_its_line_the_field_and_the_ssml_line(tmp_path):
+    """an SSML job's errors read like the others: ``FILE:LINE: FIELD: ...``; a text file's
+    SSML is named with the line inside it; SSML for a voice that reads none (Piper) is refused
+    before anything runs (it failed in the worker)"""
+    (tmp_path / "out").mkdir()
+    (tmp_path / "talk.ssml").write_text('<speak>Hello,\nthere.\n<break time="soon"/></speak>')
+    path = write_jobs(tmp_path, [
+        {"text": "Fine.", "outputs": ["out/ok.wav"]},
+        {"text": "<speak>a <prosody rate='9000%'>b</prosody></speak>", "ssml": True,
+         "outputs": ["out/a.wav"]},
+        {"text_file": "talk.ssml", "ssml": True, "outputs": ["out/b.wav"]},
+        {"text": "<speak>a <break", "ssml": True, "outputs": ["out/c.wav"]},
+        {"text": "<speak>Hello</speak>", "ssml": True, "voice": "piper:en_US-joe-medium",
+         "outputs": ["out/d.wav"]},
+    ])
+    with pytest.raises(OlgaError) as info:
+        joblist.read(path)
+    rows = str(info.value).splitlines()
+    src = str(path)
+    expected = [
+        (2, 'text: SSML line 1: <prosody rate="9000%">: at most 400 either way'),
+        (3, f'text_file: {tmp_path / "talk.ssml"}: SSML line 3: <break time="soon">: expected '
+            'a duration'),
+        (4, "text: SSML line 1, column"),
+        (5, "ssml: the Piper backend does not read SSML"),
+    ]
+    for line, what in expected:
+        assert any(row.strip().startswith(f"{src}:{line}: {what}") for row in rows), (line, rows)
+    assert "4 errors in the job list" in rows[0] and not any(f"{src}:1:" in r for r in rows)
+
+
 def test_a_bad_job_list_runs_nothing_and_exits_2(tmp_path, capsys):
     (tmp_path / "out").mkdir()
     path = write_jobs(tmp_path, [{"text": "Fine.", "outputs": ["out/ok.wav"]},

@@ -170,6 +170,19 @@ def test_a_transcript_that_is_not_said_is_a_clear_error(tmp_path):
     assert "is the transcript what is said" in msg
 
 
+def test_an_ssml_transcript_is_aligned_by_its_words(tmp_path, capsys):
+    """``olga say --audio take --ssml --text "<speak>..."``: the transcript's words, not its
+    markup (the tags were aligned as the words 'speak ... speak')"""
+    f, _ = GOFORWARD
+    out = tmp_path / "t.TextGrid"
+    text = "<speak>go <sub alias='forward'>fwd</sub> <break time='200ms'/> ten meters</speak>"
+    assert cli.main(["say", "--audio", str(f), "--ssml", "--text", text, "-o", str(out)]) == 0
+    assert [w.text for w in textgrid.read(out).words] == ["go", "forward", "ten", "meters"]
+    assert cli.main(["say", "--audio", str(f), "--ssml", "--text", "<speak>go <break",
+                     "-o", str(tmp_path / "u.json")]) == 2
+    assert "not well-formed XML" in capsys.readouterr().err
+
+
 def test_any_rate_and_channels(tmp_path):
     """a 44.1 kHz stereo copy aligns to the same words (resampled for PocketSphinx; the
     Utterance keeps the file's rate)"""

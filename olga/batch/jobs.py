@@ -353,6 +353,14 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
     # the checks of olga say itself, on exactly what the worker will run
     try:
         args = say_namespace(argv)
+        if args.ssml and args.audio is None:
+            from olga.speech import tts
+
+            try:
+                tts.check_reads_ssml(args.voice)
+            except OlgaError as exc:
+                problems.add(number, "ssml", str(exc))
+                return None
         if loaded is not None:
             args.text, args.text_file = loaded, None
         say_cli.check_args(args)
@@ -367,8 +375,12 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
     except OlgaError as exc:
         from olga.speech.ssml import SpeechInputError
 
-        about_file = loaded is not None and isinstance(exc, SpeechInputError)
-        problems.add(number, "text_file" if about_file else None, str(exc))
+        if isinstance(exc, SpeechInputError) and loaded is not None:  # the text file's text
+            problems.add(number, "text_file", f"{options['text_file']}: {exc}")
+        elif isinstance(exc, SpeechInputError) and "text" in options:
+            problems.add(number, "text", str(exc))
+        else:
+            problems.add(number, None, str(exc))
         return None
     if str(spec.get("id", "")).strip() == "" and "id" in spec:
         problems.add(number, "id", "an id must not be empty")

@@ -124,6 +124,10 @@ def check_args(args) -> None:
     transcript = getattr(args, "transcript", None)
     if transcript is not None:
         check_text(transcript, args.ssml)
+    if args.ssml and args.audio is None and args.text is not None:
+        from olga.speech import tts
+
+        tts.check_reads_ssml(args.voice)
     outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
     for out in outputs:
         exporters.for_path(out)

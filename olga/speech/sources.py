@@ -37,6 +37,10 @@ def utterance(text: str | None = None, audio=None, textgrid=None, voice: str = "
             raise OlgaError("give a transcript or a TextGrid for the recording, not both")
         return recorded.from_textgrid(audio, textgrid)
     if text is not None and str(text).strip():
+        if ssml:  # the transcript's words, not its markup ("speak" is no word of the take)
+            from olga.speech.ssml import spoken_text
+
+            text = spoken_text(text)
         return recorded.align(audio, text)
     return recorded.recognize(audio)
 

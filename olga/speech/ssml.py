@@ -83,11 +83,49 @@ def check_ssml(text: str) -> None:
         if count > MAX_ELEMENTS:
             raise SpeechInputError(f"SSML: more than {MAX_ELEMENTS} elements")
         tag = _local(el.tag)
-        if tag == "break":
-            _check_break(el)
-        elif tag == "prosody":
-            _check_prosody(el)
+        try:
+            if tag == "break":
+                _check_break(el)
+            elif tag == "prosody":
+                _check_prosody(el)
+        except SpeechInputError as exc:
+            at = _line_of(text, tag, el.attrib)
+            where = f"SSML line {at}: " if at else "SSML "
+            raise SpeechInputError(where + str(exc).removeprefix("SSML ")) from None
         stack.extend((child, depth + 1) for child in el)
+
+
+def _line_of(text: str, tag: str, attrib: dict) -> int | None:
+    """The line of the first ``<tag ...>`` in ``text`` with these attribute values (for an
+    error's place: ElementTree keeps no line numbers)."""
+    for m in re.finditer(rf"<(?:[\w.-]+:)?{re.escape(tag)}\b[^>]*>", text):
+        if all(re.search(rf"\b{re.escape(k.rsplit('}', 1)[-1])}\s*=\s*(['\"]){re.escape(v)}\1",
+                         m[0]) for k, v in attrib.items()):
+            return text.count("\n", 0, m.start()) + 1
+    return None
+
+
+def spoken_text(text: str) -> str:
+    """The words of an SSML text without its markup (a recording's transcript given as SSML:
+    ``olga say --audio take.wav --ssml --text "<speak>...</speak>"``): the text of every
+    element, ``<sub alias="...">``'s alias instead of its content; checked as
+    :func:`check_ssml` does."""
+    check_ssml(text)
+    whole = re.match(r"\s*(<\?xml[^>]*\?>\s*)?<speak[\s>/]", text) is not None
+    root = ET.fromstring(text if whole else f"<speak>{text}</speak>")
+    out: list[str] = []
+
+    def walk(el) -> None:
+        if _local(el.tag) == "sub" and el.get("alias") is not None:
+            out.append(el.get("alias") or "")
+        else:
+            out.append(el.text or "")
+            for child in el:
+                walk(child)
+        out.append(el.tail or "")
+
+    walk(root)
+    return " ".join(p for p in out if p.strip())
 
 
 def _local(tag: str) -> str:

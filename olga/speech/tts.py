@@ -237,6 +237,16 @@ def check(voice: str = "en", rate: int = 175, pitch: int = 50,
     get_backend(backend).check(voice, rate, pitch)
 
 
+def check_reads_ssml(voice: str = "en", backend: str = DEFAULT_BACKEND) -> None:
+    """Raise the error a synthesis of SSML with ``voice`` would raise where its backend reads
+    no SSML (``reads_ssml = False``: Piper), without loading the voice."""
+    name, _ = parse_voice(voice, backend)
+    b = get_backend(name)
+    if not getattr(b, "reads_ssml", True):
+        raise OlgaError(f"the {name.capitalize()} backend does not read SSML: give plain text "
+                        f"(or an eSpeak NG voice)")
+
+
 def synthesize(text: str, voice: str = "en", rate: int = 175, pitch: int = 50,
                ssml: bool = False, backend: str = DEFAULT_BACKEND) -> Utterance:
     """Speak ``text`` with the named backend (or the one ``voice`` names: see

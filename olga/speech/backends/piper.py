@@ -85,6 +85,9 @@ class PiperBackend:
 
     name = "piper"
 
+    #: SSML is not read (see :func:`olga.speech.tts.check_reads_ssml`)
+    reads_ssml = False
+
     def __init__(self):
         self._voices: dict[Path, object] = {}
 
@@ -126,7 +129,8 @@ class PiperBackend:
         if not text.strip():
             raise OlgaError("nothing to say: the text is empty")
         if ssml:
-            raise OlgaError("the Piper backend does not read SSML: give plain text")
+            raise OlgaError("the Piper backend does not read SSML: give plain text (or an "
+                            "eSpeak NG voice)")
         if unit not in ("sentence", "clause"):
             raise OlgaError(f"stream unit must be 'sentence' or 'clause', got {unit!r}")
         _check_settings(rate, pitch)
