@@ -266,6 +266,34 @@ def test_the_longest_jobs_are_handed_out_first_and_reported_in_their_order(tmp_p
 
 
 @pytest.mark.gl
+@pytest.mark.parametrize("engine", ["local", "dask"])
+def test_a_script_without_a_main_guard_runs_its_batch(tmp_path, engine):
+    """a user's script calling the batch at its top level (no ``if __name__ == "__main__":``):
+    the spawned workers re-ran the script, which started the batch again in each of them, and
+    every job failed ("the worker process ended (exit status 1)", a traceback per worker)"""
+    if engine == "dask":
+        pytest.importorskip("distributed", reason="olga[dask] is part of make setup")
+    write_jobs(tmp_path, [{"text": "Hello there.", "outputs": ["a.wav"]},
+                          {"text": "A papa.", "outputs": ["b.wav"]}])
+    script = tmp_path / "make_takes.py"
+    script.write_text(
+        "from olga.batch import jobs, pool\n"
+        "from olga.batch.run import run_batch\n"
+        "from olga import cli\n"
+        "print('the script ran')\n"
+        + ("s = run_batch(jobs.read('jobs.jsonl'), pool.LocalPool(2), 'jobs.manifest.jsonl', "
+           "jobs_file='jobs.jsonl')\nprint('exit', s.exit_status())\n" if engine == "local" else
+           "print('exit', cli.main(['batch', 'jobs.jsonl', '--jobs', '2', '--engine', 'dask', "
+           "'--no-progress']))\n"))
+    env = {**os.environ, "EGL_PLATFORM": "surfaceless"}
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("the script ran") == 1 and "exit 0" in done.stdout, done.stdout
+    assert "Traceback" not in done.stderr and "2 done, 0 already done, 0 failed" in done.stdout
+    assert wav_samples(tmp_path / "a.wav")[0] > 1000 and wav_samples(tmp_path / "b.wav")[0] > 1000
+
+
 def test_a_failing_job_is_reported_while_the_others_finish(tmp_path):
     out = tmp_path / "out"
     out.mkdir()

@@ -18,15 +18,24 @@ ended after :data:`STOP_GRACE` seconds is killed.
 'olga[dask]'``): a scheduler's address, or a ``LocalCluster`` of ``workers`` processes started
 for the batch on 127.0.0.1.  The workers must have Olga installed and see the job's files at the
 same paths (a shared filesystem: docs/batch.md).
+
+Both start their processes under :func:`main_left_alone`: a spawned process re-runs the
+parent's ``__main__`` (a user's script that calls the batch without an ``if __name__ ==
+"__main__":`` guard started the batch again in every worker, and every job failed with "the
+worker process ended"); the workers need nothing from it.
 """
 
 from __future__ import annotations
 
 import os
 import signal
+import sys
+import threading
 import time
+import types
 from collections import deque
 from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from olga.errors import MissingDependency, OlgaError
@@ -50,6 +59,26 @@ def raster_threads(workers: int) -> int:
     return max(1, default_workers() // max(1, workers))
 
 
+_MAIN_LOCK = threading.Lock()
+
+
+@contextmanager
+def main_left_alone():
+    """Processes started (``spawn``) inside this block do not run the parent's ``__main__``
+    module again: while it lasts, ``sys.modules["__main__"]`` is a bare module without a file
+    or a spec, as in an interactive session, which is what ``multiprocessing`` looks at when
+    it starts a process.  So a script may call the batch API at its top level, without an
+    ``if __name__ == "__main__":`` guard (docs/batch.md)."""
+    with _MAIN_LOCK:
+        main = sys.modules.get("__main__")
+        sys.modules["__main__"] = types.ModuleType("__main__")
+        try:
+            yield
+        finally:
+            if main is not None:
+                sys.modules["__main__"] = main
+
+
 class _Worker:
     def __init__(self, ctx, number: int, env: dict[str, str]):
         from olga.batch.worker import process_main
@@ -58,7 +87,8 @@ class _Worker:
         self.conn, child = ctx.Pipe(duplex=True)
         self.process = ctx.Process(target=process_main, args=(child, env), daemon=True,
                                    name=f"olga-batch-{number}")
-        self.process.start()
+        with main_left_alone():
+            self.process.start()
         child.close()
         self.task: dict | None = None
         self.started = 0.0
@@ -274,9 +304,10 @@ class DaskEngine:
             else:
                 env = ({} if "LP_NUM_THREADS" in os.environ
                        else {"LP_NUM_THREADS": str(raster_threads(self.workers))})
-                cluster = d.LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                         processes=True, host="127.0.0.1",
-                                         dashboard_address=None, silence_logs=40, env=env)
+                with main_left_alone():
+                    cluster = d.LocalCluster(n_workers=self.workers, threads_per_worker=1,
+                                             processes=True, host="127.0.0.1",
+                                             dashboard_address=None, silence_logs=40, env=env)
                 client = d.Client(cluster)
         except ValueError as exc:
             raise OlgaError(f"--scheduler {self.scheduler}: {exc}") from None
