@@ -498,6 +498,42 @@ def test_the_command_line(tmp_path, capsys):
     assert "nothing to say" in err and "Traceback" not in err
 
 
+def test_bad_input_on_the_command_line_is_one_clear_message(tmp_path, capsys):
+    """as a user would: an output over the recording being read (``olga say --audio take.wav
+    -o take.wav`` wrote over it; a .glb's .wav beside it too), an output ``olga align`` cannot
+    write (said after the alignment, naming a temporary file), a silent recording; each is
+    refused before any work, names the file, leaves the files as they were and shows no
+    traceback"""
+    take = tmp_path / "take.wav"
+    assert cli.main(["say", ISSUE_TEXT, "-o", str(take)]) == 0
+    before = take.read_bytes()
+    cases = [
+        (["say", "--audio", str(take), "--text", ISSUE_TEXT, "-o", str(take)],
+         f"{take} is read (--audio): -o {take} would write over it"),
+        (["say", "--audio", str(take), "--text", ISSUE_TEXT, "-o", str(tmp_path / "take.glb")],
+         "(its .wav beside it) would write over it"),
+        (["align", str(take), ISSUE_TEXT, "-o", str(take)],
+         f"{take} is read (the recording)"),
+        (["align", str(take), ISSUE_TEXT, "-o", str(tmp_path / "no" / "take.json")],
+         f"cannot write {tmp_path / 'no' / 'take.json'}: folder"),
+    ]
+    silent = tmp_path / "silent.wav"
+    with wave.open(str(silent), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(22050)
+        w.writeframes(bytes(2 * 22050))
+    cases.append((["align", str(silent), ISSUE_TEXT, "-o", str(tmp_path / "s.json")],
+                  f"{silent}: the recording is silent (every sample is 0)"))
+    capsys.readouterr()
+    for argv, what in cases:
+        assert cli.main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert what in err and "Traceback" not in err and ".tmp" not in err, (argv, err)
+    assert take.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["silent.wav", "take.wav"]
+
+
 def test_olga_say_with_a_recording_in_tcl():
     """olga::say -audio FILE -text ...: the recording is what plays, the lips close on its
     /m/ and /b/; -audio alone and -textgrid too; bad combinations are Tcl errors"""

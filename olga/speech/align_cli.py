@@ -27,11 +27,16 @@ def configure(parser) -> None:
 
 def main(args) -> int:
     from olga import export as exporters
+    from olga.fileio import check_output
     from olga.speech.backends import recorded
     from olga.speech.models import get_model
+    from olga.speech.say_cli import plan_outputs
 
     out = Path(args.output) if args.output else None
     exporter = exporters.for_path(out) if out is not None else None
+    if out is not None:  # before the alignment: a name, a folder, the recording itself
+        plan_outputs([out], None, {"the recording": args.audio, "--character": args.character})
+        check_output(out)
     model = get_model(args.model)
     t0 = time.perf_counter()
     u = recorded.align(args.audio, args.text)

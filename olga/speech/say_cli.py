@@ -164,19 +164,27 @@ def load_text_file(args) -> str | None:
     return textfile.describe(name)
 
 
-def plan_outputs(outputs, plot=None) -> list[tuple[Path, Exporter]]:
+def plan_outputs(outputs, plot=None, inputs: dict | None = None) -> list[tuple[Path, Exporter]]:
     """``(path, exporter)`` of each ``-o``, checked before anything is synthesised: a known
-    suffix each, and no file written twice (two ``-o`` of one file, a glb's ``.wav`` companion,
-    the ``--plot``)."""
+    suffix each, no file written twice (two ``-o`` of one file, a glb's ``.wav`` companion,
+    the ``--plot``), and none over a file the command reads (``inputs``: ``{option: path}``,
+    e.g. ``{"--audio": "take.wav"}``: ``olga say --audio take.wav -o take.wav`` wrote over the
+    recording it was reading)."""
     import os
 
     from olga import export as exporters
 
     plan: list[tuple[Path, Exporter]] = []
     claimed: dict[str, str] = {}  # normalised absolute path -> the option that writes it
+    read = {os.path.normcase(os.path.realpath(p)): option
+            for option, p in (inputs or {}).items() if p is not None and str(p) != "-"}
 
     def claim(path: Path, by: str) -> None:
         key = os.path.normcase(os.path.abspath(path))
+        source = read.get(os.path.normcase(os.path.realpath(path)))
+        if source is not None:
+            raise OlgaError(f"{path} is read ({source}): {by} would write over it (give the "
+                            f"output another name)")
         if key in claimed:
             first = claimed[key]
             what = "twice" if first == by else f"by both {first} and {by}"
@@ -202,7 +210,9 @@ def main(args) -> int:
 
     check_args(args)
     outputs = args.output if isinstance(args.output, list) else [args.output] if args.output else []
-    plan = plan_outputs(outputs, args.plot)
+    plan = plan_outputs(outputs, args.plot, {"--audio": args.audio, "--textgrid": args.textgrid,
+                                             "--text-file": getattr(args, "text_file", None),
+                                             "--character": args.character})
     model = get_model(args.model)
     from olga.speech import sources
 

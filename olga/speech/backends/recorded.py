@@ -158,6 +158,9 @@ def align(audio, text: str, info: dict | None = None) -> Utterance:
 
     samples, sr, where = _audio(audio)
     _check_audio(samples, sr, where)
+    if not np.any(samples):
+        raise OlgaError(f"{where or 'the audio'}: the recording is silent (every sample is 0): "
+                        f"there is no speech to align the transcript with")
     words = sphinx.words_of(text)
     if not words:
         raise OlgaError(f"nothing to align with{' ' + where if where else ''}: the transcript "
