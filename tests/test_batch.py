@@ -132,6 +132,14 @@ def test_ssml_errors_name_the_job_file_its_line_the_field_and_the_ssml_line(tmp_
     assert "4 errors in the job list" in rows[0] and not any(f"{src}:1:" in r for r in rows)
 
 
+def test_a_jobs_file_with_a_byte_order_mark_is_read(tmp_path):
+    """saved by a Windows editor (UTF-8 with BOM): 'not valid JSON: Unexpected UTF-8 BOM'"""
+    (tmp_path / "jobs.jsonl").write_bytes(
+        b"\xef\xbb\xbf" + json.dumps({"text": "Hi.", "outputs": ["a.wav"]}).encode() + b"\n")
+    [job] = joblist.read(tmp_path / "jobs.jsonl")
+    assert job.line == 1 and job.outputs == [str(tmp_path / "a.wav")]
+
+
 def test_a_bad_job_list_runs_nothing_and_exits_2(tmp_path, capsys):
     (tmp_path / "out").mkdir()
     path = write_jobs(tmp_path, [{"text": "Fine.", "outputs": ["out/ok.wav"]},

@@ -189,7 +189,10 @@ def read(path, defaults: dict | None = None, check_voices: bool = True) -> list[
             text = file.read_text(encoding="utf-8")
         except UnicodeDecodeError as exc:
             raise OlgaError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-    return parse(text, source, base, defaults=defaults, check_voices=check_voices)
+    # a byte-order mark (Windows editors write one) is no part of the first job, as for
+    # olga say --text-file
+    return parse(text.removeprefix("\ufeff"), source, base, defaults=defaults,
+                 check_voices=check_voices)
 
 
 def parse(text: str, source: str, base: Path, defaults: dict | None = None,
