@@ -216,7 +216,7 @@ def noise_floor(samples: np.ndarray, seed: int = 0) -> np.ndarray:
     copy); else the samples as they are.  Digital silence has no spectrum: its features
     (the log of zero energy, then normalised over the utterance with the speech) are unlike
     anything the acoustic model heard, and eSpeak NG's takes, whose pauses and stop closures
-    are exact zeros, were not aligned at all (29 of 40 takes failed)."""
+    are exact zeros, were not aligned at all (29 of 34 takes failed)."""
     x = np.asarray(samples)
     n = x.size // FRAME_SAMPLES
     if n == 0:
