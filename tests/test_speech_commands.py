@@ -176,3 +176,13 @@ def test_say_smoothing_option(character):
     seen = run_frames(tcl, 1.5, lambda s: s.values.get("bilabial_occlusion", 0.0))
     assert max(seen) >= 95
     assert tcl.eval("info exists ::done") == "1"
+
+
+def test_thousand_sentences_offline(character):
+    """Offline (a soundtrack) the whole text goes on the time line at once: 1200 sentences,
+    one after another (it recursed a level per sentence: a RecursionError in olga::say)."""
+    tcl = _interp(character, soundtrack=True)
+    tcl.eval("olga::say {" + "Bob. " * 1200 + "}")
+    clips = tcl.session.soundtrack.clips
+    assert len(clips) == 1200 == len(tcl.session.speaker.last.parts)
+    assert all(t1 > t0 for (t0, _), (t1, _) in zip(clips, clips[1:], strict=False))

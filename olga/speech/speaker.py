@@ -485,20 +485,28 @@ class Speaker:
         self._play_next(first=True)
 
     def _play_next(self, first: bool = False, waited: bool = False) -> None:
+        # offline every part goes on the time line now, one after another (a loop: a text of
+        # a thousand sentences recursed a thousand deep, a RecursionError inside olga::say)
+        while self._play_one(first, waited):
+            first = waited = False
+
+    def _play_one(self, first: bool, waited: bool) -> bool:
+        """Put the source's next part on the time line; True if the next one is to follow at
+        once (offline), False when it is scheduled, waited for, or there is none."""
         req = self.current
         if req is None or self._parts is None:
-            return
+            return False
         try:
             part = next(self._parts)
         except StopIteration:
             self._parts = None
             end = self._next_start
             self._at(end, lambda: self._finish(end))
-            return
+            return False
         # (the clock itself: inside a callback session.now() is its due time, which lags)
         if part is None:  # not ready yet (a recording being aligned): ask again shortly
             self._at(self.session.clock.now() + WAIT, lambda: self._play_next(first, True))
-            return
+            return False
         # a first part that kept us waiting starts now; one that was ready starts where it was
         # planned (a BML block's sync points were computed from that start)
         if first and waited and self.session.clock.now() > self._next_start:
@@ -534,9 +542,9 @@ class Speaker:
             self._at(start + m.time, lambda t=start + m.time, n=m.name: self._mark(req, t, n))
         self._next_start = start + part.duration
         if self.player is None:  # offline: the whole text goes on the time line at once
-            self._play_next()
-        else:
-            self._at(max(start, self._next_start - LOOKAHEAD), self._play_next)
+            return True
+        self._at(max(start, self._next_start - LOOKAHEAD), self._play_next)
+        return False
 
     def _mark(self, req: Request, t: float, name: str) -> None:
         self._emit("mark", req, t, name)
