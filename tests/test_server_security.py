@@ -81,6 +81,8 @@ TCL_ESCAPES = [
     ("olga::character save /tmp/olga-pwned.glb", 'unknown or ambiguous subcommand "save"'),
     ("olga::render -o /tmp/olga-pwned.png", 'invalid command name "olga::render"'),
     ("olga::timeline save /tmp/olga-pwned.png", 'unknown or ambiguous subcommand "save"'),
+    ("olga::say -textfile /etc/passwd", "-textfile: a client of olga serve cannot name files"),
+    ("olga::say -audio /etc/passwd", "-audio: a client of olga serve cannot name files"),
     ("::olga::_srv::call 1 ::olga::render -o /tmp/x.png", "invalid command name"),
     ("::olga::_srv::run 1 0000 {set ::x 1}; set ::x", "can't read \"::x\""),
     ("rename ::info {}; ::olga::_srv::Info x script", 'invalid command name "::olga::_srv::Info"'),

@@ -178,6 +178,68 @@ def test_say_smoothing_option(character):
     assert tcl.eval("info exists ::done") == "1"
 
 
+# ---------------------------------------------------------------------------- olga::say -textfile
+
+FILE_TEXT = "First sentence here. Then a second one. And a third."
+
+
+def _phonemes_of_parts(tcl) -> list[list[str]]:
+    return [[s.phoneme for s in u.segments] for _, u, _ in tcl.session.speaker.last.parts]
+
+
+def test_textfile_says_what_the_argument_says(character, tmp_path):
+    """The file (with a byte-order mark) is said as the same text given as an argument: the
+    same sentences, one after another (streamed), the same phonemes; -command runs at the end."""
+    src = tmp_path / "t.txt"
+    src.write_bytes(b"\xef\xbb\xbf" + FILE_TEXT.encode("utf-8"))
+    said = []
+    for script in (f"olga::say {{{FILE_TEXT}}}",
+                   f"olga::say -textfile {src} -command {{set ::done 1}}"):
+        tcl = _interp(character, soundtrack=True)
+        tcl.eval(script)
+        run(tcl, 6.0)
+        assert len(tcl.session.soundtrack.clips) == 3  # sentence by sentence
+        assert tcl.session.speaker.last.text == FILE_TEXT  # the mark is not part of the text
+        said.append(_phonemes_of_parts(tcl))
+    assert said[0] == said[1]
+    assert tcl.eval("info exists ::done") == "1"
+
+
+def test_textfile_longer_than_an_argument_streams_live(character, tmp_path):
+    """Live (a real-time session, played silently here), a 130 kB file is said sentence by
+    sentence: the face follows the first sentence within seconds while the rest waits its
+    turn (only a few sentences are synthesised ahead)."""
+    import time
+    import warnings
+
+    from olga.anim.clock import RealClock
+    from olga.speech.audio import AudioWarning
+
+    src = tmp_path / "long.txt"
+    sentence = "Bob bought a lamp and a papaya at the market. "
+    src.write_text(sentence * (130_000 // len(sentence)), encoding="utf-8")
+    s = Session(character, clock=RealClock())
+    tcl = toolkit.make_interp(s)
+    tcl.write = lambda chan, text: None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AudioWarning)
+            tcl.eval(f"olga::say -textfile {src}")
+        spoken = s.speaker.last
+        assert len(spoken.text) > 128_000
+        t_end = time.monotonic() + 10.0
+        closed = 0.0
+        while closed < 90 and time.monotonic() < t_end:
+            s.tick()
+            closed = max(closed, s.values.get("bilabial_occlusion", 0.0))
+            time.sleep(0.01)
+        assert closed >= 90  # the /b/ of "Bob": the first sentence is playing
+        assert tcl.eval("olga::saying") == "1"
+        assert 1 <= len(spoken.parts) <= 4  # of ~2800 sentences
+    finally:
+        tcl.eval("olga::stop")
+
+
 def test_thousand_sentences_offline(character):
     """Offline (a soundtrack) the whole text goes on the time line at once: 1200 sentences,
     one after another (it recursed a level per sentence: a RecursionError in olga::say)."""
@@ -186,3 +248,60 @@ def test_thousand_sentences_offline(character):
     clips = tcl.session.soundtrack.clips
     assert len(clips) == 1200 == len(tcl.session.speaker.last.parts)
     assert all(t1 > t0 for (t0, _), (t1, _) in zip(clips, clips[1:], strict=False))
+
+
+def test_textfile_transcript_of_a_recording(character):
+    """With -audio the file is the recording's transcript (aligned like -text)."""
+    from pathlib import Path
+
+    data = Path(__file__).parent / "data" / "speech"
+    wav, txt = data / "cards-001.wav", data / "cards-001.txt"
+    said = []
+    for script in (f"olga::say -audio {wav} -text {{{txt.read_text(encoding='utf-8').strip()}}}",
+                   f"olga::say -audio {wav} -textfile {txt}"):
+        tcl = _interp(character, soundtrack=True)
+        tcl.eval(script)
+        run(tcl, 0.1)
+        said.append(_phonemes_of_parts(tcl))
+    assert said[0] == said[1] and len(said[0][0]) > 5
+
+
+@pytest.mark.parametrize("content,args,words", [
+    (b"ok \xff bad", "", "-textfile {f}: not valid UTF-8 (byte 0xff at byte offset 3"),
+    (b"\xef\xbb\xbfok \xc3", "", "-textfile {f}: not valid UTF-8 (byte 0xc3 at byte offset 6"),
+    (b"  \n\n", "", "nothing to say: the text is empty (-textfile {f})"),
+    (None, "", "-textfile {f}: no such file"),
+    (b"hello", "hello", "give the text once"),
+    (b"hello", "-text hello", "give the text once"),
+    (b"hello", "-audio x.wav -textgrid x.TextGrid", "-textfile gives the transcript of -audio"),
+    (b"<speak>hello <break time='fast'/></speak>", "-ssml", "-textfile {f}: "),
+    (b"x" * 200_010, "-audio x.wav", "-textfile {f}: the file has 200010 bytes"),
+], ids=["bad-byte", "bom-then-cut", "empty", "missing", "text-too", "-text-too", "textgrid",
+        "bad-ssml", "transcript-too-long"])
+def test_textfile_errors_are_tcl_errors(character, tmp_path, content, args, words):
+    f = tmp_path / "t.txt"
+    if content is not None:
+        f.write_bytes(content)
+    tcl = _interp(character, soundtrack=True)
+    r = tcl.evaluate(f"olga::say {args} -textfile {f}")
+    assert r.code == 1, r
+    assert words.format(f=f) in r.result, r.result
+    assert "Traceback" not in r.errorinfo and r.errorcode.startswith("OLGA"), r.errorinfo
+    assert tcl.eval("olga::saying") == "0"  # nothing was queued
+
+
+def test_textfile_refuses_a_directory_and_standard_input(character, tmp_path):
+    tcl = _interp(character, soundtrack=True)
+    r = tcl.evaluate(f"olga::say -textfile {tmp_path}")
+    assert r.code == 1 and r.result == f"-textfile {tmp_path}: is a directory, not a text file"
+    r = tcl.evaluate("olga::say -textfile -")
+    assert r.code == 1 and "olga::say reads no standard input" in r.result
+
+
+def test_textfile_is_in_the_help_and_the_docs(character):
+    tcl = _interp(character)
+    assert "?-textfile file?" in tcl.eval("olga::help say")
+    assert "`-textfile FILE` reads the text from a file" in tcl.eval("olga::help say")
+    from olga.tclbridge import standard_markdown
+
+    assert "?-textfile file?" in standard_markdown()

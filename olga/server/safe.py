@@ -142,9 +142,10 @@ namespace eval ::olga {namespace eval _py {}}
 _TAIL = '\n    invoked from within\n"interp eval $child $script"'
 
 
-#: options that name files to read (``olga::say -audio FILE -textgrid FILE``): refused for
-#: clients, the rest of the command stays
-FILE_OPTIONS = frozenset({"audio", "textgrid"}) | FILE_ARGS
+#: options that name files to read (``olga::say -audio FILE -textgrid FILE -textfile FILE``):
+#: refused for clients, the rest of the command stays (a client's own text file:
+#: ``olga.client.Agent.say_file``)
+FILE_OPTIONS = frozenset({"audio", "textgrid", "textfile"}) | FILE_ARGS
 
 
 def touches_files(row) -> bool:

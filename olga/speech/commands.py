@@ -9,8 +9,10 @@ sources, requests, the last utterance, events); these commands only turn Tcl wor
 
 ``olga::say ?speech? ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-smoothing f?
 ?-command script? ?-mark script? ?-ssml? ?-interrupt? ?-audio file? ?-text transcript?
-?-textgrid file?`` returns at once (an id); ``-audio`` plays a recording instead of a voice
-(``olga.speech.sources``).  The text is
+?-textgrid file? ?-textfile file?`` returns at once (an id); ``-audio`` plays a recording
+instead of a voice (``olga.speech.sources``); ``-textfile`` reads the text (or the recording's
+transcript) from a UTF-8 file with the reader of ``olga say --text-file``
+(``olga.speech.textfile``).  The text is
 synthesised sentence by sentence (live: clause by clause, so a long first sentence does not
 delay the first frame); ``-command`` runs when the last sentence has ended; a second ``say``
 waits for the first; ``-interrupt`` (or ``olga::stop``) cuts in.  With ``-ssml`` (or a text
@@ -34,7 +36,7 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
         model: str = "rules", command: str | None = None, mark: str | None = None,
         marks: list | None = None, ssml: bool = False, interrupt: bool = False,
         smoothing: float | None = None, audio: str | None = None, text: str | None = None,
-        textgrid: str | None = None) -> int:
+        textgrid: str | None = None, textfile: str | None = None) -> int:
     """Say the text `speech`: returns at once (an id); the sound plays and the face follows.
 
     `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), or `BACKEND:VOICE`
@@ -53,6 +55,15 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
 
     `-marks {NAME script ...}` runs each mark's own script when its word is spoken (and implies
     `-ssml`): `olga::say "Look at <mark name='m1'/>this oven" -marks {m1 {point right}}`.
+
+    `-textfile FILE` reads the text from a file instead (UTF-8, with or without a byte-order
+    mark; with `-audio`, the recording's transcript), for texts too long for one argument: it
+    is said like any text (live sentence by sentence, the first sound after the first
+    sentence; offline put on the time line at once), up to 5 000 000 characters (with
+    `-audio`, 50 000).  A missing, empty or too long file, or bytes
+    that are not UTF-8 (their byte offset named), are a Tcl error naming the file.  Clients of
+    `olga serve` cannot name files on the server (`olga.client.Agent.say_file` reads the
+    client's own file and sends its text).
 
     `-smoothing f` is the co-articulation control (0.25-4, default 1 from
     `olga/speech/tables/rules.json`): it scales the time constants of jaw, lip shape and
@@ -73,6 +84,14 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
         if mark:
             ctx.run_script(f"{mark} {quote(name)}")
 
+    if textfile is not None:
+        if speech is not None or text is not None:
+            raise OlgaError("give the text once: as the first word, with -text or with "
+                            "-textfile, not two of them")
+        if audio is not None and textgrid is not None:
+            raise OlgaError("-textfile gives the transcript of -audio; with -textgrid the "
+                            "TextGrid times the recording: give one of them")
+        text = read_textfile(textfile, ssml or marks is not None, streamed=audio is None)
     failed: RecordingSource | None = None
     if audio is not None:
         from olga.speech import sources
@@ -111,6 +130,31 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
     return Speaker.of(ctx.require_session()).say(req, interrupt=interrupt)
 
 
+def read_textfile(name: str, ssml: bool, streamed: bool) -> str:
+    """The text of ``olga::say -textfile name``: read and checked as ``olga say --text-file``
+    reads it (``olga.speech.textfile``), within the limit of the path that says it (streamed:
+    ``streaming.MAX_STREAM_TEXT``; a recording's transcript: ``ssml.MAX_TEXT``); every error
+    an :class:`OlgaError` naming ``-textfile name``.  Standard input is not read (the window's
+    process has none to give)."""
+    from olga.speech import ssml as ssml_mod
+    from olga.speech import streaming, textfile
+
+    label = f"-textfile {name}"
+    if name == "-":
+        raise OlgaError(f"{label}: olga::say reads no standard input; give a file name")
+    limit = streaming.MAX_STREAM_TEXT if streamed else ssml_mod.MAX_TEXT
+    text = textfile.read(name, limit, label=label,
+                         hint="" if streamed else " (the transcript of a recording)")
+    try:  # an SSML error now, naming the file, not when the speech's turn comes
+        if streamed:
+            streaming.check_text(text, ssml or text.lstrip().startswith("<speak"))
+        else:
+            ssml_mod.check_text(text, ssml)
+    except ssml_mod.SpeechInputError as exc:
+        raise ssml_mod.SpeechInputError(f"{label}: {exc}") from None
+    return text
+
+
 def saying(ctx) -> bool:
     """Whether speech is playing or waiting."""
     session = ctx.session
@@ -119,7 +163,7 @@ def saying(ctx) -> bool:
 
 SAY_SPEC = ("?speech? ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
             "?-smoothing f? ?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt? "
-            "?-audio file? ?-text transcript? ?-textgrid file?")
+            "?-audio file? ?-text transcript? ?-textgrid file? ?-textfile file?")
 
 
 def register(table) -> None:

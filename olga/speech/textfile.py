@@ -29,10 +29,12 @@ def describe(name: str) -> str:
     return "--text-file - (standard input)" if name == "-" else f"--text-file {name}"
 
 
-def read(name: str, max_chars: int, stdin: BinaryIO | None = None, label: str | None = None) -> str:
+def read(name: str, max_chars: int, stdin: BinaryIO | None = None, label: str | None = None,
+         hint: str | None = None) -> str:
     """The text of the file ``name`` (``-``: ``stdin``, by default the process's standard
     input), at most ``max_chars`` characters; ``label`` names it in errors (default
-    :func:`describe`)."""
+    :func:`describe`); ``hint`` ends the too-many-characters error (default: that the streamed
+    path takes more, where it does)."""
     where = describe(name) if label is None else label
     limit = max_chars * MAX_BYTES_PER_CHAR + len(BOM)
     if name == "-":
@@ -67,9 +69,11 @@ def read(name: str, max_chars: int, stdin: BinaryIO | None = None, label: str | 
                         f"byte offset {start + exc.start}: {exc.reason})") from None
     del data
     if len(text) > max_chars:
+        if hint is None:
+            hint = (" (the streamed path, the default, takes more)"
+                    if max_chars < _stream_limit() else "")
         raise OlgaError(f"{where}: the text has {len(text)} characters; at most {max_chars} "
-                        "are spoken" + (" (the streamed path, the default, takes more)"
-                                        if max_chars < _stream_limit() else ""))
+                        f"are spoken{hint}")
     if not text.strip():
         raise OlgaError(f"nothing to say: the text is empty ({where})")
     return text
