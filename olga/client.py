@@ -50,6 +50,18 @@ def _quote(s: str) -> str:
     return quote(s)
 
 
+def _say_script(text: str, options: dict) -> str:
+    """``olga::say TEXT -option value ...`` (``True``: a flag; ``None``/``False``: left out)."""
+    words = ["olga::say", _quote(text)]
+    for key, value in options.items():
+        flag = "-" + key.replace("_", "-")
+        if value is True:
+            words.append(flag)
+        elif value not in (None, False):
+            words += [flag, _quote(str(value))]
+    return " ".join(words)
+
+
 class Agent:
     """A connection to ``olga serve`` on ``host:port``.  ``token``: default read from the
     runtime folder (``olga.server.token.read(port)``); ``events``: the event kinds to
@@ -176,14 +188,33 @@ class Agent:
         """``olga::say`` the text (options as keywords: ``voice="en-us"``, ``rate=160``,
         ``ssml=True`` ...); returns the utterance id.  ``wait``: return when it has been
         spoken (needs the ``speech`` events, subscribed by default)."""
-        words = ["olga::say", _quote(text)]
-        for key, value in options.items():
-            flag = "-" + key.replace("_", "-")
-            if value is True:
-                words.append(flag)
-            elif value not in (None, False):
-                words += [flag, _quote(str(value))]
-        ident = int(self.run_tcl(" ".join(words)))
+        ident = int(self.run_tcl(_say_script(text, options)))
+        if wait:
+            self.wait_for("speech", ident, timeout)
+        return ident
+
+    def say_file(self, path: str, wait: bool = False, timeout: float | None = None,
+                 **options) -> int:
+        """:meth:`say` the text of a file of this client's (``-``: standard input), read as
+        ``olga say --text-file`` reads it (UTF-8 with or without a byte-order mark; a missing,
+        empty or undecodable file an :class:`~olga.errors.OlgaError` naming it and the byte
+        offset), and sent as the text of one ``olga::say``: the server says it sentence by
+        sentence.  (``olga::say -textfile`` would read a file on the server, which clients
+        may not name.)  A text whose request would be longer than the server's line limit
+        (:data:`olga.server.net.Limits.max_line`, 1 MiB) is refused here, before it is sent
+        (the server would close the connection)."""
+        from olga.server.net import Limits
+        from olga.speech import textfile
+
+        max_line = Limits().max_line
+        text = textfile.read(path, max_line, label="standard input" if path == "-" else path,
+                             hint=f" in one request line of olga serve ({max_line} bytes)")
+        script = _say_script(text, options)
+        size = len(json.dumps({"id": 2**31, "tcl": script}, ensure_ascii=False).encode("utf-8"))
+        if size >= max_line:
+            raise OlgaError(f"{path}: the text makes a request of {size} bytes, more than the "
+                            f"{max_line} bytes of one line olga serve takes (say it in parts)")
+        ident = int(self.run_tcl(script))
         if wait:
             self.wait_for("speech", ident, timeout)
         return ident

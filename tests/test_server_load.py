@@ -12,6 +12,8 @@ import time
 import pytest
 from serverhelp import ServerProcess, server_fixture
 
+from olga.errors import OlgaError
+
 pytestmark = pytest.mark.slow
 
 
@@ -143,6 +145,45 @@ def test_python_client_say_wait_and_events(server):
         assert mark["name"] == "m1"
         assert any(e.get("viseme") == "DD" or e.get("viseme") for e in events
                    if e["event"] == "phoneme")
+
+
+def test_python_client_says_its_own_text_file(server, tmp_path):
+    """A client's 130 kB file, read on its side (``Agent.say_file``, the reader of ``olga say
+    --text-file``), is said by the server sentence by sentence: speech_start carries the whole
+    text and the first phonemes come while the rest waits; a bad file is refused by the
+    client, naming it and the byte offset, before anything is sent."""
+    sentence = "Bob bought a lamp and a papaya at the market. "
+    text = sentence * (130_000 // len(sentence))
+    src = tmp_path / "long.txt"
+    src.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    with server.agent(events=("speech", "phoneme")) as olga:
+        try:
+            ident = olga.say_file(str(src), rate=300)
+            events = []
+            for e in olga.events(timeout=10.0):
+                if e.get("utterance") == ident:
+                    events.append(e)
+                if sum(x["event"] == "phoneme" for x in events) >= 5:
+                    break
+            assert events[0]["event"] == "speech_start", events[:3]
+            assert events[0]["text"] == text
+            assert [e["phoneme"] for e in events if e["event"] == "phoneme"][:3] == \
+                ["b", "0", "b"]
+            assert olga.run_tcl("olga::saying") == "1"
+        finally:
+            olga.run_tcl("olga::stop")
+        bad = tmp_path / "bad.txt"
+        bad.write_bytes(b"fine \xff")
+        with pytest.raises(OlgaError, match=f"{bad}: not valid UTF-8 .*byte offset 5"):
+            olga.say_file(str(bad))
+        big = tmp_path / "big.txt"  # fewer characters than the line's bytes, more bytes
+        big.write_text("\u00e9 " * 400_000, encoding="utf-8")
+        with pytest.raises(OlgaError, match="more than the 1048576 bytes of one line"):
+            olga.say_file(str(big))
+        big.write_text("a " * 600_000, encoding="utf-8")
+        with pytest.raises(OlgaError, match="at most 1048576 are spoken in one request line"):
+            olga.say_file(str(big))
+        assert olga.run_tcl("expr {6 * 7}") == "42"  # the connection is still open
 
 
 def test_tcl_example_client(server):
