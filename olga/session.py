@@ -75,6 +75,9 @@ class Session:
         self._firing_at: float | None = None
         self.time = 0.0
         self.dirty = True
+        #: how many times :meth:`changed` was called: a pose made ahead for a frame is still
+        #: the one wanted while this has not moved (``olga.app.animator``)
+        self.changes = 0
         self.change_listeners: list[Callable[[], object]] = []
         self.character_listeners: list[Callable[[], object]] = []
         self.error_handler: Callable[[BaseException], object] | None = None
@@ -146,6 +149,7 @@ class Session:
     def changed(self) -> None:
         """Something changed that needs a redraw: tell the listeners (the window's loop)."""
         self.dirty = True
+        self.changes += 1
         for listener in list(self.change_listeners):
             listener()
 
@@ -257,11 +261,11 @@ class Session:
         due = [d for d, i, _ in self._queue if i not in self._cancelled]
         return min(due) if due else None
 
-    def tick(self, t: float | None = None) -> np.ndarray | None:
-        """Advance to ``t`` (default: the clock): fire due callbacks, evaluate the mixer, deform.
-
-        Returns the deformed vertices ``(n, 3) float32`` (None with no character on stage).
-        """
+    def advance(self, t: float | None = None) -> dict[str, float] | None:
+        """Advance to ``t`` (default: the clock): fire due callbacks and evaluate the mixer;
+        the parameter values at ``t`` (None with no character on stage).  :meth:`tick` also
+        deforms; a loop that deforms elsewhere (``olga.anim.frameloop``) calls this and hands
+        the vertices back with :meth:`remember`."""
         t = self.clock.now() if t is None else float(t)
         self._fire_due(t)
         self.time = t
@@ -269,11 +273,28 @@ class Session:
         if self.character is None:
             return None
         self._values = self.mixer.values(t)
+        return dict(self._values)
+
+    def remember(self, values: Mapping[str, float], vertices: np.ndarray) -> None:
+        """``vertices`` are the character deformed by ``values`` (made elsewhere): what
+        :attr:`vertices` returns, and what :meth:`tick` reuses while the values stay."""
+        self._vertices = vertices
+        self._evaluated = dict(values)
+
+    def tick(self, t: float | None = None) -> np.ndarray | None:
+        """Advance to ``t`` (default: the clock): fire due callbacks, evaluate the mixer, deform.
+
+        Returns the deformed vertices ``(n, 3) float32`` (None with no character on stage).
+        """
+        values = self.advance(t)
+        character = self.character  # (a callback fired by advance may have loaded another)
+        if values is None or character is None:
+            return None
         if self._vertices is None or self._values != self._evaluated:
             try:
-                self._vertices = self.character.evaluate(self._values)
+                self._vertices = character.evaluate(self._values)
             except ParameterError as exc:  # a bug in the mixer if it happens: say where
-                raise OlgaError(f"at t = {t:.3f} s: {exc}") from exc
+                raise OlgaError(f"at t = {self.time:.3f} s: {exc}") from exc
             self._evaluated = dict(self._values)
         return self._vertices
 

@@ -12,6 +12,10 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from olga.anim.frameloop import PosePipeline
 
 #: the display rate the loop aims at
 FRAME_RATE = 60.0
@@ -24,11 +28,28 @@ class Animator:
 
     ``schedule(ms, fn) -> token`` and ``unschedule(token)`` are Tk's ``after`` and
     ``after_cancel`` in the window (fakes in tests); ``draw(vertices, values)`` shows a frame.
+
+    ``poses``: a :class:`~olga.anim.frameloop.PosePipeline` (the main window's).  Then each
+    frame is posed for the time it will be shown (the frame's start plus the time from handing
+    vertices to the view to their being on screen, as the view last reported it:
+    ``shown_after_ms`` among the stages ``draw`` returns), ``draw(vertices, values, normals)``
+    gets the normals too, and, pipelined, the next frame's values are taken before this frame
+    is drawn and posed on the pipeline's thread while it is (``defer(fn)``, if given, is asked
+    to call ``fn`` once the view has uploaded this frame's vertices, so that the two do not
+    contend; it returns False if it cannot, and ``fn`` is called at once).  A pose made ahead
+    is dropped when anything changed in the session meanwhile (``Session.changes``: a slider,
+    a command, a live lip frame): that frame is posed at once, and the next is not posed
+    ahead until a frame interval passes without a change, so live input is drawn as soon as
+    in the serial loop.  Without ``poses``: ``session.tick()`` at the frame's start, as before.
     """
 
     def __init__(self, session, draw: Callable, schedule: Callable, unschedule: Callable,
-                 rate: float = FRAME_RATE, keep_alive: Callable[[], bool] | None = None):
+                 rate: float = FRAME_RATE, keep_alive: Callable[[], bool] | None = None,
+                 poses: PosePipeline | None = None,
+                 defer: Callable[[Callable[[], None]], bool] | None = None):
         self.session = session
+        self.poses = poses
+        self.defer = defer
         #: something that moves without being scheduled work (idle life): keep drawing
         self.keep_alive = keep_alive or (lambda: False)
         self.draw = draw
@@ -44,6 +65,9 @@ class Animator:
         #: called when the loop goes idle (nothing moves any more)
         self.on_idle: Callable[[], object] | None = None
         self._due: float | None = None  # when the frame being drawn was due (perf_counter)
+        #: seconds from a frame's start to its being on screen (what the view last reported)
+        self.lead = 0.0
+        self._changes_seen: int | None = None  # session.changes when the last frame ended
         session.change_listeners.append(self.wake)
 
     @property
@@ -57,18 +81,29 @@ class Animator:
 
     def frame(self) -> None:
         self.token = None
+        if self.poses is not None:
+            self._posed_frame()
+            return
         start = time.perf_counter()
         vertices = self.session.tick()
         ticked = time.perf_counter()
         stages = self.draw(vertices, self.session.values)
+        self._record(start, {"tick_ms": 1000.0 * (ticked - start), **(stages or {})})
+        self._next(start)
+
+    def _record(self, start: float, stages: dict) -> None:
         self.frames += 1
         end = time.perf_counter()
         self.frame_times.append(end - start)
         self.starts.append(start)
-        self.stages.append({"tick_ms": 1000.0 * (ticked - start), **(stages or {})})
+        self.stages.append(stages)
         del self.frame_times[:-240]
         del self.starts[:-STATS_FRAMES - 1]
         del self.stages[:-STATS_FRAMES]
+
+    def _next(self, start: float, ahead: Callable[[float], None] | None = None) -> None:
+        """Schedule the next frame (or go idle); ``ahead(due)``: start posing it, for a
+        frame due at ``due`` (perf_counter)."""
         t = self.session.time  # decide on the time drawn, not on after drawing
         nxt = self.session.next_event(t)
         if nxt is None:
@@ -86,11 +121,74 @@ class Animator:
         if due < start:
             due = start + self.interval
         self._due = due
-        # at least 2 ms, so that Tk's event loop gets its turn between frames
-        wait = max(due - time.perf_counter(), nxt - self.session.now(), 0.002)
+        moving = nxt <= t
+        if ahead is not None and moving:
+            ahead(max(due, time.perf_counter()))
+        # at least 2 ms, so that Tk's event loop gets its turn between frames; with nothing
+        # moving, not before the frame showing the next callback's work is due (frames are
+        # posed ``lead`` ahead of the clock, so ``t`` itself may be ahead of it)
+        wait = max(due - time.perf_counter(), 0.002)
+        if not moving:
+            wait = max(wait, nxt - self.lead - self.session.now())
         if self.token is not None:  # woken while drawing: one next frame, not two
             self.unschedule(self.token)  # (an orphan would also outlive stop())
         self.token = self.schedule(int(wait * 1000), self.frame)
+
+    def _show_time(self, at: float) -> float:
+        """The session time when a frame starting at ``at`` (perf_counter) will be shown."""
+        clock = self.session.clock
+        if getattr(clock, "paused", False):
+            return clock.now()
+        speed = float(getattr(clock, "speed", 1.0))
+        return clock.now() + max(0.0, at + self.lead - time.perf_counter()) * speed
+
+    def _posed_frame(self) -> None:
+        """A frame with :attr:`poses`: see the class docstring."""
+        poses, session = self.poses, self.session
+        assert poses is not None
+        start = time.perf_counter()
+        quiet = self._changes_seen == session.changes  # nothing changed since the last frame
+        posed = poses.take((id(session.character), session.changes)) if quiet else None
+        if posed is None and poses.in_flight:
+            poses.take(None)  # a pose made for another state: dropped
+        if posed is None:
+            values = session.advance(max(self._show_time(start), session.time))
+            if values is None:  # no character on stage
+                stages = self.draw(None, {}, None)
+                self._record(start, dict(stages or {}))
+                self._changes_seen = session.changes
+                self._next(start)
+                return
+            posed = poses.now(session.character, values, session.time)
+        session.remember(posed.values, posed.vertices)
+        posed_at = time.perf_counter()
+        stages = dict(self.draw(posed.vertices, posed.values, posed.normals) or {})
+        shown = stages.get("shown_after_ms")
+        if isinstance(shown, (int, float)) and shown > 0:
+            # smoothed: one slow frame does not throw the next poses off by its whole delay
+            lead = (posed_at - start) + shown / 1000.0
+            self.lead = lead if self.lead == 0.0 else 0.8 * self.lead + 0.2 * lead
+        stages.update(tick_ms=1000.0 * (posed_at - start), deform_ms=posed.deform_ms,
+                      normals_ms=posed.normals_ms, pose_wait_ms=posed.wait_ms,
+                      ahead=1.0 if posed.ahead else 0.0, lead_ms=1000.0 * self.lead)
+        self._record(start, stages)
+
+        def ahead(due: float) -> None:
+            if not (quiet and poses.pipelined) or session.character is None:
+                return  # posed at once next time: changes are coming in
+            values = session.advance(max(self._show_time(due), session.time))
+            if values is None:
+                return
+            character, token = session.character, (id(session.character), session.changes)
+
+            def start_pose() -> None:
+                poses.ahead(character, values, session.time, token)
+
+            if self.defer is None or not self.defer(start_pose):
+                start_pose()
+
+        self._next(start, ahead)
+        self._changes_seen = session.changes
 
     def frame_now(self) -> None:
         """A frame at once, in place of the one scheduled (a change that must reach the

@@ -35,7 +35,7 @@ class ImageView:
             self.width, self.height = w, h
             self.session.changed()
 
-    def show(self, vertices) -> None:
+    def show(self, vertices, normals=None) -> None:
         from PIL import Image, ImageTk
 
         from olga import commands
@@ -59,7 +59,7 @@ class PlaceholderView:
                                background="#c8ced8", wraplength=400)
         self.aspect = width / height
 
-    def show(self, vertices) -> None:
+    def show(self, vertices, normals=None) -> None:
         pass
 
 
@@ -86,20 +86,24 @@ class GLView:
         w, h = self.widget.winfo_width(), self.widget.winfo_height()
         return w / h if w > 1 and h > 1 else 4 / 3
 
-    def show(self, vertices) -> dict:
-        """Hand new vertices (and their normals) to the view; returns the stages in ms: the
-        normals of this frame, and the view's figures of the frame it drew last."""
+    def show(self, vertices, normals=None) -> dict:
+        """Hand new vertices and their normals (computed here if not given) to the view;
+        returns the stages in ms: the normals of this frame (when computed here), and the
+        view's figures of the frame it drew last (``shown_after_ms``: from its vertices being
+        handed over to their being on screen)."""
         if self.session.camera is not None and self.view.camera is not self.session.camera:
             self.view.set_camera(self.session.camera)
         stages = {}
         if vertices is not None and vertices is not self._shown:
-            t0 = time.perf_counter()
-            normals = self.session.character.normals(vertices)
-            stages["normals_ms"] = 1000.0 * (time.perf_counter() - t0)
+            if normals is None:
+                t0 = time.perf_counter()
+                normals = self.session.character.normals(vertices)
+                stages["normals_ms"] = 1000.0 * (time.perf_counter() - t0)
             self.view.update_vertices(vertices, normals)
             self._shown = vertices
         stats = self.view.stats
-        for key in ("upload_ms", "draw_ms", "blit_ms", "swap_ms", "tk_idle_ms", "display_ms"):
+        for key in ("upload_ms", "draw_ms", "blit_ms", "swap_ms", "tk_idle_ms", "display_ms",
+                    "shown_after_ms"):
             if key in stats:
                 stages[key] = stats[key]
         if "path" in stats:

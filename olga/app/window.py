@@ -90,7 +90,7 @@ class MainWindow:
     """The main window over a session and its interpreter (whose root is this Tk)."""
 
     def __init__(self, root, session, interp, *, view: str = "opengl",
-                 size: tuple[int, int] = (1180, 820)):
+                 size: tuple[int, int] = (1180, 820), pipelined: bool = True):
         import tkinter as tk
         from tkinter import ttk
 
@@ -127,8 +127,12 @@ class MainWindow:
 
         if self.session.camera is None and session.character is not None:
             self.interp.evaluate("olga::camera preset face")
+        from olga.anim.frameloop import PosePipeline
+
+        self.poses = PosePipeline(pipelined=pipelined)
         self.animator = Animator(session, self._draw, root.after, root.after_cancel,
-                                 keep_alive=self._idle_life_on)
+                                 keep_alive=self._idle_life_on, poses=self.poses,
+                                 defer=self._after_upload)
         self.animator.on_idle = self._came_to_rest
         self.console_model.after_eval.append(self.animator.wake)  # a command may start motion
         session.character_listeners.append(self._character_changed)
@@ -324,6 +328,7 @@ class MainWindow:
 
     def quit(self) -> None:
         self.animator.stop()
+        self.poses.close()
         self.panel.stop()
         try:
             self.root.destroy()
@@ -332,8 +337,14 @@ class MainWindow:
 
     # ------------------------------------------------------------------ frames
 
-    def _draw(self, vertices, values) -> dict:
-        stages = self.view.show(vertices) or {}
+    def _after_upload(self, fn) -> bool:
+        """Call ``fn`` once the view has uploaded the frame handed to it (see Animator)."""
+        view = getattr(self.view, "view", None)  # the GL view's TkView
+        after_upload = getattr(view, "after_upload", None)
+        return bool(after_upload(fn)) if after_upload is not None else False
+
+    def _draw(self, vertices, values, normals=None) -> dict:
+        stages = self.view.show(vertices, normals) or {}
         t0 = time.perf_counter()
         self.panel.follow(values)
         if self.timeline_shown:

@@ -118,14 +118,24 @@ def _p10_fps(frame_s: np.ndarray) -> tuple[float, float]:
 
 def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
             samples: int | str = "auto", warmup: int = 30, view=None, motion=moving_values,
-            **renderer_options) -> dict:
+            pipelined: bool = True, **renderer_options) -> dict:
     """Run the animation loop offscreen; median milliseconds per stage and frames per second.
 
     ``samples``: multisampling, or ``"auto"`` for what the Tk view uses for animation frames
     on this GL renderer (:func:`olga.render.scene.animation_samples`).  ``view``: an existing
     :class:`~olga.render.offscreen.OffscreenView` to draw in (resized to ``width x height``),
     else one is made and released.  ``motion(character, t)``: the parameter values at ``t`` s
-    (default :func:`moving_values`, every parameter moving)."""
+    (default :func:`moving_values`, every parameter moving).  ``pipelined``: the pose of frame
+    ``k + 1`` (deformation and normals) is made on a thread of its own while frame ``k`` is
+    drawn (:class:`olga.anim.frameloop.PosePipeline`, as the window does); False poses each
+    frame before drawing it (the serial baseline).
+
+    A frame is timed from its start to the end of its ``glFinish`` (the frames run back to
+    back, so that is also start to start); ``fps`` is the median frame, ``fps_p10`` the 90th
+    percentile.  ``deform_ms`` and ``normals_ms`` are where they ran (pipelined: on the pose
+    thread, beside the drawing), ``pose_wait_ms`` what the frame waited for its pose (serial:
+    all of it), ``values_ms`` the parameter values of the next frame made before drawing."""
+    from olga.anim.frameloop import PosePipeline
     from olga.render.offscreen import OffscreenView
 
     own_view = view is None
@@ -146,23 +156,28 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
 
     renderer = Renderer(character, **renderer_options)
     camera = Camera.preset("face", character, aspect=width / height)
-    stages = np.zeros((frames, 4))
+    # deform, normals, pose wait, values of the next frame, upload, draw, whole frame
+    stages = np.zeros((frames, 7))
     clock = time.perf_counter
-    for frame in range(-warmup, frames):
-        t = frame / 60.0
+    times = [frame / 60.0 for frame in range(-warmup, frames)]
+    with PosePipeline(pipelined=pipelined) as poses:
         t0 = clock()
-        vertices = character.evaluate(motion(character, t))
-        t1 = clock()
-        normals = character.normals(vertices)
-        t2 = clock()
-        renderer.update(vertices, normals)
-        t3 = clock()
-        view.framebuffer.bind()
-        renderer.draw(camera, width, height)
-        GL.glFinish()
-        t4 = clock()
-        if frame >= 0:
-            stages[frame] = (t1 - t0, t2 - t1, t3 - t2, t4 - t3)
+        for i, posed in enumerate(poses.frames(character, lambda t: motion(character, t), times)):
+            t1 = clock()  # the pose of this frame is here, and the next one's is under way
+            assert posed.normals is not None  # (asked for: PosePipeline(normals=True))
+            renderer.update(posed.vertices, posed.normals)
+            t2 = clock()
+            view.framebuffer.bind()
+            renderer.draw(camera, width, height)
+            GL.glFinish()
+            t3 = clock()
+            frame = i - warmup
+            if frame >= 0:
+                stages[frame] = (posed.deform_ms / 1000.0, posed.normals_ms / 1000.0,
+                                 posed.wait_ms / 1000.0, t1 - t0 - posed.wait_ms / 1000.0,
+                                 t2 - t1, t3 - t2, t3 - t0)
+            t0 = t3
+        used = poses.used
     samples_used = view.samples
     renderer.release()
     if own_view:
@@ -170,17 +185,21 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
     else:
         view.resize(*restore)
     ms = np.median(stages, axis=0) * 1000.0  # robust to the odd scheduler hiccup
-    total = float(ms.sum())
-    p10, best10 = _p10_fps(stages.sum(axis=1))
+    total = float(ms[6])
+    p10, best10 = _p10_fps(stages[:, 6])
     return {
         "fps": round(1000.0 / total, 1),
         "fps_p10": p10,
         "fps_best10": best10,
+        "pipelined": bool(pipelined),
         "deform_ms": round(float(ms[0]), 3),
         "normals_ms": round(float(ms[1]), 3),
-        "upload_ms": round(float(ms[2]), 3),
-        "draw_ms": round(float(ms[3]), 3),
+        "pose_wait_ms": round(float(ms[2]), 3),
+        "values_ms": round(float(ms[3]), 3),
+        "upload_ms": round(float(ms[4]), 3),
+        "draw_ms": round(float(ms[5]), 3),
         "frame_ms": round(total, 3),
+        "poses_ahead": int(used),
         "frames": frames,
         "width": width,
         "height": height,
@@ -194,15 +213,20 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
 
 
 def measure_window(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-                   warmup: int = 30, motion=moving_values) -> dict:
+                   warmup: int = 30, motion=moving_values, pipelined: bool = True) -> dict:
     """The same loop in a Tk window (:class:`~olga.render.tkview.TkView`, GLX): each frame
-    deforms, computes normals, hands them to the view and draws and swaps at once, then lets
-    Tk handle its events.  Needs a display; returns ``{"window_error": why}`` without one.
+    takes its pose, hands it to the view, and draws and swaps at once, then lets Tk handle its
+    events.  Pipelined (as the main window's loop, ``olga.app.animator``) the next frame's
+    pose is started on the pose thread once the view has uploaded this one
+    (``TkView.after_upload``) and made while this one is drawn.  Needs a display; returns
+    ``{"window_error": why}`` without one.
 
     ``window_fps`` comes from the median frame, start to start; ``window_draw_ms`` is issuing
     the drawing, ``window_swap_ms`` the rest of the rasterising plus the copy to the X window
     (there is no ``glFinish`` in the window loop), ``window_path`` says whether frames go
-    straight into the window's back buffer or through a framebuffer and a blit."""
+    straight into the window's back buffer or through a framebuffer and a blit;
+    ``window_deform_ms`` and ``window_normals_ms`` are where they ran, ``window_pose_wait_ms``
+    what a frame waited for its pose."""
     if not os.environ.get("DISPLAY"):
         return {"window_error": "no DISPLAY"}
     try:
@@ -215,10 +239,13 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
         return {"window_error": f"{type(exc).__name__}: {exc}"}
     import _tkinter
 
+    from olga.anim.frameloop import PosePipeline
+
     def pump():
         while root.tk.dooneevent(_tkinter.ALL_EVENTS | _tkinter.DONT_WAIT):
             pass
 
+    poses = PosePipeline(pipelined=pipelined)
     try:
         root.geometry(f"{width}x{height}+0+0")
         view = TkView(root, character, width=width, height=height)
@@ -230,22 +257,31 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
         if view.frames_drawn == 0:
             return {"window_error": "the window never drew"}
         clock = time.perf_counter
-        times = np.zeros((frames, 5))
+        times = np.zeros((frames, 6))
         starts = []
         for frame in range(-warmup, frames):
             t0 = clock()
-            vertices = character.evaluate(motion(character, frame / 60.0))
+            t = frame / 60.0
+            posed = poses.take(t) or poses.now(character, motion(character, t), t)
             t1 = clock()
-            normals = character.normals(vertices)
-            t2 = clock()
-            view.update_vertices(vertices, normals)
+            view.update_vertices(posed.vertices, posed.normals)
+            if pipelined and frame + 1 < frames:
+                tn = (frame + 1) / 60.0
+                values = motion(character, tn)
+
+                def start(values=values, tn=tn) -> None:
+                    poses.ahead(character, values, tn, tn)
+
+                if not view.after_upload(start):
+                    start()
             view.redraw_now()
-            t3 = clock()
+            t2 = clock()
             pump()
             if frame >= 0:
                 st = view.stats
-                times[frame] = (t1 - t0, t2 - t1, st.get("draw_ms", 0.0) / 1000.0,
-                                st.get("swap_ms", 0.0) / 1000.0, clock() - t3)
+                times[frame] = (posed.deform_ms / 1000.0, posed.normals_ms / 1000.0,
+                                st.get("draw_ms", 0.0) / 1000.0, st.get("swap_ms", 0.0) / 1000.0,
+                                clock() - t2, t1 - t0)
                 starts.append(t0)
         starts.append(clock())
         periods = np.diff(starts) * 1000.0
@@ -256,8 +292,10 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
             "window_fps_p10": _p10_fps(periods / 1000.0)[0],
             "window_fps_best10": _p10_fps(periods / 1000.0)[1],
             "window_frame_ms": round(period, 3),
+            "window_pipelined": bool(pipelined),
             "window_deform_ms": round(float(ms[0]), 3),
             "window_normals_ms": round(float(ms[1]), 3),
+            "window_pose_wait_ms": round(float(ms[5]), 3),
             "window_draw_ms": round(float(ms[2]), 3),
             "window_swap_ms": round(float(ms[3]), 3),
             "window_events_ms": round(float(ms[4]), 3),
@@ -266,6 +304,7 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
             "window_load_average": round(os.getloadavg()[0], 2),
         }
     finally:
+        poses.close()
         with contextlib.suppress(Exception):
             root.destroy()
 
@@ -357,8 +396,18 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True, character
         character, source = load_character()
     else:
         source = f"{character.name} (given)"
+    keys = ("fps", "fps_p10", "fps_best10", "deform_ms", "normals_ms", "pose_wait_ms",
+            "upload_ms", "draw_ms", "frame_ms", "load_average")
     with OffscreenView(WIDTH, HEIGHT, 4) as view:
-        result = measure(character, frames=frames, view=view)
+        # the pipelined loop (the window's) and the serial one, in turn: p, s, s, p; the
+        # headline is the second pipelined run (the first warms llvmpipe up)
+        runs = [measure(character, frames=frames, view=view, pipelined=p)
+                for p in (True, False, False, True)]
+        result = runs[3]
+        result["runs"] = [{"pipelined": r["pipelined"], **{k: r[k] for k in keys}} for r in runs]
+        serial = runs[2]
+        result["serial"] = {k: serial[k] for k in keys}
+        result["pipelined_vs_serial"] = round(serial["frame_ms"] / result["frame_ms"], 3)
         if result["samples"] < 4:
             msaa4 = measure(character, frames=max(frames // 2, 10), samples=4, view=view)
             result["msaa4_fps"], result["msaa4_draw_ms"] = msaa4["fps"], msaa4["draw_ms"]
@@ -367,6 +416,11 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True, character
     result["character"] = source
     if window:
         result.update(measure_window(character, frames=frames))
+        if "window_fps" in result:
+            serial_window = measure_window(character, frames=frames, pipelined=False)
+            result["window_serial"] = {k[len("window_"):]: v for k, v in serial_window.items()
+                                       if k in ("window_fps", "window_fps_p10",
+                                                "window_frame_ms", "window_load_average")}
     if as_json:  # the caller (olga bench --json) prints the figures as JSON
         return result
     total = result["frame_ms"]
@@ -375,14 +429,24 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True, character
           f"animates on this renderer), {result['renderer']}")
     print(f"character: {source}: {result['vertices']} vertices, {result['triangles']} triangles, "
           f"{result['parameters']} parameters, all moving")
-    for key, label in (("deform_ms", "deformation"), ("normals_ms", "normals"),
-                       ("upload_ms", "upload"), ("draw_ms", "drawing")):
-        share = 100.0 * result[key] / total if total else 0.0
-        print(f"  {label:<12} {result[key]:8.2f} ms  {share:5.1f} %")
+    print("  the pose of frame k + 1 (deformation, normals) is made on a thread of its own while "
+          "frame k is drawn")
+    for key, label in (("deform_ms", "deformation (pose thread)"),
+                       ("normals_ms", "normals (pose thread)"),
+                       ("pose_wait_ms", "waiting for the pose"),
+                       ("values_ms", "values of the next"), ("upload_ms", "upload"),
+                       ("draw_ms", "drawing")):
+        print(f"  {label:<26} {result[key]:8.2f} ms")
     verdict = "meets" if result["fps_p10"] >= TARGET_FPS else "misses"
     print(f"  {'frame':<12} {total:8.2f} ms  -> {result['fps']:.1f} fps (median); p10 "
           f"{result['fps_p10']:.1f} fps (nine frames in ten at least this fast: {verdict} the "
           f"{TARGET_FPS:.0f} fps target), fastest tenth {result['fps_best10']:.1f} fps")
+    for r in result["runs"]:
+        print(f"  {'pipelined' if r['pipelined'] else 'serial   '}: {r['fps']:5.1f} fps, p10 "
+              f"{r['fps_p10']:5.1f} ({r['frame_ms']:.2f} ms a frame: pose wait "
+              f"{r['pose_wait_ms']:.2f}, drawing {r['draw_ms']:.2f}), load {r['load_average']:.2f}")
+    print(f"  pipelined against serial (the runs before last and last): "
+          f"{result['pipelined_vs_serial']:.2f}x the frame rate")
     print(f"  load average during the run: {result['load_average']:.2f} "
           f"(on {os.cpu_count()} cores; figures are wall-clock)")
     if "msaa4_fps" in result:
@@ -411,6 +475,10 @@ def run(as_json: bool = False, frames: int = 120, window: bool = True, character
               f"p10 {result['window_fps_p10']:.1f} fps, fastest tenth "
               f"{result['window_fps_best10']:.1f} fps; load "
               f"{result['window_load_average']:.2f}")
+        ws = result.get("window_serial")
+        if ws:
+            print(f"  the window's serial loop: {ws['fps']:.1f} fps, p10 {ws['fps_p10']:.1f}, "
+                  f"load {ws['load_average']:.2f}")
     elif "window_error" in result:
         print(f"window: not measured ({result['window_error']})")
     return result

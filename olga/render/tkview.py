@@ -117,6 +117,7 @@ def _make_class():
             self.drawn_vertices_at = 0.0
             self._pending_at = 0.0
             self._uploaded_at = 0.0
+            self._after_upload = None  # called once the pending vertices are uploaded
             #: the last frame's stages in ms: ``upload_ms``, ``draw_ms`` (issuing the draw
             #: calls; with ``exact_stages`` also waiting for the rasteriser), ``blit_ms`` (0 on
             #: the direct path), ``swap_ms`` (the rest of the rasterising, and the copy to the
@@ -168,6 +169,8 @@ def _make_class():
                 self.stats["tk_idle_ms"] = 1000.0 * (t1 - t0)
                 self.stats["swap_ms"] = 1000.0 * (t3 - t2)
                 self.stats["display_ms"] = 1000.0 * (t3 - t0)
+                if self.drawn_vertices_at > 0.0:  # from the hand-over to the screen
+                    self.stats["shown_after_ms"] = 1000.0 * (t3 - self.drawn_vertices_at)
             finally:
                 self._in_display = False
 
@@ -202,7 +205,19 @@ def _make_class():
             self._pending_vertices = (checked_vertices(vertices, n),
                                       checked_vertices(normals, n, "normals"))
             self._pending_at = time.perf_counter()
+            self._after_upload = None
             self.request_redraw()
+
+        def after_upload(self, fn) -> bool:
+            """Call ``fn()`` once the vertices handed over last are uploaded, before they are
+            drawn (the window starts posing the next frame there, so that the pose's thread
+            and the upload do not contend).  False if no such upload is coming (not on
+            screen, nothing pending): then ``fn`` is not kept."""
+            if self._pending_vertices is None or not (self.context_created
+                                                      and self.winfo_ismapped()):
+                return False
+            self._after_upload = fn
+            return True
 
         def set_wireframe(self, on: bool) -> None:
             self._state["wireframe"] = bool(on)
@@ -388,6 +403,9 @@ def _make_class():
                 t0 = time.perf_counter()
                 self.renderer.update(vertices, normals)
                 self.stats["upload_ms"] = 1000.0 * (time.perf_counter() - t0)
+                fn, self._after_upload = self._after_upload, None
+                if fn is not None:
+                    fn()
 
         def _window_has_depth(self) -> bool:
             """Whether the window's own framebuffer has a depth buffer (then single-sampled
