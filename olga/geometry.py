@@ -39,7 +39,7 @@ class NormalSolver:
             (np.ones(3 * m, np.float32), (self.triangles.reshape(-1), np.repeat(np.arange(m), 3))),
             shape=(self.n, m),
         )
-        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # v, faces, normals
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # v, faces (3, m), normals
         #: vertices recomputed by the last call (n for a full recompute), for measurements
         self.last_recomputed = 0
 
@@ -70,27 +70,37 @@ class NormalSolver:
                 out = self._partial(v, moved, faces, last_normals)
                 self._last = (v, faces, out.copy())
                 return out
-        faces = np.ascontiguousarray(self.face_normals_t(v).T)  # (m, 3)
-        out = np.asarray(self._incidence @ faces, dtype=np.float32)
-        unit(out, out=out)
+        faces = self.face_normals_t(v)  # (3, m): no transposed copy (1.2 of 7.3 ms, dense Olga)
+        out = self._vertex_normals(self._incidence, faces)
         self.last_recomputed = self.n
         self._last = (v, faces, out.copy())
         return out
 
+    @staticmethod
+    def _vertex_normals(rows, faces_t: np.ndarray) -> np.ndarray:
+        """Unit sums of the face normals ``faces_t (3, m)`` over the rows of an incidence
+        matrix, ``(k, 3) float32``: one sparse product per coordinate (each row sums its
+        faces in the order the product of the whole ``(m, 3)`` array did, so the same
+        result)."""
+        sums = [np.asarray(rows @ faces_t[c], dtype=np.float32) for c in range(3)]
+        out = np.empty((len(sums[0]), 3), dtype=np.float32)
+        for c in range(3):
+            out[:, c] = sums[c]
+        return unit(out, out=out)
+
     def _partial(self, v: np.ndarray, moved: np.ndarray, faces: np.ndarray,
                  last_normals: np.ndarray) -> np.ndarray:
-        """Update ``faces (m, 3)`` in place around the ``moved`` vertex indices and return the
+        """Update ``faces (3, m)`` (transposed) in place around the ``moved`` vertex indices and return the
         vertex normals with those of the faces' vertices recomputed."""
         dirty, touched, rows, corners = self._region(moved)
         vt = np.ascontiguousarray(v.T)
         a, b, p0 = (np.take(vt, c, axis=1) for c in corners)
         a -= p0
         b -= p0
-        faces[dirty] = np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                                 a[0] * b[1] - a[1] * b[0]], axis=1)
+        faces[:, dirty] = np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                                    a[0] * b[1] - a[1] * b[0]])
         out = last_normals.copy()
-        sums = np.asarray(rows @ faces, dtype=np.float32)
-        out[touched] = unit(sums, out=sums)
+        out[touched] = self._vertex_normals(rows, faces)
         self.last_recomputed = len(touched)
         return out
 

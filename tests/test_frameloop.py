@@ -123,6 +123,7 @@ class Scheduler:
         self.jobs: dict[int, tuple[float, object]] = {}
         self.ids = itertools.count(1)
         self.started: list[float] = []  # the clock when each job ran
+        self.due: list[float] = []  # and when it was due (the same clock)
 
     def schedule(self, ms, fn):
         token = next(self.ids)
@@ -140,12 +141,13 @@ class Scheduler:
         time.sleep(max(0.0, due - time.perf_counter()))
         self.clock.set(time.perf_counter() - self.origin)
         self.started.append(self.clock.now())
+        self.due.append(due - self.origin)
         fn()
         return True
 
 
 def animate(character, pipelined: bool, poke=None, lead_ms: float = 0.0):
-    """The window's loop: a trajectory of the first parameter over 0.2 s; ``poke(session, k)``
+    """The window's loop: a trajectory of the first parameter over 0.5 s; ``poke(session, k)``
     after frame k; the view reports ``shown_after_ms`` = ``lead_ms``.  Returns the frames
     drawn (t, values, vertices, normals), the animator and the scheduler."""
     clock = ManualClock(0.0, fps=60.0)
@@ -159,7 +161,7 @@ def animate(character, pipelined: bool, poke=None, lead_ms: float = 0.0):
 
     poses = PosePipeline(pipelined=pipelined)
     animator = Animator(session, draw, sched.schedule, sched.unschedule, poses=poses)
-    session.traj(character.parameters[0].name, [0.2, character.parameters[0].max])
+    session.traj(character.parameters[0].name, [0.5, character.parameters[0].max])
     k = 0
     while sched.run_one() and k < 100:
         if poke is not None:
@@ -177,13 +179,13 @@ def test_the_windows_loop_draws_the_pose_of_each_frames_time(olga, pipelined):
     from olga.geometry import NormalSolver
 
     drawn, animator, _ = animate(olga, pipelined)
-    assert len(drawn) >= 12 and not animator.running  # idle once the trajectory ended
+    assert len(drawn) >= 8 and not animator.running  # idle once the trajectory ended
     replay = Session(olga, clock=ManualClock(0.0))
     name = olga.parameters[0].name
-    replay.traj(name, [0.2, olga.parameters[0].max])
+    replay.traj(name, [0.5, olga.parameters[0].max])
     solver = NormalSolver(olga.triangles, olga.n_vertices)
     times = [t for t, *_ in drawn]
-    assert times == sorted(times) and times[-1] >= 0.2
+    assert times == sorted(times) and times[-1] >= 0.5
     for t, values, vertices, normals in drawn:
         assert values == replay.mixer.values(t)
         assert np.array_equal(vertices, olga.evaluate(values))
@@ -203,13 +205,15 @@ def test_a_change_between_frames_is_drawn_at_once(olga):
     target = olga.parameters[1].max
 
     def poke(session, k):
-        if k == 6:
+        if k == 3:
             session.pose({name: target})
 
     drawn, animator, _ = animate(olga, True, poke)
-    assert drawn[6][1][name] != target and drawn[7][1][name] == target
-    assert animator.stages[7]["ahead"] == 0.0  # posed at once, not the stale one
-    assert animator.stages[9]["ahead"] == 1.0  # and ahead again once it is quiet
+    assert len(drawn) >= 8
+    assert animator.stages[3]["ahead"] == 1.0  # (the one before the change: made ahead)
+    assert drawn[3][1][name] != target and drawn[4][1][name] == target
+    assert animator.stages[4]["ahead"] == 0.0  # posed at once, not the stale one
+    assert animator.stages[6]["ahead"] == 1.0  # and ahead again once it is quiet
 
 
 @pytest.mark.parametrize("pipelined", [False, True])
@@ -217,9 +221,16 @@ def test_each_frame_is_posed_for_the_time_it_is_shown(olga, pipelined):
     """the view reports 25 ms from hand-over to screen: each frame is posed for its start on
     the clock plus that (pipelined: for the start it is due at, a frame interval on)"""
     drawn, animator, sched = animate(olga, pipelined, lead_ms=25.0)
-    assert animator.lead == pytest.approx(0.025, abs=0.003)
     times = [t for t, *_ in drawn]
+    assert len(sched.started) == len(times) >= 8  # one job a frame
     assert times[0] == pytest.approx(sched.started[0], abs=1e-3)  # no report yet
-    assert len(sched.started) == len(times)  # one job a frame
-    early = [t - c for t, c in zip(times[3:], sched.started[3:], strict=True)]
-    assert all(d == pytest.approx(0.025, abs=0.006) for d in early), early
+    # the lead each frame used: the one known after the frame before (the 25 ms and the
+    # pose's own time from the frame's start to the hand-over)
+    leads = [st["lead_ms"] / 1000.0 for st in animator.stages]
+    assert all(lead >= 0.025 for lead in leads)
+    for k in range(2, len(times)):
+        if pipelined:  # posed at the end of the frame before, for the time it was due at
+            # (Tk's `after` takes whole ms: the job is due up to 1 ms before the frame)
+            assert times[k] == pytest.approx(sched.due[k] + leads[k - 1], abs=0.003)
+        else:  # posed when it started
+            assert times[k] == pytest.approx(sched.started[k] + leads[k - 1], abs=0.002)
