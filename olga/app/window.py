@@ -375,10 +375,12 @@ class MainWindow:
         parts = [f"t = {s.now():7.2f} s", moving]
         if "fps" in st and (s.busy() or self._idle_life_on()):
             stages = "  ".join(f"{label} {st[key]:.1f}" for key, label in (
-                ("tick_ms", "tick"), ("normals_ms", "normals"), ("upload_ms", "upload"),
+                ("tick_ms", "tick"), ("deform_ms", "deform"), ("normals_ms", "normals"),
+                ("upload_ms", "upload"),
                 ("draw_ms", "draw"), ("blit_ms", "blit"), ("swap_ms", "swap"),
                 ("tk_idle_ms", "tk"), ("sliders_ms", "sliders")) if key in st)
-            parts.append(f"{st['fps']:.0f} fps ({st['period_ms']:.1f} ms: {stages} ms)")
+            ahead = " (posed ahead)" if st.get("ahead", 0.0) >= 0.5 else ""
+            parts.append(f"{st['fps']:.0f} fps ({st['period_ms']:.1f} ms: {stages} ms{ahead})")
         view = self.view.kind + (f" ({st['path']})" if "path" in st else "")
         parts.append(f"view: {view}")
         return "   ".join(parts)
