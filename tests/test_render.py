@@ -263,10 +263,15 @@ def test_resize_and_save_png(gl, renderer, toy_character, tmp_path):
 def test_bench_measure_reports_every_stage(gl, toy_character):
     from olga.render import bench
 
-    result = bench.measure(toy_character, frames=3, warmup=1, width=160, height=120, view=gl)
-    for key in ("fps", "deform_ms", "normals_ms", "upload_ms", "draw_ms"):
-        assert result[key] >= 0
-    assert result["fps"] > 0
+    for pipelined in (True, False):
+        result = bench.measure(toy_character, frames=3, warmup=1, width=160, height=120,
+                               view=gl, pipelined=pipelined)
+        for key in ("fps", "deform_ms", "normals_ms", "pose_wait_ms", "values_ms", "upload_ms",
+                    "draw_ms"):
+            assert result[key] >= 0
+        assert result["fps"] > 0 and result["pipelined"] is pipelined
+        # pipelined, every frame but the first was posed ahead (while the one before drew)
+        assert result["poses_ahead"] == (3 + 1 - 1 if pipelined else 0)
 
 
 def test_bench_p10_is_the_slow_tail_and_the_motion_can_be_chosen(gl):

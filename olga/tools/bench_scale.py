@@ -87,18 +87,20 @@ def run(as_json: bool = False, frames: int = 90, character=None) -> dict:
 def _print(r: dict) -> None:
     print(f"scale: {r['source']} and a dense copy ({r['dense_made_from']}, made in "
           f"{r['dense_made_s']:.1f} s); {os.cpu_count()} cores, figures wall-clock")
-    keys = ("deform_ms", "normals_ms", "upload_ms", "draw_ms")
+    keys = ("deform_ms", "normals_ms", "pose_wait_ms", "upload_ms", "draw_ms")
     for name in ("olga", "dense"):
         c = r[name]
         print(f"  {name}: {c['vertices']:,} vertices, {c['triangles']:,} triangles")
         for motion, o in c["offscreen"].items():
             stages = " / ".join(f"{o[k]:.1f}" for k in keys)
             print(f"    offscreen {motion:<9} {o['fps']:6.1f} fps (p10 {o['fps_p10']:.1f})  "
-                  f"deform / normals / upload / draw {stages} ms  load {o['load_average']:.2f}")
+                  f"deform / normals (pose thread) / pose wait / upload / draw {stages} ms  load "
+                  f"{o['load_average']:.2f}")
         for motion, w in c.get("window", {}).items():
             print(f"    window    {motion:<9} {w['window_fps']:6.1f} fps (p10 "
                   f"{w['window_fps_p10']:.1f})  deform {w['window_deform_ms']:.1f}, normals "
-                  f"{w['window_normals_ms']:.1f}, draw {w['window_draw_ms']:.1f}, swap "
+                  f"{w['window_normals_ms']:.1f} (pose thread), pose wait "
+                  f"{w['window_pose_wait_ms']:.1f}, draw {w['window_draw_ms']:.1f}, swap "
                   f"{w['window_swap_ms']:.1f} ms  load {w['window_load_average']:.2f}")
         if "window_error" in c:
             print(f"    window: not measured ({c['window_error']})")
