@@ -112,18 +112,26 @@ def test_an_error_in_the_pose_thread_reaches_the_caller(olga):
         assert poses.now(olga, {}, 0.0).vertices.shape == olga.rest_vertices.shape
 
 
+class WallClock:
+    """Seconds of the wall clock since it was made (the window's clock, readable exactly)."""
+
+    def __init__(self):
+        self.origin = time.perf_counter()
+
+    def now(self) -> float:
+        return time.perf_counter() - self.origin
+
+
 class Scheduler:
     """Tk's ``after`` for the Animator, run by hand: the job due first, once its delay has
-    passed; the session's clock is set to the time since the start just before (a clock that
-    goes as the wall clock, but set exactly when a frame starts)."""
+    passed; ``started`` and ``due`` are on the session's clock."""
 
-    def __init__(self, clock: ManualClock):
+    def __init__(self, clock: WallClock):
         self.clock = clock
-        self.origin = time.perf_counter()
         self.jobs: dict[int, tuple[float, object]] = {}
         self.ids = itertools.count(1)
         self.started: list[float] = []  # the clock when each job ran
-        self.due: list[float] = []  # and when it was due (the same clock)
+        self.due: list[float] = []  # and when it was due
 
     def schedule(self, ms, fn):
         token = next(self.ids)
@@ -139,9 +147,8 @@ class Scheduler:
         token = min(self.jobs, key=lambda k: self.jobs[k][0])
         due, fn = self.jobs.pop(token)
         time.sleep(max(0.0, due - time.perf_counter()))
-        self.clock.set(time.perf_counter() - self.origin)
         self.started.append(self.clock.now())
-        self.due.append(due - self.origin)
+        self.due.append(due - self.clock.origin)
         fn()
         return True
 
@@ -150,8 +157,9 @@ def animate(character, pipelined: bool, poke=None, lead_ms: float = 0.0):
     """The window's loop: a trajectory of the first parameter over 0.5 s; ``poke(session, k)``
     after frame k; the view reports ``shown_after_ms`` = ``lead_ms``.  Returns the frames
     drawn (t, values, vertices, normals), the animator and the scheduler."""
-    clock = ManualClock(0.0, fps=60.0)
-    session = Session(character, clock=clock)
+    session = Session(character, clock=ManualClock(0.0))
+    session.traj(character.parameters[0].name, [0.5, character.parameters[0].max])  # at 0
+    clock = session.clock = WallClock()
     sched = Scheduler(clock)
     drawn = []
 
@@ -161,7 +169,7 @@ def animate(character, pipelined: bool, poke=None, lead_ms: float = 0.0):
 
     poses = PosePipeline(pipelined=pipelined)
     animator = Animator(session, draw, sched.schedule, sched.unschedule, poses=poses)
-    session.traj(character.parameters[0].name, [0.5, character.parameters[0].max])
+    animator.wake()
     k = 0
     while sched.run_one() and k < 100:
         if poke is not None:
@@ -230,7 +238,9 @@ def test_each_frame_is_posed_for_the_time_it_is_shown(olga, pipelined):
     assert all(lead >= 0.025 for lead in leads)
     for k in range(2, len(times)):
         if pipelined:  # posed at the end of the frame before, for the time it was due at
-            # (Tk's `after` takes whole ms: the job is due up to 1 ms before the frame)
-            assert times[k] == pytest.approx(sched.due[k] + leads[k - 1], abs=0.003)
+            # (Tk's `after` takes whole ms: the job runs up to 1 ms before the frame is due;
+            # a frame that ended after the next was due poses that one for its end)
+            assert (sched.due[k] - 0.0015 <= times[k] - leads[k - 1]
+                    <= sched.started[k] + 0.0015), (k, times[k], sched.due[k], leads[k - 1])
         else:  # posed when it started
-            assert times[k] == pytest.approx(sched.started[k] + leads[k - 1], abs=0.002)
+            assert times[k] == pytest.approx(sched.started[k] + leads[k - 1], abs=0.0005)

@@ -164,7 +164,7 @@ class Animator:
         posed_at = time.perf_counter()
         stages = dict(self.draw(posed.vertices, posed.values, posed.normals) or {})
         shown = stages.get("shown_after_ms")
-        if isinstance(shown, (int, float)) and shown > 0:
+        if isinstance(shown, (int, float)) and 0 < shown < 1000.0:
             # smoothed: one slow frame does not throw the next poses off by its whole delay
             lead = (posed_at - start) + shown / 1000.0
             self.lead = lead if self.lead == 0.0 else 0.8 * self.lead + 0.2 * lead

@@ -118,6 +118,7 @@ def _make_class():
             self._pending_at = 0.0
             self._uploaded_at = 0.0
             self._after_upload = None  # called once the pending vertices are uploaded
+            self._fresh = False  # the frame being drawn shows vertices uploaded for it
             #: the last frame's stages in ms: ``upload_ms``, ``draw_ms`` (issuing the draw
             #: calls; with ``exact_stages`` also waiting for the rasteriser), ``blit_ms`` (0 on
             #: the direct path), ``swap_ms`` (the rest of the rasterising, and the copy to the
@@ -169,8 +170,11 @@ def _make_class():
                 self.stats["tk_idle_ms"] = 1000.0 * (t1 - t0)
                 self.stats["swap_ms"] = 1000.0 * (t3 - t2)
                 self.stats["display_ms"] = 1000.0 * (t3 - t0)
-                if self.drawn_vertices_at > 0.0:  # from the hand-over to the screen
+                if self._fresh:  # new vertices: from their hand-over to the screen
                     self.stats["shown_after_ms"] = 1000.0 * (t3 - self.drawn_vertices_at)
+                else:  # (a redraw of vertices handed over earlier says nothing of that)
+                    self.stats.pop("shown_after_ms", None)
+                self._fresh = False
             finally:
                 self._in_display = False
 
@@ -319,6 +323,7 @@ def _make_class():
             from olga.render.renderer import Framebuffer, render_image
 
             self._flush_vertices()
+            self._fresh = False  # (shown in the window later: no hand-over-to-screen figure)
             target = Framebuffer(width, height, samples)
             try:
                 return render_image(self.renderer, camera, target)
@@ -402,6 +407,7 @@ def _make_class():
                 self._uploaded_at = self._pending_at
                 t0 = time.perf_counter()
                 self.renderer.update(vertices, normals)
+                self._fresh = True
                 self.stats["upload_ms"] = 1000.0 * (time.perf_counter() - t0)
                 fn, self._after_upload = self._after_upload, None
                 if fn is not None:
