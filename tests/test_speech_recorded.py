@@ -334,7 +334,8 @@ def test_the_second_pass_on_held_out_speech():
 
 def test_a_closure_goes_only_where_the_decoder_heard_a_closure_like_sound():
     """the decoder's manner wins: with a model that hears a closure everywhere, a /d/ becomes
-    /b/, an /n/ becomes /m/, a silence gets a /b/, and a vowel, an /l/ or a decoded /m/ stay"""
+    /b/, an /n/ becomes /m/, a silence or an /uw/ (a murmur's spectrum) gets a /b/, and
+    another vowel, an /l/ or a decoded /m/ stay"""
     from dataclasses import replace
 
     from olga.speech.backends import labial_model
@@ -344,14 +345,37 @@ def test_a_closure_goes_only_where_the_decoder_heard_a_closure_like_sound():
     x = np.zeros(1600, np.int16)  # 0.1 s: 8 frames, one closure of 80 ms
     [(a, b, p)] = labial_model.closures(x, always)
     assert a == pytest.approx(0.0075) and b == pytest.approx(0.0875) and p > 0.99
-    for heard, now in (("D", "B"), ("N", "M"), ("SIL", "B"), ("AH", "AH"), ("L", "L"),
-                       ("M", "M")):
+    for heard, now in (("D", "B"), ("N", "M"), ("SIL", "B"), ("UW", "B"), ("AH", "AH"),
+                       ("L", "L"), ("IY", "IY"), ("M", "M")):
         got = labial_model.add_closures(x, [(heard, 0.0, 0.1)], always)
         assert now in [g[0] for g in got], (heard, got)
         if now != heard:  # cut back around the closure
             assert got == [(heard, 0.0, a), (now, a, b), (heard, b, 0.1)], got
     never = replace(m, w2=np.zeros_like(m.w2), b2=-10.0)
     assert labial_model.add_closures(x, [("D", 0.0, 0.1)], never) == [("D", 0.0, 0.1)]
+
+
+def test_a_decoded_labial_is_stretched_over_the_whole_closure():
+    """a decoded /m/ that covers only part of a closure the classifier hears (the decoder gave
+    the rest to a vowel or a silence) is stretched over all of it; of two decoded labials in one
+    closure (/m b/) the first reaches back to its start, the last on to its end"""
+    from dataclasses import replace
+
+    from olga.speech.backends import labial_model
+
+    m = labial_model.model()
+    always = replace(m, w2=np.zeros_like(m.w2), b2=10.0)
+    x = np.zeros(1600, np.int16)
+    [(a, b, _)] = labial_model.closures(x, always)
+    got = labial_model.add_closures(x, [("AH", 0.0, 0.02), ("M", 0.02, 0.05),
+                                        ("SIL", 0.05, 0.1)], always)
+    assert got == [("AH", 0.0, a), ("M", a, b), ("SIL", b, 0.1)], got
+    got = labial_model.add_closures(x, [("AH", 0.0, 0.03), ("M", 0.03, 0.04), ("B", 0.04, 0.06),
+                                        ("ER", 0.06, 0.1)], always)
+    assert got == [("AH", 0.0, a), ("M", a, 0.04), ("B", 0.04, b), ("ER", b, 0.1)], got
+    # a labial the decoder heard over more than the closure keeps its own edges
+    got = labial_model.add_closures(x, [("M", 0.0, 0.1)], always)
+    assert got == [("M", 0.0, 0.1)], got
 
 
 def test_a_broken_labial_model_table_is_a_clear_error(tmp_path, monkeypatch):

@@ -8,7 +8,9 @@ Training material, all with known phones:
 - Piper speech of the same texts (its own alignments), when olga[piper] is installed;
 - the five LibriVox recordings of tests/data/speech, aligned with their transcripts.
 The texts of ``olga bench speech``'s held-out figures (``bench_sources.HELDOUT_TEXTS``), the
-cards recordings and goforward.raw are not used here; the check below refuses an overlap.
+cards recordings and goforward.raw are not used here, nor the development texts of
+tools/labial_dev.py (threshold, shortest closure and rules are chosen on those); the check
+below refuses an overlap.
 
 Labels per 10 ms frame: 1 inside the acoustic closure of a /p b m/ (olga.speech.align's
 landmarks: the silence, voice bar or murmur on the waveform); left out (weight 0) near the
@@ -82,9 +84,12 @@ def material() -> list:
     from olga.speech import tts
     from olga.speech.backends import recorded
 
-    overlap = set(TRAIN_TEXTS) & set(bench_sources.HELDOUT_TEXTS)
+    sys.path.insert(0, str(ROOT / "tools"))
+    from labial_dev import DEV_TEXTS
+
+    overlap = set(TRAIN_TEXTS) & set(bench_sources.HELDOUT_TEXTS + DEV_TEXTS)
     if overlap:
-        raise SystemExit(f"training texts overlap the held-out ones: {overlap}")
+        raise SystemExit(f"training texts overlap the held-out or dev ones: {overlap}")
     utts = []
     for voice in VOICES:
         for rate in RATES:
@@ -138,7 +143,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(lm.TABLE))
     ap.add_argument("--hidden", type=int, default=16)
     ap.add_argument("--l2", type=float, default=1e-4)
-    ap.add_argument("--threshold", type=float, default=0.92)
+    ap.add_argument("--threshold", type=float, default=0.9)
+    ap.add_argument("--shortest", type=float, default=0.01,
+                    help="the shortest closure (s) (chosen on tools/labial_dev.py)")
     args = ap.parse_args(argv)
     from olga.speech.backends import recorded
 
@@ -162,7 +169,7 @@ def main(argv=None) -> int:
                     "written by tools/train_labial.py",
            "utterances": len(utts), "frames": int(w.sum()), "closure_frames": int(y.sum()),
            "hidden": args.hidden, "l2": args.l2, "threshold": args.threshold,
-           "shortest_s": 0.02, "longest_s": 0.25, "mean": r(mean, 4), "scale": r(scale, 4),
+           "shortest_s": args.shortest, "longest_s": 0.25, "mean": r(mean, 4), "scale": r(scale, 4),
            "w1": r(net["w1"]), "b1": r(net["b1"]), "w2": r(net["w2"]), "b2": round(net["b2"], 5)}
     from olga.fileio import atomic_write
 

@@ -5,8 +5,7 @@ PocketSphinx's phone decoder (:func:`olga.speech.backends.recorded.recognize`, f
 hears many stop closures as silence (eSpeak's and Piper's /p/ above all), eSpeak's weak /m b/
 murmurs as silence too, and often gives a /b/ or /m/ the wrong place (/d/, /g/, /n/, /v/, /w/).
 The lips must close on every /p b m/.  The acoustics of a bilabial closure are simple and
-speaker-independent enough for a small network to see them:The acoustics of a bilabial closure are simple and speaker-independent enough
-for a small linear model to see them:
+speaker-independent enough for a small network to see them:
 
 - a low-frequency murmur (nasal, or the voice bar of /b/) or a silence, with little energy
   above 1 kHz;
@@ -16,7 +15,9 @@ for a small linear model to see them:
   velar bursts are compact at 1.5-3 kHz).
 
 The decoder usually gets the *manner* right where it gets the place wrong, so a closure is put
-in only where it heard a stop, a nasal, a silence, /v/ or /dh/ (``CLOSURE_LIKE``).  (An
+in only where it heard a stop, a nasal, a silence, /v/, /dh/ or /uw/ (``CLOSURE_LIKE``: a
+murmur sounds like /uw/ to it), and a labial it heard over part of a closure is stretched over
+the whole.  (An
 earlier second pass found closures as energy dips on the waveform and re-scored each by a
 short forced alignment; on held-out speech it reached fewer closures (56 of 94 against 74)
 and closed the lips in error on more frames (2.3 % against 2.0 %); docs/speech.md.)
@@ -28,8 +29,8 @@ from -80 to +80 ms (so the transitions and the burst on both sides are seen), 11
 :func:`probability` is a small network over those (one hidden layer of 16 tanh units, 1,825
 numbers in ``tables/labial_model.json``,
 written by ``tools/train_labial.py`` from synthetic speech of many eSpeak NG voices and Piper
-and from the aligned LibriVox recordings; the texts of ``olga bench speech``'s held-out figures
-are not among them).  :func:`closures` turns the frame probabilities into closure intervals,
+and from the aligned LibriVox recordings; the texts of ``olga bench speech``'s held-out
+figures and of ``tools/labial_dev.py`` are not among them).  :func:`closures` turns the frame probabilities into closure intervals,
 and :func:`add_closures` puts them into a decoded phone list where it has no labial.
 
 Times in seconds; audio ``int16`` mono at 16 kHz.
@@ -56,8 +57,11 @@ FLOOR_DB = -60.0  # band levels relative to the recording's loud frames are clip
 TABLE = Path(__file__).resolve().parent.parent / "tables" / "labial_model.json"
 LABIAL = frozenset({"P", "B", "M"})
 #: what the phone decoder calls a bilabial closure it misplaces (a stop, a nasal, a silence,
-#: the weak /v/ and /dh/); a closure is put only where these cover MIN_CLOSURE_LIKE of it
-CLOSURE_LIKE = frozenset({"P", "T", "K", "B", "D", "G", "M", "N", "NG", "V", "DH"})
+#: the weak /v/ and /dh/, and /uw/: a nasal murmur or voice bar, low F1 and no energy in the
+#: upper formants, is the spectrum of a high back rounded vowel, and the context-independent
+#: phones take eSpeak's /m/ and /mb/ murmurs for UW); a closure is put only where these
+#: cover MIN_CLOSURE_LIKE of it
+CLOSURE_LIKE = frozenset({"P", "T", "K", "B", "D", "G", "M", "N", "NG", "V", "DH", "UW"})
 MIN_CLOSURE_LIKE = 0.5
 _SILENCE = ("SIL", "<sil>", "<s>", "</s>")
 
@@ -190,11 +194,20 @@ def add_closures(x16: np.ndarray, phones: list[tuple[str, float, float]],
                  m: Model | None = None) -> list[tuple[str, float, float]]:
     """``phones`` (decoded ``[(ARPAbet or SIL, start, end)]``) with a labial put over every
     closure :func:`closures` finds that no decoded /P B M/ overlaps: "M" where the decoder
-    heard a nasal there, else "B"."""
+    heard a nasal there, else "B".  A decoded labial that overlaps a closure but covers only
+    part of it is stretched over the whole of it: a closure is one lip closure (the decoder
+    often hears the /m/ of /mb mp/ and gives the stop's closure silence or voice bar to the
+    next phone)."""
     out = list(phones)
     for a, b, _ in closures(x16, m):
         over = [p for p, s, e in phones if s < b and e > a]
-        if any(p in LABIAL for p in over):
+        heard = [(p, s, e) for p, s, e in out if s < b and e > a and p in LABIAL]
+        if heard:  # stretched: the first back to the closure's start, the last on to its end
+            (p0, s0, e0), (p1, s1, e1) = heard[0], heard[-1]
+            if len(heard) == 1:
+                out = put(out, p0, min(a, s0), max(b, e0))
+            else:
+                out = put(put(out, p0, min(a, s0), e0), p1, s1, max(b, e1))
             continue
         like = sum(min(b, e) - max(a, s) for p, s, e in phones
                    if s < b and e > a and (p in CLOSURE_LIKE or _is_silence(p)))
