@@ -219,15 +219,19 @@ def _serial(frames, renderer, view, camera_of, mp4, stages, shown) -> None:
         shown(k)
 
 
-def _second_slot(view, character):
-    """``(view, renderer)`` of a second offscreen context of ``view``'s size, or None with the
-    reason in the log (the export then draws with one GL thread).  Leaves ``view`` current."""
+def _second_slot(view, character, studio):
+    """``(view, renderer)`` of a second offscreen context of ``view``'s size (the ``studio``'s
+    second stage if there is one), or None with the reason in the log (the export then draws
+    with one GL thread).  Leaves ``view`` current."""
     from olga.render import offscreen
     from olga.render.renderer import Renderer
 
     other = None
+    width, height = view.framebuffer.width, view.framebuffer.height
     try:
-        other = offscreen.OffscreenView(view.framebuffer.width, view.framebuffer.height)
+        if studio is not None:
+            return studio.stage(character, width, height, slot=1)
+        other = offscreen.OffscreenView(width, height)
         return other, Renderer(character)
     except Exception as exc:  # noqa: BLE001 - the export goes on with one context
         _log.warning("video export: no second GL context (%s: %s); drawing with one",
@@ -305,8 +309,9 @@ def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
     gl_ms = {"upload": 0.0, "turn_wait": 0.0, "draw": 0.0, "readback": 0.0, "copy": 0.0,
              "drawn_area": 0.0}
     slots = [(view, renderer)]
+    studio = current_studio()  # it keeps the second view and renderer too
     if contexts > 1:
-        extra = _second_slot(view, character)
+        extra = _second_slot(view, character, studio)
         if extra is not None:
             slots.append(extra)
     n = len(slots)
@@ -419,7 +424,7 @@ def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
                 with contextlib.suppress(Exception):
                     slots[i][0].make_current()
                     release_rings(i)
-        for extra_view, extra_renderer in slots[1:]:
+        for extra_view, extra_renderer in slots[1:] if studio is None else ():
             with contextlib.suppress(Exception):
                 extra_view.make_current()
                 extra_renderer.release()
