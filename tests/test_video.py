@@ -577,3 +577,29 @@ def test_every_mp4_goes_through_one_commit_or_abort_path(tmp_path):
         assert c.streams.audio[0].codec_context.sample_rate == 22050
         frames = list(c.decode(video=0))
     assert len(frames) == 25 and frames[0].pts == 0
+
+
+def test_ctrl_c_during_a_two_context_export_leaves_nothing(tmp_path):
+    """Ctrl-C (KeyboardInterrupt on the exporting thread) while both GL threads and the encoder
+    have frames: it reaches the caller, every thread stops, no file is left."""
+    import threading
+
+    from olga import speech
+    from olga.speech.speaker import say_utterance
+    from olga.video import manual_session, render_session
+
+    utterance = speech.synthesize("a ma pa")
+    session = manual_session(_character(), FPS)
+    say_utterance(session, utterance, speech.tracks(utterance), "rules")
+
+    def interrupt(_session, k):
+        if k == 9:
+            raise KeyboardInterrupt
+
+    target = tmp_path / "x.mp4"
+    with pytest.raises(KeyboardInterrupt):
+        render_session(session, target, duration=2.0, fps=FPS, width=64, height=48,
+                       progress=False, before_frame=interrupt)
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+    assert not [t for t in threading.enumerate()
+                if t.name.startswith(("olga-encoder", "olga-draw"))]
