@@ -187,22 +187,31 @@ def _phonemes_of_parts(tcl) -> list[list[str]]:
     return [[s.phoneme for s in u.segments] for _, u, _ in tcl.session.speaker.last.parts]
 
 
+def _said(character, scripts, seconds: float):
+    """Each script run in an interpreter of its own on a soundtrack for ``seconds``: the
+    phonemes of each said part, per script, and the interpreters."""
+    said, interps = [], []
+    for script in scripts:
+        tcl = _interp(character, soundtrack=True)
+        tcl.eval(script)
+        run(tcl, seconds)
+        said.append(_phonemes_of_parts(tcl))
+        interps.append(tcl)
+    return said, interps
+
+
 def test_textfile_says_what_the_argument_says(character, tmp_path):
     """The file (with a byte-order mark) is said as the same text given as an argument: the
     same sentences, one after another (streamed), the same phonemes; -command runs at the end."""
     src = tmp_path / "t.txt"
     src.write_bytes(b"\xef\xbb\xbf" + FILE_TEXT.encode("utf-8"))
-    said = []
-    for script in (f"olga::say {{{FILE_TEXT}}}",
-                   f"olga::say -textfile {src} -command {{set ::done 1}}"):
-        tcl = _interp(character, soundtrack=True)
-        tcl.eval(script)
-        run(tcl, 6.0)
+    said, interps = _said(character, (f"olga::say {{{FILE_TEXT}}}",
+                                      f"olga::say -textfile {src} -command {{set ::done 1}}"), 6.0)
+    for tcl in interps:
         assert len(tcl.session.soundtrack.clips) == 3  # sentence by sentence
         assert tcl.session.speaker.last.text == FILE_TEXT  # the mark is not part of the text
-        said.append(_phonemes_of_parts(tcl))
     assert said[0] == said[1]
-    assert tcl.eval("info exists ::done") == "1"
+    assert interps[1].eval("info exists ::done") == "1"
 
 
 def test_textfile_longer_than_an_argument_streams_live(character, tmp_path):
@@ -256,13 +265,9 @@ def test_textfile_transcript_of_a_recording(character):
 
     data = Path(__file__).parent / "data" / "speech"
     wav, txt = data / "cards-001.wav", data / "cards-001.txt"
-    said = []
-    for script in (f"olga::say -audio {wav} -text {{{txt.read_text(encoding='utf-8').strip()}}}",
-                   f"olga::say -audio {wav} -textfile {txt}"):
-        tcl = _interp(character, soundtrack=True)
-        tcl.eval(script)
-        run(tcl, 0.1)
-        said.append(_phonemes_of_parts(tcl))
+    said, _ = _said(character, (
+        f"olga::say -audio {wav} -text {{{txt.read_text(encoding='utf-8').strip()}}}",
+        f"olga::say -audio {wav} -textfile {txt}"), 0.1)
     assert said[0] == said[1] and len(said[0][0]) > 5
 
 
