@@ -14,6 +14,7 @@ import wave
 from pathlib import Path
 
 import pytest
+from writehelp import wait_until_writing
 
 TEXT = "Bob bought a lamp. A papa, a baba, a mama."
 
@@ -159,15 +160,7 @@ def test_a_long_book_from_standard_input_streams_and_stops_cleanly(tmp_path):
     assert proc.stdin is not None
     proc.stdin.write(book.encode())
     proc.stdin.close()
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:  # until it is writing the sentences
-        temps = [p for p in os.listdir(tmp_path) if p.startswith(".book.wav.")]
-        if temps and os.path.getsize(tmp_path / temps[0]) > 200_000:
-            break
-        time.sleep(0.05)
-    else:
-        proc.kill()
-        pytest.fail("olga say --text-file - never started writing")
+    wait_until_writing(proc, tmp_path, "book.wav", "olga say --text-file -")
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=30) != 0
     assert proc.stderr is not None and b"Traceback" not in proc.stderr.read()

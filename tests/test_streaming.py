@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from writehelp import wait_until_writing
 
 from olga import cli, wav
 from olga.speech import export, rules, streaming
@@ -213,15 +214,7 @@ def test_a_run_killed_mid_way_leaves_no_half_written_output(tmp_path, sig):
     proc = subprocess.Popen(olga_cmd("say", text, "-o", str(tmp_path / "a.json"), "-o",
                                      str(tmp_path / "a.wav"), "-q"),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:  # until it is writing
-        temps = [p for p in os.listdir(tmp_path) if p.startswith(".a.wav.")]
-        if temps and os.path.getsize(tmp_path / temps[0]) > 200_000:
-            break
-        time.sleep(0.05)
-    else:
-        proc.kill()
-        pytest.fail("olga say never started writing")
+    wait_until_writing(proc, tmp_path, "a.wav", "olga say")
     proc.send_signal(sig)
     status = proc.wait(timeout=30)
     assert status != 0
