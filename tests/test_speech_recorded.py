@@ -266,7 +266,7 @@ def test_phone_decoding_of_speech_whose_phones_are_known(aligned):
 
 def closure_counts(refs, second_pass: bool) -> tuple[int, int, float]:
     """audio alone on each reference's waveform: ``(closures reached, closures, share of frames
-    closed where the reference has no /p b m/ or pause)`` summed over ``refs``"""
+    closed where the reference has no /p b m/)`` summed over ``refs``"""
     rules = get_model("rules")
     hit = total = false = frames = 0
     for ref in refs:
@@ -319,7 +319,7 @@ def test_the_second_pass_on_held_out_speech():
     """audio alone on sentences and a speaker nothing was tuned or trained on (eSpeak NG and
     Piper saying bench_sources.HELDOUT_TEXTS, CMU's cards recordings): the second pass reaches
     more /p b m/ closures than the phone decoder alone, and closes the lips where the reference
-    has no /p b m/ or pause on at most 6 % of frames (4.3 % seen in a run)"""
+    has no /p b m/ on at most 6 % of frames (4.3 % seen in a run when pauses were allowed)"""
     from olga.speech.bench_sources import HELDOUT_TEXTS
 
     refs = [tts.synthesize(HELDOUT_TEXTS[k], voice=v) for k in (0, 3) for v in ("en-us",
@@ -376,6 +376,82 @@ def test_a_decoded_labial_is_stretched_over_the_whole_closure():
     # a labial the decoder heard over more than the closure keeps its own edges
     got = labial_model.add_closures(x, [("M", 0.0, 0.1)], always)
     assert got == [("M", 0.0, 0.1)], got
+
+
+def _burst_gap_burst(gap_s: float, seed: int = 1) -> np.ndarray:
+    """0.1 s of loud noise, ``gap_s`` of digital silence, 0.15 s of noise (16 kHz int16)"""
+    rng = np.random.default_rng(seed)
+    loud = [rng.normal(0.0, 3000.0, n).astype(np.int16) for n in (1600, 2400)]
+    return np.concatenate([loud[0], np.zeros(round(gap_s * 16000), np.int16), loud[1]])
+
+
+def test_a_stop_gap_is_a_closure_whatever_the_decoder_heard_unless_it_heard_its_place():
+    """a near-silent gap before a burst, where the classifier hears a closure, gets a /b/ even
+    where the decoder heard a fricative over it (the /p/ of "space" heard as /th/); a decoded
+    /t d k g/ there keeps its place; a silence with no sound after it is no stop; of a pause
+    only its last 100 ms can be the closure"""
+    from dataclasses import replace
+
+    from olga.speech.backends import labial_model
+
+    m = labial_model.model()
+    always = replace(m, w2=np.zeros_like(m.w2), b2=10.0)
+    never = replace(m, w2=np.zeros_like(m.w2), b2=-10.0)
+    x = _burst_gap_burst(0.05)
+    assert labial_model.closures(x, always) == []  # one run over all 0.3 s: too long
+    got = labial_model.add_closures(x, [("S", 0.0, 0.3)], always)
+    [(name, a, b)] = [g for g in got if g[0] in labial_model.LABIAL]
+    assert name == "B" and 0.09 <= a <= 0.11 and 0.14 <= b <= 0.16, got
+    assert got[0] == ("S", 0.0, a) and got[-1] == ("S", b, 0.3)
+    for placed in ("T", "K"):
+        assert labial_model.add_closures(x, [(placed, 0.0, 0.3)], always) == [(placed, 0.0,
+                                                                                0.3)]
+    assert labial_model.add_closures(x, [("S", 0.0, 0.3)], never) == [("S", 0.0, 0.3)]
+    tail = np.concatenate([x[:1600], np.zeros(4000, np.int16)])  # silence to the end
+    prob = labial_model.probability(tail, always)
+    assert labial_model.stop_gaps(tail, prob, [], always) == []
+    pause = _burst_gap_burst(0.4)
+    prob = labial_model.probability(pause, always)
+    [(a, b)] = labial_model.stop_gaps(pause, prob, [], always)
+    assert 0.39 <= a <= 0.41 and 0.49 <= b <= 0.51, (a, b)
+
+
+def test_a_decoded_labial_the_classifier_hears_nothing_in_is_not_one():
+    """the decoder's /b m p/ where the classifier's probability stays near 0 (eSpeak's /v/ and
+    /dh/ heard as /b m/) become /d n t/; where it hears a closure they stay"""
+    from dataclasses import replace
+
+    from olga.speech.backends import labial_model
+
+    m = labial_model.model()
+    never = replace(m, w2=np.zeros_like(m.w2), b2=-10.0)
+    always = replace(m, w2=np.zeros_like(m.w2), b2=10.0)
+    x = np.zeros(1600, np.int16)
+    heard = [("AH", 0.0, 0.02), ("B", 0.02, 0.04), ("M", 0.04, 0.06), ("P", 0.06, 0.08),
+             ("IY", 0.08, 0.1)]
+    got = labial_model.add_closures(x, heard, never)
+    assert [g[0] for g in got] == ["AH", "D", "N", "T", "IY"], got
+    prob = labial_model.probability(x, always)
+    assert labial_model.veto(prob, heard) == heard
+
+
+def test_lips_closed_through_a_pause_are_closed_in_error():
+    """the cost measure counts frames where the lips are shut and the reference has no /p b m/
+    within 40 ms, pauses too (the face the reference's phones drive is open there); the
+    lenient measure before 24 Dec (pauses_allowed) did not count them"""
+    from dataclasses import replace
+
+    ref = tts.synthesize("Ah. Ah.", voice="en-us")
+    [pause] = [s for s in ref.segments if s.is_pause and 0.1 < s.start < ref.duration - 0.3]
+    assert pause.duration >= 0.2, ref.segments
+    shut = tuple(replace(s, phoneme="m", raw="m") if s is pause else s for s in ref.segments)
+    tracks = get_model("rules").tracks(replace(ref, segments=shut))
+    strict, frames = measure.false_closures(ref, tracks)
+    lenient, _ = measure.false_closures(ref, tracks, pauses_allowed=True)
+    assert lenient == 0 and strict >= round(pause.duration * 100) - 10, (strict, lenient)
+    assert frames == int(ref.duration * 100) + 1
+    own, _ = measure.false_closures(ref, get_model("rules").tracks(ref))
+    assert own == 0
 
 
 def test_a_broken_labial_model_table_is_a_clear_error(tmp_path, monkeypatch):

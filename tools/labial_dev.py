@@ -7,7 +7,8 @@ a threshold or a rule is chosen on this set instead, which is neither training m
 (tools/train_labial.py refuses its texts) nor held out.  DEV_TEXTS are said by eSpeak NG
 (``en-us`` at 175 and 150 words per minute, ``en-gb-x-rp``) and Piper.  Prints the /p b m/
 closures reached within 40 ms, the frames closed in error and the viseme-class frame match
-(the bench's measures, ``olga.speech.measure``), per kind; ``--misses`` lists each closure not
+(the bench's measures, ``olga.speech.measure``; the frames closed in error also by the
+lenient measure before 24 Dec, which allowed lips closed near a pause), per kind; ``--misses`` lists each closure not
 reached with its neighbours and what the decoder heard there.  ``--cache`` keeps the
 synthesised speech (eSpeak NG and Piper do not say a text quite the same twice in a process),
 so two models are compared on the same audio.
@@ -115,7 +116,7 @@ def main(argv=None) -> int:
         labial_model.model.cache_clear()
     rules = get_model("rules")
     refs = references(args.cache)
-    sums = {"dev": [0, 0, 0, 0], "tuning": [0, 0, 0, 0]}
+    sums = {"dev": [0, 0, 0, 0, 0], "tuning": [0, 0, 0, 0, 0]}
     for kind, us in refs.items():
         which = sums["tuning" if kind.startswith("tuning") else "dev"]
         h_k = t_k = 0
@@ -125,17 +126,19 @@ def main(argv=None) -> int:
             tracks = rules.tracks(dec)
             h, t = measure.closure_hits(ref, tracks)
             f, n = measure.false_closures(ref, tracks)
+            f_old, _ = measure.false_closures(ref, tracks, pauses_allowed=True)
             agree.append(measure.class_agreement(ref, dec))
             h_k, t_k = h_k + h, t_k + t
-            for k, v in enumerate((h, t, f, n)):
+            for k, v in enumerate((h, t, f, n, f_old)):
                 which[k] += v
             if args.misses:
                 for line in misses(ref, dec, tracks):
                     print(f"  {kind}: {line}")
         print(f"{kind:16s} closures {h_k}/{t_k}  frames matching {np.mean(agree):.3f}")
-    for name, (hit, total, false, frames) in sums.items():
+    for name, (hit, total, false, frames, lenient) in sums.items():
         print(f"{name}: closures {hit}/{total} ({hit / total:.1%}), closed in error "
-              f"{false}/{frames} ({false / frames:.2%})")
+              f"{false}/{frames} ({false / frames:.2%}; with pauses allowed, the measure "
+              f"before 24 Dec: {lenient} ({lenient / frames:.2%}))")
     return 0
 
 

@@ -204,7 +204,7 @@ def _phones(refs: dict, rules, second_pass: bool, pre: str) -> dict:
     from olga.speech.backends import recorded
 
     out: dict = {}
-    hit = total = false = frames = 0
+    hit = total = false = lenient = frames = 0
     wall = audio = 0.0
     for kind, us in refs.items():
         agree = []
@@ -216,15 +216,20 @@ def _phones(refs: dict, rules, second_pass: bool, pre: str) -> dict:
             tracks = rules.tracks(dec)
             h, t = measure.closure_hits(ref, tracks)
             f, n = measure.false_closures(ref, tracks)
+            f_old, _ = measure.false_closures(ref, tracks, pauses_allowed=True)
             hit, total, false, frames = hit + h, total + t, false + f, frames + n
+            lenient += f_old
             out[f"{pre}_closure_hits_{kind}"] = out.get(f"{pre}_closure_hits_{kind}", 0) + h
             out[f"{pre}_closures_{kind}"] = out.get(f"{pre}_closures_{kind}", 0) + t
         out[f"{pre}_frame_agreement_{kind}"] = round(float(np.mean(agree)), 4)
     out[f"{pre}_closure_hits"] = round(hit / total, 4) if total else None
     out[f"{pre}_closures_n"] = total
-    # frames shown closed with no /p b m/ (or pause) of the reference within 40 ms
+    # frames shown closed with no /p b m/ of the reference within 40 ms; _lenient: the measure
+    # before 24 Dec, which let lips close within 40 ms of a pause of the reference too
     out[f"{pre}_false_closed_frames"] = false
     out[f"{pre}_false_closed_share"] = round(false / frames, 4) if frames else None
+    out[f"{pre}_false_closed_frames_lenient"] = lenient
+    out[f"{pre}_false_closed_share_lenient"] = round(lenient / frames, 4) if frames else None
     out[f"{pre}_realtime_factor"] = round(audio / wall, 2)
     return out
 

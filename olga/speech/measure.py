@@ -10,7 +10,8 @@
 - :func:`frame_classes` / :func:`class_agreement`: the viseme class (Rhubarb's mouth shapes,
   ``olga.speech.rhubarb``) of every frame, and the share of frames where two utterances agree;
 - :func:`closure_hits`: the share of a reference's /p b m/ closures that a second utterance's
-  tracks reach (>= 95 %) within a tolerance.
+  tracks reach (>= 95 %) within a tolerance; :func:`false_closures`, its cost: frames closed
+  where the reference has no /p b m/.
 
 Times in seconds.
 """
@@ -113,17 +114,19 @@ def closure_hits(reference, tracks, tolerance: float = 0.040,
     return hit, total
 
 
-
 def false_closures(reference, tracks, tolerance: float = 0.040, fps: float = 100.0,
-                   threshold: float = 95.0) -> tuple[int, int]:
+                   threshold: float = 95.0, pauses_allowed: bool = False) -> tuple[int, int]:
     """``(closed, frames)``: frames ``k / fps`` where ``tracks`` close the lips (bilabial
-    >= ``threshold``) but the reference has no /p b m/ or pause within ``tolerance`` s: the
-    cost side of :func:`closure_hits`."""
+    >= ``threshold``) but the reference has no /p b m/ within ``tolerance`` s: the cost side of
+    :func:`closure_hits`.  Lips shut through a pause count: the face driven by the reference's
+    phones is open there (its own tracks close on under 1 % of pause frames).
+    ``pauses_allowed``: the measure before 24 Dec, which let the lips close anywhere within
+    ``tolerance`` of a pause of the reference too."""
     t = tracks["bilabial_occlusion"]
     times = np.arange(int(np.floor(reference.duration * fps)) + 1) / fps
     closed = t.at(times) >= threshold
     allowed = np.zeros(times.size, bool)
     for seg in reference.segments:
-        if seg.phoneme in BILABIAL or seg.is_pause:
+        if seg.phoneme in BILABIAL or (pauses_allowed and seg.is_pause):
             allowed |= (times >= seg.start - tolerance) & (times <= seg.end + tolerance)
     return int(np.sum(closed & ~allowed)), int(times.size)

@@ -17,7 +17,14 @@ speaker-independent enough for a small network to see them:
 The decoder usually gets the *manner* right where it gets the place wrong, so a closure is put
 in only where it heard a stop, a nasal, a silence, /v/, /dh/ or /uw/ (``CLOSURE_LIKE``: a
 murmur sounds like /uw/ to it), and a labial it heard over part of a closure is stretched over
-the whole.  (An
+the whole.  Two rules where the waveform and the classifier together outweigh the decoder
+(24 Dec, chosen on the development set of ``tools/labial_dev.py``): a **stop gap** (a short
+near-silence, or the end of a pause, before a burst) with a frame at the threshold is a closure
+whatever the decoder made of it, unless it heard /t d k g/ there (:func:`stop_gaps`: the
+decoder hears the silent closure of /b p/ after a pause or after /s/ as part of the silence or
+of the fricative); and a decoded labial in which the classifier hears nothing (probability
+under ``VETO_BELOW``) is not one (:func:`veto`: the decoder's context-independent phones take
+eSpeak's /v/ and /dh/ for /b m/).  (An
 earlier second pass found closures as energy dips on the waveform and re-scored each by a
 short forced alignment; on held-out speech it reached fewer closures (56 of 94 against 74)
 and closed the lips in error on more frames (2.3 % against 2.0 %); docs/speech.md.)
@@ -64,6 +71,17 @@ LABIAL = frozenset({"P", "B", "M"})
 CLOSURE_LIKE = frozenset({"P", "T", "K", "B", "D", "G", "M", "N", "NG", "V", "DH", "UW"})
 MIN_CLOSURE_LIKE = 0.5
 _SILENCE = ("SIL", "<sil>", "<s>", "</s>")
+#: a frame is near-silent (a stop's closure, a pause) this far (dB) under the loud frames
+GAP_DB = -50.0
+#: of a silence, only its last GAP_LOOK frames (100 ms) and the burst frame after it are looked
+#: at for a stop's closure (a pause before /b/ is not all closure)
+GAP_LOOK = 10
+#: a decoded stop that names a place: a stop gap over it gets no closure
+PLACED = frozenset({"T", "D", "K", "G"})
+#: a decoded /p b m/ whose probability stays under VETO_BELOW over its frames and one frame each
+#: side is taken for the alveolar of the same manner
+VETO_BELOW = 0.1
+NOT_LABIAL = {"P": "T", "B": "D", "M": "N"}
 
 
 def frame_times(n: int) -> np.ndarray:
@@ -173,7 +191,11 @@ def closures(x16: np.ndarray, m: Model | None = None) -> list[tuple[float, float
     """``[(start, end, mean probability)]``: runs of frames whose probability (smoothed over
     three frames) is at least the model's threshold, ``shortest_s`` to ``longest_s`` long."""
     m = m if m is not None else model()
-    p = probability(x16, m)
+    return _closures(probability(x16, m), m)
+
+
+def _closures(p: np.ndarray, m: Model) -> list[tuple[float, float, float]]:
+    """:func:`closures` of the frame probabilities ``p (n,)``."""
     if p.size >= 3:
         p = np.convolve(np.pad(p, 1, mode="edge"), np.ones(3) / 3.0, mode="valid")
     out = []
@@ -190,16 +212,79 @@ def _is_silence(phone: str) -> bool:
     return phone in _SILENCE or phone.startswith(("+", "["))
 
 
+def frame_levels(x16: np.ndarray, n: int) -> np.ndarray:
+    """``(n,) float64``: the level (dB) of the 10 ms around the centre of each of the ``n``
+    frames, relative to the 98th percentile of those levels; frame 0 takes the quieter of its
+    own and the recording's first 10 ms (so a recording that starts on a closure starts
+    near-silent)."""
+    x = np.asarray(x16, np.float64)
+    if x.size == 0 or n == 0:
+        return np.zeros(n)
+    centre = np.arange(n) * HOP + WIN // 2
+    idx = np.clip(centre[:, None] + np.arange(-HOP // 2, HOP // 2)[None, :], 0, x.size - 1)
+    level = 10.0 * np.log10((x[idx] ** 2).mean(axis=1) + 1e-3)
+    level[0] = min(level[0], 10.0 * np.log10((x[:HOP] ** 2).mean() + 1e-3))
+    return level - np.percentile(level, 98)
+
+
+def stop_gaps(x16: np.ndarray, p: np.ndarray, phones: list[tuple[str, float, float]],
+              m: Model) -> list[tuple[float, float]]:
+    """``[(start, end)]`` s: the lip closures of stops the waveform shows, whatever the decoder
+    heard there.  A gap is a run of near-silent frames (``GAP_DB``) with sound after it; of
+    its last ``GAP_LOOK`` frames and the burst frame after it, those from the first to the last
+    whose probability ``p`` (``(n,)``, unsmoothed) is at the model's threshold are the
+    closure (the burst frame counts as the gap's last).  Where the decoded ``phones`` have a
+    /t d k g/ over it, the decoder's place wins and there is none."""
+    levels = frame_levels(x16, p.size)
+    t = frame_times(p.size)
+    half = HOP / SR / 2
+    out = []
+    for a, z in _runs(levels <= GAP_DB):
+        if z >= p.size:  # silence to the end: no burst
+            continue
+        look = max(a, z - GAP_LOOK)
+        high = np.flatnonzero(p[look:z + 1] >= m.threshold)
+        if high.size == 0:
+            continue
+        last = min(look + int(high[-1]), z - 1)
+        first = min(look + int(high[0]), last)
+        start, end = float(t[first] - half), float(t[last] + half)
+        if any(ph in PLACED and s < end and e > start for ph, s, e in phones):
+            continue
+        out.append((start, end))
+    return out
+
+
+def veto(p: np.ndarray, phones: list[tuple[str, float, float]]) -> list[tuple[str, float, float]]:
+    """``phones`` with each decoded /p b m/ in which the classifier hears no closure (the
+    probability ``p (n,)`` under ``VETO_BELOW`` over its frames and one frame each side) taken
+    for /t d n/ (``NOT_LABIAL``)."""
+    out = []
+    for ph, s, e in phones:
+        if ph in NOT_LABIAL:
+            a, z = max(0, round(s * SR / HOP) - 1), round(e * SR / HOP) + 1
+            if float(p[a:z].max(initial=0.0)) < VETO_BELOW:
+                ph = NOT_LABIAL[ph]
+        out.append((ph, s, e))
+    return out
+
+
 def add_closures(x16: np.ndarray, phones: list[tuple[str, float, float]],
                  m: Model | None = None) -> list[tuple[str, float, float]]:
-    """``phones`` (decoded ``[(ARPAbet or SIL, start, end)]``) with a labial put over every
-    closure :func:`closures` finds that no decoded /P B M/ overlaps: "M" where the decoder
-    heard a nasal there, else "B".  A decoded labial that overlaps a closure but covers only
-    part of it is stretched over the whole of it: a closure is one lip closure (the decoder
-    often hears the /m/ of /mb mp/ and gives the stop's closure silence or voice bar to the
-    next phone)."""
+    """``phones`` (decoded ``[(ARPAbet or SIL, start, end)]``) with the lip closures the
+    classifier hears, in three steps: (1) a decoded /p b m/ in which it hears none is not one
+    (:func:`veto`); (2) a labial over every closure :func:`closures` finds that no decoded
+    /P B M/ overlaps, only where the decoder heard a closure-like sound there (``CLOSURE_LIKE``
+    or a silence over ``MIN_CLOSURE_LIKE`` of it): "M" where it heard a nasal, else "B"; a
+    decoded labial that overlaps a closure but covers only part of it is stretched over the
+    whole of it: a closure is one lip closure (the decoder often hears the /m/ of /mb mp/ and
+    gives the stop's closure silence or voice bar to the next phone); (3) a "B" over every stop
+    gap (:func:`stop_gaps`) where there is no labial yet."""
+    m = m if m is not None else model()
+    prob = probability(x16, m)
+    phones = veto(prob, phones)
     out = list(phones)
-    for a, b, _ in closures(x16, m):
+    for a, b, _ in _closures(prob, m):
         over = [p for p, s, e in phones if s < b and e > a]
         heard = [(p, s, e) for p, s, e in out if s < b and e > a and p in LABIAL]
         if heard:  # stretched: the first back to the closure's start, the last on to its end
@@ -215,6 +300,9 @@ def add_closures(x16: np.ndarray, phones: list[tuple[str, float, float]],
             continue  # fricative there: its manner of articulation wins
         name = "M" if any(p in ("N", "NG") for p in over) else "B"
         out = put(out, name, a, b)
+    for a, b in stop_gaps(x16, prob, phones, m):
+        if not any(ph in LABIAL and s < b and e > a for ph, s, e in out):
+            out = put(out, "B", a, b)
     return out
 
 
