@@ -441,9 +441,15 @@ def test_lips_closed_through_a_pause_are_closed_in_error():
     lenient measure before 24 Dec (pauses_allowed) did not count them"""
     from dataclasses import replace
 
-    ref = tts.synthesize("Ah. Ah.", voice="en-us")
-    [pause] = [s for s in ref.segments if s.is_pause and 0.1 < s.start < ref.duration - 0.3]
-    assert pause.duration >= 0.2, ref.segments
+    # "Ah. Ah." by hand (a synthesis here would change what eSpeak NG says in the tests after
+    # this one: its output varies with what the process said before)
+    rng = np.random.default_rng(2)
+    samples = (rng.normal(0.0, 2000.0, 18522) * np.repeat([1, 0, 1], [5953, 6615, 5954])
+               ).astype(np.int16)  # 0.84 s at 22 050 Hz: sound, 0.3 s of silence, sound
+    ref = tts.Utterance(samples, 22050, (tts.Segment("A:", 0.0, 0.27, 2, 0),
+                                         tts.Segment("_:", 0.27, 0.57),
+                                         tts.Segment("A:", 0.57, 0.84, 2, 1)))
+    [pause] = [s for s in ref.segments if s.is_pause]
     shut = tuple(replace(s, phoneme="m", raw="m") if s is pause else s for s in ref.segments)
     tracks = get_model("rules").tracks(replace(ref, segments=shut))
     strict, frames = measure.false_closures(ref, tracks)
