@@ -45,9 +45,28 @@ class AgentError(OlgaError):
 
 
 def _quote(s: str) -> str:
+    """``s`` as one Tcl word: in braces where that keeps it as it is (no backslash, braces
+    balanced: prose, a third of the bytes of escaping every space), else escaped."""
+    if s and "\\" not in s and _balanced(s):
+        return "{" + s + "}"
     from olga.tclbridge import quote
 
     return quote(s)
+
+
+def _balanced(s: str) -> bool:
+    """Whether the braces of ``s`` pair up (never more closed than opened, all closed)."""
+    if "{" not in s and "}" not in s:
+        return True
+    depth = 0
+    for c in s:
+        if c == "{":
+            depth += 1
+        elif c == "}":
+            depth -= 1
+            if depth < 0:
+                return False
+    return depth == 0
 
 
 def _say_script(text: str, options: dict) -> str:
@@ -60,6 +79,82 @@ def _say_script(text: str, options: dict) -> str:
         elif value not in (None, False):
             words += [flag, _quote(str(value))]
     return " ".join(words)
+
+
+def read_text_file(path: str) -> str:
+    """The text of a file (``-``: standard input) as ``olga say --text-file`` reads it: UTF-8
+    with or without a byte-order mark, at most the streamed path's
+    ``olga.speech.streaming.MAX_STREAM_TEXT`` characters; a missing, empty, too long or
+    undecodable file is an :class:`~olga.errors.OlgaError` naming it (and the byte offset)."""
+    from olga.speech import textfile
+    from olga.speech.streaming import MAX_STREAM_TEXT
+
+    return textfile.read(path, MAX_STREAM_TEXT, label="standard input" if path == "-" else path)
+
+
+def request_size(script: str) -> int:
+    """Bytes of the request line that carries ``script`` (with the largest id a client sends)."""
+    return len(json.dumps({"id": 2**31, "tcl": script}, ensure_ascii=False).encode("utf-8")) + 1
+
+
+def say_requests(text: str, options: dict, max_line: int) -> list[str]:
+    """The ``olga::say`` scripts that say ``text`` with ``options`` (as :meth:`Agent.say`
+    takes them), each in a request line shorter than ``max_line`` bytes: one script where it
+    fits, else the text cut at sentence ends (``olga.speech.sentences``, SSML too: each part
+    a document of its own) into parts that fill the lines.  The parts are said one after the
+    other (a second ``olga::say`` waits for the first); ``interrupt`` goes with the first part
+    only and ``command`` with the last (it runs when the whole text has been said)."""
+    whole = _say_script(text, options)
+    if request_size(whole) < max_line:
+        return [whole]
+    from olga.speech import sentences
+
+    ssml = bool(options.get("ssml"))
+    first = {k: v for k, v in options.items() if k != "command"}
+    middle = {k: v for k, v in first.items() if k != "interrupt"}
+    last = {k: v for k, v in options.items() if k != "interrupt"}
+    pieces = sentences.split(text, ssml=ssml)
+    budget = max_line - request_size(_say_script("", options)) - 64
+    groups: list[list[str]] = []
+    size = 0
+    for k, piece in enumerate(pieces):
+        # plain text: a part runs up to the next part's start (the white space between stays)
+        body = piece.text if ssml else text[piece.start:pieces[k + 1].start
+                                            if k + 1 < len(pieces) else len(text)]
+        n = _json_bytes(_quote(body))
+        if n > budget:
+            raise OlgaError(f"the sentence at character {piece.start} makes a request of {n} "
+                            f"bytes, more than the {max_line} bytes of one line olga serve "
+                            f"takes")
+        if ssml or not groups or size + n > budget:
+            groups.append([])
+            size = 0
+        groups[-1].append(body)
+        size += n
+    scripts: list[str] = []
+    for i, group in enumerate(groups):
+        opts = first if i == 0 else last if i == len(groups) - 1 else middle
+        scripts += _fitted(group, opts, max_line)
+    return scripts
+
+
+def _json_bytes(word: str) -> int:
+    """Bytes of ``word`` inside a JSON string (UTF-8, escapes counted)."""
+    return len(json.dumps(word, ensure_ascii=False).encode("utf-8")) - 2
+
+
+def _fitted(group: list[str], options: dict, max_line: int) -> list[str]:
+    """``olga::say`` scripts of the joined ``group`` of sentences, halved until each request is
+    under ``max_line`` (the sentences were counted one by one; joined, one with a backslash or
+    an odd brace makes the whole escaped, which is longer)."""
+    script = _say_script("".join(group), options)
+    if request_size(script) < max_line:
+        return [script]
+    if len(group) == 1:
+        raise OlgaError(f"a sentence makes a request of {request_size(script)} bytes, more "
+                        f"than the {max_line} bytes of one line olga serve takes")
+    half = len(group) // 2
+    return _fitted(group[:half], options, max_line) + _fitted(group[half:], options, max_line)
 
 
 class Agent:
@@ -187,37 +282,27 @@ class Agent:
     def say(self, text: str, wait: bool = False, timeout: float | None = None, **options) -> int:
         """``olga::say`` the text (options as keywords: ``voice="en-us"``, ``rate=160``,
         ``ssml=True`` ...); returns the utterance id.  ``wait``: return when it has been
-        spoken (needs the ``speech`` events, subscribed by default)."""
-        ident = int(self.run_tcl(_say_script(text, options)))
+        spoken (needs the ``speech`` events, subscribed by default).  A text too long for one
+        request line of the server (:data:`olga.server.net.Limits.max_line`, 1 MiB: a book)
+        goes as several ``olga::say`` requests cut at sentence ends (:func:`say_requests`),
+        which the server says one after the other; the id is then the last part's (it ends
+        when the whole text has been said)."""
+        from olga.server.net import Limits
+
+        ident = 0
+        for script in say_requests(text, options, Limits().max_line):
+            ident = int(self.run_tcl(script))
         if wait:
             self.wait_for("speech", ident, timeout)
         return ident
 
     def say_file(self, path: str, wait: bool = False, timeout: float | None = None,
                  **options) -> int:
-        """:meth:`say` the text of a file of this client's (``-``: standard input), read as
-        ``olga say --text-file`` reads it (UTF-8 with or without a byte-order mark; a missing,
-        empty or undecodable file an :class:`~olga.errors.OlgaError` naming it and the byte
-        offset), and sent as the text of one ``olga::say``: the server says it sentence by
-        sentence.  (``olga::say -textfile`` would read a file on the server, which clients
-        may not name.)  A text whose request would be longer than the server's line limit
-        (:data:`olga.server.net.Limits.max_line`, 1 MiB) is refused here, before it is sent
-        (the server would close the connection)."""
-        from olga.server.net import Limits
-        from olga.speech import textfile
-
-        max_line = Limits().max_line
-        text = textfile.read(path, max_line, label="standard input" if path == "-" else path,
-                             hint=f" in one request line of olga serve ({max_line} bytes)")
-        script = _say_script(text, options)
-        size = len(json.dumps({"id": 2**31, "tcl": script}, ensure_ascii=False).encode("utf-8"))
-        if size >= max_line:
-            raise OlgaError(f"{path}: the text makes a request of {size} bytes, more than the "
-                            f"{max_line} bytes of one line olga serve takes (say it in parts)")
-        ident = int(self.run_tcl(script))
-        if wait:
-            self.wait_for("speech", ident, timeout)
-        return ident
+        """:meth:`say` the text of a file of this client's (:func:`read_text_file`; ``-``:
+        standard input); the server says it sentence by sentence, a text over one request
+        line in parts.  (``olga::say -textfile`` would read a file on the server, which
+        clients may not name.)"""
+        return self.say(read_text_file(path), wait, timeout, **options)
 
     def bml(self, xml: str, wait: bool = False, timeout: float | None = None) -> dict:
         """Realise a BML block; returns ``{block, start, end, sync: {...}}`` as scheduled

@@ -176,14 +176,115 @@ def test_python_client_says_its_own_text_file(server, tmp_path):
         bad.write_bytes(b"fine \xff")
         with pytest.raises(OlgaError, match=f"{bad}: not valid UTF-8 .*byte offset 5"):
             olga.say_file(str(bad))
-        big = tmp_path / "big.txt"  # fewer characters than the line's bytes, more bytes
-        big.write_text("\u00e9 " * 400_000, encoding="utf-8")
-        with pytest.raises(OlgaError, match="more than the 1048576 bytes of one line"):
-            olga.say_file(str(big))
-        big.write_text("a " * 600_000, encoding="utf-8")
-        with pytest.raises(OlgaError, match="at most 1048576 are spoken in one request line"):
-            olga.say_file(str(big))
+        with pytest.raises(OlgaError, match=f"{tmp_path / 'none.txt'}: no such file"):
+            olga.say_file(str(tmp_path / "none.txt"))
         assert olga.run_tcl("expr {6 * 7}") == "42"  # the connection is still open
+
+
+def _book(n_bytes: int) -> str:
+    """Prose of about ``n_bytes`` (ASCII): sentences of varied length, paragraphs."""
+    sentences = ["It was a bright cold day in April, and the clocks were striking thirteen.",
+                 "Bob bought a lamp.", "A papa, a baba, a mama.",
+                 "Nobody knew why the old man kept a map of the moon above his bed; perhaps "
+                 "he had been there once, or meant to go.", "Stop!", "Really?"]
+    out, size, k = [], 0, 0
+    while size < n_bytes:
+        s = sentences[k % len(sentences)] + ("\n\n" if k % 17 == 16 else " ")
+        out.append(s)
+        size += len(s)
+        k += 1
+    return "".join(out)
+
+
+def test_a_book_goes_to_the_server_in_parts_cut_at_sentence_ends(server, tmp_path):
+    """A 2.5 MB text (more than the server's 1 MiB request line, which it was refused for)
+    goes as olga::say requests of under a line each, cut at sentence ends, in order: the
+    parts put together are the text; the server takes them all (the first is being said, the
+    others wait: olga::stop cuts them all) and the connection stays open."""
+    from olga.client import request_size, say_requests
+    from olga.server.net import Limits
+
+    text = _book(2_500_000)
+    src = tmp_path / "book.txt"
+    src.write_text(text, encoding="utf-8")
+    max_line = Limits().max_line
+    scripts = say_requests(text, {"rate": 300}, max_line)
+    assert len(scripts) == 3
+    assert all(request_size(s) < max_line for s in scripts)
+    with server.agent(events=("speech",)) as olga:
+        parts = [olga.run_tcl(f"lindex [list {s[len('olga::say '):]}] 0") for s in scripts]
+        assert "".join(parts) == text
+        assert all(p.rstrip().endswith((".", "!", "?")) for p in parts)
+        try:
+            ident = olga.say_file(str(src), rate=300)
+            start = next(e for e in olga.events(timeout=30.0) if e["event"] == "speech_start")
+            assert start["text"] == parts[0] and start["utterance"] == ident - 2
+            assert olga.run_tcl("olga::saying") == "1"
+        finally:
+            cut = olga.run_tcl("olga::stop")
+        assert int(cut) >= 3  # the three parts (the server may cut a part further)
+        assert olga.run_tcl("expr {6 * 7}") == "42"
+    assert server.alive()
+
+
+def test_the_parts_of_a_long_text_are_said_one_after_the_other(server, tmp_path):
+    """Parts said in order, each after the one before has ended, with the options of the
+    whole (-command only after the last): a text of over 1 MiB that is quick to say (five
+    sentences, 400 kB of white space after each)."""
+    said = ["Bob bought a lamp.", "A papa, a baba, a mama.", "Maybe the baby bought a map.",
+            "Keep the map up, Pam.", "Stop it."]
+    text = "".join(s + " " * 400_000 for s in said)
+    src = tmp_path / "spaced.txt"
+    src.write_text(text, encoding="utf-8")
+    with server.agent(events=("speech",)) as olga:
+        olga.run_tcl("set done 0")
+        last = olga.say_file(str(src), rate=300, command="incr done")
+        starts, ends = [], []
+        for e in olga.events(timeout=60.0):
+            if e["event"] == "speech_start":
+                starts.append(e)
+            elif e["event"] == "speech_end":
+                ends.append(e)
+                if e["utterance"] == last:
+                    break
+        assert len(starts) == len(ends) == 3
+        assert [e["utterance"] for e in starts] == [e["utterance"] for e in ends]
+        assert starts[-1]["utterance"] == last
+        assert "".join(e["text"] for e in starts) == text
+        for end, nxt in zip(ends, starts[1:], strict=False):
+            assert nxt["time"] >= end["time"] - 1e-6
+        deadline = time.monotonic() + 5.0
+        while olga.run_tcl("set done") == "0" and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert olga.run_tcl("set done") == "1"  # -command once, after the last part
+
+
+def test_olga_send_says_a_file(server, tmp_path):
+    """``olga send --say-file FILE``: the reader and errors of Agent.say_file (a bad file named
+    before any connection is made, no traceback); --wait returns when it has been said."""
+    src = tmp_path / "short.txt"
+    src.write_bytes(b"\xef\xbb\xbfBob bought a lamp. A papa, a baba, a mama.\n")
+    base = [sys.executable, "-m", "olga.cli", "send", "--port", str(server.port),
+            "--token", server.token]
+    t0 = time.monotonic()
+    r = subprocess.run([*base, "--say-file", str(src), "--rate", "300", "--wait"],
+                       capture_output=True, text=True, timeout=120, env=server.env)
+    assert r.returncode == 0, r.stderr
+    assert int(r.stdout.strip()) > 0 and time.monotonic() - t0 > 1.0  # it waited
+    bad = tmp_path / "bad.txt"
+    bad.write_bytes(b"fine \xff")
+    for args, message in ((["--say-file", str(bad)], f"{bad}: not valid UTF-8"),
+                          (["--say-file", str(tmp_path / "none.txt")], "no such file"),
+                          (["--say-file", str(src), "--port", "1"], "olga serve"),
+                          (["olga::saying", "--rate", "300"], "go with --say-file"),
+                          (["--say-file", str(src), "olga::saying"], "one of them")):
+        r = subprocess.run([*base, *args], capture_output=True, text=True, timeout=60,
+                           env=server.env)
+        assert r.returncode != 0 and message in r.stderr, (args, r.stderr)
+        assert "Traceback" not in r.stderr
+    r = subprocess.run([*base[:4], "--port", "1", "--say-file", str(bad)], capture_output=True,
+                       text=True, timeout=60, env=server.env)
+    assert r.returncode != 0 and "not valid UTF-8" in r.stderr, r.stderr
 
 
 def test_tcl_example_client(server):

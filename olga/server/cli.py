@@ -172,6 +172,13 @@ def _headless(character: Path, time_limit, start, max_time) -> int:
 def configure_send(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("script", nargs="?", help="Tcl to evaluate in the client's interpreter")
     parser.add_argument("--bml", metavar="FILE", help="send a BML block (a file; - for stdin)")
+    parser.add_argument("--say-file", metavar="FILE",
+                        help="say the text of a file of yours (UTF-8; - for stdin), as olga say "
+                             "--text-file reads it; a text over one request line (1 MiB) goes "
+                             "in parts cut at sentence ends")
+    parser.add_argument("--voice", help="with --say-file: the voice (olga::say -voice)")
+    parser.add_argument("--rate", type=int, help="with --say-file: words per minute")
+    parser.add_argument("--ssml", action="store_true", help="with --say-file: the text is SSML")
     parser.add_argument("--port", type=int, default=DEFAULT_PORT)
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--token", default=None,
@@ -186,10 +193,15 @@ def main_send(args) -> int:
     import json
     import time
 
-    from olga.client import Agent, AgentError
+    from olga.client import Agent, AgentError, read_text_file
 
-    if (args.script is None) == (args.bml is None):
-        raise OlgaError("give a Tcl script or --bml FILE (one of them)")
+    given = [args.script is not None, args.bml is not None, args.say_file is not None]
+    if sum(given) != 1:
+        raise OlgaError("give a Tcl script, --bml FILE or --say-file FILE (one of them)")
+    say_options = {"voice": args.voice, "rate": args.rate, "ssml": args.ssml}
+    if args.say_file is None and any(v not in (None, False) for v in say_options.values()):
+        raise OlgaError("--voice, --rate and --ssml go with --say-file (in a script: "
+                        "olga::say TEXT -voice V -rate R)")
     if args.bml is not None:
         try:
             xml = sys.stdin.read() if args.bml == "-" else Path(args.bml).read_text("utf-8")
@@ -197,6 +209,8 @@ def main_send(args) -> int:
             raise OlgaError(f"{args.bml}: {exc.strerror}") from None
         except UnicodeDecodeError as exc:
             raise OlgaError(f"{args.bml}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    if args.say_file is not None:  # a bad file is named before any connection is made
+        text = read_text_file(args.say_file)
     events = "all" if args.events else ("speech", "bml")
     try:
         agent = Agent(args.port, args.host, token=args.token, events=events)
@@ -208,6 +222,8 @@ def main_send(args) -> int:
             if args.bml is not None:
                 result = agent.bml(xml, wait=args.wait)
                 print(json.dumps(result))
+            elif args.say_file is not None:
+                print(agent.say(text, wait=args.wait, **say_options))
             else:
                 reply = agent.request(tcl=args.script)
                 sys.stdout.write(reply.get("output", ""))
