@@ -121,6 +121,9 @@ class WallClock:
     def now(self) -> float:
         return time.perf_counter() - self.origin
 
+    def time_at(self, perf: float) -> float:
+        return max(perf, time.perf_counter()) - self.origin
+
 
 class Scheduler:
     """Tk's ``after`` for the Animator, run by hand: the job due first, once its delay has

@@ -39,6 +39,28 @@ def test_real_clock_pauses():
     assert c.now() >= t
 
 
+def test_each_clock_says_its_time_at_a_moment_ahead():
+    """``time_at(perf)``: what the clock will read when perf_counter reaches ``perf`` (the
+    window poses a frame for the time it is shown at): on at the clock's speed, frozen while
+    paused, a manual clock only where it is set, an audio clock as its wall clock moves"""
+    import time
+
+    from olga.speech.audio import AudioClock
+
+    fast = RealClock(speed=2.0)
+    ahead = time.perf_counter() + 0.5
+    assert fast.time_at(ahead) == pytest.approx(fast.now() + 1.0, abs=0.01)
+    assert fast.time_at(0.0) == pytest.approx(fast.now(), abs=0.01)  # never before now
+    fast.pause()
+    assert fast.time_at(ahead) == fast.now()
+    manual = ManualClock(1.25)
+    assert manual.time_at(ahead) == 1.25
+    audio = AudioClock(RealClock(speed=0.5))
+    assert audio.time_at(time.perf_counter() + 1.0) == pytest.approx(audio.now() + 0.5, abs=0.01)
+    audio.base.pause()
+    assert audio.time_at(ahead) == pytest.approx(audio.now(), abs=1e-9)
+
+
 def test_tick_deforms_only_when_values_change(session, character):
     v0 = session.tick(0.0)
     assert v0.shape == character.rest_vertices.shape and v0.dtype == np.float32

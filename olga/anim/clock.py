@@ -4,7 +4,11 @@ Time is in seconds (float).  A clock's ``now()`` starts near 0 when the clock is
 goes backwards.  The window and ``olga run`` use :class:`RealClock`; offline rendering (images,
 video) uses :class:`ManualClock`, where frame ``k`` at ``fps`` frames per second is at
 ``t = k / fps`` whatever the time the frame takes to draw.  The speech engineer adds an audio
-clock (the play-back position of the sound card) with the same one-method interface.
+clock (the play-back position of the sound card) with the same interface.
+
+Every clock also says what it will read at a moment ahead: ``time_at(perf)``, ``perf`` a
+``time.perf_counter()`` value (now or later), so the window can pose a frame for the time it
+will be shown at (``olga.app.animator.Animator``) whatever the clock's speed or pause.
 """
 
 from __future__ import annotations
@@ -14,9 +18,12 @@ from typing import Protocol
 
 
 class Clock(Protocol):
-    """Anything with ``now() -> float`` seconds."""
+    """``now() -> float`` seconds, and ``time_at(perf) -> float``: the time it will read when
+    ``time.perf_counter()`` reaches ``perf`` (no earlier than ``now()``)."""
 
     def now(self) -> float: ...
+
+    def time_at(self, perf: float) -> float: ...
 
 
 class RealClock:
@@ -35,6 +42,13 @@ class RealClock:
         if self._paused_at is not None:
             return self._paused_at
         return self._offset + (time.monotonic() - self._origin) * self.speed
+
+    def time_at(self, perf: float) -> float:
+        """The time at ``perf`` (``time.perf_counter()``): frozen while paused, else on at
+        ``speed``."""
+        if self._paused_at is not None:
+            return self._paused_at
+        return self.now() + max(0.0, perf - time.perf_counter()) * self.speed
 
     def pause(self) -> None:
         if self._paused_at is None:
@@ -61,6 +75,10 @@ class ManualClock:
         self.fps = float(fps)
 
     def now(self) -> float:
+        return self.t
+
+    def time_at(self, perf: float) -> float:
+        """The time until it is moved: ``now()`` (wall time does not move it)."""
         return self.t
 
     def set(self, t: float) -> float:

@@ -136,11 +136,7 @@ class Animator:
 
     def _show_time(self, at: float) -> float:
         """The session time when a frame starting at ``at`` (perf_counter) will be shown."""
-        clock = self.session.clock
-        if getattr(clock, "paused", False):
-            return clock.now()
-        speed = float(getattr(clock, "speed", 1.0))
-        return clock.now() + max(0.0, at + self.lead - time.perf_counter()) * speed
+        return self.session.clock.time_at(at + self.lead)
 
     def _posed_frame(self) -> None:
         """A frame with :attr:`poses`: see the class docstring."""

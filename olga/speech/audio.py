@@ -191,6 +191,11 @@ class AudioClock:
     def following(self) -> bool:
         return self._player is not None
 
+    def time_at(self, perf: float) -> float:
+        """The time at ``perf`` (``time.perf_counter()``): ``now()`` moved on as the wall clock
+        underneath moves (its speed, its pause)."""
+        return self.now() + (self.base.time_at(perf) - self.base.now())
+
     def follow(self, player: Player, t0: float) -> None:
         self._player, self._t0 = player, float(t0)
 
