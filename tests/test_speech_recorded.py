@@ -143,6 +143,78 @@ def test_alignment_of_a_piper_take(tmp_path):
     assert hit == total >= 11
 
 
+def _burst(u, word) -> float:
+    """The burst of a TTS word's first stop after a pause: where eSpeak's digital silence
+    before it ends (s)."""
+    from olga.speech import align
+
+    t, db = align.energy_db(u.samples, u.sample_rate, 0.005)
+    seg = next(s for s in u.segments if s.word == word.index and not s.is_pause)
+    lo, hi = np.searchsorted(t, seg.start - 0.030), np.searchsorted(t, seg.end + 0.030)
+    return float(t[lo + np.flatnonzero(db[lo:hi] > -60.0)[0]])
+
+
+def test_a_word_initial_stop_after_a_pause_starts_a_closure_before_its_burst(tmp_path):
+    """"calm: bubbles" and "up, Pam": the stop's closure after a pause is as silent as the
+    pause, and PocketSphinx gave the word (and the lips' closure) most of the pause: starts
+    130-230 ms before eSpeak's own word times, the lips closed 200-540 ms before the burst.
+    Now the stop starts the recording's own typical closure before its burst (found on the
+    waveform) and the rest is a pause: the word starts within 50 ms of eSpeak's, the lips close
+    at most 100 ms before the burst (as eSpeak's own tracks do), and every closure closes."""
+    from olga.speech import align
+
+    texts = ("Imagine a moment of calm: bubbles pop.", "Keep the map up, Pam.")
+    rules = get_model("rules")
+    for text, word in zip(texts, ("bubbles", "pam"), strict=True):
+        take, out = tmp_path / f"{word}.wav", tmp_path / f"{word}.TextGrid"
+        ref = tmp_path / f"{word}.tts.TextGrid"  # eSpeak's own word times of the take
+        assert cli.main(["say", text, "-o", str(take), "-o", str(ref)]) == 0
+        assert cli.main(["align", str(take), text, "-o", str(out)]) == 0
+        said = recorded.align(take, text)
+        w = next(x for x in textgrid.read(out).words if x.text == word)
+        r = next(x for x in textgrid.read(ref).words if x.text.lower() == word)
+        assert abs(w.start - r.start) <= 0.050, (word, w, r)
+        i = next(k for k, s in enumerate(said.segments) if s.word == w.index)
+        assert said.segments[i - 1].is_pause and said.segments[i - 1].duration >= 0.1
+        burst = _burst(said, next(x for x in said.words if x.text == word))
+        assert 0.02 <= burst - said.segments[i].start <= 0.08, (word, burst)
+        track = rules.tracks(said)["bilabial_occlusion"]
+        on, off = align.visual_closures(track.times, track.values)
+        k = next(j for j in range(len(on)) if on[j] <= burst - 0.003 <= off[j])
+        assert burst - on[k] <= 0.100, (word, burst, on[k])
+        hit, total = measure.closures(said, rules.tracks(said))
+        assert hit == total
+
+
+def test_a_transcript_in_the_wrong_order_is_refused(tmp_path, capsys):
+    """A transcript that is not what is said, in an order PocketSphinx can still force through
+    the recording ("meters ten forward go" for "go forward ten meters"), was aligned; now each
+    word's fit (its acoustic score against a free phone loop's on the same frames) gives it
+    away: a clear error naming the file and the words, on the command line too (no
+    traceback); ``check=False`` aligns it anyway.  The correct transcripts of every test
+    recording fit (tools/align_check_dev.py: none of 189 correct ones refused)."""
+    f, text = GOFORWARD
+    wrong = "meters ten forward go"
+    with pytest.raises(OlgaError) as err:
+        recorded.align(f, wrong)
+    msg = str(err.value)
+    assert msg.startswith(f"{f}: the transcript does not fit the recording")
+    assert "'go' at" in msg and "in this order?" in msg
+    u = recorded.align(f, wrong, check=False)
+    assert [w.text for w in u.words] == wrong.split()
+    assert min(u.info["word_fit"]) < recorded.WORD_MISFIT or \
+        np.mean(u.info["word_fit"]) < recorded.MEAN_MISFIT
+    capsys.readouterr()
+    assert cli.main(["align", str(f), wrong, "-o", str(tmp_path / "w.json")]) == 2
+    err_text = capsys.readouterr().err
+    assert "does not fit the recording" in err_text and "Traceback" not in err_text
+    assert not (tmp_path / "w.json").exists()
+    for f, text in _takes():
+        fit = recorded.align(f, text).info["word_fit"]
+        assert len(fit) == len(sphinx.words_of(text))
+        assert min(fit) > recorded.WORD_MISFIT and np.mean(fit) > recorded.MEAN_MISFIT, f
+
+
 def test_what_pocketsphinx_hears():
     """digital silence gets a noise floor 45 dB under the loud frames (seeded: the same copy
     each time); a microphone's recording is heard as it is"""

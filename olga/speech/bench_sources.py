@@ -12,7 +12,9 @@ Keys (None where the extra is not installed):
   audio, alignment real-time factor (wall, CPU; the decoder loaded once, ``align_load_s``), the
   share of word edges within 50 ms of the published alignment and the largest error, the
   same against the hand-checked word edges (``*_handchecked``: ``NAME.words.TextGrid``), the
-  share of /p b m f v/ that close;
+  share of /p b m f v/ that close; ``align_tts_*`` (:func:`tts_takes`): TTS takes aligned again
+  from their audio against the TTS's own word times, word-initial stops after a pause apart,
+  and how many wrong (shuffled) transcripts are refused;
 - ``phones_*``: audio alone (phone decoding with the second pass of
   :mod:`olga.speech.backends.labial_model`) against references whose phones are known (the aligned
   recordings, Piper and eSpeak speech): share of 10 ms frames whose mouth shape matches the
@@ -308,9 +310,96 @@ def window_listen(ref) -> dict:
     return {f"listen_window_{k}": v for k, v in report.items()}
 
 
+#: TTS takes aligned again from their audio alone (``align_tts_*``): word-initial stops after
+#: pauses ("calm: bubbles", "up, Pam", "lamp. A papa"), said by eSpeak NG and Piper
+ALIGN_TTS_TEXTS = ("Bob bought a lamp. A papa, a baba, a mama.", HELDOUT_TEXTS[3], PIPER_TEXTS[1])
+ALIGN_TTS_VOICES = (("en", 130), ("en", 175), ("en", 250), ("en-us", 175), ("en+f3", 175),
+                    ("piper", 175))
+
+
+def _post_pause_stops(u) -> list[int]:
+    """Indices of the words of a TTS Utterance that start with a stop after a pause (of at least
+    30 ms; eSpeak puts a few ms of "_" inside a word before its stop)."""
+    segs = u.segments
+    out = []
+    for w in u.words:
+        i = next((k for k, s in enumerate(segs) if s.word == w.index and not s.is_pause), None)
+        if i is None or segs[i].phoneme not in ("p", "b", "t", "d", "k", "g"):
+            continue
+        j = i - 1
+        while j >= 0 and segs[j].is_pause and segs[j].duration < 0.030:
+            j -= 1
+        if j >= 0 and segs[j].is_pause:
+            out.append(w.index)
+    return out
+
+
+def tts_takes() -> dict:
+    """``align_tts_*``: ALIGN_TTS_TEXTS said by ALIGN_TTS_VOICES and aligned again from the audio
+    with the transcript: word edges against the TTS's own word times (all, and the starts of
+    the words that begin with a stop after a pause), correct transcripts refused (must be 0),
+    and the share of wrong ones (each transcript reversed and shuffled twice, seeded) refused."""
+    import random
+
+    from olga.errors import OlgaError
+    from olga.speech import measure, tts
+    from olga.speech.backends import recorded, sphinx
+
+    if not sphinx.available():
+        return {}
+    rng = random.Random(13)
+    errs: list[float] = []
+    stop_errs: list[float] = []
+    takes = refused = mismatched = wrong = wrong_refused = 0
+    for text in ALIGN_TTS_TEXTS:
+        for voice, rate in ALIGN_TTS_VOICES:
+            if voice == "piper" and not piper_available():
+                continue
+            u = tts.synthesize(text, voice=voice, rate=rate)
+            takes += 1
+            try:
+                a = recorded.align((u.samples, u.sample_rate), text)
+            except OlgaError:
+                refused += 1
+                continue
+            if len(a.words) != len(u.words):  # Piper joins some words ("from the")
+                mismatched += 1
+            else:
+                errs += measure.word_boundary_errors(a.words, u.words)
+                stop_errs += [abs(a.words[k].start - u.words[k].start)
+                              for k in _post_pause_stops(u)]
+            words = sphinx.words_of(text)
+            variants = [words[::-1]] + [rng.sample(words, len(words)) for _ in range(2)]
+            for w in variants:
+                if w == words:
+                    continue
+                wrong += 1
+                try:
+                    recorded.align((u.samples, u.sample_rate), " ".join(w))
+                except OlgaError:
+                    wrong_refused += 1
+    e, st = np.array(errs), np.array(stop_errs)
+    return {
+        "align_tts_takes": takes,
+        "align_tts_refused": refused,
+        "align_tts_word_count_differs": mismatched,
+        "align_tts_word_edges_n": int(e.size),
+        "align_tts_word_within_50ms": round(float(np.mean(e <= 0.050)), 4) if e.size else None,
+        "align_tts_word_median_error_ms": round(1000 * float(np.median(e)), 1) if e.size else None,
+        "align_tts_post_pause_stops_n": int(st.size),
+        "align_tts_post_pause_stop_within_50ms": round(float(np.mean(st <= 0.050)), 4)
+        if st.size else None,
+        "align_tts_post_pause_stop_max_error_ms": round(1000 * float(st.max()), 1)
+        if st.size else None,
+        "align_wrong_transcripts_n": wrong,
+        "align_wrong_transcripts_refused": round(wrong_refused / wrong, 4) if wrong else None,
+    }
+
+
 def run() -> dict:
     out = {}
     out.update(piper())
     out.update(recordings())
+    out.update(tts_takes())
     out.update(live())
     return out

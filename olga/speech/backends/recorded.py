@@ -20,6 +20,7 @@ and lets the closures find their edges on the waveform, as for every source.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -152,8 +153,11 @@ def _check_audio(samples: np.ndarray, sr: int, where: str) -> None:
 
 # -- forced alignment ------------------------------------------------------------------------
 
-def align(audio, text: str, info: dict | None = None) -> Utterance:
-    """The recording aligned with its transcript (see the module docstring)."""
+def align(audio, text: str, info: dict | None = None, check: bool = True) -> Utterance:
+    """The recording aligned with its transcript (see the module docstring).  ``check``:
+    refuse a transcript whose words the recording does not say where the alignment had to put
+    them (:func:`misfits`: a wrong or shuffled transcript that PocketSphinx still forced
+    through); the Utterance's ``info["word_fit"]`` holds each word's score either way."""
     from olga.speech.backends import sphinx
 
     samples, sr, where = _audio(audio)
@@ -171,9 +175,16 @@ def align(audio, text: str, info: dict | None = None) -> Utterance:
         found = _align_items(x16, words, text, sphinx.WIDE_BEAMS)
     if isinstance(found, _Lost):
         raise OlgaError(found.message(where or "the audio", words, samples.size / sr))
+    items, scores = found
+    fit = word_fit(x16, scores)
+    bad = misfits(fit)
+    if bad and check:
+        raise OlgaError(_misfit_message(where or "the audio", bad))
     base = {"backend": "sphinx-align", "alignment": "sphinx", "rate": 175,
-            "source": where}
-    return _utterance(samples, sr, found, text, dict(base, **(info or {})))
+            "source": where, "word_fit": [round(f.score, 1) for f in fit]}
+    u = _utterance(samples, sr, items, text, dict(base, **(info or {})))
+    segs, words_ = stops_after_pauses(samples, sr, u.segments, u.words)
+    return replace(u, segments=segs, words=words_)
 
 
 class _Lost:
@@ -201,12 +212,15 @@ class _Lost:
                 f"lost them at {rest!r}; is the transcript what is said in the recording?")
 
 
-def _align_items(x16: np.ndarray, words: list[str], text: str, beams: dict) -> list | _Lost:
+def _align_items(x16: np.ndarray, words: list[str], text: str,
+                 beams: dict) -> tuple[list, list] | _Lost:
     """PocketSphinx's word pass, then its phone (state) pass, on the 16 kHz audio:
-    ``[(word or None, [(arpabet, start_s, end_s)])]``, or where the path was lost
-    (:class:`_Lost`).  The word pass counts only when it found every word of the transcript
-    in order: where it loses its way PocketSphinx still gives the path it had (the words up to
-    there), which would be an alignment of part of the text."""
+    ``([(word or None, [(arpabet, start_s, end_s)])], [(word, first_frame, last_frame,
+    acoustic_score)])`` (the items, and the word pass's words with their acoustic log scores
+    in PocketSphinx's log base), or where the path was lost (:class:`_Lost`).  The word pass
+    counts only when it found every word of the transcript in order: where it loses its way
+    PocketSphinx still gives the path it had (the words up to there), which would be an
+    alignment of part of the text."""
     from olga.speech.backends import sphinx
 
     with sphinx.shared("align", sphinx.SAMPLE_RATE, **beams) as dec:
@@ -221,8 +235,9 @@ def _align_items(x16: np.ndarray, words: list[str], text: str, beams: dict) -> l
             sphinx.process(dec, x16)
         except RuntimeError:  # "Failed to stop utterance processing": the path was lost
             return _Lost([], 0.0)
-        segs = [(s.word.split("(")[0], s.end_frame) for s in (dec.seg() or [])
-                if not s.word.startswith(("<", "[", "+"))]
+        found = [(s.word.split("(")[0], s.start_frame, s.end_frame, dec.logmath.log(s.ascore))
+                 for s in (dec.seg() or []) if not s.word.startswith(("<", "[", "+"))]
+        segs = [(w, b) for w, _, b, _ in found]
         got = [w for w, _ in segs]
         if dec.hyp() is None or got != words:
             k = 0
@@ -243,7 +258,7 @@ def _align_items(x16: np.ndarray, words: list[str], text: str, beams: dict) -> l
                        (p.start + p.duration) * sphinx.FRAME_S) for p in w]
             name = w.name.split("(")[0]
             items.append((None if name.startswith(("<", "[", "+")) else name, phones))
-    return items
+    return items, found
 
 
 def _utterance(samples, sr, items, text, info) -> Utterance:
@@ -295,6 +310,190 @@ def _pause(segs: list, a: float, b: float) -> None:
         segs.append(Segment("_", last.start, b, 0, -1, last.raw))
     else:
         segs.append(Segment("_", a, b, 0, -1, "SIL"))
+
+
+# -- does the transcript fit? ------------------------------------------------------------------
+
+#: a transcript fits badly when a word's acoustic score per 10 ms frame lies more than
+#: WORD_MISFIT of PocketSphinx's log units under the free phone loop's over the same frames,
+#: or the words' mean more than MEAN_MISFIT, or the mean of the worst third of them more than
+#: THIRD_MISFIT.  Chosen on tools/align_check_dev.py (24 Dec): over 189 correct transcripts
+#: (the test recordings and 178 TTS takes) the lowest were -78.7, -21.8 and -42.9; these leave
+#: a margin of 8-12 and catch 83 of the 155 wrong (reversed, shuffled) transcripts that
+#: PocketSphinx forced through (785 more found no path: an error already); docs/speech.md
+WORD_MISFIT, MEAN_MISFIT, THIRD_MISFIT = -90.0, -30.0, -55.0
+
+
+@dataclass(frozen=True)
+class WordFit:
+    """One transcript word's fit: ``word``, ``start``/``end`` s where the alignment put it,
+    ``score`` (its acoustic log score per 10 ms frame minus the free phone loop's over the same
+    frames: 0 where the word explains its sound as well as any phone sequence, more negative
+    the worse)."""
+
+    word: str
+    start: float
+    end: float
+    score: float
+
+
+def word_fit(x16: np.ndarray, scores: list) -> list[WordFit]:
+    """Each aligned word's :class:`WordFit`: its score in the alignment's word pass against the
+    free phone loop's (PocketSphinx's phone decoding with ``sphinx.LOOP_BEAMS``) on the same
+    16 kHz audio ``x16 (k,) int16``.  A transcript that is not what is said can still be forced
+    through the recording (a shuffled one was aligned from end to end); then the words put on
+    the sound of others score far under the loop that is free to follow the sound."""
+    from olga.speech.backends import sphinx
+
+    with sphinx.shared("phones", sphinx.SAMPLE_RATE, **sphinx.LOOP_BEAMS) as dec:
+        sphinx.process(dec, x16)
+        loop = [(s.start_frame, s.end_frame, dec.logmath.log(s.ascore)) for s in dec.seg()]
+    n = max([b for _, _, b, _ in scores] + [b for _, b, _ in loop] + [0]) + 1
+    per_frame = np.zeros(n)
+    for a, b, score in loop:
+        per_frame[a:b + 1] = score / (b - a + 1)
+    out = []
+    for word, a, b, score in scores:
+        frames = b - a + 1
+        out.append(WordFit(word, a * sphinx.FRAME_S, (b + 1) * sphinx.FRAME_S,
+                           (score - float(per_frame[a:b + 1].sum())) / max(frames, 1)))
+    return out
+
+
+def misfits(fit: list[WordFit]) -> list[WordFit]:
+    """The words that show the transcript is not what the recording says (see WORD_MISFIT):
+    those under ``WORD_MISFIT``, or where the mean or the worst third is too low, the worst
+    third; none for a transcript that fits.  In the order of the recording."""
+    if not fit:
+        return []
+    scores = np.array([f.score for f in fit])
+    third = sorted(fit, key=lambda f: f.score)[:max(1, len(fit) // 3)]
+    bad = [f for f in fit if f.score < WORD_MISFIT]
+    if not bad and (float(scores.mean()) < MEAN_MISFIT
+                    or float(np.mean([f.score for f in third])) < THIRD_MISFIT):
+        bad = sorted(third, key=lambda f: f.start)
+    return bad
+
+
+def _misfit_message(where: str, bad: list[WordFit]) -> str:
+    some = ", ".join(f"{f.word!r} at {f.start:.2f}-{f.end:.2f} s" for f in bad[:5])
+    more = f" and {len(bad) - 5} more words" if len(bad) > 5 else ""
+    verb = "does" if len(bad) == 1 else "do"
+    return (f"{where}: the transcript does not fit the recording: PocketSphinx forced its "
+            f"words through, but {some}{more} {verb} not sound like what is said there; is "
+            f"the transcript what is said in the recording, in this order?")
+
+
+# -- word-initial stops after a pause ------------------------------------------------------------
+
+#: the stops whose closure is a silence before their burst
+STOPS = frozenset({"p", "b", "t", "d", "k", "g"})
+#: the closure given to a stop whose silence runs on from a pause, where the recording has too
+#: few closures of its own to measure (s), and the range a measured one is kept in
+CLOSURE_S, CLOSURE_RANGE_S = 0.060, (0.030, 0.100)
+#: a silence before a word-initial stop counts as a pause (and is not the stop's) when it is
+#: this much longer (s) than the closure
+PAUSE_MARGIN_S = 0.030
+#: a frame is silent under the larger of (the sound after the burst - QUIET_DB) and (the
+#: recording's floor + FLOOR_MARGIN_DB); with less than CONTRAST_DB between sound and floor no
+#: silence is read
+QUIET_DB, FLOOR_MARGIN_DB, CONTRAST_DB = 35.0, 8.0, 25.0
+
+
+def stops_after_pauses(samples: np.ndarray, sample_rate: int, segments, words):
+    """``(segments, words)`` with every word-initial stop whose silence runs on from a pause
+    starting a closure's length before its burst, the rest of the silence a pause.
+
+    A stop's closure after a pause is as silent as the pause, so nothing in the features tells
+    PocketSphinx where the one ends and the other begins: it gave the stop (and the word) most
+    of the pause ("calm: bubbles", "up, Pam": 130-230 ms early against the TTS's own word
+    times), and the lips closed that long before the burst.  Here the burst is found on the
+    waveform (the end of the silent run inside the stop's segment) and the stop starts the
+    recording's own typical closure (:func:`typical_closure`) before it, where the silence is
+    longer than that by ``PAUSE_MARGIN_S``.  Starts only ever move later.  ``samples (k,)``
+    int16 at ``sample_rate``; times in seconds."""
+    from olga.speech import align
+    from olga.speech.tts import Boundary, Segment
+
+    segs = list(segments)
+    starts = {}
+    for w in words:
+        i = next((k for k, s in enumerate(segs) if s.word == w.index), None)
+        if i is not None and segs[i].phoneme in STOPS and segs[i].start == w.start:
+            starts[w.index] = i
+    if not starts:
+        return tuple(segs), tuple(words)
+    times, db = align.energy_db(samples, sample_rate, window=0.005)
+    floor = float(np.percentile(db, 5))
+    closure = typical_closure(samples, sample_rate, segs)
+    moved: dict[int, tuple[float, float]] = {}
+    for i in starts.values():
+        seg = segs[i]
+        after = segs[i + 1] if i + 1 < len(segs) else None
+        if after is None or after.is_pause:
+            continue
+        lo, hi = (int(np.searchsorted(times, t)) for t in (seg.start, after.start + 0.030))
+        sound = db[hi:int(np.searchsorted(times, after.end))]
+        if hi - lo < 3 or sound.size < 3:
+            continue
+        level = float(np.percentile(sound, 90))
+        if level - floor < CONTRAST_DB:
+            continue
+        quiet = db[lo:hi] < max(level - QUIET_DB, floor + FLOOR_MARGIN_DB)
+        run = _longest_run(quiet)
+        if run is None or run[1] >= quiet.size:
+            continue  # no silence, or no burst after it
+        silent, burst = float(times[lo + run[0]]), float(times[lo + run[1]])
+        start = burst - closure
+        if start - silent > PAUSE_MARGIN_S and start < seg.end - 0.010:
+            moved[i] = (silent, start)
+    if not moved:
+        return tuple(segs), tuple(words)
+    out: list = []
+    for i, s in enumerate(segs):
+        if i in moved:
+            silent, start = moved[i]
+            if out and out[-1].is_pause:
+                last = out.pop()
+                out.append(Segment("_", last.start, start, 0, -1, last.raw))
+            else:
+                # the sound before the silence is the previous phone's (a stop's burst, a
+                # vowel's end), the silence a pause
+                if out and silent > s.start:
+                    out[-1] = replace(out[-1], end=silent)
+                out.append(Segment("_", max(silent, s.start), start, 0, -1, "SIL"))
+            s = replace(s, start=start)
+        out.append(s)
+    ends = {s.word: s.end for s in out if s.word >= 0}
+    new_words = tuple(Boundary(w.index, moved[starts[w.index]][1] if starts.get(w.index) in moved
+                               else w.start, ends.get(w.index, w.end), w.text) for w in words)
+    return tuple(out), new_words
+
+
+def _longest_run(mask: np.ndarray) -> tuple[int, int] | None:
+    """``(first, end)`` (end exclusive) of the longest run of True in ``mask (n,) bool``."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+    if not edges.size:
+        return None
+    firsts, ends = edges[::2], edges[1::2]
+    k = int(np.argmax(ends - firsts))
+    return int(firsts[k]), int(ends[k])
+
+
+def typical_closure(samples: np.ndarray, sample_rate: int, segments) -> float:
+    """The median closure (s) of the recording's stops whose silence is seen at both edges
+    (:func:`olga.speech.align.acoustic_landmarks`: after and before a sound), in
+    ``CLOSURE_RANGE_S``; ``CLOSURE_S`` where fewer than 3 are seen.  It follows the speaking
+    rate: eSpeak NG's /p t k b d g/ close for 42-46 ms at 175 wpm, 32-38 at 250, 52-63 at 130,
+    and its word-initial stops after a pause start 46 / 34 / 58 ms before their burst."""
+    from olga.speech import align
+
+    seen = [m.release - m.onset for m in align.acoustic_landmarks(
+        samples, sample_rate, segments, names=tuple(STOPS)) if m.onset_seen and m.release_seen]
+    if len(seen) < 3:
+        return CLOSURE_S
+    lo, hi = CLOSURE_RANGE_S
+    return float(np.clip(np.median(seen), lo, hi))
 
 
 # -- phone decoding ----------------------------------------------------------------------------

@@ -62,6 +62,11 @@ WIDE_BEAMS = {"beam": 1e-48, "pbeam": 1e-48, "wbeam": 7e-29}
 #: put where the waveform has one (at 0.005, the words before 150 ms comma pauses of eSpeak
 #: kept the pause, 120-150 ms too long).
 ALIGN_OPTIONS = {"bestpath": False, "silprob": 0.1}
+#: the free phone loop a forced alignment's words are scored against (``shared("phones",
+#: **LOOP_BEAMS)``; :func:`olga.speech.backends.recorded.word_fit`): narrower beams than the
+#: phone decoding's 1e-20, 29x real time against 17x on the test recordings (CPU), the loop's
+#: scores within a few % of the wide one's
+LOOP_BEAMS = {"beam": 1e-10, "pbeam": 1e-10}
 #: digital silence: frames this far (dB) below the loud ones (98th percentile of the 10 ms
 #: frames' RMS) are no microphone's noise floor (the test recordings' quietest 1 %: -33 to
 #: -49 dB; eSpeak NG: digital zeros; Piper: -85 dB)
