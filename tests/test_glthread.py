@@ -77,3 +77,78 @@ def test_close_with_drop_discards_the_waiting_jobs(gl):
     opener.join()
     assert ran == []
     assert gl.context.is_current()
+
+
+class _Kept:
+    """A writer that keeps the frames it is given (the first pixel of each)."""
+
+    def __init__(self, fail_at: int | None = None):
+        self.first: list[int] = []
+        self.fail_at = fail_at
+
+    def encode_frame(self, frame) -> None:
+        if self.fail_at is not None and len(self.first) == self.fail_at:
+            raise RuntimeError("the writer fell over")
+        self.first.append(int(frame.to_ndarray(format="rgb24")[0, 0, 0]))
+
+
+def _frame(value: int):
+    import av
+
+    frame = av.VideoFrame(16, 16, "rgb24")
+    from olga.render.readback import frame_array
+
+    frame_array(frame)[:] = value
+    return frame
+
+
+def test_frames_put_by_two_threads_out_of_order_are_encoded_in_frame_order():
+    """The two GL threads of the export hand their readbacks to one encoder in any order (and
+    the exporting thread its held frames, None): it encodes them strictly in frame order, a held
+    frame as the one before, and a put far ahead waits instead of piling frames up."""
+    import random
+    import time
+
+    from olga.render.readback import OrderedEncoder
+
+    total = 60
+    held = {k for k in range(total) if k % 7 == 3}
+    writer = _Kept()
+    encoder = OrderedEncoder(writer, ahead=3)
+    most = [0]
+
+    def deal(parity: int) -> None:
+        rng = random.Random(parity)
+        for k in range(parity, total, 2):
+            time.sleep(rng.random() * 0.002)
+            encoder.put(k, None if k in held else _frame(4 * k))
+            most[0] = max(most[0], k - encoder.next)
+
+    threads = [threading.Thread(target=deal, args=(p,)) for p in (1, 0)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    encoder.close(total)
+    want, last = [], 0
+    for k in range(total):
+        last = last if k in held else 4 * k
+        want.append(last)
+    # the yuv420p conversion rounds: each frame's grey is within 3 of what was put
+    assert len(writer.first) == total
+    assert all(abs(got - w) <= 3 for got, w in zip(writer.first, want, strict=True))
+    assert writer.first == sorted(writer.first)  # in frame order
+    assert most[0] <= 3 + 1
+
+
+def test_an_encoder_error_reaches_every_thread_that_puts():
+    from olga.render.readback import OrderedEncoder
+
+    encoder = OrderedEncoder(_Kept(fail_at=2), ahead=2)
+    for k in range(2):
+        encoder.put(k, _frame(10))
+    with pytest.raises(RuntimeError, match="the writer fell over"):
+        for k in range(2, 50):
+            encoder.put(k, _frame(10))
+    with pytest.raises(RuntimeError, match="the writer fell over"):
+        encoder.close(50)

@@ -400,7 +400,7 @@ def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, ex
     from olga import video
     from olga.video import encode
 
-    given: dict[str, list[np.ndarray]] = {"serial": [], "pipelined": []}
+    given: dict[str, list[np.ndarray]] = {"serial": [], "pipelined": [], "one_context": []}
     into = given["serial"]
     real = encode.Mp4Writer.encode_frame
 
@@ -418,12 +418,23 @@ def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, ex
     video.export_mp4(utterance=info["utterance"], tracks=info["tracks"],
                      path=tmp_path / "pipelined.mp4", fps=FPS, width=SIZE[0], height=SIZE[1],
                      character=_character(), progress=False, pipeline=True)
+    into = given["one_context"]
+    one = video.export_mp4(utterance=info["utterance"], tracks=info["tracks"],
+                           path=tmp_path / "one.mp4", fps=FPS, width=SIZE[0], height=SIZE[1],
+                           character=_character(), progress=False, pipeline=True, contexts=1)
     assert exported.extra["pipeline"] is True and serial.extra["pipeline"] is False
+    # by default two GL threads, each with its own context and renderer, take frames in turn
+    assert exported.extra["contexts"] == 2 and one.extra["contexts"] == 1
     assert serial.frames == exported.frames == len(given["serial"]) == len(given["pipelined"])
-    # bit-identical at the encoder's input: the evaluation plan's vertex order depends on the
-    # rig alone (not on time), and both read-back paths give the same pixels
-    assert all(np.array_equal(a, b) for a, b in zip(given["serial"], given["pipelined"],
-                                                    strict=True))
+    # bit-identical at the encoder's input, in frame order (the frames differ from one to the
+    # next: a frame out of place would show): the evaluation plan's vertex order depends on the
+    # rig alone (not on time), and every read-back path gives the same pixels
+    serial_frames = given["serial"]
+    assert sum(not np.array_equal(a, b)
+               for a, b in zip(serial_frames, serial_frames[1:], strict=False)) > 10
+    for name in ("pipelined", "one_context"):
+        assert all(np.array_equal(a, b) for a, b in zip(given["serial"], given[name],
+                                                        strict=True)), name
     frames, _, audio, _ = decoded
     with av.open(str(serial.path)) as c:
         old = np.stack([f.to_ndarray(format="rgb24") for f in c.decode(video=0)])
@@ -464,7 +475,83 @@ def test_an_encoder_error_on_the_thread_reaches_the_caller(tmp_path, monkeypatch
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no temp file left
     import threading
 
-    assert not [t for t in threading.enumerate() if t.name == "olga-encoder"]
+    assert not [t for t in threading.enumerate() if t.name.startswith(("olga-encoder",
+                                                                        "olga-draw"))]
+
+
+def test_an_error_on_either_gl_thread_reaches_the_caller(tmp_path, monkeypatch):
+    """The frames are dealt to two GL threads in turn: a drawing that fails on either one is
+    raised in the caller (not an echo of it from the other thread), nothing is written and
+    every thread of the export stops."""
+    import threading
+
+    from olga import video
+    from olga.render.renderer import Renderer
+
+    real = Renderer.draw
+    for failing in ("olga-draw-0", "olga-draw-1"):
+        seen = []
+
+        def draw(self, *args, failing=failing, seen=seen, **kwargs):
+            name = threading.current_thread().name
+            seen.append(name)
+            if name == failing and seen.count(name) == 3:
+                raise ValueError(f"drawing fell over on {name}")
+            return real(self, *args, **kwargs)
+
+        monkeypatch.setattr(Renderer, "draw", draw)
+        target = tmp_path / "x.mp4"
+        with pytest.raises(ValueError, match=f"drawing fell over on {failing}"):
+            video.export_mp4("a ma pa", target, width=64, height=48, character=_character(),
+                             progress=False)
+        assert {"olga-draw-0", "olga-draw-1"} <= set(seen)  # both threads drew
+        assert not target.exists() and list(tmp_path.iterdir()) == []
+        assert not [t for t in threading.enumerate()
+                    if t.name.startswith(("olga-encoder", "olga-draw"))]
+
+
+def test_one_gl_context_when_a_second_cannot_be_made(tmp_path, monkeypatch, caplog):
+    """A second offscreen context that cannot be made leaves one GL thread (the reason in the
+    log) and the same frames."""
+    from olga import video
+    from olga.render import offscreen
+    from olga.video import encode
+
+    real = offscreen.OffscreenView
+    made = []
+    frames: dict[str, list[np.ndarray]] = {"two": [], "one": []}
+    into = frames["two"]
+    real_encode = encode.Mp4Writer.encode_frame
+
+    def keep(self, frame):  # the yuv420p frames as the encoder gets them (see above)
+        into.append(frame.to_ndarray().copy())
+        real_encode(self, frame)
+
+    monkeypatch.setattr(encode.Mp4Writer, "encode_frame", keep)
+
+    def view(*args, **kwargs):
+        made.append(args)
+        if len(made) == 2:
+            raise RuntimeError("no second EGL context here")
+        return real(*args, **kwargs)
+
+    from olga import speech
+
+    utterance = speech.synthesize("a ma pa")
+    tracks = speech.tracks(utterance)
+    for name in ("two", "one"):
+        made.clear()
+        into = frames[name]
+        if name == "one":
+            monkeypatch.setattr(offscreen, "OffscreenView", view)
+        with caplog.at_level("WARNING", logger="olga.video.render"):
+            info = video.export_mp4(utterance=utterance, tracks=tracks,
+                                    path=tmp_path / f"{name}.mp4", width=64, height=48,
+                                    character=_character(), progress=False)
+        assert info.extra["contexts"] == (2 if name == "two" else 1)
+    assert "no second GL context (RuntimeError: no second EGL context here)" in caplog.text
+    assert len(frames["two"]) == len(frames["one"]) > 10
+    assert all(np.array_equal(a, b) for a, b in zip(frames["two"], frames["one"], strict=True))
 
 
 def test_every_mp4_goes_through_one_commit_or_abort_path(tmp_path):
@@ -490,3 +577,29 @@ def test_every_mp4_goes_through_one_commit_or_abort_path(tmp_path):
         assert c.streams.audio[0].codec_context.sample_rate == 22050
         frames = list(c.decode(video=0))
     assert len(frames) == 25 and frames[0].pts == 0
+
+
+def test_ctrl_c_during_a_two_context_export_leaves_nothing(tmp_path):
+    """Ctrl-C (KeyboardInterrupt on the exporting thread) while both GL threads and the encoder
+    have frames: it reaches the caller, every thread stops, no file is left."""
+    import threading
+
+    from olga import speech
+    from olga.speech.speaker import say_utterance
+    from olga.video import manual_session, render_session
+
+    utterance = speech.synthesize("a ma pa")
+    session = manual_session(_character(), FPS)
+    say_utterance(session, utterance, speech.tracks(utterance), "rules")
+
+    def interrupt(_session, k):
+        if k == 9:
+            raise KeyboardInterrupt
+
+    target = tmp_path / "x.mp4"
+    with pytest.raises(KeyboardInterrupt):
+        render_session(session, target, duration=2.0, fps=FPS, width=64, height=48,
+                       progress=False, before_frame=interrupt)
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+    assert not [t for t in threading.enumerate()
+                if t.name.startswith(("olga-encoder", "olga-draw"))]

@@ -26,12 +26,16 @@ import ctypes
 import queue
 import threading
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from OpenGL import GL
 from OpenGL.raw.GL.VERSION.GL_1_0 import glReadPixels as _read_pixels
 
 from olga.errors import OlgaError
+
+if TYPE_CHECKING:
+    import av
 
 _STOP = object()
 
@@ -220,3 +224,97 @@ class FramePipeline:
                         return
                 except queue.Empty:
                     return
+
+
+class OrderedEncoder:
+    """One encoder thread fed by several GL threads: :meth:`put` ``(k, frame)`` in any order,
+    the frames are converted and encoded strictly in the order of ``k`` (``frame`` None: frame
+    ``k`` is the picture of frame ``k - 1`` again, a held pose).
+
+    A put waits while ``k`` is more than ``ahead`` frames past the next one to encode (the
+    memory of frames in flight is bounded; the frame the encoder waits for never waits).  An
+    error on the encoder thread is raised by the next :meth:`put` or :meth:`close`, in any
+    thread; :meth:`abort` (or an error) makes waiting puts raise."""
+
+    def __init__(self, writer, ahead: int = 4):
+        self.writer = writer
+        self.ahead = max(int(ahead), 1)
+        self.next = 0  # the next frame to encode
+        self._frames: dict[int, av.VideoFrame | None] = {}
+        self._last: av.VideoFrame | None = None
+        self._cv = threading.Condition()
+        self._stopping = False  # close(): encode what is put, then stop
+        self._aborted = False
+        self._error: BaseException | None = None
+        self.ms = {"queue_wait": 0.0, "convert": 0.0, "encode": 0.0}
+        self._thread = threading.Thread(target=self._loop, name="olga-encoder", daemon=True)
+        self._thread.start()
+
+    def put(self, k: int, frame: av.VideoFrame | None) -> None:
+        t0 = time.perf_counter()
+        with self._cv:
+            while True:
+                self._check()
+                if k - self.next <= self.ahead:
+                    break
+                self._cv.wait(0.2)
+            self._frames[int(k)] = frame
+            self._cv.notify_all()
+        self.ms["queue_wait"] += (time.perf_counter() - t0) * 1000.0
+
+    def close(self, total: int) -> None:
+        """Encode frames up to ``total`` (all of them must have been put), stop the thread."""
+        with self._cv:
+            while self.next < total and self._error is None and self._thread.is_alive():
+                self._cv.wait(0.2)
+            self._stopping = True
+            self._cv.notify_all()
+        self._thread.join()
+        with self._cv:
+            self._check()
+            if self.next != total:
+                raise RuntimeError(f"the encoder stopped at frame {self.next} of {total}")
+
+    def abort(self) -> None:
+        """Stop without encoding the rest; waiting puts raise."""
+        with self._cv:
+            self._aborted = True
+            self._frames.clear()
+            self._cv.notify_all()
+        self._thread.join()
+
+    def _check(self) -> None:  # with the lock held
+        if self._error is not None:
+            raise self._error
+        if self._aborted:
+            raise RuntimeError("the export was stopped")
+
+    def _loop(self) -> None:
+        clock = time.perf_counter
+        try:
+            while True:
+                with self._cv:
+                    while self.next not in self._frames:
+                        if self._aborted or self._stopping:
+                            return
+                        self._cv.wait(0.2)
+                    frame = self._frames.pop(self.next)
+                if frame is None:
+                    if self._last is None:
+                        raise OlgaError("a held frame before any frame was drawn")
+                    frame = self._last
+                t0 = clock()
+                yuv = frame.reformat(format="yuv420p")
+                t1 = clock()
+                self.writer.encode_frame(yuv)
+                t2 = clock()
+                self.ms["convert"] += (t1 - t0) * 1000.0
+                self.ms["encode"] += (t2 - t1) * 1000.0
+                self._last = frame
+                with self._cv:
+                    self.next += 1
+                    self._cv.notify_all()
+        except BaseException as exc:  # noqa: BLE001 - raised in the producers
+            with self._cv:
+                self._error = exc
+                self._cv.notify_all()

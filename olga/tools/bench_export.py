@@ -1,14 +1,16 @@
 """``olga bench export [--json]``: text to MP4, the pipelined exporter against the serial one.
 
 The sentence of ``olga bench speech`` (20 words, about 5.8 s) is synthesised once and exported
-twice with the default character, 640 x 480 at 25 fps, in one run: by the serial path
+three times with the default character, 640 x 480 at 25 fps, in one run: by the serial path
 (``render_session(pipeline=False)``: the whole picture drawn, read back, converted and encoded
 one frame after the other, as before issue 16) and by the pipelined one (the drawing on a GL
-thread while the next frame is ticked, only what changed drawn again, pixel-pack buffers, an
-encoder thread).  For each: ``wall_s``, the process's
+threads while the next frame is ticked: two offscreen contexts taking the frames in turn, only
+what changed drawn again, pixel-pack buffers, an encoder thread), then by the pipelined one with
+one GL context (``one_context``, the pipeline before 24 Dec).  For each: ``wall_s``, the process's
 ``cpu_s``, ``realtime_factor`` (``audio_s / wall_s``), ``fps`` (frames per wall-clock second)
 and ``stages_ms`` per frame (``thread_*`` ran on the encoder thread, beside the others).  Then
-the two MP4s are decoded and their frames compared (``pixel_difference``), and the load
+the MP4s are decoded and their frames compared with the serial one's (``pixel_difference``,
+``pixel_difference_one_context``), and the load
 average is given: the figures are wall-clock.  Targets: at least 2x real time, same pixels.
 """
 
@@ -47,12 +49,16 @@ def run(as_json: bool = False, character=None) -> dict:
               "cores": os.cpu_count()}
     with tempfile.TemporaryDirectory(prefix="olga-bench-") as folder:
         paths = {}
-        for name, pipeline in (("serial", False), ("pipelined", True)):
+        # the serial baseline, the pipelined export (two GL contexts taking frames in turn) and
+        # the same with one GL context (the pipeline before 24 Dec), one after the other
+        runs = (("serial", False, 1), ("pipelined", True, 2), ("one_context", True, 1))
+        for name, pipeline, contexts in runs:
             path = Path(folder) / f"{name}.mp4"
             c0, t0 = time.process_time(), time.perf_counter()
             info = video.export_mp4(utterance=utterance, tracks=tracks, path=path, fps=FPS,
                                     width=SIZE[0], height=SIZE[1], progress=False,
-                                    pipeline=pipeline, character=character)
+                                    pipeline=pipeline, contexts=contexts,
+                                    character=character)
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0
             stages = {k: round(v / info.frames, 3) for k, v in info.extra["stages_ms"].items()}
@@ -62,39 +68,47 @@ def run(as_json: bool = False, character=None) -> dict:
                             "stages_ms": stages}
             if "drawn_share" in info.extra:  # only what changed is drawn again
                 result[name]["drawn_share"] = info.extra["drawn_share"]
+            if "contexts" in info.extra:
+                result[name]["contexts"] = info.extra["contexts"]
             result["load_average"].append(round(os.getloadavg()[0], 2))
             paths[name] = path
-        a, b = _frames(paths["serial"]), _frames(paths["pipelined"])
-        d = np.abs(a.astype(np.int16) - b.astype(np.int16)) if a.shape == b.shape else None
-        result["pixel_difference"] = (
-            {"max": int(d.max()), "mean": round(float(d.mean()), 6), "frames": len(a)}
-            if d is not None else {"error": f"frame arrays differ: {a.shape} vs {b.shape}"})
+        a = _frames(paths["serial"])
+        for name, key in (("pipelined", "pixel_difference"),
+                          ("one_context", "pixel_difference_one_context")):
+            b = _frames(paths[name])
+            d = np.abs(a.astype(np.int16) - b.astype(np.int16)) if a.shape == b.shape else None
+            result[key] = (
+                {"max": int(d.max()), "mean": round(float(d.mean()), 6), "frames": len(a)}
+                if d is not None else {"error": f"frame arrays differ: {a.shape} vs {b.shape}"})
     new, old = result["pipelined"], result["serial"]
     for key in ("wall_s", "realtime_factor", "fps", "frames", "stages_ms"):  # the headline
         result[key] = new[key]
     result["speedup"] = round(old["wall_s"] / new["wall_s"], 3)
     result["cpu_ratio"] = round(new["cpu_s"] / old["cpu_s"], 3)
+    result["speedup_one_context"] = round(old["wall_s"] / result["one_context"]["wall_s"], 3)
     result["target_realtime_factor"] = TARGET_REALTIME
     if not as_json:
         print(f"export: {audio_s:.2f} s of speech ({len(SENTENCE_20.split())} words) -> MP4 "
               f"{SIZE[0]}x{SIZE[1]} at {FPS:g} fps, {new['frames']} frames, "
               f"{'default character' if character is None else character.name}")
-        for name in ("serial", "pipelined"):
+        for name in ("serial", "pipelined", "one_context"):
             r = result[name]
             per_frame = ", ".join(f"{k} {v:.1f}" for k, v in r["stages_ms"].items())
-            print(f"  {name:<10} {r['wall_s']:7.2f} s wall ({r['cpu_s']:.2f} s CPU)  "
+            print(f"  {name:<11} {r['wall_s']:7.2f} s wall ({r['cpu_s']:.2f} s CPU)  "
                   f"{r['realtime_factor']:5.2f}x real time  {r['fps']:6.1f} frames/s")
             print(f"             per frame, ms: {per_frame}")
         pd = result["pixel_difference"]
         verdict = "meets" if new["realtime_factor"] >= TARGET_REALTIME else "misses"
         print(f"  pipelined / serial: {result['speedup']:.2f}x wall, "
               f"{result['cpu_ratio']:.2f} of the CPU; {verdict} the "
-              f"{TARGET_REALTIME:g}x real-time target")
+              f"{TARGET_REALTIME:g}x real-time target ({new.get('contexts', 1)} GL contexts; "
+              f"one context: {result['speedup_one_context']:.2f}x)")
         if "drawn_share" in new:
             print(f"  pipelined: {100 * new['drawn_share']:.0f} % of the view drawn per frame "
                   "(only what changed); the serial path draws it all")
         print(f"  decoded frames, serial vs pipelined: max difference {pd.get('max')}, mean "
-              f"{pd.get('mean')} over {pd.get('frames')} frames")
+              f"{pd.get('mean')} over {pd.get('frames')} frames; serial vs one context: max "
+              f"{result['pixel_difference_one_context'].get('max')}")
         print(f"  load average {' -> '.join(f'{x:.2f}' for x in result['load_average'])} on "
               f"{result['cores']} cores")
     return result

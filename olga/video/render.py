@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import logging
 import math
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -24,6 +26,8 @@ from olga.video.encode import Mp4Output
 from olga.video.frames import DEFAULT_FPS, DEFAULT_LIMIT, SessionFrames, check_fps, frame_count
 from olga.video.progress import Progress, want_progress
 from olga.video.studio import current as current_studio
+
+_log = logging.getLogger(__name__)
 
 DEFAULT_SIZE = (640, 480)
 
@@ -103,7 +107,7 @@ def render_session(session, path, *, soundtrack=None,
                    duration: float | None = None, fps: float = DEFAULT_FPS,
                    width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1], camera=None,
                    progress: bool | None = None, limit: float = DEFAULT_LIMIT,
-                   before_frame=None, pipeline: bool = True) -> VideoInfo:
+                   before_frame=None, pipeline: bool = True, contexts: int = 2) -> VideoInfo:
     """Render ``session`` (on a :class:`ManualClock` at 0, as made by ``manual_session``)
     into an MP4 at ``path``, with ``soundtrack`` (an ``olga.video.Soundtrack``) as its audio.
 
@@ -114,7 +118,10 @@ def render_session(session, path, *, soundtrack=None,
     ``pipeline``: read back through pixel-pack buffers and encode on a thread while the next
     frame is drawn (:class:`olga.render.readback.FramePipeline`); False runs the stages one
     after the other (:func:`frame_images`; the baseline of ``olga bench export``; the same
-    pixels).  Returns a :class:`VideoInfo`; ``extra["stages_ms"]`` has the time per stage.
+    pixels).  ``contexts``: GL threads of the pipelined path, each with its own offscreen
+    context and renderer, taking the frames in turn (1: one GL thread; a second context that
+    cannot be made leaves one, with the reason in the log).  Returns a
+    :class:`VideoInfo`; ``extra["stages_ms"]`` has the time per stage.
     """
     path = check_output(path)
     fps = check_fps(fps)
@@ -155,7 +162,8 @@ def render_session(session, path, *, soundtrack=None,
                     bar.update(k + 1)
 
             if pipeline:
-                _pipelined(frames, renderer, view, camera_of, mp4.writer, stages, shown)
+                _pipelined(frames, renderer, view, camera_of, mp4.writer, stages, shown,
+                           contexts=contexts)
             else:
                 _serial(frames, renderer, view, camera_of, mp4, stages, shown)
             if bar is not None:
@@ -182,10 +190,13 @@ def render_session(session, path, *, soundtrack=None,
     info = VideoInfo(path, frames.count, fps, width, height, video_duration, audio_duration,
                      sound_end, rate, time.perf_counter() - started, path.stat().st_size)
     drawn_area = stages.pop("drawn_area", None)
+    used_contexts = stages.pop("contexts", None)
     info.extra["stages_ms"] = {name: round(1000.0 * sec, 1) for name, sec in stages.items()}
     if drawn_area is not None:  # the mean share of the view drawn again, per frame
         info.extra["drawn_share"] = round(drawn_area / max(frames.count, 1), 3)
     info.extra["pipeline"] = bool(pipeline)
+    if used_contexts is not None:  # the GL contexts (threads) the frames were drawn with
+        info.extra["contexts"] = int(used_contexts)
     return info
 
 
@@ -208,81 +219,221 @@ def _serial(frames, renderer, view, camera_of, mp4, stages, shown) -> None:
         shown(k)
 
 
-def _pipelined(frames, renderer, view, camera_of, writer, stages, shown) -> None:
+def _second_slot(view, character, studio):
+    """``(view, renderer)`` of a second offscreen context of ``view``'s size (the ``studio``'s
+    second stage if there is one), or None with the reason in the log (the export then draws
+    with one GL thread).  Leaves ``view`` current."""
+    from olga.render import offscreen
+    from olga.render.renderer import Renderer
+
+    other = None
+    width, height = view.framebuffer.width, view.framebuffer.height
+    try:
+        if studio is not None:
+            return studio.stage(character, width, height, slot=1)
+        other = offscreen.OffscreenView(width, height)
+        return other, Renderer(character)
+    except Exception as exc:  # noqa: BLE001 - the export goes on with one context
+        _log.warning("video export: no second GL context (%s: %s); drawing with one",
+                     type(exc).__name__, exc)
+        if other is not None:
+            with contextlib.suppress(Exception):
+                other.release()
+        return None
+    finally:
+        view.make_current()
+
+
+class _Stopped(RuntimeError):
+    """Another GL thread of the export failed (its error is the one raised)."""
+
+
+class _Turns:
+    """The order the GL threads issue their frames' drawing in: drawn frame ``d`` is issued
+    after drawn frame ``d - 1`` (each context then rasterises while the other one issues)."""
+
+    def __init__(self) -> None:
+        self.issued = -1
+        self.error: BaseException | None = None  # the first error of a GL thread
+        self.stopped = False
+        self.cv = threading.Condition()
+
+    def wait(self, d: int) -> None:
+        with self.cv:
+            while self.issued != d - 1:
+                if self.stopped:
+                    raise _Stopped("the export was stopped")
+                self.cv.wait(0.2)
+
+    def done(self, d: int) -> None:
+        with self.cv:
+            self.issued = d
+            self.cv.notify_all()
+
+    def stop(self, error: BaseException | None = None) -> None:
+        with self.cv:
+            if error is not None and self.error is None and not isinstance(error, _Stopped):
+                self.error = error
+            self.stopped = True
+            self.cv.notify_all()
+
+
+def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
+               contexts: int = 2) -> None:
     """The frame loop of :func:`frame_images` with the stages of consecutive frames overlapped:
-    this thread ticks the session, deforms and computes the normals of frame k+1 while a GL
-    thread (:class:`olga.render.glthread.GLThread`, the view's context current there) uploads,
-    draws and rasterises frame k and reads it back, and frame k-1 is encoded on the encoder
-    thread (:class:`olga.render.readback.FramePipeline`).  ``stages``: seconds per stage on
-    this thread (``tick``, ``normals``, ``handoff``: waiting for the GL thread to take the
-    frame), on the GL thread (``upload``, ``draw`` (with the rasterising: ``readback`` and
-    ``copy`` are parts of it), ``queue_wait``) and on the encoder thread (``thread_*``);
-    ``drawn_area``: the shares of the view drawn, summed (only what changed is drawn again:
-    ``Renderer.draw(changes_only=True)``)."""
+    this thread ticks the session, deforms and computes the normals of frame k+1 while GL
+    threads (:class:`olga.render.glthread.GLThread`, ``contexts`` of them, 2 by default: each
+    with its own offscreen context, :class:`~olga.render.renderer.Renderer` and kept picture)
+    upload, draw, rasterise and read back the frames dealt to them in turn, and an encoder
+    thread (:class:`olga.render.readback.OrderedEncoder`) encodes them strictly in frame order.
+    llvmpipe finishes every scene queued in a context before one of its pictures is read back,
+    so one context cannot issue frame k+1 while it rasterises frame k; two can (docs/rendering.md).
+    Each renderer draws again only what changed since its own last picture
+    (``Renderer.draw(changes_only=True)``): the same pixels as the serial path.  A second
+    context that cannot be made leaves one (the reason in the log).
+
+    ``stages``: seconds per stage on this thread (``tick``, ``normals``, ``handoff``: waiting
+    for a GL thread to take the frame), summed over the GL threads (``upload``, ``turn_wait``,
+    ``draw`` (with the rasterising: ``readback`` and ``copy`` are parts of it)) and on the
+    encoder thread (``thread_convert``, ``thread_encode``); ``queue_wait``: the puts waiting
+    for the encoder; ``drawn_area``: the shares of the view drawn, summed."""
+    import av
+    from OpenGL import GL
+
     from olga.render.glthread import GLThread
-    from olga.render.readback import FramePipeline
+    from olga.render.readback import OrderedEncoder, PixelPackRing, frame_array
 
     clock = time.perf_counter
     character = frames.session.require_character()
     stages.update(tick=0.0, normals=0.0, handoff=0.0)
-    gl_ms = {"upload": 0.0, "draw": 0.0, "drawn_area": 0.0}
+    gl_ms = {"upload": 0.0, "turn_wait": 0.0, "draw": 0.0, "readback": 0.0, "copy": 0.0,
+             "drawn_area": 0.0}
+    slots = [(view, renderer)]
+    studio = current_studio()  # it keeps the second view and renderer too
+    if contexts > 1:
+        extra = _second_slot(view, character, studio)
+        if extra is not None:
+            slots.append(extra)
+    n = len(slots)
+    stages["contexts"] = float(n)
+    turns = _Turns()
+    encoder = OrderedEncoder(writer, ahead=2 * n + 2)
+    width, height = view.framebuffer.width, view.framebuffer.height
+    rings: list[PixelPackRing | None] = [None] * n
+    kept = [False] * n  # slot i's framebuffer holds its renderer's last picture
 
-    kept = [False]  # the framebuffer holds the renderer's last picture
-
-    def draw(vertices, normals, cam) -> None:
-        t0 = clock()
-        if vertices is not None:
-            renderer.update(vertices, normals)
-        t1 = clock()
-        fb = view.framebuffer
-        fb.bind()
-        # only what moved is drawn again (the mouth, while she speaks): the same pixels
-        rect = renderer.draw(cam, fb.width, fb.height, keep_picture=True,
-                             changes_only=kept[0])
-        kept[0] = True
-        if rect is not None:
-            fb.resolve(rect)
-        pipe.submit()
-        area = rect[2] * rect[3] if rect is not None else 0
-        gl_ms["upload"] += t1 - t0
-        gl_ms["draw"] += clock() - t1
-        gl_ms["drawn_area"] += area / (fb.width * fb.height)
-
-    with GLThread(view.context) as gl:
-        pipe = gl.call(lambda: FramePipeline(writer, view.framebuffer))
+    def draw(i: int, d: int, k: int, vertices, normals, cam) -> None:
         try:
-            last_vertices, last_view, drawn = None, None, False
-            t_tick = clock()
-            for k, _t, vertices in frames:
-                t0 = clock()
-                stages["tick"] += t0 - t_tick
-                cam = camera_of()
-                view_key = (id(cam), repr(cam.as_dict()))
-                if vertices is not last_vertices or view_key != last_view or not drawn:
-                    fresh = vertices is not last_vertices
-                    normals = character.normals(vertices) if fresh else None
-                    t1 = clock()
-                    # the camera as it is now: the session may move it while this frame is drawn
-                    gl.submit(functools.partial(draw, vertices if fresh else None, normals,
-                                                cam.copy()))
-                    stages["normals"] += t1 - t0
-                    stages["handoff"] += clock() - t1
-                    last_vertices, last_view, drawn = vertices, view_key, True
-                else:
-                    gl.submit(pipe.repeat)  # a held pose: the last image again
-                shown(k)
-                t_tick = clock()
+            slot_view, slot_renderer = slots[i]
             t0 = clock()
-            gl.call(pipe.close)
-            stages["drain"] = clock() - t0
-        except BaseException:
+            if vertices is not None:
+                slot_renderer.update(vertices, normals)
+            t1 = clock()
+            turns.wait(d)
+            t2 = clock()
+            fb = slot_view.framebuffer
+            fb.bind()
+            # only what moved since this renderer's last picture is drawn again: the same pixels
+            rect = slot_renderer.draw(cam, fb.width, fb.height, keep_picture=True,
+                                      changes_only=kept[i])
+            kept[i] = True
+            GL.glFlush()  # issued: the other context may draw the next frame
+            turns.done(d)
+            if rect is not None:
+                fb.resolve(rect)
+            ring = rings[i]
+            if ring is None:
+                ring = rings[i] = PixelPackRing(width, height, 1)
+            t3 = clock()
+            ring.read(0, fb.resolve_fbo)
+            frame = av.VideoFrame(width, height, "rgb24")
+            t4 = clock()
+            ring.copy_flipped(0, frame_array(frame))  # waits for the rasterising
+            t5 = clock()
+            encoder.put(k, frame)
+            area = rect[2] * rect[3] if rect is not None else 0
+            gl_ms["upload"] += t1 - t0
+            gl_ms["turn_wait"] += t2 - t1
+            gl_ms["draw"] += t5 - t2
+            gl_ms["readback"] += t4 - t3
+            gl_ms["copy"] += t5 - t4
+            gl_ms["drawn_area"] += area / (fb.width * fb.height)
+        except BaseException as exc:
+            turns.stop(exc)
+            raise
+
+    def release_rings(i: int) -> None:
+        ring, rings[i] = rings[i], None
+        if ring is not None:
+            ring.release()
+
+    threads: list[GLThread] = []
+    try:
+        for i, (slot_view, _) in enumerate(slots):
+            threads.append(GLThread(slot_view.context, name=f"olga-draw-{i}"))
+        last_vertices, last_view, drawn = None, None, 0
+        held: list = [None] * n  # the vertices slot i's renderer has
+        normals_of: tuple = (None, None)  # the last vertices whose normals were computed
+        t_tick = clock()
+        for k, _t, vertices in frames:
+            t0 = clock()
+            stages["tick"] += t0 - t_tick
+            cam = camera_of()
+            view_key = (id(cam), repr(cam.as_dict()))
+            if vertices is not last_vertices or view_key != last_view or not drawn:
+                i = drawn % n  # frames dealt to the GL threads in turn
+                fresh = vertices is not held[i]
+                normals = None
+                if fresh:
+                    if normals_of[0] is not vertices:
+                        normals_of = (vertices, character.normals(vertices))
+                    normals = normals_of[1]
+                t1 = clock()
+                # the camera as it is now: the session may move it while this frame is drawn
+                threads[i].submit(functools.partial(draw, i, drawn, k,
+                                                    vertices if fresh else None, normals,
+                                                    cam.copy()))
+                stages["normals"] += t1 - t0
+                stages["handoff"] += clock() - t1
+                held[i] = vertices
+                last_vertices, last_view, drawn = vertices, view_key, drawn + 1
+            else:
+                encoder.put(k, None)  # a held pose: the last picture again
+            shown(k)
+            t_tick = clock()
+        t0 = clock()
+        for i, gl in enumerate(threads):
+            gl.call(functools.partial(release_rings, i))
+        encoder.close(frames.count)
+        stages["drain"] = clock() - t0
+        for gl in reversed(threads):
+            gl.close()
+    except BaseException as exc:
+        turns.stop(exc)
+        with contextlib.suppress(BaseException):
+            encoder.abort()
+        for gl in reversed(threads):
             with contextlib.suppress(BaseException):
                 gl.close(drop=True)
-                pipe.abort()  # the context is current here again
-            raise
-    stages.update(gl_ms)  # drawn_area: the shares of the view drawn, summed over the frames
-    for name, ms in pipe.ms.items():  # readback and copy on the GL thread; convert, encode
-        stages[name if name not in ("convert", "encode") else f"thread_{name}"] = ms / 1000.0
+        if isinstance(exc, RuntimeError) and turns.error is not None:
+            raise turns.error from None  # the GL thread's own error, not its echo
+        raise
+    finally:
+        for i in range(n):
+            if rings[i] is not None:
+                with contextlib.suppress(Exception):
+                    slots[i][0].make_current()
+                    release_rings(i)
+        for extra_view, extra_renderer in slots[1:] if studio is None else ():
+            with contextlib.suppress(Exception):
+                extra_view.make_current()
+                extra_renderer.release()
+            with contextlib.suppress(Exception):
+                extra_view.release()
+        view.make_current()
+    stages.update(gl_ms)  # summed over the GL threads
+    for name, ms in encoder.ms.items():
+        stages[name if name == "queue_wait" else f"thread_{name}"] = ms / 1000.0
 
 
 def render_still(path, image: np.ndarray, duration: float, *, soundtrack=None,

@@ -14,7 +14,8 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS,
                width: int = DEFAULT_SIZE[0], height: int = DEFAULT_SIZE[1], character=None, voice: str = "en", rate: int = 175,
                pitch: int = 50, model: str = "rules", ssml: bool = False, utterance=None,
                tracks=None, camera: str | object = "face", progress: bool | None = None,
-               session=None, setup=None, tail: float = 0.0, pipeline: bool = True) -> VideoInfo:
+               session=None, setup=None, tail: float = 0.0, pipeline: bool = True,
+               contexts: int = 2) -> VideoInfo:
     """Say ``text`` into an MP4 at ``path``: synthesis, co-articulation, offscreen rendering.
 
     ``character``: a file name or Character (default: the best available); ``voice``, ``rate``,
@@ -23,7 +24,7 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS,
     ``camera``: a preset name ("face", "body") or a Camera.  ``session``: a prepared manual
     session to speak in (else one is made); ``setup(session)`` runs before the speech starts
     (to pose the face or start gestures).  ``tail``: extra seconds of picture after the end.
-    ``pipeline``: see :func:`olga.video.render.render_session`.  Returns a :class:`VideoInfo`.
+    ``pipeline``, ``contexts``: see :func:`olga.video.render.render_session`.  Returns a :class:`VideoInfo`.
     """
     from olga import speech
     from olga.speech.speaker import say_utterance
@@ -57,6 +58,6 @@ def export_mp4(text: str | None = None, path=None, *, fps: float = DEFAULT_FPS,
         duration = max(utterance.duration, motion_end(session)) + float(tail)
     info = render_session(session, path, soundtrack=soundtrack, duration=duration, fps=fps,
                           width=width, height=height, camera=cam, progress=progress,
-                          pipeline=pipeline)
+                          pipeline=pipeline, contexts=contexts)
     info.extra.update(utterance=utterance, tracks=tracks, camera=cam)
     return info

@@ -52,6 +52,7 @@ class Studio:
         #: id(character) -> (character, Renderer)
         self._renderers: OrderedDict[int, tuple[Any, Any]] = OrderedDict()
         self._view: Any = None
+        self._second: Studio | None = None  # the view and renderers of the second GL thread
         self._tokens: list[contextvars.Token] = []
         #: how often each thing was made (for tests and the benchmark's report)
         self.made = {"characters": 0, "views": 0, "renderers": 0}
@@ -85,14 +86,21 @@ class Studio:
 
     def _drop_character(self, key) -> None:
         character = self._characters.pop(key)
-        entry = self._renderers.pop(id(character), None)
-        if entry is not None:
-            self._release_renderer(entry[1])
+        for studio in (self, self._second):
+            entry = studio._renderers.pop(id(character), None) if studio is not None else None
+            if entry is not None and studio is not None:
+                studio._release_renderer(entry[1])
 
-    def stage(self, character, width: int, height: int) -> tuple[Any, Any]:
+    def stage(self, character, width: int, height: int, slot: int = 0) -> tuple[Any, Any]:
         """``(view, renderer)``: the studio's offscreen view at ``width x height``, current,
-        and its renderer of ``character`` (made on first use)."""
+        and its renderer of ``character`` (made on first use).  ``slot`` 1: those of the
+        export's second GL thread (its own context; :func:`olga.video.render.render_session`)."""
         from olga.render import offscreen
+
+        if slot:
+            if self._second is None:
+                self._second = Studio(self.keep)
+            return self._second.stage(character, width, height)
 
         if self._view is None:
             self._view = offscreen.OffscreenView(width, height)
@@ -120,6 +128,9 @@ class Studio:
 
     def spoil(self) -> None:
         """Release the GL objects (after an export failed half-way); the characters stay."""
+        second, self._second = self._second, None
+        if second is not None:
+            second.spoil()
         view, self._view = self._view, None
         renderers, self._renderers = self._renderers, OrderedDict()
         if view is None:
