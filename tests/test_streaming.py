@@ -262,22 +262,55 @@ def test_memory_is_bounded_by_a_sentence_not_the_text():
     assert grow[40] < 2.0 * grow[8] + 8.0, (runs, grow)
 
 
+def _ending_just_after_a_track_sample(utterances, fps: float) -> list:
+    """``utterances`` with silence added to the last so that the sound ends 4 ms after a
+    sample of the tracks' 200 Hz grid at which, one fade (0.1 s) later, a frame of ``fps``
+    starts: the motion then ends on that frame and the sound + the fade just after it.  Which
+    side of a frame the end falls on changes from run to run otherwise: eSpeak's output for
+    one text differs by a few hundred samples with what the process synthesised before."""
+    from dataclasses import replace
+
+    from olga.anim.mixer import TRACK_FADE
+
+    *first, last = utterances
+    rate = last.sample_rate
+    have = sum(len(u.samples) for u in utterances) / rate
+    frame = 1.0 / fps
+    m = int(np.ceil((have + TRACK_FADE) / frame))  # the first frame at or after the sound + fade
+    end = m * frame - TRACK_FADE + 0.004
+    pad = int(round(end * rate)) - sum(len(u.samples) for u in utterances)
+    assert pad >= 0
+    silence = np.zeros(pad, last.samples.dtype)
+    return [*first, replace(last, samples=np.concatenate([last.samples, silence]))]
+
+
 @pytest.mark.gl
-def test_a_streamed_mp4_has_the_frames_and_sound_of_the_whole_export(parts, tmp_path, gl):
+@pytest.mark.parametrize("ending", ["as synthesised", "just after a track sample"])
+def test_a_streamed_mp4_has_the_frames_and_sound_of_the_whole_export(parts, tmp_path, gl,
+                                                                     ending):
+    """The streamed MP4 (two GL threads drawing the frames in turn, as the whole export) has
+    the frames and the sound of the whole-text export, and the frames the timing contract
+    asks for: until the sound has ended and the motion faded out after the tracks' last
+    sample (frame_count(max(sound end, last track sample + fade)))."""
     import av
 
     from olga import video
+    from olga.anim.mixer import TRACK_FADE
     from olga.video.streamed import Mp4Stream
 
-    few = list(streaming.TrackStream().parts(p.utterance for p in parts[:2]))
+    utterances = [p.utterance for p in parts[:2]]
+    if ending != "as synthesised":
+        utterances = _ending_just_after_a_track_sample(utterances, 25)
+    few = list(streaming.TrackStream().parts(utterances))
     sink = Mp4Stream(tmp_path / "s.mp4", fps=25, width=96, height=72)
     for p in few:
         sink.add(p)
     assert not (tmp_path / "s.mp4").exists()
     sink.close()
     utterance, tracks = streaming.collect(few)
-    video.export_mp4(path=tmp_path / "w.mp4", utterance=utterance, tracks=tracks, fps=25,
-                     width=96, height=72)
+    whole = video.export_mp4(path=tmp_path / "w.mp4", utterance=utterance, tracks=tracks,
+                             fps=25, width=96, height=72)
+    assert whole.extra["contexts"] == 2
 
     def decoded(path):
         with av.open(str(path)) as f:
@@ -288,7 +321,12 @@ def test_a_streamed_mp4_has_the_frames_and_sound_of_the_whole_export(parts, tmp_
 
     fs, ss = decoded(tmp_path / "s.mp4")
     fw, sw = decoded(tmp_path / "w.mp4")
-    assert fs.shape == fw.shape and fs.shape[0] == video.frame_count(utterance.duration + 0.1, 25)
+    motion_end = max(track.end for track in tracks.values()) + TRACK_FADE
+    due = video.frame_count(max(utterance.duration, motion_end), 25)
+    assert fs.shape == fw.shape and fs.shape[0] == whole.frames == sink.frames == due
+    if ending != "as synthesised":  # the case where "sound end + fade" is one frame too many
+        assert max(track.end for track in tracks.values()) < utterance.duration
+        assert video.frame_count(utterance.duration + TRACK_FADE, 25) == due + 1
     # the same pixels (in a process that rendered other characters first, llvmpipe may round
     # a few edge pixels differently between any two exports: tests/test_video.py sees it too)
     same = np.mean(fs == fw)

@@ -1,31 +1,31 @@
-"""Reading frames back for video: pixel-pack buffers and an encoder thread.
+"""Reading frames back for video: pixel-pack buffers, the GL side of an export's contexts
+and one encoder thread.
 
 The export loop used to do, per frame and in turn: draw, ``glReadPixels`` into a new bytes
 object, a flipped copy, a copy into a PyAV frame (``from_ndarray`` copies twice), the colour
-conversion and the H.264 encoding.  :class:`FramePipeline` overlaps them:
+conversion and the H.264 encoding.  The pipelined export (``olga.video.render``) overlaps them:
 
-- **Pixel-pack buffers.**  Frame ``k`` is read into pixel-pack buffer ``k % 2``
-  (``glReadPixels`` into a bound ``GL_PIXEL_PACK_BUFFER`` returns at once on hardware); the
-  buffer of frame ``k - 1`` is mapped and copied, flipped to top-row-first, straight into the
-  plane of a new ``av.VideoFrame``: one copy per frame.  So the GPU renders frame ``k`` while
-  frame ``k - 1`` is read.
-- **An encoder thread** takes the filled frames from a short queue and does the colour
-  conversion (swscale) and the encoding (libx264) and muxing; PyAV releases the GIL for both,
-  so they run while the main thread ticks the session, deforms and draws the next frame.
+- **Pixel-pack buffers** (:class:`PixelPackRing`): the picture is read into a bound
+  ``GL_PIXEL_PACK_BUFFER``, mapped and copied, flipped to top-row-first, straight into the
+  plane of a new ``av.VideoFrame``: one copy per frame.
+- **Contexts taking turns** (:class:`ExportSlot`): each GL thread of the export has its own
+  offscreen context, renderer, kept picture and pixel-pack buffer; it draws the frames dealt
+  to it, only what moved since its own last picture.
+- **One encoder thread** (:class:`OrderedEncoder`) takes the filled frames from any GL thread
+  and does the colour conversion (swscale), the encoding (libx264) and the muxing strictly in
+  frame order; PyAV releases the GIL for both, so they run while the other threads tick the
+  session, deform and draw the next frames.
 
 The pixels are those of :meth:`olga.render.renderer.Framebuffer.read` (``tests/test_video.py``
-compares the frames with the serial path).  Stage times are kept in :attr:`FramePipeline.ms`.
-
-Needs the GL context current on the calling thread for :meth:`submit` and :meth:`close`
-(GL calls stay on that thread; the encoder thread never touches GL).
+compares the frames with the serial path).  The encoder thread never touches GL.
 """
 
 from __future__ import annotations
 
 import ctypes
-import queue
 import threading
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +37,6 @@ from olga.errors import OlgaError
 if TYPE_CHECKING:
     import av
 
-_STOP = object()
 
 
 class PixelPackRing:
@@ -90,140 +89,64 @@ def frame_array(frame) -> np.ndarray:
     return rows[:, :frame.width * 3].reshape(frame.height, frame.width, 3)
 
 
-class FramePipeline:
-    """Frames of a framebuffer into an :class:`olga.video.Mp4Writer`, read back through
-    pixel-pack buffers and encoded on a thread (see the module docstring).
+class ExportSlot:
+    """One GL context of the pipelined video export (``olga.video.render.PipelinedFrames``):
+    its offscreen ``view`` (an :class:`olga.render.offscreen.OffscreenView`), its ``renderer``
+    of the character, the renderer's kept picture and a pixel-pack buffer to read it back.
 
-    Per frame call :meth:`submit` after drawing into (and resolving) ``framebuffer``, or
-    :meth:`repeat` when the picture did not change; :meth:`close` writes what is pending and
-    waits for the encoder; :meth:`abort` stops without waiting for the rest.  An error on the
-    encoder thread is raised by the next call."""
+    Made on any thread; every other method runs where the view's context is current (the
+    export's :class:`olga.render.glthread.GLThread` for it).  Per frame: :meth:`upload` (when
+    the vertices are new to this renderer), :meth:`draw`, :meth:`start_read`,
+    :meth:`finish_read`."""
 
-    def __init__(self, writer, framebuffer, queue_size: int = 3):
+    def __init__(self, view, renderer):
+        self.view, self.renderer = view, renderer
+        self.kept = False  # the framebuffer holds this renderer's last picture
+        self._ring: PixelPackRing | None = None
+
+    def upload(self, vertices: np.ndarray, normals: np.ndarray) -> None:
+        self.renderer.update(vertices, normals)
+
+    def draw(self, camera, issued: Callable[[], None]) -> float:
+        """Draw the picture from ``camera``: only what moved since this renderer's last picture
+        (the same pixels as drawing it all).  ``issued()`` is called once the drawing is
+        flushed, before it is rasterised (another context may then issue its own frame).
+        Returns the share of the view drawn again."""
+        fb = self.view.framebuffer
+        fb.bind()
+        rect = self.renderer.draw(camera, fb.width, fb.height, keep_picture=True,
+                                  changes_only=self.kept)
+        self.kept = True
+        GL.glFlush()
+        issued()
+        if rect is None:
+            return 0.0
+        fb.resolve(rect)
+        return rect[2] * rect[3] / (fb.width * fb.height)
+
+    def start_read(self) -> None:
+        """Start reading the drawn picture into the pixel-pack buffer."""
+        fb = self.view.framebuffer
+        if self._ring is None:
+            self._ring = PixelPackRing(fb.width, fb.height, 1)
+        self._ring.read(0, fb.resolve_fbo)
+
+    def finish_read(self) -> av.VideoFrame:
+        """The picture read by :meth:`start_read` as a new rgb24 ``av.VideoFrame`` (waits for
+        the rasterising)."""
         import av
 
-        self._av = av
-        self.writer = writer
-        self.framebuffer = framebuffer
-        self.width, self.height = framebuffer.width, framebuffer.height
-        self.ring = PixelPackRing(self.width, self.height, 2)
-        self.queue: queue.Queue = queue.Queue(maxsize=queue_size)
-        self.frames = 0  # frames handed on
-        self.frames_read = 0  # frames read into the ring
-        self._pending: int | None = None  # ring index of a read not yet copied
-        self._last: av.VideoFrame | None = None  # the last filled frame (for repeat)
-        self._repeats = 0  # repeats of the frame still being read
-        self._error: BaseException | None = None
-        self.ms = {"readback": 0.0, "copy": 0.0, "queue_wait": 0.0, "convert": 0.0,
-                   "encode": 0.0}
-        self._thread = threading.Thread(target=self._encode_loop, name="olga-encoder",
-                                        daemon=True)
-        self._thread.start()
+        if self._ring is None:
+            raise OlgaError("finish_read() before start_read()")
+        frame = av.VideoFrame(self._ring.width, self._ring.height, "rgb24")
+        self._ring.copy_flipped(0, frame_array(frame))
+        return frame
 
-    # ------------------------------------------------------------------ GL thread
-
-    def submit(self) -> None:
-        """Read the framebuffer's resolved image (the next frame) and hand the one before on."""
-        self._check()
-        t0 = time.perf_counter()
-        index = self.frames_read % 2
-        self.ring.read(index, self.framebuffer.resolve_fbo)
-        t1 = time.perf_counter()
-        self.ms["readback"] += (t1 - t0) * 1000.0
-        self._flush_pending()
-        self._pending = index
-        self.frames_read += 1
-
-    def repeat(self) -> None:
-        """The same picture as the last frame again."""
-        self._check()
-        if self._pending is not None:
-            self._repeats += 1
-        elif self._last is not None:
-            self._put(self._last)
-        else:
-            raise OlgaError("repeat() before any frame was submitted")
-
-    def _flush_pending(self) -> None:
-        if self._pending is None:
-            return
-        t0 = time.perf_counter()
-        frame = self._av.VideoFrame(self.width, self.height, "rgb24")
-        self.ring.copy_flipped(self._pending, frame_array(frame))
-        self.ms["copy"] += (time.perf_counter() - t0) * 1000.0
-        self._pending = None
-        self._last = frame
-        for _ in range(1 + self._repeats):
-            self._put(frame)
-        self._repeats = 0
-
-    def _put(self, frame) -> None:
-        t0 = time.perf_counter()
-        while True:
-            self._check()
-            try:
-                self.queue.put(frame, timeout=0.2)
-                break
-            except queue.Full:
-                continue
-        self.ms["queue_wait"] += (time.perf_counter() - t0) * 1000.0
-        self.frames += 1
-
-    def close(self) -> None:
-        """Hand on the last frame, wait for the encoder to take every frame, free the
-        buffers.  The writer is left open (audio, flush and close are the caller's)."""
-        try:
-            self._flush_pending()
-            self._stop()
-            self._check()
-        finally:
-            self.ring.release()
-
-    def abort(self) -> None:
-        """Stop the encoder thread (frames still queued are dropped) and free the buffers."""
-        while True:
-            try:
-                self.queue.get_nowait()
-            except queue.Empty:
-                break
-        self._stop()
-        self.ring.release()
-
-    def _stop(self) -> None:
-        if self._thread.is_alive():
-            self.queue.put(_STOP)
-            self._thread.join()
-
-    def _check(self) -> None:
-        if self._error is not None:
-            error, self._error = self._error, None
-            raise error
-
-    # ------------------------------------------------------------------ encoder thread
-
-    def _encode_loop(self) -> None:
-        writer = self.writer
-        clock = time.perf_counter
-        try:
-            while True:
-                frame = self.queue.get()
-                if frame is _STOP:
-                    return
-                t0 = clock()
-                yuv = frame.reformat(format="yuv420p")
-                t1 = clock()
-                writer.encode_frame(yuv)
-                t2 = clock()
-                self.ms["convert"] += (t1 - t0) * 1000.0
-                self.ms["encode"] += (t2 - t1) * 1000.0
-        except BaseException as exc:  # noqa: BLE001 - handed to the GL thread
-            self._error = exc
-            while True:  # unblock the producer
-                try:
-                    if self.queue.get_nowait() is _STOP:
-                        return
-                except queue.Empty:
-                    return
+    def release_buffers(self) -> None:
+        """Free the pixel-pack buffer (the view and the renderer are the caller's)."""
+        ring, self._ring = self._ring, None
+        if ring is not None:
+            ring.release()
 
 
 class OrderedEncoder:

@@ -115,8 +115,8 @@ def render_session(session, path, *, soundtrack=None,
     is idle (see ``olga.video``).  ``camera``: an ``olga.render.camera.Camera``, the
     session's camera, or the "face" preset.  ``before_frame(session, k)`` runs before each
     frame is ticked (e.g. to pump a Tcl event loop).  The frames are :class:`SessionFrames`.
-    ``pipeline``: read back through pixel-pack buffers and encode on a thread while the next
-    frame is drawn (:class:`olga.render.readback.FramePipeline`); False runs the stages one
+    ``pipeline``: draw on GL threads, read back through pixel-pack buffers and encode on a
+    thread while the next frame is ticked (:class:`PipelinedFrames`); False runs the stages one
     after the other (:func:`frame_images`; the baseline of ``olga bench export``; the same
     pixels).  ``contexts``: GL threads of the pipelined path, each with its own offscreen
     context and renderer, taking the frames in turn (1: one GL thread; a second context that
@@ -278,162 +278,210 @@ class _Turns:
             self.cv.notify_all()
 
 
-def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
-               contexts: int = 2) -> None:
-    """The frame loop of :func:`frame_images` with the stages of consecutive frames overlapped:
-    this thread ticks the session, deforms and computes the normals of frame k+1 while GL
-    threads (:class:`olga.render.glthread.GLThread`, ``contexts`` of them, 2 by default: each
-    with its own offscreen context, :class:`~olga.render.renderer.Renderer` and kept picture)
+class PipelinedFrames:
+    """The pipelined frame loop's drawing and encoding, fed frame by frame with :meth:`put`
+    (by :func:`render_session` and by the sentence-by-sentence ``olga.video.streamed.Mp4Stream``,
+    so both give the same pixels).
+
+    The calling thread ticks the session and hands each frame's vertices over; it computes the
+    normals of a pose new to the GL thread that gets it while GL threads
+    (:class:`olga.render.glthread.GLThread`, ``contexts`` of them, 2 by default, each with its
+    own offscreen context, renderer and kept picture: :class:`olga.render.readback.ExportSlot`)
     upload, draw, rasterise and read back the frames dealt to them in turn, and an encoder
     thread (:class:`olga.render.readback.OrderedEncoder`) encodes them strictly in frame order.
     llvmpipe finishes every scene queued in a context before one of its pictures is read back,
-    so one context cannot issue frame k+1 while it rasterises frame k; two can (docs/rendering.md).
-    Each renderer draws again only what changed since its own last picture
-    (``Renderer.draw(changes_only=True)``): the same pixels as the serial path.  A second
-    context that cannot be made leaves one (the reason in the log).
+    so one context cannot issue frame k+1 while it rasterises frame k; two can
+    (docs/rendering.md).  A held pose (the vertices and the camera as in the frame before) is
+    not drawn: the encoder repeats the picture before.  A second context that cannot be made
+    leaves one (the reason in the log).  ``studio``: an ``olga.video.studio.Studio`` whose
+    second stage is used (and kept); otherwise the second view is made and released here.
 
-    ``stages``: seconds per stage on this thread (``tick``, ``normals``, ``handoff``: waiting
-    for a GL thread to take the frame), summed over the GL threads (``upload``, ``turn_wait``,
+    ``view`` (current on the calling thread) and ``renderer`` are the caller's; while the
+    frames are drawn the view's context is current on a GL thread, and :meth:`close` or
+    :meth:`abort` make it current on the calling thread again.
+
+    ``stages``: seconds per stage on the calling thread (``normals``, ``handoff``: waiting for
+    a GL thread to take the frame), summed over the GL threads (``upload``, ``turn_wait``,
     ``draw`` (with the rasterising: ``readback`` and ``copy`` are parts of it)) and on the
     encoder thread (``thread_convert``, ``thread_encode``); ``queue_wait``: the puts waiting
-    for the encoder; ``drawn_area``: the shares of the view drawn, summed."""
-    import av
-    from OpenGL import GL
+    for the encoder; ``drawn_area``: the shares of the view drawn, summed; ``contexts``."""
 
-    from olga.render.glthread import GLThread
-    from olga.render.readback import OrderedEncoder, PixelPackRing, frame_array
+    def __init__(self, character, view, renderer, writer, *, contexts: int = 2, studio=None):
+        from olga.render.glthread import GLThread
+        from olga.render.readback import ExportSlot, OrderedEncoder
 
-    clock = time.perf_counter
-    character = frames.session.require_character()
-    stages.update(tick=0.0, normals=0.0, handoff=0.0)
-    gl_ms = {"upload": 0.0, "turn_wait": 0.0, "draw": 0.0, "readback": 0.0, "copy": 0.0,
-             "drawn_area": 0.0}
-    slots = [(view, renderer)]
-    studio = current_studio()  # it keeps the second view and renderer too
-    if contexts > 1:
-        extra = _second_slot(view, character, studio)
-        if extra is not None:
-            slots.append(extra)
-    n = len(slots)
-    stages["contexts"] = float(n)
-    turns = _Turns()
-    encoder = OrderedEncoder(writer, ahead=2 * n + 2)
-    width, height = view.framebuffer.width, view.framebuffer.height
-    rings: list[PixelPackRing | None] = [None] * n
-    kept = [False] * n  # slot i's framebuffer holds its renderer's last picture
-
-    def draw(i: int, d: int, k: int, vertices, normals, cam) -> None:
+        self.character = character
+        self.view = view
+        self.studio = studio
+        pairs = [(view, renderer)]
+        if contexts > 1:
+            extra = _second_slot(view, character, studio)
+            if extra is not None:
+                pairs.append(extra)
+        self.slots = [ExportSlot(v, r) for v, r in pairs]
+        n = len(self.slots)
+        self.stages: dict[str, float] = {"normals": 0.0, "handoff": 0.0, "contexts": float(n)}
+        self._slot_ms = [dict.fromkeys(("upload", "turn_wait", "draw", "readback", "copy",
+                                        "drawn_area"), 0.0) for _ in range(n)]
+        self.frames = 0  # frames put
+        self._drawn = 0  # frames drawn (dealt to the GL threads in turn)
+        self._last_vertices = None
+        self._last_view: tuple | None = None
+        self._held: list = [None] * n  # the vertices each slot's renderer has
+        self._normals_of: tuple = (None, None)  # the last vertices whose normals were computed
+        self._turns = _Turns()
+        self.encoder = OrderedEncoder(writer, ahead=2 * n + 2)
+        self._threads: list[GLThread] = []
         try:
-            slot_view, slot_renderer = slots[i]
-            t0 = clock()
-            if vertices is not None:
-                slot_renderer.update(vertices, normals)
-            t1 = clock()
-            turns.wait(d)
-            t2 = clock()
-            fb = slot_view.framebuffer
-            fb.bind()
-            # only what moved since this renderer's last picture is drawn again: the same pixels
-            rect = slot_renderer.draw(cam, fb.width, fb.height, keep_picture=True,
-                                      changes_only=kept[i])
-            kept[i] = True
-            GL.glFlush()  # issued: the other context may draw the next frame
-            turns.done(d)
-            if rect is not None:
-                fb.resolve(rect)
-            ring = rings[i]
-            if ring is None:
-                ring = rings[i] = PixelPackRing(width, height, 1)
-            t3 = clock()
-            ring.read(0, fb.resolve_fbo)
-            frame = av.VideoFrame(width, height, "rgb24")
-            t4 = clock()
-            ring.copy_flipped(0, frame_array(frame))  # waits for the rasterising
-            t5 = clock()
-            encoder.put(k, frame)
-            area = rect[2] * rect[3] if rect is not None else 0
-            gl_ms["upload"] += t1 - t0
-            gl_ms["turn_wait"] += t2 - t1
-            gl_ms["draw"] += t5 - t2
-            gl_ms["readback"] += t4 - t3
-            gl_ms["copy"] += t5 - t4
-            gl_ms["drawn_area"] += area / (fb.width * fb.height)
-        except BaseException as exc:
-            turns.stop(exc)
+            for i, slot in enumerate(self.slots):
+                self._threads.append(GLThread(slot.view.context, name=f"olga-draw-{i}"))
+        except BaseException:
+            self.abort()
             raise
 
-    def release_rings(i: int) -> None:
-        ring, rings[i] = rings[i], None
-        if ring is not None:
-            ring.release()
-
-    threads: list[GLThread] = []
-    try:
-        for i, (slot_view, _) in enumerate(slots):
-            threads.append(GLThread(slot_view.context, name=f"olga-draw-{i}"))
-        last_vertices, last_view, drawn = None, None, 0
-        held: list = [None] * n  # the vertices slot i's renderer has
-        normals_of: tuple = (None, None)  # the last vertices whose normals were computed
-        t_tick = clock()
-        for k, _t, vertices in frames:
-            t0 = clock()
-            stages["tick"] += t0 - t_tick
-            cam = camera_of()
-            view_key = (id(cam), repr(cam.as_dict()))
-            if vertices is not last_vertices or view_key != last_view or not drawn:
-                i = drawn % n  # frames dealt to the GL threads in turn
-                fresh = vertices is not held[i]
+    def put(self, k: int, vertices, camera) -> None:
+        """Frame ``k`` (the next one) shows ``vertices (n, 3)`` from ``camera`` (copied: the
+        session may move its camera while the frame is drawn)."""
+        if k != self.frames:
+            raise OlgaError(f"frame {k} put after frame {self.frames - 1}: frames go in order")
+        clock = time.perf_counter
+        view_key = (id(camera), repr(camera.as_dict()))
+        with self._own_errors():
+            if (vertices is not self._last_vertices or view_key != self._last_view
+                    or not self._drawn):
+                t0 = clock()
+                i = self._drawn % len(self.slots)
+                fresh = vertices is not self._held[i]
                 normals = None
                 if fresh:
-                    if normals_of[0] is not vertices:
-                        normals_of = (vertices, character.normals(vertices))
-                    normals = normals_of[1]
+                    if self._normals_of[0] is not vertices:
+                        self._normals_of = (vertices, self.character.normals(vertices))
+                    normals = self._normals_of[1]
                 t1 = clock()
-                # the camera as it is now: the session may move it while this frame is drawn
-                threads[i].submit(functools.partial(draw, i, drawn, k,
-                                                    vertices if fresh else None, normals,
-                                                    cam.copy()))
-                stages["normals"] += t1 - t0
-                stages["handoff"] += clock() - t1
-                held[i] = vertices
-                last_vertices, last_view, drawn = vertices, view_key, drawn + 1
+                self._threads[i].submit(functools.partial(
+                    self._draw, i, self._drawn, k, vertices if fresh else None, normals,
+                    camera.copy()))
+                self.stages["normals"] += t1 - t0
+                self.stages["handoff"] += clock() - t1
+                self._held[i] = vertices
+                self._last_vertices, self._last_view = vertices, view_key
+                self._drawn += 1
             else:
-                encoder.put(k, None)  # a held pose: the last picture again
-            shown(k)
-            t_tick = clock()
-        t0 = clock()
-        for i, gl in enumerate(threads):
-            gl.call(functools.partial(release_rings, i))
-        encoder.close(frames.count)
-        stages["drain"] = clock() - t0
-        for gl in reversed(threads):
-            gl.close()
-    except BaseException as exc:
-        turns.stop(exc)
+                self.encoder.put(k, None)  # a held pose: the last picture again
+        self.frames = k + 1
+
+    def _draw(self, i: int, d: int, k: int, vertices, normals, camera) -> None:
+        """On GL thread ``i``: drawn frame ``d`` (video frame ``k``), issued after drawn frame
+        ``d - 1``."""
+        clock = time.perf_counter
+        slot, ms = self.slots[i], self._slot_ms[i]
+        try:
+            t0 = clock()
+            if vertices is not None:
+                slot.upload(vertices, normals)
+            t1 = clock()
+            self._turns.wait(d)
+            t2 = clock()
+            share = slot.draw(camera, issued=functools.partial(self._turns.done, d))
+            t3 = clock()
+            slot.start_read()
+            t4 = clock()
+            frame = slot.finish_read()  # waits for the rasterising
+            t5 = clock()
+            self.encoder.put(k, frame)
+        except BaseException as exc:
+            self._turns.stop(exc)
+            raise
+        ms["upload"] += t1 - t0
+        ms["turn_wait"] += t2 - t1
+        ms["draw"] += t5 - t2
+        ms["readback"] += t4 - t3
+        ms["copy"] += t5 - t4
+        ms["drawn_area"] += share
+
+    def close(self) -> None:
+        """Wait until every frame put is encoded, stop the threads, give the view's context
+        back to the calling thread.  The writer is left open (audio and closing are the
+        caller's).  On an error everything is stopped (as by :meth:`abort`) and it is raised."""
+        try:
+            with self._own_errors():
+                for slot, gl in zip(self.slots, self._threads, strict=True):
+                    gl.call(slot.release_buffers)
+                self.encoder.close(self.frames)
+                threads, self._threads = self._threads, []
+                for gl in reversed(threads):
+                    gl.close()
+        except BaseException:
+            self.abort()
+            raise
+        self._release()
+        for ms in self._slot_ms:  # summed over the GL threads
+            for name, sec in ms.items():
+                self.stages[name] = self.stages.get(name, 0.0) + sec
+        for name, msec in self.encoder.ms.items():
+            self.stages[name if name == "queue_wait" else f"thread_{name}"] = msec / 1000.0
+
+    def abort(self) -> None:
+        """Stop the threads without encoding the rest, free what was made here."""
+        self._turns.stop()
         with contextlib.suppress(BaseException):
-            encoder.abort()
+            self.encoder.abort()
+        threads, self._threads = self._threads, []
         for gl in reversed(threads):
             with contextlib.suppress(BaseException):
                 gl.close(drop=True)
-        if isinstance(exc, RuntimeError) and turns.error is not None:
-            raise turns.error from None  # the GL thread's own error, not its echo
-        raise
-    finally:
-        for i in range(n):
-            if rings[i] is not None:
+        self._release()
+
+    @contextlib.contextmanager
+    def _own_errors(self) -> Iterator[None]:
+        """A GL thread that stops because the other one failed raises a RuntimeError: the
+        first thread's own error is raised instead of that echo."""
+        try:
+            yield
+        except RuntimeError:
+            if self._turns.error is not None:
+                raise self._turns.error from None
+            raise
+
+    def _release(self) -> None:
+        for slot in self.slots:
+            with contextlib.suppress(Exception):
+                slot.view.make_current()
+                slot.release_buffers()
+        if self.studio is None:  # the second view was made here (else the studio keeps it)
+            for slot in self.slots[1:]:
                 with contextlib.suppress(Exception):
-                    slots[i][0].make_current()
-                    release_rings(i)
-        for extra_view, extra_renderer in slots[1:] if studio is None else ():
-            with contextlib.suppress(Exception):
-                extra_view.make_current()
-                extra_renderer.release()
-            with contextlib.suppress(Exception):
-                extra_view.release()
-        view.make_current()
-    stages.update(gl_ms)  # summed over the GL threads
-    for name, ms in encoder.ms.items():
-        stages[name if name == "queue_wait" else f"thread_{name}"] = ms / 1000.0
+                    slot.view.make_current()
+                    slot.renderer.release()
+                with contextlib.suppress(Exception):
+                    slot.view.release()
+        self.slots = self.slots[:1]
+        self.view.make_current()
+
+
+def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
+               contexts: int = 2) -> None:
+    """The frame loop of :func:`frame_images` through :class:`PipelinedFrames` (``stages``:
+    its stages, with ``tick`` (this thread's ticking of the session) and ``drain`` (the wait
+    for the last frames at the end))."""
+    clock = time.perf_counter
+    pipe = PipelinedFrames(frames.session.require_character(), view, renderer, writer,
+                           contexts=contexts, studio=current_studio())
+    tick = 0.0
+    try:
+        t_tick = clock()
+        for k, _t, vertices in frames:
+            tick += clock() - t_tick
+            pipe.put(k, vertices, camera_of())
+            shown(k)
+            t_tick = clock()
+        t0 = clock()
+        pipe.close()
+        stages["drain"] = clock() - t0
+    except BaseException:
+        pipe.abort()
+        raise
+    stages.update(tick=tick, **pipe.stages)
 
 
 def render_still(path, image: np.ndarray, duration: float, *, soundtrack=None,

@@ -4,8 +4,9 @@
 :class:`olga.speech.streaming.Part` goes on the session's time line through the speech
 runtime's one path (``olga.speech.speaker.put_on_stage``; its tracks continue the part before
 without a fade), its audio into the AAC encoder, and every frame the part fully determines is
-drawn, read back and encoded at once (``olga.render.readback.FramePipeline``, the exporter's
-pipelined loop).  Memory: a part and the frames in flight, not the text.
+drawn, read back and encoded at once by the exporter's pipelined loop
+(``olga.video.render.PipelinedFrames``: two GL threads with their own contexts taking the
+frames in turn, one encoder thread).  Memory: a part and the frames in flight, not the text.
 
 The timing contract is :mod:`olga.video`'s: frame ``k`` is ``session.tick(k / fps)``, audio
 sample ``i`` sounds at ``i / sample_rate``, the video has ``frame_count(D, fps)`` frames with
@@ -31,15 +32,18 @@ class Mp4Stream:
     """``add(part)`` ... ``close()`` (complete file in place) or ``abort()`` (nothing left).
 
     ``character``: a file name, a Character or None (the default); ``camera``: a preset name
-    or a Camera."""
+    or a Camera; ``contexts``: GL threads drawing the frames in turn (as
+    :func:`olga.video.render.render_session`'s)."""
 
     def __init__(self, path, *, fps: float = 30.0, width: int = DEFAULT_SIZE[0],
-                 height: int = DEFAULT_SIZE[1], character=None, camera="face"):
+                 height: int = DEFAULT_SIZE[1], character=None, camera="face",
+                 contexts: int = 2):
         self.path = check_output(path)
         self.fps = check_fps(fps)
         self.width, self.height = check_size(width, height)
         self.session = manual_session(character, self.fps)
         self.camera_spec = camera
+        self.contexts = int(contexts)
         self.frames = 0  # frames handed to the pipeline
         self.samples = 0
         self.sample_rate = 0
@@ -55,9 +59,9 @@ class Mp4Stream:
     def _start(self, sample_rate: int) -> None:
         from olga.render import offscreen
         from olga.render.camera import Camera
-        from olga.render.readback import FramePipeline
         from olga.render.renderer import Renderer
         from olga.video.encode import Mp4Output
+        from olga.video.render import PipelinedFrames
 
         offscreen.prepare_platform()
         session = self.session
@@ -76,29 +80,14 @@ class Mp4Stream:
         else:
             self._view = offscreen.OffscreenView(self.width, self.height)
             self._renderer = Renderer(character)
-        self._pipe = FramePipeline(self._mp4.writer, self._view.framebuffer)
-        self._last_vertices = None
-        self._drawn = False
+        self._pipe = PipelinedFrames(character, self._view, self._renderer, self._mp4.writer,
+                                     contexts=self.contexts, studio=self._studio)
 
     def _frame(self, k: int) -> None:
-        """Tick the session to frame ``k`` and hand its picture to the pipeline."""
-        session, view, renderer = self.session, self._view, self._renderer
-        vertices = session.tick(session.clock.frame(k))
-        if vertices is not self._last_vertices or not self._drawn:
-            character = session.require_character()
-            renderer.update(vertices, character.normals(vertices))
-            view.make_current()
-            fb = view.framebuffer
-            fb.bind()
-            # only what moved since the last frame is drawn again: the same pixels
-            rect = renderer.draw(self.camera, fb.width, fb.height, keep_picture=True,
-                                 changes_only=self._drawn)
-            if rect is not None:
-                fb.resolve(rect)
-            self._pipe.submit()
-            self._last_vertices, self._drawn = vertices, True
-        else:
-            self._pipe.repeat()
+        """Tick the session to frame ``k`` and hand it to the pipeline (drawn there unless
+        the pose is held)."""
+        session = self.session
+        self._pipe.put(k, session.tick(session.clock.frame(k)), self.camera)
         self.frames = k + 1
 
     # -- the sink ------------------------------------------------------------------------------
@@ -129,7 +118,8 @@ class Mp4Stream:
             total = max(frame_count(end, self.fps), self.frames)
             while self.frames < total:
                 self._frame(self.frames)
-            self._pipe.close()
+            pipe, self._pipe = self._pipe, None
+            pipe.close()
             writer = self._mp4.writer
             pad = int(round(total / self.fps * self.sample_rate)) - writer.audio_samples
             if pad > 0:
@@ -164,9 +154,8 @@ class Mp4Stream:
             view.release()
 
     def abort(self) -> None:
-        if self._pipe is not None and self._view is not None:
+        if self._pipe is not None:
             try:
-                self._view.make_current()
                 self._pipe.abort()
             except Exception:  # noqa: BLE001 - already failing; the file goes anyway
                 pass
