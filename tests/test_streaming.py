@@ -335,6 +335,45 @@ def test_a_streamed_mp4_has_the_frames_and_sound_of_the_whole_export(parts, tmp_
     assert sorted(os.listdir(tmp_path)) == ["s.mp4", "w.mp4"]
 
 
+@pytest.mark.gl
+@pytest.mark.parametrize("failing", ["olga-draw-0", "olga-draw-1"])
+def test_a_drawing_error_in_a_streamed_mp4_reaches_the_caller_and_leaves_nothing(
+        parts, tmp_path, gl, monkeypatch, failing):
+    """The streamed MP4 draws with two GL threads in turn: a drawing that fails on either one
+    is raised in the caller (by add or close), the sink's abort (the stream's driver calls it)
+    leaves no file, every thread of the export stops."""
+    import threading
+
+    from olga.render.renderer import Renderer
+    from olga.video.streamed import Mp4Stream
+
+    real = Renderer.draw
+    seen: list[str] = []
+
+    def draw(self, *args, **kwargs):
+        name = threading.current_thread().name
+        seen.append(name)
+        if name == failing and seen.count(name) == 3:
+            raise ValueError(f"drawing fell over on {name}")
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Renderer, "draw", draw)
+    few = list(streaming.TrackStream().parts(p.utterance for p in parts[:2]))
+    sink = Mp4Stream(tmp_path / "s.mp4", fps=25, width=64, height=48)
+    with pytest.raises(ValueError, match=f"drawing fell over on {failing}"):
+        try:
+            for p in few:
+                sink.add(p)
+            sink.close()
+        except BaseException:
+            sink.abort()
+            raise
+    assert {"olga-draw-0", "olga-draw-1"} <= set(seen)  # both threads drew
+    assert list(tmp_path.iterdir()) == []
+    assert not [t for t in threading.enumerate()
+                if t.name.startswith(("olga-encoder", "olga-draw"))]
+
+
 def test_the_streamed_path_takes_texts_longer_than_the_whole_path_limit():
     from olga.speech import ssml
 
