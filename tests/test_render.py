@@ -487,3 +487,63 @@ def test_drawing_only_the_changes_skips_the_parts_outside_them(gl):
         assert "upper_lip" not in culled
     finally:
         r.release()
+
+
+def _dense_olga():
+    from olga.subdivide import at_least
+
+    return at_least(_olga(), 100_000)[0]
+
+
+def _gesture_values(character, t: float) -> dict:
+    """Olga speaking while her right arm waves and, later, her head turns: the changed
+    rectangle moves over the view and the clusters it leaves out change."""
+    from olga.render import bench
+
+    values = bench.speaking_values(character, t)
+    values.update(shoulder_right_pitch=60.0 + 80.0 * t, elbow_right=40.0 + 60.0 * t,
+                  wrist_right_pitch=30.0 * t)
+    if t > 0.3:
+        values["neck_yaw"] = 40.0 * (t - 0.3)
+    return values
+
+
+@pytest.mark.parametrize("which", ["olga", "dense"])
+def test_clusters_left_out_of_a_drawing_of_the_changes_give_the_pixels_of_a_full_draw(
+        gl, which):
+    """Olga and the 100,000-vertex Olga, 4x MSAA, "body" view: speaking, a gesture of the arm,
+    a turn of the head, drawn only where they changed (the clusters of triangles outside that
+    rectangle left out), each frame compared with a full draw."""
+    from olga.render.renderer import Framebuffer, Renderer
+
+    character = _olga() if which == "olga" else _dense_olga()
+    gl.resize(W, H, 4)
+    kept_fb, full_fb = Framebuffer(W, H, 4), Framebuffer(W, H, 4)
+    kept, full = Renderer(character), Renderer(character)
+    cam = Camera.preset("body", character, aspect=W / H)
+    left_out = []
+    try:
+        for i, t in enumerate((0.0, 0.04, 0.08, 0.2, 0.35, 0.5)):
+            v = character.evaluate(_gesture_values(character, t))
+            n = character.normals(v)
+            for r in (kept, full):
+                r.update(v, n)
+            kept_fb.bind()
+            rect = kept.draw(cam, W, H, keep_picture=True, changes_only=i > 0)
+            if rect is not None:
+                kept_fb.resolve(rect)
+            whole_parts = sum(kept.ranges[p].count for p in kept._culled)
+            left_out.append((rect, kept.culled_triangles, whole_parts))
+            full_fb.bind()
+            full.draw(cam, W, H)
+            full_fb.resolve()
+            a, b = full_fb.read(), kept_fb.read()
+            assert a.std() > 10  # a real picture
+            assert np.array_equal(a, b), (t, rect, int(np.abs(a.astype(int) - b).max()))
+    finally:
+        for x in (kept, full, kept_fb, full_fb):
+            x.release()
+    partial = [(c, p) for rect, c, p in left_out[1:] if rect != (0, 0, W, H)]
+    assert len(partial) >= 3
+    # clusters of parts that are partly in the rectangle were left out too
+    assert all(culled > whole for culled, whole in partial), left_out

@@ -141,3 +141,69 @@ def test_importing_the_render_package_loads_neither_gl_nor_tk():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def grid_character(rows: int = 12, cols: int = 16):
+    """A flat grid of ``2 * rows * cols`` triangles in two parts (top half two-sided)."""
+    y, x = np.mgrid[0:rows + 1, 0:cols + 1]
+    v = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)].astype(np.float32)
+    a = (np.arange(rows)[:, None] * (cols + 1) + np.arange(cols)[None, :]).ravel()
+    t = np.concatenate([np.c_[a, a + 1, a + cols + 2], np.c_[a, a + cols + 2, a + cols + 1]])
+    t = t[np.argsort(np.tile(np.arange(len(a)), 2), kind="stable")].astype(np.uint32)
+    half = len(t) // 2
+    parts = [part("skin", 0, half, (0, 0, 1, 1)), part("lips", half, half, (1, 0, 0, 1), True)]
+    return SimpleNamespace(rest_vertices=v, triangles=t, parts=parts, vertex_colors=None)
+
+
+def test_clusters_keep_each_parts_triangles_and_colours():
+    character = grid_character()
+    plain = scene.mesh_layout(character)
+    layout = scene.clustered_layout(plain, plain.gather(character.rest_vertices), size=20)
+    assert plain.remap is not None  # the two parts share a row: each has its own copies
+    assert layout.n_gpu == plain.n_gpu and sorted(layout.remap) == sorted(plain.remap)
+    for r in layout.parts:
+        got = layout.remap[layout.triangles[r.first:r.first + r.count]]
+        want = plain.remap[plain.triangles[r.first:r.first + r.count]]
+        # the same triangles, each with its corners in the same order (the winding kept)
+        assert sorted(map(tuple, got.tolist())) == sorted(map(tuple, want.tolist()))
+        colour = np.asarray(r.color, np.float32)
+        assert np.allclose(layout.colors[layout.triangles[r.first:r.first + r.count].ravel()],
+                           colour)
+    first, count = layout.clusters[:, 0], layout.clusters[:, 1]
+    assert (count <= 20).all() and (count > 0).all()
+    assert np.array_equal(first[1:], first[:-1] + count[:-1]) and count.sum() == 384
+    assert [layout.parts[i].name for i in layout.cluster_parts[[0, -1]]] == ["skin", "lips"]
+
+
+def test_a_clusters_own_vertices_are_contiguous_and_the_cluster_is_compact():
+    character = grid_character()
+    plain = scene.mesh_layout(character)
+    layout = scene.clustered_layout(plain, plain.gather(character.rest_vertices), size=16)
+    seen = -1
+    for a, c in layout.clusters:
+        new = np.setdiff1d(layout.triangles[a:a + c], np.arange(seen + 1))
+        if len(new):  # vertices first used here come right after the ones before
+            assert np.array_equal(new, np.arange(seen + 1, seen + 1 + len(new)))
+            seen += len(new)
+
+    def mean_length(lay, spans):  # of the longer side of each span's box
+        rest = lay.gather(character.rest_vertices)
+        return np.mean([np.ptp(rest[lay.triangles[a:a + c].ravel()], axis=0).max()
+                        for a, c in spans])
+
+    # as many triangles in the order the mesh was built (row by row): strips 8 quads long
+    rows = [(a, 16) for a in range(0, len(plain.triangles), 16)]
+    assert mean_length(plain, rows) == 8.0
+    assert mean_length(layout, layout.clusters) <= 4.5  # patches of about 4 x 2 quads
+
+
+def test_cluster_vertices_and_spans():
+    tri = np.array([[0, 1, 2], [2, 1, 3], [4, 5, 6], [7, 8, 9]], dtype=np.uint32)
+    clusters = np.array([[0, 2], [2, 1], [3, 1]])
+    index, offsets = scene.cluster_vertices(tri, clusters)
+    assert index.tolist() == [0, 1, 2, 3, 4, 5, 6, 7, 8, 9] and offsets.tolist() == [0, 4, 7]
+    assert scene.cluster_spans(clusters, np.array([True, True, False])) == [(0, 3)]
+    assert scene.cluster_spans(clusters, np.array([True, False, True])) == [(0, 2), (3, 1)]
+    assert scene.cluster_spans(clusters, np.zeros(3, bool)) == []
+    plain = scene.mesh_layout(strip(shared=False))
+    assert plain.clusters.tolist() == [[0, 2], [2, 2]] and plain.cluster_parts.tolist() == [0, 1]

@@ -346,7 +346,7 @@ def compare_drawing(character, view, frames: int = 60, width: int = WIDTH, heigh
                 cpu[name].append(time.process_time() - c0)
     # the work saved, counted rather than timed: triangles of the parts skipped, and pixels
     # the gradient shades (all of them before; only those nothing covers now)
-    culled = sum(new.ranges[i].count for i in new._culled)
+    culled = new.culled_triangles
     covered = None
     if not view.samples:
         view.framebuffer.bind()

@@ -46,6 +46,10 @@ _EYE_Z = np.array([0, 0, 1], np.float32)
 HALF_VECTOR = (KEY_LIGHT + _EYE_Z) / np.linalg.norm(KEY_LIGHT + _EYE_Z)
 
 
+#: triangles per cluster (:func:`olga.render.scene.clustered_layout`)
+CLUSTER_TRIANGLES = 256
+
+
 def _shader_source(name: str) -> str:
     return resources.files("olga.render").joinpath("shaders", name).read_text(encoding="utf-8")
 
@@ -104,9 +108,14 @@ class Renderer:
         ``(top, bottom)`` linear RGB of the vertical background gradient, or one RGB for a flat
         clear colour (cheapest).
     frustum_cull
-        Skip the parts whose bounding box (of the current vertices, widened by the outline)
-        lies wholly outside the view: they would give no pixel, so the image is the same and
-        their vertices are not shaded (the body below the "face" preset's frame).
+        Skip the clusters of triangles whose bounding box (of the current vertices, widened by
+        the outline) lies wholly outside the view: they would give no pixel, so the image is
+        the same and their vertices are not shaded (the body below the "face" preset's frame).
+    cluster_triangles
+        Cut each part into clusters of about this many triangles that lie close together
+        (:func:`olga.render.scene.clustered_layout`; the GPU vertices are renumbered so that a
+        cluster's own vertices are contiguous), so that the view test and a scissored draw of
+        only what changed leave out clusters, not only whole parts.  0: one cluster per part.
     background_last
         Draw the gradient after the opaque passes, at the far plane with ``GL_LEQUAL`` and no
         colour clear, so it is shaded only where nothing else was drawn (early depth test);
@@ -116,10 +125,15 @@ class Renderer:
 
     def __init__(self, character, *, outline: bool = True, outline_width: float = 2.0,
                  background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58)),
-                 background_last: bool = True, frustum_cull: bool = True):
+                 background_last: bool = True, frustum_cull: bool = True,
+                 cluster_triangles: int = CLUSTER_TRIANGLES):
         self.character = character
         self.n = len(character.rest_vertices)
-        self.layout = scene.mesh_layout(character)
+        rest = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
+        layout = scene.mesh_layout(character)
+        if cluster_triangles > 0:
+            layout = scene.clustered_layout(layout, layout.gather(rest), cluster_triangles)
+        self.layout = layout
         self.ranges = self.layout.parts
         self.outline = outline
         self.outline_width = float(outline_width)
@@ -136,7 +150,7 @@ class Renderer:
         self._pending_overlay: tuple[np.ndarray | None] | None = None
         self._markers_dirty = False
         self._released = False
-        self.vertices = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
+        self.vertices = rest
         normals_of = getattr(character, "normals", None)
         self.normals = (
             scene.checked_vertices(normals_of(self.vertices), self.n, "normals")
@@ -145,15 +159,14 @@ class Renderer:
         #: the positions and normals in the buffers, in GPU vertex order (what the part boxes
         #: and a kept picture are made of; set by :meth:`update`)
         self._uploaded = (self.layout.gather(self.vertices), self.layout.gather(self.normals))
-        self._part_vertices = [np.unique(self.layout.triangles[r.first:r.first + r.count])
-                               for r in self.ranges]
-        self._bounds_index = (np.concatenate(self._part_vertices).astype(np.int64)
-                              if self._part_vertices else np.zeros(0, np.int64))
-        sizes = np.array([len(v) for v in self._part_vertices], dtype=np.int64)
-        self._bounds_parts = np.flatnonzero(sizes)  # parts with vertices (reduceat needs them)
-        self._bounds_offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]])[self._bounds_parts]
-        self._part_bounds: np.ndarray | None = None  # (parts, 2, 3) of the current positions
+        self._clusters = layout.clusters
+        self._bounds_index, self._bounds_offsets = scene.cluster_vertices(
+            layout.triangles, layout.clusters)
+        self._cluster_bounds: np.ndarray | None = None  # (clusters, 2, 3), current positions
+        #: clusters left out of the last draw ``(k,) bool``, and the parts left out whole
+        self._cluster_culled = np.zeros(len(layout.clusters), dtype=bool)
         self._culled: tuple = ()
+        self._one_sided_clusters = layout.clusters[:, 0] < layout.n_one_sided
         #: settings changed so far (wireframe, visibility, overlay, markers): part of what a
         #: kept picture was drawn with
         self._settings = 0
@@ -195,7 +208,7 @@ class Renderer:
         GL.glDisableVertexAttribArray(3)
         GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
         self.material_buffer = self._vertex_buffer(4, 4, layout.materials, GL.GL_STATIC_DRAW)
-        indices = scene.vertex_cache_order(layout.triangles, layout.parts)
+        indices = scene.vertex_cache_order(layout.triangles, layout.clusters)
         if indices.size and int(indices.max()) >= layout.n_gpu:
             raise OlgaError(
                 f"the triangles index vertex {int(indices.max())} but the mesh has {self.n} vertices"
@@ -250,7 +263,7 @@ class Renderer:
         self.normals = scene.checked_vertices(normals, self.n, "normals")
         positions = self.layout.gather(self.vertices)
         directions = self.layout.gather(self.normals)
-        self._part_bounds = None
+        self._cluster_bounds = None
         self._uploaded = (positions, directions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
@@ -400,15 +413,18 @@ class Renderer:
         GL.glCullFace(GL.GL_BACK)
         GL.glDisable(GL.GL_BLEND)
         culled = (self._outside_view(view, projection, width, height, scale, rect)
-                  if self.frustum_cull or rect is not None else ())
-        if self._spans is None or culled != self._culled:
-            shown = self._visible
-            if culled:
-                shown = dict(self._visible)
-                shown.update({self.ranges[i].name: False for i in culled})
-            self._spans = (scene.draw_spans(self.ranges, shown, False),
-                           scene.draw_spans(self.ranges, shown, True))
-            self._culled = culled
+                  if self.frustum_cull or rect is not None
+                  else np.zeros(len(self._clusters), dtype=bool))
+        if self._spans is None or not np.array_equal(culled, self._cluster_culled):
+            parts = self.layout.cluster_parts
+            shown = np.array([self._visible[r.name] for r in self.ranges], dtype=bool)
+            keep = ~culled & shown[parts]
+            self._spans = (scene.cluster_spans(self._clusters, keep & self._one_sided_clusters),
+                           scene.cluster_spans(self._clusters, keep & ~self._one_sided_clusters))
+            self._cluster_culled = culled
+            total = np.bincount(parts, minlength=len(self.ranges))
+            left_out = np.bincount(parts[culled], minlength=len(self.ranges))
+            self._culled = tuple(int(i) for i in np.flatnonzero((left_out == total) & (total > 0)))
         one_sided, two_sided = self._spans
 
         GL.glBindVertexArray(self.vao)
@@ -425,24 +441,31 @@ class Renderer:
             self._draw_markers(view, projection, scale)
         GL.glUseProgram(0)
 
+    @property
+    def culled_triangles(self) -> int:
+        """How many triangles the last draw left out (their clusters lay outside the view or
+        the scissored rectangle; hidden parts not counted)."""
+        return int(self._clusters[self._cluster_culled, 1].sum())
+
     def _bounds(self) -> np.ndarray:
-        """``(parts with vertices, 2, 3)``: min and max corner of each part's box, of the
-        positions last uploaded."""
-        if self._part_bounds is None:
-            rows = self._uploaded[0][self._bounds_index]
+        """``(clusters, 2, 3)``: min and max corner of each cluster's box, of the positions
+        last uploaded."""
+        if self._cluster_bounds is None:
+            rows = np.take(self._uploaded[0], self._bounds_index, axis=0)
             lo = np.minimum.reduceat(rows, self._bounds_offsets, axis=0)
             hi = np.maximum.reduceat(rows, self._bounds_offsets, axis=0)
-            self._part_bounds = np.stack([lo, hi], axis=1)
-        return self._part_bounds
+            self._cluster_bounds = np.stack([lo, hi], axis=1)
+        return self._cluster_bounds
 
-    def _outside_view(self, view, projection, width, height, scale, rect=None) -> tuple:
-        """Indices of the parts whose bounding box lies wholly on the outer side of one clip
-        plane, the side planes widened by the outline's push (plus a pixel): a linear test in
-        clip space, exact for any box, also one partly behind the camera.  With ``rect``
-        ``(x, y, w, h)`` (a scissored draw) the side planes are those of the rectangle."""
+    def _outside_view(self, view, projection, width, height, scale, rect=None) -> np.ndarray:
+        """``(clusters,) bool``: the clusters whose bounding box lies wholly on the outer side
+        of one clip plane, the side planes widened by the outline's push (plus a pixel): a
+        linear test in clip space, exact for any box, also one partly behind the camera.  With
+        ``rect`` ``(x, y, w, h)`` (a scissored draw) the side planes are those of the
+        rectangle."""
+        if not len(self._clusters):
+            return np.zeros(0, dtype=bool)
         b = self._bounds()
-        if not len(b):
-            return ()
         pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])  # box corners
         corners = b[:, pick, np.arange(3)]  # (parts, 8, 3)
         clip_from_world = (np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
@@ -459,9 +482,8 @@ class Renderer:
             bottom = max(bottom, 2.0 * ry / height - 1.0 - push / height)
             top = min(top, 2.0 * (ry + rh) / height - 1.0 + push / height)
         x, y, z = clip[..., 0], clip[..., 1], clip[..., 2]
-        out = ((x < left * w).all(1) | (x > right * w).all(1) | (y < bottom * w).all(1)
-               | (y > top * w).all(1) | (z < -w).all(1) | (z > w).all(1))
-        return tuple(int(i) for i in self._bounds_parts[out])
+        return ((x < left * w).all(1) | (x > right * w).all(1) | (y < bottom * w).all(1)
+                | (y > top * w).all(1) | (z < -w).all(1) | (z > w).all(1))
 
     def _outline_px(self, height: int, scale: float) -> float:
         """How far the outline's hull pushes each vertex, in window pixels."""

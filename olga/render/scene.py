@@ -6,7 +6,7 @@ Nothing here imports OpenGL.  Colours are linear RGBA floats in [0, 1] (glTF
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
@@ -96,10 +96,16 @@ class MeshLayout:
     materials: np.ndarray  # (n_gpu, 4) float32: highlight strength, edge0, edge1, 0
     parts: list[DrawRange]  # first/count in the reordered triangles
     n_one_sided: int  # triangles of the one-sided group (the first ones)
+    #: (k, 2) int64 ``first, count`` triangles of each cluster (:func:`clustered_layout`);
+    #: from :func:`mesh_layout` one per part with triangles
+    clusters: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    #: (k,) int64: the part of each cluster (its index in ``parts``)
+    cluster_parts: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     def gather(self, per_vertex: np.ndarray) -> np.ndarray:
         """A per-character-vertex array ``(n, k)`` as per-GPU-vertex ``(n_gpu, k)``."""
-        return per_vertex if self.remap is None else np.ascontiguousarray(per_vertex[self.remap])
+        # np.take: a tenth of the time of ``per_vertex[self.remap]`` on (n, 3) rows (numpy 2.4)
+        return per_vertex if self.remap is None else np.take(per_vertex, self.remap, axis=0)
 
 
 def mesh_layout(character) -> MeshLayout:
@@ -140,14 +146,19 @@ def mesh_layout(character) -> MeshLayout:
         first += r.count
     n_one_sided = sum(r.count for r in out_parts if not r.two_sided)
     tris = (np.concatenate(out_triangles) if out_triangles else np.zeros((0, 3))).astype(np.uint32)
+    whole = [i for i, r in enumerate(out_parts) if r.count]
     return MeshLayout(n_gpu, remap, np.ascontiguousarray(tris), np.ascontiguousarray(colors),
-                      materials, out_parts, n_one_sided)
+                      materials, out_parts, n_one_sided,
+                      np.array([[out_parts[i].first, out_parts[i].count] for i in whole],
+                               dtype=np.int64).reshape(-1, 2),
+                      np.array(whole, dtype=np.int64))
 
 
-def vertex_cache_order(triangles: np.ndarray, parts: list[DrawRange]) -> np.ndarray:
-    """The index buffer to upload: ``triangles (m, 3)`` with each part's triangles reordered by
-    their lowest vertex number (stable), so that each stretch of it uses a compact window of
-    vertices; every part keeps its range.
+def vertex_cache_order(triangles: np.ndarray, spans) -> np.ndarray:
+    """The index buffer to upload: ``triangles (m, 3)`` with the triangles of each span
+    ``(first, count)`` (a part, or a cluster of :func:`clustered_layout`) reordered by their
+    lowest vertex number (stable), so that each stretch of it uses a compact window of
+    vertices; every span keeps its range.
 
     Mesa's draw module (llvmpipe, softpipe) shades vertices on the calling thread and caches
     them in a small table keyed by vertex number; in the order the meshes are built, Olga's
@@ -156,10 +167,92 @@ def vertex_cache_order(triangles: np.ndarray, parts: list[DrawRange]) -> np.ndar
     The picture is the same, pixel for pixel: the mesh is opaque and depth-tested.
     """
     out = np.array(triangles, copy=True)
-    for r in parts:
-        part = out[r.first:r.first + r.count]
+    for first, count in spans:
+        part = out[first:first + count]
         part[:] = part[np.argsort(part.min(axis=1), kind="stable")]
     return out
+
+
+def _morton(cells: np.ndarray) -> np.ndarray:
+    """Z-order codes ``(k,) uint64`` of integer cells ``(k, 3)`` in [0, 1024)."""
+    code = np.zeros(len(cells), dtype=np.uint64)
+    c = cells.astype(np.uint64)
+    for bit in range(10):
+        for axis in range(3):
+            code |= ((c[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + axis)
+    return code
+
+
+def clustered_layout(layout: MeshLayout, rest: np.ndarray, size: int = 256) -> MeshLayout:
+    """``layout`` with each part's triangles cut into clusters of ``size`` triangles that lie
+    close together (in Z order of their centres at ``rest (n_gpu, 3)``, the GPU vertices'
+    rest positions), and the GPU vertices renumbered in the order the clusters first use them,
+    so that a cluster's own vertices are contiguous in the buffers.  The renderer keeps a box
+    of each cluster's current vertices and leaves out the clusters wholly outside the view or
+    the scissored rectangle (their vertices are then not shaded).
+
+    Only the GPU buffers change: ``remap`` (always set here) still names the character vertex
+    of each GPU vertex, each part keeps its triangles (in another order, each triangle with its
+    corners in the same order) and its range, and the colours and materials follow their
+    vertices.  ``clusters (k, 2) int64``: ``first, count`` triangles, in triangle order, each
+    inside one part; ``cluster_parts (k,) int64``: the index of its part in ``parts``."""
+    size = max(int(size), 1)
+    rest = np.asarray(rest, dtype=np.float64)
+    pieces, clusters, owners = [], [], []
+    for index, r in enumerate(layout.parts):
+        tri = layout.triangles[r.first:r.first + r.count].astype(np.int64)
+        if not len(tri):
+            continue
+        centres = rest[tri].mean(axis=1)
+        lo, hi = centres.min(axis=0), centres.max(axis=0)
+        cells = np.clip((centres - lo) / max(float((hi - lo).max()), 1e-12) * 1023.0, 0, 1023)
+        pieces.append(tri[np.argsort(_morton(cells.astype(np.int64)), kind="stable")])
+        starts = np.arange(r.first, r.first + r.count, size)
+        clusters.append(np.c_[starts, np.minimum(size, r.first + r.count - starts)])
+        owners.append(np.full(len(starts), index))
+    if not pieces:
+        return layout
+    tris = np.concatenate(pieces)
+    used, first_use = np.unique(tris.ravel(), return_index=True)
+    unused = np.setdiff1d(np.arange(layout.n_gpu), used)
+    order = np.concatenate([used[np.argsort(first_use, kind="stable")], unused])  # new -> old
+    renumber = np.empty(layout.n_gpu, dtype=np.int64)
+    renumber[order] = np.arange(layout.n_gpu)
+    remap = order if layout.remap is None else layout.remap[order]
+    out = MeshLayout(layout.n_gpu, remap, np.ascontiguousarray(renumber[tris].astype(np.uint32)),
+                     np.ascontiguousarray(layout.colors[order]),
+                     np.ascontiguousarray(layout.materials[order]), layout.parts,
+                     layout.n_one_sided)
+    out.clusters = np.concatenate(clusters).astype(np.int64)
+    out.cluster_parts = np.concatenate(owners).astype(np.int64)
+    return out
+
+
+def cluster_vertices(triangles: np.ndarray, clusters: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices each cluster uses, for boxes by ``np.minimum.reduceat``: ``(index (t,)
+    int64, offsets (k,) int64)``, cluster ``i``'s vertices at ``index[offsets[i]:offsets[i +
+    1]]``.  ``clusters (k, 2)``: ``first, count`` triangles, none empty."""
+    lists = [np.unique(triangles[a:a + c]) for a, c in clusters]
+    sizes = np.array([len(v) for v in lists], dtype=np.int64)
+    index = np.concatenate(lists).astype(np.int64) if lists else np.zeros(0, np.int64)
+    return index, np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+
+
+def cluster_spans(clusters: np.ndarray, keep: np.ndarray) -> list[tuple[int, int]]:
+    """``(first, count)`` triangle spans of the kept clusters (``keep (k,) bool``),
+    consecutive ones merged: one draw call per run."""
+    if not len(clusters):
+        return []
+    k = np.flatnonzero(keep)
+    if not len(k):
+        return []
+    first, count = clusters[k, 0], clusters[k, 1]
+    breaks = np.flatnonzero(first[1:] != first[:-1] + count[:-1]) + 1
+    starts = np.concatenate([[0], breaks])
+    ends = np.concatenate([breaks, [len(k)]])
+    return [(int(first[a]), int(first[b - 1] + count[b - 1] - first[a]))
+            for a, b in zip(starts, ends, strict=True)]
 
 
 def draw_spans(parts: list[DrawRange], visible: dict[str, bool], two_sided: bool
