@@ -250,3 +250,59 @@ def test_direct_frames_grab_what_the_screen_shows(view):
         view.samples = samples
     assert image.shape == (view.winfo_height(), view.winfo_width(), 3)
     assert character_mask(image)[view.winfo_height() // 2, view.winfo_width() // 2]
+
+
+def test_the_window_draws_only_what_changed_and_shows_every_pixel_of_a_full_draw(window):
+    """Olga speaking in a view of her own, single-sampled (llvmpipe's animation frames): each
+    frame is drawn into the kept picture only where it changed and blitted; what the view
+    shows is, pixel for pixel, a full draw of the same vertices by another renderer in the
+    same context.  When everything moves the view draws straight into the window instead."""
+    import tkinter as tk
+
+    from olga import charfile
+    from olga.paths import CHARACTERS
+    from olga.render import bench
+    from olga.render.renderer import Framebuffer, Renderer
+    from olga.render.tkview import DIRECT_FRAMES, TkView
+
+    if not (CHARACTERS / "olga.glb").exists():
+        pytest.skip("characters/olga.glb not built")
+    olga = charfile.load(CHARACTERS / "olga.glb")
+    root, _ = window
+    top = tk.Toplevel(root)
+    view = TkView(top, olga, width=W, height=H, samples=0)
+    view.changes_only = True
+    view.pack()
+    deadline = time.monotonic() + 10
+    while view.frames_drawn == 0 and time.monotonic() < deadline:
+        pump(root)
+    reference = full = None
+    paths, drawn = [], []
+    try:
+        for i in range(8):
+            motion = bench.speaking_values if i < 5 else bench.moving_values
+            v = olga.evaluate(motion(olga, i / 25.0))
+            n = olga.normals(v)
+            view.update_vertices(v, n)
+            view.redraw_now()
+            paths.append(view.stats["path"])
+            drawn.append(view.stats["drawn_fraction"])
+            shown = view.grab()
+            view.tkMakeCurrent()
+            if reference is None:
+                reference, full = Renderer(olga), Framebuffer(shown.shape[1], shown.shape[0], 0)
+            reference.update(v, n)
+            full.bind()
+            reference.draw(view.camera, full.width, full.height)
+            want = full.read()
+            assert np.array_equal(shown, want), (i, paths[-1], drawn[-1])
+    finally:
+        view.tkMakeCurrent()
+        for x in (reference, full):
+            if x is not None:
+                x.release()
+        view.destroy()
+        top.destroy()
+    assert paths[:6] == ["framebuffer + blit"] * 6
+    assert all(0.0 < d < 0.6 for d in drawn[1:5]), drawn  # the mouth and the face
+    assert drawn[5] == 1.0 and paths[6:] == ["direct", "direct"] and DIRECT_FRAMES > 2

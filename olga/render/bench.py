@@ -213,7 +213,8 @@ def measure(character, frames: int = 120, width: int = WIDTH, height: int = HEIG
 
 
 def measure_window(character, frames: int = 120, width: int = WIDTH, height: int = HEIGHT,
-                   warmup: int = 30, motion=moving_values, pipelined: bool = True) -> dict:
+                   warmup: int = 30, motion=moving_values, pipelined: bool = True,
+                   changes_only: bool = False) -> dict:
     """The same loop in a Tk window (:class:`~olga.render.tkview.TkView`, GLX): each frame
     takes its pose, hands it to the view, and draws and swaps at once, then lets Tk handle its
     events.  Pipelined (as the main window's loop, ``olga.app.animator``) the next frame's
@@ -226,7 +227,10 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
     (there is no ``glFinish`` in the window loop), ``window_path`` says whether frames go
     straight into the window's back buffer or through a framebuffer and a blit;
     ``window_deform_ms`` and ``window_normals_ms`` are where they ran, ``window_pose_wait_ms``
-    what a frame waited for its pose."""
+    what a frame waited for its pose.  ``changes_only``: the view's drawing of only what
+    changed (``TkView.changes_only``; False: every frame whole, straight into the window);
+    ``window_kept`` is the fraction of frames drawn into the kept picture,
+    ``window_drawn_fraction`` the median fraction of the view drawn."""
     if not os.environ.get("DISPLAY"):
         return {"window_error": "no DISPLAY"}
     try:
@@ -249,6 +253,7 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
     try:
         root.geometry(f"{width}x{height}+0+0")
         view = TkView(root, character, width=width, height=height)
+        view.changes_only = changes_only
         view.pack(fill="both", expand=True)
         deadline = time.monotonic() + 10
         while (view.frames_drawn == 0 or view.winfo_width() != width) and time.monotonic() < deadline:
@@ -258,6 +263,8 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
             return {"window_error": "the window never drew"}
         clock = time.perf_counter
         times = np.zeros((frames, 6))
+        drawn = np.ones(frames)
+        kept = np.zeros(frames, dtype=bool)
         starts = []
         for frame in range(-warmup, frames):
             t0 = clock()
@@ -283,6 +290,8 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
                                 st.get("draw_ms", 0.0) / 1000.0, st.get("swap_ms", 0.0) / 1000.0,
                                 clock() - t2, t1 - t0)
                 starts.append(t0)
+                drawn[frame] = st.get("drawn_fraction", 1.0)
+                kept[frame] = st.get("path") == "framebuffer + blit"
         starts.append(clock())
         periods = np.diff(starts) * 1000.0
         ms = np.median(times, axis=0) * 1000.0
@@ -300,6 +309,8 @@ def measure_window(character, frames: int = 120, width: int = WIDTH, height: int
             "window_swap_ms": round(float(ms[3]), 3),
             "window_events_ms": round(float(ms[4]), 3),
             "window_path": view.stats.get("path", ""),
+            "window_kept": round(float(kept.mean()), 3),
+            "window_drawn_fraction": round(float(np.median(drawn)), 3),
             "window_size": [view.winfo_width(), view.winfo_height()],
             "window_load_average": round(os.getloadavg()[0], 2),
         }

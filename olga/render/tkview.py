@@ -37,6 +37,13 @@ if TYPE_CHECKING:
 
 #: after this many milliseconds without a change, redraw once with full multisampling
 REFINE_AFTER_MS = 200
+#: single-sampled animation frames are drawn into a framebuffer that keeps the picture, only
+#: where they changed (``Renderer.draw(changes_only=True)``), and blitted to the window while
+#: the changed rectangles stay under this fraction of the view ...
+KEEP_BELOW = 0.6
+#: ... otherwise (everything moving, the camera turning) this many frames go straight into
+#: the window's back buffer, which saves the blit, before the kept picture is tried again
+DIRECT_FRAMES = 30
 
 
 def _release_egl() -> None:
@@ -128,6 +135,12 @@ def _make_class():
             self.exact_stages = False
             self._last_samples = 0
             self._window_depth: bool | None = None
+            #: draw single-sampled animation frames only where they changed (see KEEP_BELOW);
+            #: off by default: measured on llvmpipe it did not make the window faster in every
+            #: case (docs/rendering.md, "The window drawing only what changed")
+            self.changes_only = False
+            self._direct_left = 0  # frames still to draw direct before the kept picture again
+            self._kept_frames = 0  # frames drawn in a row into the kept picture
             self._in_display = False
             self._bind_mouse()
 
@@ -478,8 +491,34 @@ def _make_class():
                 self.samples = self._fast_samples() if self.samples == "auto" else int(self.samples)
             clock = time.perf_counter
             t0 = clock()
-            if not fine and self.samples == 0 and self._window_has_depth():
+            single = not fine and self.samples == 0
+            if single and self.changes_only and self._direct_left == 0:
+                # into the kept picture, only where it changed, then the whole of it to the
+                # window (the back buffer holds nothing defined after a swap)
+                fb = self._framebuffer("_fast", 0)
+                fb.bind()
+                w, h = fb.width, fb.height
+                rect = renderer.draw(self.camera, w, h, keep_picture=True, changes_only=True)
+                if self.exact_stages:
+                    from OpenGL import GL
+
+                    GL.glFinish()
+                t1 = clock()
+                fb.blit_to(0)
+                t2 = clock()
+                self._last = fb
+                self._last_samples = 0
+                # the first frame after direct ones has no kept picture yet: drawn whole
+                if self._kept_frames and rect is not None and rect[2] * rect[3] > KEEP_BELOW * w * h:
+                    self._direct_left = DIRECT_FRAMES
+                    self._kept_frames = 0
+                else:
+                    self._kept_frames += 1
+                self.stats["drawn_fraction"] = 0.0 if rect is None else rect[2] * rect[3] / (w * h)
+            elif single and self._window_has_depth():
                 # straight into the window's back buffer: no framebuffer, no copy
+                self._direct_left = max(self._direct_left - 1, 0)
+                self.stats["drawn_fraction"] = 1.0
                 from OpenGL import GL
 
                 GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
