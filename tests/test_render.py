@@ -519,7 +519,8 @@ def test_clusters_left_out_of_a_drawing_of_the_changes_give_the_pixels_of_a_full
     character = _olga() if which == "olga" else _dense_olga()
     gl.resize(W, H, 4)
     kept_fb, full_fb = Framebuffer(W, H, 4), Framebuffer(W, H, 4)
-    kept, full = Renderer(character), Renderer(character)
+    # (Olga alone would get one cluster per part: Renderer.CLUSTER_FROM)
+    kept, full = (Renderer(character, cluster_triangles=256) for _ in range(2))
     cam = Camera.preset("body", character, aspect=W / H)
     left_out = []
     try:
@@ -547,3 +548,22 @@ def test_clusters_left_out_of_a_drawing_of_the_changes_give_the_pixels_of_a_full
     assert len(partial) >= 3
     # clusters of parts that are partly in the rectangle were left out too
     assert all(culled > whole for culled, whole in partial), left_out
+
+
+def test_only_big_meshes_are_cut_into_clusters(gl):
+    from olga.render.renderer import CLUSTER_FROM, Renderer
+
+    olga = _olga()
+    assert len(olga.triangles) < CLUSTER_FROM
+    r = Renderer(olga)
+    try:
+        assert len(r.layout.clusters) == len([p for p in r.ranges if p.count])
+        assert r.layout.remap is None  # the GPU vertices are the character's, in order
+    finally:
+        r.release()
+    dense = _dense_olga()
+    r = Renderer(dense)
+    try:
+        assert len(r.layout.clusters) > 4 * len(r.ranges)
+    finally:
+        r.release()

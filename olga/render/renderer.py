@@ -46,8 +46,12 @@ _EYE_Z = np.array([0, 0, 1], np.float32)
 HALF_VECTOR = (KEY_LIGHT + _EYE_Z) / np.linalg.norm(KEY_LIGHT + _EYE_Z)
 
 
-#: triangles per cluster (:func:`olga.render.scene.clustered_layout`)
+#: triangles per cluster (:func:`olga.render.scene.clustered_layout`) ...
 CLUSTER_TRIANGLES = 256
+#: ... for meshes of at least this many triangles; smaller ones get one cluster per part: for
+#: Olga (24,927 triangles) clusters made the drawing of only what changed slower (issuing 4.7
+#: against 3.9 ms a frame: more boxes and draw calls than triangles saved)
+CLUSTER_FROM = 50_000
 
 
 def _shader_source(name: str) -> str:
@@ -115,7 +119,9 @@ class Renderer:
         Cut each part into clusters of about this many triangles that lie close together
         (:func:`olga.render.scene.clustered_layout`; the GPU vertices are renumbered so that a
         cluster's own vertices are contiguous), so that the view test and a scissored draw of
-        only what changed leave out clusters, not only whole parts.  0: one cluster per part.
+        only what changed leave out clusters, not only whole parts.  0: one cluster per part;
+        None (default): :data:`CLUSTER_TRIANGLES` for meshes of :data:`CLUSTER_FROM`
+        triangles or more, else 0.
     background_last
         Draw the gradient after the opaque passes, at the far plane with ``GL_LEQUAL`` and no
         colour clear, so it is shaded only where nothing else was drawn (early depth test);
@@ -126,11 +132,14 @@ class Renderer:
     def __init__(self, character, *, outline: bool = True, outline_width: float = 2.0,
                  background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58)),
                  background_last: bool = True, frustum_cull: bool = True,
-                 cluster_triangles: int = CLUSTER_TRIANGLES):
+                 cluster_triangles: int | None = None):
         self.character = character
         self.n = len(character.rest_vertices)
         rest = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
         layout = scene.mesh_layout(character)
+        if cluster_triangles is None:
+            big = len(layout.triangles) >= CLUSTER_FROM
+            cluster_triangles = CLUSTER_TRIANGLES if big else 0
         if cluster_triangles > 0:
             layout = scene.clustered_layout(layout, layout.gather(rest), cluster_triangles)
         self.layout = layout
