@@ -8,7 +8,8 @@ Buffers: positions and normals live in two ``GL_DYNAMIC_DRAW`` vertex buffers al
 refreshed with ``glBufferSubData`` by :meth:`Renderer.update`.  Materials (part colour x vertex
 colour, highlight shape) are baked into static per-vertex attributes, and the index buffer,
 uploaded once, holds the one-sided parts then the two-sided ones, so each pass is one draw call
-per group (per run of visible parts when some are hidden), not one per part.
+per group (per run of the clusters drawn when some are hidden or outside the view), not one
+per part.  Big meshes are cut into clusters of nearby triangles (:data:`CLUSTER_FROM`).
 
 Look: cartoon shading in linear light, written out sRGB-encoded (part colours are glTF
 ``baseColorFactor``, linear); an inverted-hull outline; back faces culled except on two-sided
