@@ -208,11 +208,74 @@ def test_a_transcript_in_the_wrong_order_is_refused(tmp_path, capsys):
     assert cli.main(["align", str(f), wrong, "-o", str(tmp_path / "w.json")]) == 2
     err_text = capsys.readouterr().err
     assert "does not fit the recording" in err_text and "Traceback" not in err_text
+    assert "--no-fit-check" in err_text
     assert not (tmp_path / "w.json").exists()
     for f, text in _takes():
         fit = recorded.align(f, text).info["word_fit"]
         assert len(fit) == len(sphinx.words_of(text))
         assert min(fit) > recorded.WORD_MISFIT and np.mean(fit) > recorded.MEAN_MISFIT, f
+
+
+def test_a_refused_transcript_can_be_aligned_anyway(tmp_path, capsys):
+    """A user who knows the transcript is right (the fit check refused it) aligns it anyway:
+    ``olga align --no-fit-check``, ``olga say --audio ... --no-fit-check``, a batch job's
+    ``"fit_check": false`` and ``olga::say -nofitcheck``; the words are the transcript's, in its
+    order.  The switch without a transcript to check is a clear error."""
+    import json
+
+    from tclhelp import headless_interp
+
+    from olga import cli, paths
+    from olga.anim.clock import ManualClock
+    from olga.batch import jobs
+    from olga.session import Session
+    from olga.speech.speaker import last_spoken
+
+    f, _ = GOFORWARD
+    wrong = "meters ten forward go"
+    capsys.readouterr()
+    assert cli.main(["align", str(f), wrong, "--no-fit-check"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert [line.split()[2] for line in printed[:-1]] == wrong.split()
+    out = tmp_path / "w.json"
+    assert cli.main(["align", str(f), wrong, "-o", str(out), "--no-fit-check"]) == 0
+    aligned = [p["phoneme"] for p in json.loads(out.read_text())["phonemes"]]
+    assert aligned[1] == "m"  # "meters" first, as the transcript says
+    said = tmp_path / "s.json"
+    assert cli.main(["say", "--audio", str(f), "--text", wrong, "-o", str(said)]) == 2
+    assert "does not fit the recording" in capsys.readouterr().err and not said.exists()
+    assert cli.main(["say", "--audio", str(f), "--text", wrong, "--no-fit-check",
+                     "-o", str(said)]) == 0
+    assert json.loads(said.read_text())["phonemes"] == json.loads(out.read_text())["phonemes"]
+    capsys.readouterr()
+    for argv in (["say", "hello", "--no-fit-check", "-o", str(tmp_path / "h.json")],
+                 ["say", "--audio", str(f), "--no-fit-check", "-o", str(tmp_path / "a.json")]):
+        assert cli.main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert "--no-fit-check is for a recording's transcript" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.json", "w.json"]
+
+    listed = tmp_path / "jobs.jsonl"
+    listed.write_text(json.dumps({"audio": str(f), "text": wrong, "fit_check": False,
+                                  "outputs": [str(tmp_path / "b.json")]}) + "\n"
+                      + json.dumps({"audio": str(f), "text": wrong, "fit_check": "no",
+                                    "outputs": [str(tmp_path / "c.json")]}) + "\n",
+                      encoding="utf-8")
+    with pytest.raises(OlgaError, match=r"jobs.jsonl:2: fit_check"):
+        jobs.read(listed)
+    listed.write_text(listed.read_text(encoding="utf-8").splitlines()[0] + "\n", encoding="utf-8")
+    (job,) = jobs.read(listed)
+    assert "--no-fit-check" in job.argv
+
+    s = Session(clock=ManualClock(fps=50))
+    s.load(paths.default_character())
+    tcl = headless_interp(s.character, soundtrack=True)
+    with pytest.raises(Exception, match="does not fit the recording"):
+        tcl.eval(f'olga::say -audio "{f}" -text "{wrong}"')
+    tcl.eval(f'olga::say -audio "{f}" -text "{wrong}" -nofitcheck')
+    assert [w.text for w in last_spoken(tcl.session).utterance().words] == wrong.split()
+    with pytest.raises(Exception, match="-nofitcheck is for a recording's transcript"):
+        tcl.eval("olga::say hello -nofitcheck")
 
 
 def test_what_pocketsphinx_hears():

@@ -40,6 +40,7 @@ KEYS: dict[str, tuple[tuple[type, ...], str]] = {
     "character": ((str,), "a character file name"),
     "model": ((str,), "'rules' or 'cohen-massaro'"),
     "ssml": ((bool,), "true or false"),
+    "fit_check": ((bool,), "true or false"),
     "rate": ((int,), "a whole number of words per minute"),
     "pitch": ((int,), "a whole number"),
     "smoothing": ((int, float), "a number"),
@@ -336,6 +337,8 @@ def _job(number: int, spec: dict, base: Path, defaults: dict, problems: Problems
             argv.append(f"{option}={value!r}" if isinstance(value, float) else f"{option}={value}")
     if options.get("ssml"):
         argv.append("--ssml")
+    if options.get("fit_check") is False:
+        argv.append("--no-fit-check")
     if audio is None and text_file is not None:
         argv.append(f"--text-file={options['text_file']}")
     elif audio is None:

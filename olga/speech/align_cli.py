@@ -23,6 +23,9 @@ def configure(parser) -> None:
                         help="track sample rate in Hz for JSON (default 200)")
     parser.add_argument("--character", help="character file for mp4 and glb (default: Olga)")
     parser.add_argument("--fps", type=float, default=None, help="frames per second (mp4, glb)")
+    parser.add_argument("--no-fit-check", dest="fit_check", action="store_false",
+                        help="align even where the transcript's words do not seem to be what "
+                             "the recording says (refused otherwise)")
 
 
 def main(args) -> int:
@@ -39,7 +42,7 @@ def main(args) -> int:
         check_output(out)
     model = get_model(args.model)
     t0 = time.perf_counter()
-    u = recorded.align(args.audio, args.text)
+    u = recorded.align(args.audio, args.text, check=args.fit_check)
     took = time.perf_counter() - t0
     tracks = model.tracks(u, rate=args.track_rate)
     if exporter is not None and out is not None:

@@ -9,7 +9,7 @@ sources, requests, the last utterance, events); these commands only turn Tcl wor
 
 ``olga::say ?speech? ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? ?-smoothing f?
 ?-command script? ?-mark script? ?-ssml? ?-interrupt? ?-audio file? ?-text transcript?
-?-textgrid file? ?-textfile file?`` returns at once (an id); ``-audio`` plays a recording
+?-textgrid file? ?-textfile file? ?-nofitcheck?`` returns at once (an id); ``-audio`` plays a recording
 instead of a voice (``olga.speech.sources``); ``-textfile`` reads the text (or the recording's
 transcript) from a UTF-8 file with the reader of ``olga say --text-file``
 (``olga.speech.textfile``).  The text is
@@ -36,7 +36,8 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
         model: str = "rules", command: str | None = None, mark: str | None = None,
         marks: list | None = None, ssml: bool = False, interrupt: bool = False,
         smoothing: float | None = None, audio: str | None = None, text: str | None = None,
-        textgrid: str | None = None, textfile: str | None = None) -> int:
+        textgrid: str | None = None, textfile: str | None = None,
+        nofitcheck: bool = False) -> int:
     """Say the text `speech`: returns at once (an id); the sound plays and the face follows.
 
     `-voice` an eSpeak NG voice or language (`en`, `en-us`, `sv`, ...), or `BACKEND:VOICE`
@@ -48,6 +49,8 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
     (its phones decoded); the recording plays and is the clock.  The command returns at once:
     the recording is aligned in the background and starts when ready (the window keeps
     running meanwhile); a failure is reported on the console and `-command` is not run.
+    A transcript the recording does not seem to say (its words do not fit where the alignment
+    had to put them) is refused; `-nofitcheck` aligns it anyway.
     `-command` runs when
     the speech has ended.  A second `olga::say` waits for the first; `-interrupt` cuts in
     (as does `olga::stop`).  With `-ssml` (or text starting with `<speak`), `-mark script` is
@@ -105,18 +108,26 @@ def say(ctx, speech: str | None = None, voice: str = "en", rate: int = 175, pitc
                 report(message, f"olga::say -audio {quote(str(audio))}")
 
         said = text if text is not None else speech
+        if nofitcheck and (said is None or textgrid is not None):
+            raise OlgaError("-nofitcheck is for a recording's transcript: give -audio FILE "
+                            "with -text or -textfile")
         session = ctx.require_session()
         from olga.anim.clock import ManualClock
 
         if session.soundtrack is None and not isinstance(session.clock, ManualClock):
             # live: aligned in a worker process, played when ready (the window runs on)
-            failed = sources.RecordingSource(audio, said, textgrid, on_error)
+            failed = sources.RecordingSource(audio, said, textgrid, on_error,
+                                             fit_check=not nofitcheck)
             source: SpeechSource = failed
         else:  # offline (a soundtrack, a manual clock): now, errors as Tcl errors
-            source = UtteranceSource(sources.utterance(said, audio=audio, textgrid=textgrid))
+            source = UtteranceSource(sources.utterance(said, audio=audio, textgrid=textgrid,
+                                                       fit_check=not nofitcheck))
     else:
         if textgrid is not None:
             raise OlgaError("-textgrid times a recording: give -audio FILE too")
+        if nofitcheck:
+            raise OlgaError("-nofitcheck is for a recording's transcript: give -audio FILE "
+                            "with -text or -textfile")
         if speech is not None and text is not None:
             raise OlgaError("give the text once: as the first word or with -text")
         said = speech if speech is not None else text
@@ -163,7 +174,7 @@ def saying(ctx) -> bool:
 
 SAY_SPEC = ("?speech? ?-voice v? ?-rate r? ?-pitch p? ?-model rules|cohen-massaro? "
             "?-smoothing f? ?-command script? ?-mark script? ?-marks dict? ?-ssml? ?-interrupt? "
-            "?-audio file? ?-text transcript? ?-textgrid file? ?-textfile file?")
+            "?-audio file? ?-text transcript? ?-textgrid file? ?-textfile file? ?-nofitcheck?")
 
 
 def register(table) -> None:

@@ -68,8 +68,8 @@ class Worker:
                 self._proc = None
                 return ("error", f"the recording's worker process stopped ({exc})")
 
-    def submit(self, text, audio, textgrid) -> Future:
-        return self._pool.submit(self._call, (text, audio, textgrid))
+    def submit(self, text, audio, textgrid, fit_check: bool = True) -> Future:
+        return self._pool.submit(self._call, (text, audio, textgrid, fit_check))
 
     def close(self) -> None:
         proc = self._proc

@@ -57,6 +57,9 @@ def configure(parser) -> None:
                         help="the transcript of --audio")
     parser.add_argument("--textgrid", metavar="FILE",
                         help="a Praat TextGrid with the phones of --audio")
+    parser.add_argument("--no-fit-check", dest="fit_check", action="store_false",
+                        help="align --audio with --text even where its words do not seem to "
+                             "be what the recording says (refused otherwise)")
     parser.add_argument("--plot", metavar="PNG", help="draw waveform, phonemes and parameter curves")
     parser.add_argument("--voice", default="en",
                         help="eSpeak NG voice / language (default en), or BACKEND:VOICE, e.g. "
@@ -124,6 +127,11 @@ def check_args(args) -> None:
     transcript = getattr(args, "transcript", None)
     if transcript is not None:
         check_text(transcript, args.ssml)
+    if not getattr(args, "fit_check", True) and (
+            args.audio is None or getattr(args, "textgrid", None) is not None
+            or (transcript is None and args.text is None)):
+        raise OlgaError("--no-fit-check is for a recording's transcript: give --audio FILE "
+                        "with --text (or --text-file)")
     if args.ssml and args.audio is None and args.text is not None:
         from olga.speech import tts
 
@@ -227,7 +235,7 @@ def main(args) -> int:
         return _streamed(args, text, plan)
     utterance = sources.utterance(text, audio=args.audio, textgrid=args.textgrid,
                                   voice=args.voice, rate=args.rate, pitch=args.pitch,
-                                  ssml=args.ssml)
+                                  ssml=args.ssml, fit_check=args.fit_check)
     text = utterance.text if text is None else text
     kw = {} if args.smoothing is None else {"smoothing": args.smoothing}
     tracks = model.tracks(utterance, rate=args.track_rate, **kw)

@@ -20,8 +20,10 @@ if TYPE_CHECKING:
 
 
 def utterance(text: str | None = None, audio=None, textgrid=None, voice: str = "en",
-              rate: int = 175, pitch: int = 50, ssml: bool = False):
-    """The :class:`olga.speech.tts.Utterance` of the request (see the module docstring)."""
+              rate: int = 175, pitch: int = 50, ssml: bool = False, fit_check: bool = True):
+    """The :class:`olga.speech.tts.Utterance` of the request (see the module docstring).
+    ``fit_check`` False: a transcript the recording does not seem to say is aligned anyway
+    (``olga align --no-fit-check``; :func:`olga.speech.backends.recorded.align`'s ``check``)."""
     if audio is None:
         if textgrid is not None:
             raise OlgaError("a TextGrid times a recording: give the audio too (--audio FILE)")
@@ -41,7 +43,10 @@ def utterance(text: str | None = None, audio=None, textgrid=None, voice: str = "
             from olga.speech.ssml import spoken_text
 
             text = spoken_text(text)
-        return recorded.align(audio, text)
+        return recorded.align(audio, text, check=fit_check)
+    if not fit_check:
+        raise OlgaError("the fit check is of a transcript: give the recording's text too "
+                        "(--text / -text), or leave the check on")
     return recorded.recognize(audio)
 
 
@@ -52,11 +57,11 @@ def describe(u) -> str:
     return kind
 
 
-def _work(text, audio, textgrid):
+def _work(text, audio, textgrid, fit_check: bool = True):
     """The Utterance, or ``("error", message)`` (never a traceback): what the worker process
     (:mod:`olga.speech.recording_worker`) answers."""
     try:
-        return utterance(text, audio=audio, textgrid=textgrid)
+        return utterance(text, audio=audio, textgrid=textgrid, fit_check=fit_check)
     except OlgaError as exc:
         return ("error", str(exc))
     except Exception as exc:  # noqa: BLE001 - a worker must hand every failure over
@@ -77,7 +82,8 @@ class RecordingSource:
     layer reports it on the console as a background error) and the request ends without
     sound; :attr:`failed` is then set."""
 
-    def __init__(self, audio, text: str | None = None, textgrid=None, on_error=None):
+    def __init__(self, audio, text: str | None = None, textgrid=None, on_error=None,
+                 fit_check: bool = True):
         from pathlib import Path
 
         if textgrid is not None and text:
@@ -89,6 +95,7 @@ class RecordingSource:
         self.audio = str(audio) if isinstance(audio, Path) else audio
         self.transcript = text
         self.textgrid = str(textgrid) if textgrid is not None else None
+        self.fit_check = fit_check
         self.on_error = on_error
         self.failed: str | None = None
         self._future: Future | None = None
@@ -105,7 +112,8 @@ class RecordingSource:
         if self._future is None:
             from olga.speech.recording_worker import worker
 
-            self._future = worker().submit(self.transcript, self.audio, self.textgrid)
+            self._future = worker().submit(self.transcript, self.audio, self.textgrid,
+                                           self.fit_check)
 
     @property
     def ready(self) -> bool:
@@ -121,7 +129,7 @@ class RecordingSource:
 
     def parts(self, live: bool):
         if not live:
-            out = _work(self.transcript, self.audio, self.textgrid)
+            out = _work(self.transcript, self.audio, self.textgrid, self.fit_check)
         else:
             self.start()
             while not self.ready:

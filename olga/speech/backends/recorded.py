@@ -381,7 +381,8 @@ def _misfit_message(where: str, bad: list[WordFit]) -> str:
     verb = "does" if len(bad) == 1 else "do"
     return (f"{where}: the transcript does not fit the recording: PocketSphinx forced its "
             f"words through, but {some}{more} {verb} not sound like what is said there; is "
-            f"the transcript what is said in the recording, in this order?")
+            f"the transcript what is said in the recording, in this order? (If it is, "
+            f"--no-fit-check, or -nofitcheck in olga::say, aligns it anyway.)")
 
 
 # -- word-initial stops after a pause ------------------------------------------------------------
