@@ -21,11 +21,18 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from olga.video.frames import check_fps, frame_count, manual_session, motion_end
 from olga.video.render import DEFAULT_SIZE, check_output, check_size
 from olga.video.studio import current as current_studio
+
+if TYPE_CHECKING:
+    from olga.render.offscreen import OffscreenView
+    from olga.render.renderer import Renderer
+    from olga.video.encode import Mp4Output
+    from olga.video.render import PipelinedFrames
+    from olga.video.studio import Studio
 
 
 class Mp4Stream:
@@ -48,11 +55,11 @@ class Mp4Stream:
         self.samples = 0
         self.sample_rate = 0
         self._open = False
-        self._mp4: Any = None
-        self._view: Any = None
-        self._renderer: Any = None
-        self._studio: Any = None
-        self._pipe: Any = None
+        self._mp4: Mp4Output | None = None
+        self._view: OffscreenView | None = None
+        self._renderer: Renderer | None = None
+        self._studio: Studio | None = None
+        self._pipe: PipelinedFrames | None = None
         self.started = time.perf_counter()
 
     # -- setting up at the first part (the sample rate of the sound) ---------------------------
@@ -71,23 +78,30 @@ class Mp4Stream:
         if isinstance(cam, str):
             cam = Camera.preset(cam, character, session.tick(0.0), self.width / self.height)
         self.camera = cam
-        self._mp4 = Mp4Output(self.path, self.width, self.height, self.fps, self.sample_rate)
-        self._mp4.__enter__()
+        mp4 = self._mp4 = Mp4Output(self.path, self.width, self.height, self.fps,
+                                    self.sample_rate)
+        mp4.__enter__()
         self._open = True
-        self._studio = current_studio()  # a batch worker keeps its view and renderers
-        if self._studio is not None:
-            self._view, self._renderer = self._studio.stage(character, self.width, self.height)
+        studio = self._studio = current_studio()  # a batch worker keeps its view and renderers
+        if studio is not None:
+            view, renderer = studio.stage(character, self.width, self.height)
         else:
-            self._view = offscreen.OffscreenView(self.width, self.height)
-            self._renderer = Renderer(character)
-        self._pipe = PipelinedFrames(character, self._view, self._renderer, self._mp4.writer,
-                                     contexts=self.contexts, studio=self._studio)
+            view, renderer = offscreen.OffscreenView(self.width, self.height), Renderer(character)
+        self._view, self._renderer = view, renderer
+        self._pipe = PipelinedFrames(character, view, renderer, mp4.writer,
+                                     contexts=self.contexts, studio=studio)
+
+    def _running(self) -> tuple[Mp4Output, PipelinedFrames]:
+        """The open file and the pipeline (set up by the first part)."""
+        if self._mp4 is None or self._pipe is None:
+            raise RuntimeError("Mp4Stream: no part was added, or it was closed")
+        return self._mp4, self._pipe
 
     def _frame(self, k: int) -> None:
         """Tick the session to frame ``k`` and hand it to the pipeline (drawn there unless
         the pose is held)."""
         session = self.session
-        self._pipe.put(k, session.tick(session.clock.frame(k)), self.camera)
+        self._running()[1].put(k, session.tick(session.clock.frame(k)), self.camera)
         self.frames = k + 1
 
     # -- the sink ------------------------------------------------------------------------------
@@ -98,7 +112,7 @@ class Mp4Stream:
             self._start(part.sample_rate)
         put_on_stage(self.session, part.utterance, part.tracks(), part.start,
                      joins_previous=part.index > 0, joins_next=not part.last)
-        self._mp4.writer.append_audio(part.utterance.float_samples())
+        self._running()[0].writer.append_audio(part.utterance.float_samples())
         self.samples += part.samples
         if part.last:
             return  # the rest in close(): until the motion has faded out
@@ -118,16 +132,17 @@ class Mp4Stream:
             total = max(frame_count(end, self.fps), self.frames)
             while self.frames < total:
                 self._frame(self.frames)
-            pipe, self._pipe = self._pipe, None
+            mp4, pipe = self._running()
+            self._pipe = None
             pipe.close()
-            writer = self._mp4.writer
+            writer = mp4.writer
             pad = int(round(total / self.fps * self.sample_rate)) - writer.audio_samples
             if pad > 0:
                 import numpy as np
 
                 writer.append_audio(np.zeros(pad, np.float32))
             self._release_gl()
-            self._mp4.__exit__(None, None, None)
+            mp4.__exit__(None, None, None)
         except BaseException:
             self.abort()
             raise
@@ -163,7 +178,7 @@ class Mp4Stream:
         try:
             self._release_gl(failed=True)
         finally:
-            if self._open:
+            if self._open and self._mp4 is not None:
                 self._open = False
                 err = RuntimeError("aborted")
                 self._mp4.__exit__(type(err), err, None)
