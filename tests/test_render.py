@@ -371,6 +371,25 @@ def _olga():
     return charfile.load(path)
 
 
+def _kept_and_full(character, values: dict, kept, full, cam, changes_only: bool):
+    """One frame of ``values`` drawn twice: by ``kept`` (a (renderer, framebuffer) keeping its
+    picture, drawing only what changed when ``changes_only``) and by ``full`` (everything);
+    returns the changed rectangle and the two pictures (full, kept)."""
+    (kept_r, kept_fb), (full_r, full_fb) = kept, full
+    v = character.evaluate(values)
+    n = character.normals(v)
+    for r in (kept_r, full_r):
+        r.update(v, n)
+    kept_fb.bind()
+    rect = kept_r.draw(cam, W, H, keep_picture=True, changes_only=changes_only)
+    if rect is not None:
+        kept_fb.resolve(rect)
+    full_fb.bind()
+    full_r.draw(cam, W, H)
+    full_fb.resolve()
+    return rect, full_fb.read(), kept_fb.read()
+
+
 @pytest.mark.parametrize("samples", [0, 4])
 def test_background_last_and_frustum_culling_draw_the_same_pixels(gl, samples):
     """The drawing of issue 16 (gradient behind, parts outside the view skipped) against the
@@ -444,19 +463,9 @@ def test_drawing_only_the_changes_gives_the_pixels_of_a_full_draw(gl, samples):
             if what == "hide":
                 for r in (kept, full):
                     r.set_part_visible("nose", False)
-            v = olga.evaluate(bench.speaking_values(olga, t))
-            n = olga.normals(v)
-            for r in (kept, full):
-                r.update(v, n)
-            kept_fb.bind()
-            rect = kept.draw(cam, W, H, keep_picture=True, changes_only=i > 0)
-            if rect is not None:
-                kept_fb.resolve(rect)
+            rect, a, b = _kept_and_full(olga, bench.speaking_values(olga, t), (kept, kept_fb),
+                                        (full, full_fb), cam, changes_only=i > 0)
             rects.append((what, rect))
-            full_fb.bind()
-            full.draw(cam, W, H)
-            full_fb.resolve()
-            a, b = full_fb.read(), kept_fb.read()
             assert np.array_equal(a, b), (what, t, rect, int(np.abs(a.astype(int) - b).max()))
     finally:
         for x in (kept, full, kept_fb, full_fb):
@@ -525,20 +534,11 @@ def test_clusters_left_out_of_a_drawing_of_the_changes_give_the_pixels_of_a_full
     left_out = []
     try:
         for i, t in enumerate((0.0, 0.04, 0.08, 0.2, 0.35, 0.5)):
-            v = character.evaluate(_gesture_values(character, t))
-            n = character.normals(v)
-            for r in (kept, full):
-                r.update(v, n)
-            kept_fb.bind()
-            rect = kept.draw(cam, W, H, keep_picture=True, changes_only=i > 0)
-            if rect is not None:
-                kept_fb.resolve(rect)
+            rect, a, b = _kept_and_full(character, _gesture_values(character, t),
+                                        (kept, kept_fb), (full, full_fb), cam,
+                                        changes_only=i > 0)
             whole_parts = sum(kept.ranges[p].count for p in kept._culled)
             left_out.append((rect, kept.culled_triangles, whole_parts))
-            full_fb.bind()
-            full.draw(cam, W, H)
-            full_fb.resolve()
-            a, b = full_fb.read(), kept_fb.read()
             assert a.std() > 10  # a real picture
             assert np.array_equal(a, b), (t, rect, int(np.abs(a.astype(int) - b).max()))
     finally:

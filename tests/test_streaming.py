@@ -342,22 +342,11 @@ def test_a_drawing_error_in_a_streamed_mp4_reaches_the_caller_and_leaves_nothing
     """The streamed MP4 draws with two GL threads in turn: a drawing that fails on either one
     is raised in the caller (by add or close), the sink's abort (the stream's driver calls it)
     leaves no file, every thread of the export stops."""
-    import threading
+    from drawfault import GL_THREADS, export_threads_left, fail_third_draw_on
 
-    from olga.render.renderer import Renderer
     from olga.video.streamed import Mp4Stream
 
-    real = Renderer.draw
-    seen: list[str] = []
-
-    def draw(self, *args, **kwargs):
-        name = threading.current_thread().name
-        seen.append(name)
-        if name == failing and seen.count(name) == 3:
-            raise ValueError(f"drawing fell over on {name}")
-        return real(self, *args, **kwargs)
-
-    monkeypatch.setattr(Renderer, "draw", draw)
+    seen = fail_third_draw_on(monkeypatch, failing)
     few = list(streaming.TrackStream().parts(p.utterance for p in parts[:2]))
     sink = Mp4Stream(tmp_path / "s.mp4", fps=25, width=64, height=48)
     with pytest.raises(ValueError, match=f"drawing fell over on {failing}"):
@@ -368,10 +357,9 @@ def test_a_drawing_error_in_a_streamed_mp4_reaches_the_caller_and_leaves_nothing
         except BaseException:
             sink.abort()
             raise
-    assert {"olga-draw-0", "olga-draw-1"} <= set(seen)  # both threads drew
+    assert set(GL_THREADS) <= set(seen)  # both threads drew
     assert list(tmp_path.iterdir()) == []
-    assert not [t for t in threading.enumerate()
-                if t.name.startswith(("olga-encoder", "olga-draw"))]
+    assert not export_threads_left()
 
 
 def test_the_streamed_path_takes_texts_longer_than_the_whole_path_limit():

@@ -473,41 +473,29 @@ def test_an_encoder_error_on_the_thread_reaches_the_caller(tmp_path, monkeypatch
                          progress=False)
     assert not target.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no temp file left
-    import threading
+    from drawfault import export_threads_left
 
-    assert not [t for t in threading.enumerate() if t.name.startswith(("olga-encoder",
-                                                                        "olga-draw"))]
+    assert not export_threads_left()
 
 
 def test_an_error_on_either_gl_thread_reaches_the_caller(tmp_path, monkeypatch):
     """The frames are dealt to two GL threads in turn: a drawing that fails on either one is
     raised in the caller (not an echo of it from the other thread), nothing is written and
     every thread of the export stops."""
-    import threading
+    from drawfault import GL_THREADS, export_threads_left, fail_third_draw_on
 
     from olga import video
-    from olga.render.renderer import Renderer
 
-    real = Renderer.draw
-    for failing in ("olga-draw-0", "olga-draw-1"):
-        seen = []
-
-        def draw(self, *args, failing=failing, seen=seen, **kwargs):
-            name = threading.current_thread().name
-            seen.append(name)
-            if name == failing and seen.count(name) == 3:
-                raise ValueError(f"drawing fell over on {name}")
-            return real(self, *args, **kwargs)
-
-        monkeypatch.setattr(Renderer, "draw", draw)
-        target = tmp_path / "x.mp4"
-        with pytest.raises(ValueError, match=f"drawing fell over on {failing}"):
-            video.export_mp4("a ma pa", target, width=64, height=48, character=_character(),
-                             progress=False)
-        assert {"olga-draw-0", "olga-draw-1"} <= set(seen)  # both threads drew
+    for failing in GL_THREADS:
+        with monkeypatch.context() as patch:
+            seen = fail_third_draw_on(patch, failing)
+            target = tmp_path / "x.mp4"
+            with pytest.raises(ValueError, match=f"drawing fell over on {failing}"):
+                video.export_mp4("a ma pa", target, width=64, height=48,
+                                 character=_character(), progress=False)
+        assert set(GL_THREADS) <= set(seen)  # both threads drew
         assert not target.exists() and list(tmp_path.iterdir()) == []
-        assert not [t for t in threading.enumerate()
-                    if t.name.startswith(("olga-encoder", "olga-draw"))]
+        assert not export_threads_left()
 
 
 def test_one_gl_context_when_a_second_cannot_be_made(tmp_path, monkeypatch, caplog):
@@ -582,7 +570,7 @@ def test_every_mp4_goes_through_one_commit_or_abort_path(tmp_path):
 def test_ctrl_c_during_a_two_context_export_leaves_nothing(tmp_path):
     """Ctrl-C (KeyboardInterrupt on the exporting thread) while both GL threads and the encoder
     have frames: it reaches the caller, every thread stops, no file is left."""
-    import threading
+    from drawfault import export_threads_left
 
     from olga import speech
     from olga.speech.speaker import say_utterance
@@ -601,5 +589,4 @@ def test_ctrl_c_during_a_two_context_export_leaves_nothing(tmp_path):
         render_session(session, target, duration=2.0, fps=FPS, width=64, height=48,
                        progress=False, before_frame=interrupt)
     assert not target.exists() and list(tmp_path.iterdir()) == []
-    assert not [t for t in threading.enumerate()
-                if t.name.startswith(("olga-encoder", "olga-draw"))]
+    assert not export_threads_left()
