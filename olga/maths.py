@@ -6,6 +6,7 @@ each.
 - :func:`falloff`: a weight by distance, 1 at the centre, smoothly 0 at a radius (the
   character builders' and the rigger's influence maps);
 - :func:`unit`: vectors scaled to length 1 (normals, directions);
+- :func:`runs`: the runs of True in a boolean array (closures, silences, lips shut);
 - :data:`Vec3`, :func:`vec3`: a point or direction as three Python floats (the per-frame
   control-point maths of :mod:`olga.deform` works on these).
 
@@ -44,6 +45,13 @@ def falloff(d, radius: float):
     """1 at distance ``d`` = 0, falling smoothly (``1 - smoothstep``) to 0 at ``radius``, 0
     beyond (and at ``inf``); a float, or a float64 array of ``d``'s shape."""
     return smoothstep(radius, 0.0, d)
+
+
+def runs(mask) -> tuple[np.ndarray, np.ndarray]:
+    """``(firsts, ends)`` ``(r,) int``: where each run of True in the 1-D ``mask`` starts and
+    ends (exclusive), in order."""
+    d = np.diff(np.concatenate([[0], np.asarray(mask, dtype=np.int8), [0]]))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
 
 
 def unit(v, out: np.ndarray | None = None) -> np.ndarray:

@@ -43,3 +43,15 @@ def test_unit_in_place_keeps_the_dtype_of_its_output():
     assert lengths[5] == 0.0
     assert np.delete(lengths, 5) == pytest.approx(1.0, abs=1e-6)
     assert np.allclose(n[0] * np.linalg.norm(before[0]), before[0], atol=1e-6)
+
+
+def test_runs_of_true():
+    """where each run of True starts and ends (exclusive): at the edges too, none in all-False
+    or empty input"""
+    from olga.maths import runs
+
+    firsts, ends = runs(np.array([1, 1, 0, 0, 1, 0, 1, 1, 1], dtype=bool))
+    assert firsts.tolist() == [0, 4, 6] and ends.tolist() == [2, 5, 9]
+    for empty in (np.zeros(4, dtype=bool), np.zeros(0, dtype=bool)):
+        firsts, ends = runs(empty)
+        assert firsts.size == 0 and ends.size == 0

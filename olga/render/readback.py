@@ -5,7 +5,7 @@ The export loop used to do, per frame and in turn: draw, ``glReadPixels`` into a
 object, a flipped copy, a copy into a PyAV frame (``from_ndarray`` copies twice), the colour
 conversion and the H.264 encoding.  The pipelined export (``olga.video.render``) overlaps them:
 
-- **Pixel-pack buffers** (:class:`PixelPackRing`): the picture is read into a bound
+- **A pixel-pack buffer** (:class:`PixelPackBuffer`): the picture is read into a bound
   ``GL_PIXEL_PACK_BUFFER``, mapped and copied, flipped to top-row-first, straight into the
   plane of a new ``av.VideoFrame``: one copy per frame.
 - **Contexts taking turns** (:class:`ExportSlot`): each GL thread of the export has its own
@@ -39,30 +39,30 @@ if TYPE_CHECKING:
 
 
 
-class PixelPackRing:
-    """``count`` pixel-pack buffers of one RGB8 ``width x height`` image each."""
+class PixelPackBuffer:
+    """A pixel-pack buffer of one RGB8 ``width x height`` image (each of an export's contexts
+    has its own: :class:`ExportSlot`)."""
 
-    def __init__(self, width: int, height: int, count: int = 2):
+    def __init__(self, width: int, height: int):
         self.width, self.height = int(width), int(height)
         self.size = self.width * self.height * 3
-        self.buffers = [int(b) for b in np.asarray(GL.glGenBuffers(count)).reshape(-1)]
-        for b in self.buffers:
-            GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, b)
-            GL.glBufferData(GL.GL_PIXEL_PACK_BUFFER, self.size, None, GL.GL_STREAM_READ)
+        self.buffer = int(np.asarray(GL.glGenBuffers(1)).reshape(-1)[0])  # 0 once released
+        GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, self.buffer)
+        GL.glBufferData(GL.GL_PIXEL_PACK_BUFFER, self.size, None, GL.GL_STREAM_READ)
         GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, 0)
 
-    def read(self, index: int, read_fbo: int) -> None:
-        """Start reading framebuffer ``read_fbo`` (colour attachment 0) into buffer ``index``."""
+    def read(self, read_fbo: int) -> None:
+        """Start reading framebuffer ``read_fbo`` (colour attachment 0) into the buffer."""
         GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, read_fbo)
-        GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, self.buffers[index])
+        GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, self.buffer)
         GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
         _read_pixels(0, 0, self.width, self.height, GL.GL_RGB, GL.GL_UNSIGNED_BYTE,
                      ctypes.c_void_p(0))
         GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, 0)
 
-    def copy_flipped(self, index: int, out: np.ndarray) -> None:
-        """Copy buffer ``index`` into ``out (h, w, 3) uint8`` (any row stride), top row first."""
-        GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, self.buffers[index])
+    def copy_flipped(self, out: np.ndarray) -> None:
+        """Copy the buffer into ``out (h, w, 3) uint8`` (any row stride), top row first."""
+        GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, self.buffer)
         address = GL.glMapBufferRange(GL.GL_PIXEL_PACK_BUFFER, 0, self.size, GL.GL_MAP_READ_BIT)
         if not address:
             GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, 0)
@@ -76,9 +76,9 @@ class PixelPackRing:
             GL.glBindBuffer(GL.GL_PIXEL_PACK_BUFFER, 0)
 
     def release(self) -> None:
-        if self.buffers:
-            GL.glDeleteBuffers(len(self.buffers), self.buffers)
-            self.buffers = []
+        if self.buffer:
+            GL.glDeleteBuffers(1, [self.buffer])
+            self.buffer = 0
 
 
 def frame_array(frame) -> np.ndarray:
@@ -102,7 +102,7 @@ class ExportSlot:
     def __init__(self, view, renderer):
         self.view, self.renderer = view, renderer
         self.kept = False  # the framebuffer holds this renderer's last picture
-        self._ring: PixelPackRing | None = None
+        self._pack: PixelPackBuffer | None = None
 
     def upload(self, vertices: np.ndarray, normals: np.ndarray) -> None:
         self.renderer.update(vertices, normals)
@@ -127,26 +127,26 @@ class ExportSlot:
     def start_read(self) -> None:
         """Start reading the drawn picture into the pixel-pack buffer."""
         fb = self.view.framebuffer
-        if self._ring is None:
-            self._ring = PixelPackRing(fb.width, fb.height, 1)
-        self._ring.read(0, fb.resolve_fbo)
+        if self._pack is None:
+            self._pack = PixelPackBuffer(fb.width, fb.height)
+        self._pack.read(fb.resolve_fbo)
 
     def finish_read(self) -> av.VideoFrame:
         """The picture read by :meth:`start_read` as a new rgb24 ``av.VideoFrame`` (waits for
         the rasterising)."""
         import av
 
-        if self._ring is None:
+        if self._pack is None:
             raise OlgaError("finish_read() before start_read()")
-        frame = av.VideoFrame(self._ring.width, self._ring.height, "rgb24")
-        self._ring.copy_flipped(0, frame_array(frame))
+        frame = av.VideoFrame(self._pack.width, self._pack.height, "rgb24")
+        self._pack.copy_flipped(frame_array(frame))
         return frame
 
     def release_buffers(self) -> None:
         """Free the pixel-pack buffer (the view and the renderer are the caller's)."""
-        ring, self._ring = self._ring, None
-        if ring is not None:
-            ring.release()
+        pack, self._pack = self._pack, None
+        if pack is not None:
+            pack.release()
 
 
 class OrderedEncoder:

@@ -55,6 +55,10 @@ CLUSTER_TRIANGLES = 256
 CLUSTER_FROM = 50_000
 
 
+#: which of a box's (min, max) corners each of its 8 corners takes, per axis
+_BOX_CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
+
+
 def _shader_source(name: str) -> str:
     return resources.files("olga.render").joinpath("shaders", name).read_text(encoding="utf-8")
 
@@ -476,8 +480,7 @@ class Renderer:
         if not len(self._clusters):
             return np.zeros(0, dtype=bool)
         b = self._bounds()
-        pick = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])  # box corners
-        corners = b[:, pick, np.arange(3)]  # (parts, 8, 3)
+        corners = b[:, _BOX_CORNERS, np.arange(3)]  # (clusters, 8, 3)
         clip_from_world = (np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
         clip = corners @ clip_from_world[:3, :3].T + clip_from_world[:3, 3]
         w = corners @ clip_from_world[3, :3] + clip_from_world[3, 3]

@@ -376,10 +376,11 @@ def closure_groups(landmarks: list[Landmark], gap: float = 0.005) -> list[list[L
 def visual_closures(times, values, threshold: float = 95.0) -> tuple[np.ndarray, np.ndarray]:
     """The runs of track samples at or above ``threshold``: ``onsets, releases (r,)`` s (the
     first and the last sample of each run)."""
-    closed = np.asarray(values) >= threshold
-    d = np.diff(np.concatenate([[0], closed.astype(np.int8), [0]]))
+    from olga.maths import runs
+
+    firsts, ends = runs(np.asarray(values) >= threshold)
     t = np.asarray(times)
-    return t[np.flatnonzero(d == 1)], t[np.flatnonzero(d == -1) - 1]
+    return t[firsts], t[ends - 1]
 
 
 @dataclass(frozen=True)

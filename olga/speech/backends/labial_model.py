@@ -53,6 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from olga.errors import OlgaError
+from olga.maths import runs
 
 SR = 16000
 HOP = 160  # 10 ms: PocketSphinx's frame
@@ -182,9 +183,8 @@ def probability(x16: np.ndarray, m: Model | None = None) -> np.ndarray:
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(),
-                    strict=True))
+    firsts, ends = runs(mask)
+    return list(zip(firsts.tolist(), ends.tolist(), strict=True))
 
 
 def closures(x16: np.ndarray, m: Model | None = None) -> list[tuple[float, float, float]]:

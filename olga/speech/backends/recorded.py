@@ -473,10 +473,11 @@ def stops_after_pauses(samples: np.ndarray, sample_rate: int, segments, words):
 
 def _longest_run(mask: np.ndarray) -> tuple[int, int] | None:
     """``(first, end)`` (end exclusive) of the longest run of True in ``mask (n,) bool``."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    if not edges.size:
+    from olga.maths import runs
+
+    firsts, ends = runs(mask)
+    if not firsts.size:
         return None
-    firsts, ends = edges[::2], edges[1::2]
     k = int(np.argmax(ends - firsts))
     return int(firsts[k]), int(ends[k])
 
