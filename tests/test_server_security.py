@@ -248,6 +248,17 @@ def test_token_file_is_private(server):
     assert len(server.token) >= 40
 
 
+def test_new_tokens_can_follow_the_token_option():
+    """A token beginning with '-' would be taken by argparse for an option (``olga send --token
+    -x...`` failed one run in 64); new tokens never begin with it and stay 43 characters."""
+    from olga.server import token
+
+    made = [token.new() for _ in range(3000)]
+    assert not [t for t in made if t.startswith("-")]
+    assert {len(t) for t in made} == {43}
+    assert len(set(made)) == len(made)
+
+
 def test_non_loopback_without_token_is_refused(tmp_path):
     env = dict(os.environ, XDG_RUNTIME_DIR=str(tmp_path))
     os.chmod(tmp_path, 0o700)

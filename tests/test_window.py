@@ -54,9 +54,11 @@ def character_mask(image):
 
 
 def central(mask):
-    """The share of the middle ninth of ``mask`` that is set."""
+    """The share of the middle ninth of ``mask`` that is set (0 while the view is still too
+    small to have one, as during the window's first layout)."""
     h, w = mask.shape
-    return float(mask[h // 3:2 * h // 3, w // 3:2 * w // 3].mean())
+    middle = mask[h // 3:2 * h // 3, w // 3:2 * w // 3]
+    return float(middle.mean()) if middle.size else 0.0
 
 
 def view_part(app, image):

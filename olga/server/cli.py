@@ -182,7 +182,8 @@ def configure_send(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", type=int, default=DEFAULT_PORT)
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--token", default=None,
-                        help="the token (default: read from the runtime folder)")
+                        help="the token (default: read from the runtime folder; a token beginning "
+                             "with - goes as --token=VALUE)")
     parser.add_argument("--wait", action="store_true",
                         help="wait until the speech (or the BML block) has ended")
     parser.add_argument("--events", type=float, default=None, metavar="S",

@@ -3,7 +3,8 @@
 The folder is ``$XDG_RUNTIME_DIR/olga`` when ``XDG_RUNTIME_DIR`` names a folder of this user
 that nobody else can enter, else ``/tmp/olga-<uid>`` (made 0700; refused if it is a link, is
 someone else's or others can enter it).  The file is ``server-<port>.token``: one line, 43
-URL-safe characters (256 random bits).  Clients on the same machine read it from there
+URL-safe characters (256 random bits), never beginning with ``-`` so that it can follow
+``--token`` on a command line (argparse takes a leading ``-`` for an option).  Clients on the same machine read it from there
 (:func:`read`); a client elsewhere is given it by the user.
 """
 
@@ -64,8 +65,11 @@ def token_path(port: int) -> Path:
 
 
 def new() -> str:
-    """A new random token (256 bits, URL-safe text)."""
-    return secrets.token_urlsafe(32)
+    """A new random token (256 bits, URL-safe text, not beginning with ``-``)."""
+    while True:
+        token = secrets.token_urlsafe(32)
+        if not token.startswith("-"):
+            return token
 
 
 def create(port: int, token: str | None = None) -> tuple[str, Path]:
