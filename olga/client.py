@@ -200,6 +200,17 @@ class Agent:
         self._reader = threading.Thread(target=self._read, name="olga-client", daemon=True)
         self._reader.start()
 
+    @property
+    def max_line(self) -> int:
+        """Bytes in one request line of the server: what its greeting said (servers before
+        24 Dec 2026 did not say: their 1 MiB)."""
+        from olga.server.net import Limits
+
+        told = self.info.get("max_line") if isinstance(self.info, dict) else None
+        if isinstance(told, int) and not isinstance(told, bool) and 1024 <= told <= 1 << 30:
+            return told
+        return Limits().max_line
+
     # ------------------------------------------------------------------ plumbing
 
     def _send(self, obj: dict) -> None:
@@ -283,14 +294,12 @@ class Agent:
         """``olga::say`` the text (options as keywords: ``voice="en-us"``, ``rate=160``,
         ``ssml=True`` ...); returns the utterance id.  ``wait``: return when it has been
         spoken (needs the ``speech`` events, subscribed by default).  A text too long for one
-        request line of the server (:data:`olga.server.net.Limits.max_line`, 1 MiB: a book)
-        goes as several ``olga::say`` requests cut at sentence ends (:func:`say_requests`),
+        request line of the server (its greeting's ``max_line``; by default
+        :data:`olga.server.net.Limits.max_line`, 1 MiB: a book) goes as several ``olga::say`` requests cut at sentence ends (:func:`say_requests`),
         which the server says one after the other; the id is then the last part's (it ends
         when the whole text has been said)."""
-        from olga.server.net import Limits
-
         ident = 0
-        for script in say_requests(text, options, Limits().max_line):
+        for script in say_requests(text, options, self.max_line):
             ident = int(self.run_tcl(script))
         if wait:
             self.wait_for("speech", ident, timeout)

@@ -227,6 +227,42 @@ def test_a_book_goes_to_the_server_in_parts_cut_at_sentence_ends(server, tmp_pat
     assert server.alive()
 
 
+def test_a_server_with_a_shorter_line_is_sent_shorter_parts(tmp_path):
+    """``olga serve --max-line 65536``: the greeting tells the client, which cuts a 300 kB text
+    into parts under 64 KiB (a line over it is refused and the connection closed, as it was
+    for the client that assumed 1 MiB); out of range is refused with the bounds named."""
+    from olga.client import request_size, say_requests
+
+    text = _book(300_000)
+    srv = ServerProcess(tmp_path / "rt", "--max-line", "65536", max_time=120)
+    try:
+        with srv.agent(events=("speech",)) as olga:
+            assert olga.info["max_line"] == olga.max_line == 65536
+            scripts = say_requests(text, {"rate": 300}, olga.max_line)
+            assert len(scripts) >= 5 and all(request_size(s) < 65536 for s in scripts)
+            try:
+                ident = olga.say(text, rate=300)
+                start = next(e for e in olga.events(timeout=30.0)
+                             if e["event"] == "speech_start")
+                assert start["utterance"] == ident - len(scripts) + 1
+            finally:
+                olga.run_tcl("olga::stop")
+            assert olga.run_tcl("expr {6 * 7}") == "42"  # not closed for a long line
+        raw = srv.raw()
+        raw.send({"id": 1, "tcl": "set x {" + "a" * 70_000 + "}"})
+        assert raw.closed_by_server()
+        assert srv.alive()
+    finally:
+        srv.stop()
+    for bad in ("100", "999999999999"):
+        r = subprocess.run([sys.executable, "-m", "olga.cli", "serve", "--headless", "--port", "0",
+                            "--max-line", bad, "--max-time", "5"],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode != 0
+        assert "--max-line must be within 4096..67108864 bytes" in r.stderr
+        assert "Traceback" not in r.stderr
+
+
 def test_the_parts_of_a_long_text_are_said_one_after_the_other(server, tmp_path):
     """Parts said in order, each after the one before has ended, with the options of the
     whole (-command only after the last): a text of over 1 MiB that is quick to say (five

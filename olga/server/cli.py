@@ -43,9 +43,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="requests per second one client may send (default 500)")
     parser.add_argument("--max-clients", type=int, default=None, metavar="N",
                         help="connections at once (default 200)")
+    parser.add_argument("--max-line", type=int, default=None, metavar="BYTES",
+                        help="bytes in one request line (default 1 MiB; 4 KiB..64 MiB); the "
+                             "greeting tells clients, and olga send / olga.client cut longer "
+                             "texts to say at sentence ends")
     parser.add_argument("--max-time", type=float, default=None, metavar="S",
                         help="stop by itself after S seconds (tests, demos)")
     parser.add_argument("--quiet", action="store_true", help="log only warnings")
+
+
+MIN_LINE, MAX_LINE = 4096, 64 << 20  # --max-line: a request of any command fits; RAM bounded
 
 
 def _limits(args):
@@ -61,6 +68,11 @@ def _limits(args):
             setattr(lim, attr, value)
     if args.rate is not None:
         lim.burst = args.rate  # a second's worth at once
+    if args.max_line is not None:
+        if not MIN_LINE <= args.max_line <= MAX_LINE:
+            raise OlgaError(f"--max-line must be within {MIN_LINE}..{MAX_LINE} bytes, "
+                            f"got {args.max_line}")
+        lim.max_line = args.max_line
     return lim
 
 
@@ -174,8 +186,9 @@ def configure_send(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bml", metavar="FILE", help="send a BML block (a file; - for stdin)")
     parser.add_argument("--say-file", metavar="FILE",
                         help="say the text of a file of yours (UTF-8; - for stdin), as olga say "
-                             "--text-file reads it; a text over one request line (1 MiB) goes "
-                             "in parts cut at sentence ends")
+                             "--text-file reads it; a text over one request line of the server "
+                             "(1 MiB unless olga serve --max-line says else) goes in parts cut "
+                             "at sentence ends")
     parser.add_argument("--voice", help="with --say-file: the voice (olga::say -voice)")
     parser.add_argument("--rate", type=int, help="with --say-file: words per minute")
     parser.add_argument("--ssml", action="store_true", help="with --say-file: the text is SSML")

@@ -63,6 +63,7 @@ class Host:
         self.registry = Registry(interp)
         self.time_limit = time_limit
         self.server: Server | None = None
+        self.max_line = 0  # bytes in one request line, told to clients in the greeting
         self.queue: queue.SimpleQueue = queue.SimpleQueue()
         self._inbox: dict[int, deque] = {}  # per client, in order
         self._turns: deque[int] = deque()  # clients with messages, whose turn is next
@@ -103,6 +104,7 @@ class Host:
         from olga.server.net import Server
 
         self.server = server = Server(self.deliver, host, port, token, limits)
+        self.max_line = server.limits.max_line
         server.start()
         return self.server
 
@@ -193,7 +195,8 @@ class Host:
                 self._subscribe(cid, req.get("subscribe") or [], True)
                 self._reply(stamp, cid, ident, True, {
                     "server": "olga", "protocol": PROTOCOL, "client": cid,
-                    "events": sorted(self.subs[cid]), "time": self.session.now()})
+                    "events": sorted(self.subs[cid]), "time": self.session.now(),
+                    "max_line": self.max_line})
             elif "tcl" in req:
                 self._tcl(stamp, cid, client, ident, req["tcl"])
             elif "bml" in req:
