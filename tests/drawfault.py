@@ -32,6 +32,6 @@ def fail_third_draw_on(monkeypatch: pytest.MonkeyPatch, failing: str) -> list[st
 
 
 def export_threads_left() -> list[str]:
-    """The export's threads (encoder, GL) still running."""
+    """The export's threads (encoder, GL, audio) still running."""
     return [t.name for t in threading.enumerate()
-            if t.name.startswith(("olga-encoder", "olga-draw"))]
+            if t.name.startswith(("olga-encoder", "olga-draw", "olga-audio"))]

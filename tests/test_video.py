@@ -567,6 +567,50 @@ def test_every_mp4_goes_through_one_commit_or_abort_path(tmp_path):
     assert len(frames) == 25 and frames[0].pts == 0
 
 
+def test_audio_encoded_on_its_thread_is_the_same_and_its_errors_reach_the_caller(tmp_path):
+    """Mp4Output.start_audio encodes the track on a thread while frames are still written: the
+    decoded sound is the one finish(audio) writes; an error on that thread is raised by the
+    block (nothing at the target, no thread left); misuse is named."""
+    from drawfault import export_threads_left
+
+    from olga.errors import OlgaError
+    from olga.video import Mp4Output
+
+    image = np.full((48, 64, 3), 90, np.uint8)
+    sound = (np.sin(np.arange(22050) / 7.0) * 0.4).astype(np.float32)
+
+    def decoded_audio(path):
+        with av.open(str(path)) as c:
+            return np.concatenate([f.to_ndarray().reshape(-1) for f in c.decode(audio=0)])
+
+    with Mp4Output(tmp_path / "after.mp4", 64, 48, 25.0, 22050) as mp4:
+        for _ in range(25):
+            mp4.write(image)
+        mp4.finish(sound)
+    with Mp4Output(tmp_path / "beside.mp4", 64, 48, 25.0, 22050) as mp4:
+        mp4.write(image)
+        mp4.start_audio(sound)
+        with pytest.raises(OlgaError, match="started already"):
+            mp4.start_audio(sound)
+        for _ in range(24):  # muxed while the audio thread muxes its packets
+            mp4.write(image)
+        mp4.finish()
+    assert np.array_equal(decoded_audio(tmp_path / "after.mp4"),
+                          decoded_audio(tmp_path / "beside.mp4"))
+    with Mp4Output(tmp_path / "silent.mp4", 64, 48, 25.0) as mp4:
+        mp4.write(image)
+        with pytest.raises(OlgaError, match="without an audio stream"):
+            mp4.start_audio(sound)
+    target = tmp_path / "bad.mp4"
+    with pytest.raises(ValueError):
+        with Mp4Output(target, 64, 48, 25.0, 22050) as mp4:
+            mp4.write(image)
+            mp4.start_audio(np.array(["loud"]))  # no samples: fails on the thread
+            mp4.finish()
+    assert not target.exists() and not export_threads_left()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["after.mp4", "beside.mp4", "silent.mp4"]
+
+
 def test_ctrl_c_during_a_two_context_export_leaves_nothing(tmp_path):
     """Ctrl-C (KeyboardInterrupt on the exporting thread) while both GL threads and the encoder
     have frames: it reaches the caller, every thread stops, no file is left."""

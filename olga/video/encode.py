@@ -11,6 +11,7 @@ PyAV is imported when the first file is opened.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 from fractions import Fraction
@@ -56,6 +57,8 @@ class Mp4Output:
         self.fps = fps
         self.sample_rate = sample_rate
         self._finished = False
+        #: the thread encoding the audio (:meth:`start_audio`) and its error, while it runs
+        self._audio: tuple[threading.Thread, list[BaseException]] | None = None
 
     def __enter__(self) -> Mp4Output:
         #: the temporary file and the encoder (while the block runs)
@@ -74,9 +77,42 @@ class Mp4Output:
     def write(self, image: np.ndarray) -> None:
         self.writer.write(image)
 
-    def finish(self, audio: np.ndarray | None = None, audio_rate: int | None = None) -> None:
-        """Write ``audio (k,) float32`` (if any) and close the encoders."""
+    def start_audio(self, audio: np.ndarray) -> None:
+        """Start encoding the whole ``audio (k,) float32`` track on a thread of its own (the
+        AAC encoder takes ~0.1 s for 6 s of speech), while the caller finishes the video;
+        :meth:`finish` waits for it.  Only into the audio stream opened with the file: sound
+        that came later goes to :meth:`finish` (it is muxed in afterwards)."""
         writer = self.writer
+        if writer.audio is None:
+            raise OlgaError("this MP4 was opened without an audio stream")
+        if self._audio is not None:
+            raise OlgaError("the audio of this MP4 was started already")
+        failed: list[BaseException] = []
+
+        def encode() -> None:
+            try:
+                writer.write_audio(audio)
+            except BaseException as exc:  # noqa: BLE001 - raised by finish()
+                failed.append(exc)
+
+        thread = threading.Thread(target=encode, name="olga-audio", daemon=True)
+        self._audio = (thread, failed)
+        thread.start()
+
+    def _join_audio(self) -> None:
+        """Wait for the audio thread of :meth:`start_audio`, raise its error."""
+        if self._audio is not None:
+            thread, failed = self._audio
+            thread.join()
+            self._audio = None
+            if failed:
+                raise failed[0]
+
+    def finish(self, audio: np.ndarray | None = None, audio_rate: int | None = None) -> None:
+        """Write ``audio (k,) float32`` (if any; None after :meth:`start_audio`) and close the
+        encoders."""
+        writer = self.writer
+        self._join_audio()
         if audio is not None and writer.audio is not None:
             writer.write_audio(audio)
             audio = None
@@ -105,6 +141,8 @@ class Mp4Output:
                 raise
             self._out.commit()
         else:
+            with contextlib.suppress(BaseException):  # already failing: its error is raised
+                self._join_audio()
             if not self._finished:
                 self.writer.abort()
             self._out.discard()
@@ -163,8 +201,7 @@ class Mp4Writer:
     def write_audio(self, samples: np.ndarray) -> None:
         if self.audio is None:
             raise OlgaError("this MP4 was opened without an audio stream")
-        with self._mux:
-            encode_audio(self.container, self.audio, samples)
+        encode_audio(self.container, self.audio, samples, lock=self._mux)
 
     def append_audio(self, samples: np.ndarray) -> None:
         """Add ``samples (k,) float32`` to the audio written so far (a streamed text): whole
@@ -176,8 +213,8 @@ class Mp4Writer:
         x = np.concatenate([self._audio_rest, np.asarray(samples, np.float32)])
         whole = (x.size // size) * size
         if whole:
-            with self._mux:
-                encode_audio(self.container, self.audio, x[:whole], first_pts=self._audio_pts)
+            encode_audio(self.container, self.audio, x[:whole], first_pts=self._audio_pts,
+                         lock=self._mux)
             self._audio_pts += whole
         self._audio_rest = x[whole:]
 
@@ -204,22 +241,26 @@ class Mp4Writer:
             pass
 
 
-def encode_audio(container, stream, samples: np.ndarray, first_pts: int = 0) -> None:
+def encode_audio(container, stream, samples: np.ndarray, first_pts: int = 0,
+                 lock: threading.Lock | None = None) -> None:
     """Encode ``samples (k,) float32`` mono into the audio ``stream`` of ``container``, sample 0
     at pts ``first_pts`` (0: the start), in frames of the codec's size (1024 for AAC); the
-    encoder is not flushed."""
+    encoder is not flushed.  ``lock``: held while each frame is encoded and muxed (the video
+    is muxed from another thread meanwhile, between the frames)."""
     av = _av()
     size = stream.codec_context.frame_size or 1024
     x = np.asarray(samples, np.float32)
     sr = stream.rate
+    held = lock if lock is not None else contextlib.nullcontext()
     for i in range(0, len(x), size):
         chunk = x[i:i + size]
         frame = av.AudioFrame.from_ndarray(chunk.reshape(1, -1), format="fltp", layout="mono")
         frame.sample_rate = sr
         frame.pts = first_pts + i
         frame.time_base = Fraction(1, sr)
-        for packet in stream.encode(frame):
-            container.mux(packet)
+        with held:
+            for packet in stream.encode(frame):
+                container.mux(packet)
 
 
 def add_audio(video_only, out, samples: np.ndarray, sample_rate: int) -> None:

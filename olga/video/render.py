@@ -62,6 +62,16 @@ class VideoInfo:
                 f"rendered in {self.render_s:.1f} s ({self.frames_per_second:.0f} frames/s)")
 
 
+@dataclass
+class _Sound:
+    """The audio of an export, once every frame has come (``render_session``)."""
+
+    rate: int | None = None
+    end: float = 0.0  # when the last sound ends, s
+    duration: float = 0.0  # the audio as written (padded to the video's length), s
+    late: np.ndarray | None = None  # sound that came with no audio stream opened: muxed in last
+
+
 def check_size(width: int, height: int) -> tuple[int, int]:
     width, height = int(width), int(height)
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
@@ -161,21 +171,34 @@ def render_session(session, path, *, soundtrack=None,
                     bar.total = max(bar.total, frames.planned)
                     bar.update(k + 1)
 
+            sound = _Sound()
+
+            def frames_done() -> None:
+                """Every frame has come (none drawn yet, maybe): the audio is what the
+                soundtrack holds now, padded to the video's length, and is encoded on a thread
+                while the last frames are drawn and encoded (sound that came while the frames
+                were made, with no audio stream opened, is muxed in by finish())."""
+                if soundtrack is None or not soundtrack.clips:
+                    return
+                sound.rate = rate = soundtrack.sample_rate
+                audio = soundtrack.mix(frames.count / fps)
+                sound.end, sound.duration = soundtrack.end, len(audio) / rate
+                if mp4.writer.audio is not None:
+                    mp4.start_audio(audio)
+                else:
+                    sound.late = audio
+
             if pipeline:
                 _pipelined(frames, renderer, view, camera_of, mp4.writer, stages, shown,
-                           contexts=contexts)
+                           contexts=contexts, frames_done=frames_done)
             else:
                 _serial(frames, renderer, view, camera_of, mp4, stages, shown)
+                frames_done()
             if bar is not None:
                 bar.close()
             video_duration = frames.count / fps
-            sound_end = audio_duration = 0.0
-            audio, rate = None, None
-            if soundtrack is not None and soundtrack.clips:
-                rate = soundtrack.sample_rate
-                audio = soundtrack.mix(video_duration)
-                sound_end, audio_duration = soundtrack.end, len(audio) / rate
-            mp4.finish(audio, rate)
+            sound_end, audio_duration, rate = sound.end, sound.duration, sound.rate
+            mp4.finish(sound.late, rate)
     except BaseException:
         if studio is not None:
             studio.spoil()  # made anew by the next export: no GL state of a failure carried on
@@ -460,10 +483,11 @@ class PipelinedFrames:
 
 
 def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
-               contexts: int = 2) -> None:
+               contexts: int = 2, frames_done: Callable[[], None] | None = None) -> None:
     """The frame loop of :func:`frame_images` through :class:`PipelinedFrames` (``stages``:
     its stages, with ``tick`` (this thread's ticking of the session) and ``drain`` (the wait
-    for the last frames at the end))."""
+    for the last frames at the end)).  ``frames_done()`` runs once the last frame is put,
+    before the wait for the last frames to be drawn and encoded."""
     clock = time.perf_counter
     pipe = PipelinedFrames(frames.session.require_character(), view, renderer, writer,
                            contexts=contexts, studio=current_studio())
@@ -475,6 +499,8 @@ def _pipelined(frames, renderer, view, camera_of, writer, stages, shown,
             pipe.put(k, vertices, camera_of())
             shown(k)
             t_tick = clock()
+        if frames_done is not None:
+            frames_done()
         t0 = clock()
         pipe.close()
         stages["drain"] = clock() - t0
