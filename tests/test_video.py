@@ -448,7 +448,10 @@ def test_pipelined_export_writes_the_same_frames_as_the_serial_path(tmp_path, ex
     moved = (diff.max(axis=3) > 0).mean(axis=(1, 2))
     assert moved.max() < 0.01 and diff.mean() < 0.05, (float(moved.max()), float(diff.mean()))
     stages = exported.extra["stages_ms"]
-    assert {"tick", "draw", "readback", "copy", "thread_convert", "thread_encode"} <= set(stages)
+    assert {"tick", "draw", "readback", "copy", "thread_convert", "thread_encode", "gl_cpu",
+            "thread_cpu"} <= set(stages)
+    # the GL threads' own CPU: some, and no more than the wall time of their jobs
+    assert 0 < stages["gl_cpu"] <= stages["upload"] + stages["turn_wait"] + stages["draw"] + 1.0
     assert "encode" in serial.extra["stages_ms"]
 
 

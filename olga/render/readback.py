@@ -169,7 +169,7 @@ class OrderedEncoder:
         self._stopping = False  # close(): encode what is put, then stop
         self._aborted = False
         self._error: BaseException | None = None
-        self.ms = {"queue_wait": 0.0, "convert": 0.0, "encode": 0.0}
+        self.ms = {"queue_wait": 0.0, "convert": 0.0, "encode": 0.0, "cpu": 0.0}
         self._thread = threading.Thread(target=self._loop, name="olga-encoder", daemon=True)
         self._thread.start()
 
@@ -226,13 +226,14 @@ class OrderedEncoder:
                     if self._last is None:
                         raise OlgaError("a held frame before any frame was drawn")
                     frame = self._last
-                t0 = clock()
+                t0, cpu = clock(), time.thread_time()
                 yuv = frame.reformat(format="yuv420p")
                 t1 = clock()
                 self.writer.encode_frame(yuv)
                 t2 = clock()
                 self.ms["convert"] += (t1 - t0) * 1000.0
                 self.ms["encode"] += (t2 - t1) * 1000.0
+                self.ms["cpu"] += (time.thread_time() - cpu) * 1000.0
                 self._last = frame
                 with self._cv:
                     self.next += 1

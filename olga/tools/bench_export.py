@@ -7,8 +7,11 @@ one frame after the other, as before issue 16) and by the pipelined one (the dra
 threads while the next frame is ticked: two offscreen contexts taking the frames in turn, only
 what changed drawn again, pixel-pack buffers, an encoder thread), then by the pipelined one with
 one GL context (``one_context``, the pipeline before 24 Dec).  For each: ``wall_s``, the process's
-``cpu_s``, ``realtime_factor`` (``audio_s / wall_s``), ``fps`` (frames per wall-clock second)
-and ``stages_ms`` per frame (``thread_*`` ran on the encoder thread, beside the others).  Then
+``cpu_s``, ``realtime_factor`` (``audio_s / wall_s``), ``fps`` (frames per wall-clock second),
+``stages_ms`` per frame (``thread_*`` ran on the encoder thread, beside the others) and
+``cpu_ms``, the CPU per frame by thread (``main``, llvmpipe's ``rasteriser`` threads, the
+``gl_threads`` and the ``encoder_thread`` of the pipelined paths, ``other``: x264's threads,
+the audio).  Then
 the MP4s are decoded and their frames compared with the serial one's (``pixel_difference``,
 ``pixel_difference_one_context``), and the load
 average is given: the figures are wall-clock.  Targets: at least 2x real time, same pixels.
@@ -29,6 +32,26 @@ from olga.speech.bench import SENTENCE_20
 FPS = 25.0
 SIZE = (640, 480)
 TARGET_REALTIME = 2.0
+
+
+def _rasteriser_cpu() -> float | None:
+    """CPU seconds of llvmpipe's rasteriser threads (``llvmpipe-N``, alive as long as the
+    process's GL screen) so far, from /proc/self/task; None where there is no /proc."""
+    tasks = Path("/proc/self/task")
+    if not tasks.is_dir():
+        return None
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for task in tasks.iterdir():
+        try:
+            if not (task / "comm").read_text().startswith("llvmpipe"):
+                continue
+            stat = (task / "stat").read_text()
+        except OSError:  # the thread ended meanwhile
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()
+        total += (int(fields[11]) + int(fields[12])) / tick  # utime + stime
+    return total
 
 
 def _frames(path) -> np.ndarray:
@@ -54,18 +77,32 @@ def run(as_json: bool = False, character=None) -> dict:
         runs = (("serial", False, 1), ("pipelined", True, 2), ("one_context", True, 1))
         for name, pipeline, contexts in runs:
             path = Path(folder) / f"{name}.mp4"
-            c0, t0 = time.process_time(), time.perf_counter()
+            r0 = _rasteriser_cpu()
+            c0, m0, t0 = time.process_time(), time.thread_time(), time.perf_counter()
             info = video.export_mp4(utterance=utterance, tracks=tracks, path=path, fps=FPS,
                                     width=SIZE[0], height=SIZE[1], progress=False,
                                     pipeline=pipeline, contexts=contexts,
                                     character=character)
             wall = time.perf_counter() - t0
-            cpu = time.process_time() - c0
+            cpu, main = time.process_time() - c0, time.thread_time() - m0
+            r1 = _rasteriser_cpu()
             stages = {k: round(v / info.frames, 3) for k, v in info.extra["stages_ms"].items()}
+            # where the CPU went, ms per frame: this thread, llvmpipe's rasteriser threads, the
+            # GL and encoder threads' own (the pipelined paths), the rest (x264's threads, audio)
+            per = 1000.0 / info.frames
+            threads = {"process": cpu * per, "main": main * per}
+            if r0 is not None and r1 is not None:
+                threads["rasteriser"] = (r1 - r0) * per
+            for key, label in (("gl_cpu", "gl_threads"), ("thread_cpu", "encoder_thread")):
+                if key in stages:
+                    threads[label] = stages.pop(key)
+            threads["other"] = threads["process"] - sum(
+                v for k, v in threads.items() if k != "process")
             result[name] = {"wall_s": round(wall, 3), "cpu_s": round(cpu, 3),
                             "realtime_factor": round(audio_s / wall, 3),
                             "fps": round(info.frames / wall, 2), "frames": info.frames,
-                            "stages_ms": stages}
+                            "stages_ms": stages,
+                            "cpu_ms": {k: round(v, 2) for k, v in threads.items()}}
             if "drawn_share" in info.extra:  # only what changed is drawn again
                 result[name]["drawn_share"] = info.extra["drawn_share"]
             if "contexts" in info.extra:
@@ -97,6 +134,8 @@ def run(as_json: bool = False, character=None) -> dict:
             print(f"  {name:<11} {r['wall_s']:7.2f} s wall ({r['cpu_s']:.2f} s CPU)  "
                   f"{r['realtime_factor']:5.2f}x real time  {r['fps']:6.1f} frames/s")
             print(f"             per frame, ms: {per_frame}")
+            print("             CPU per frame, ms: " + ", ".join(
+                f"{k} {v:.1f}" for k, v in r["cpu_ms"].items()))
         pd = result["pixel_difference"]
         verdict = "meets" if new["realtime_factor"] >= TARGET_REALTIME else "misses"
         print(f"  pipelined / serial: {result['speedup']:.2f}x wall, "

@@ -325,9 +325,11 @@ class PipelinedFrames:
 
     ``stages``: seconds per stage on the calling thread (``normals``, ``handoff``: waiting for
     a GL thread to take the frame), summed over the GL threads (``upload``, ``turn_wait``,
-    ``draw`` (with the rasterising: ``readback`` and ``copy`` are parts of it)) and on the
-    encoder thread (``thread_convert``, ``thread_encode``); ``queue_wait``: the puts waiting
-    for the encoder; ``drawn_area``: the shares of the view drawn, summed; ``contexts``."""
+    ``draw`` (with the rasterising: ``readback`` and ``copy`` are parts of it), ``gl_cpu``:
+    their CPU time, with llvmpipe's vertex shading and binning, not its rasteriser threads')
+    and on the encoder thread (``thread_convert``, ``thread_encode``, ``thread_cpu``: its CPU
+    time, not x264's own threads'); ``queue_wait``: the puts waiting for the encoder;
+    ``drawn_area``: the shares of the view drawn, summed; ``contexts``."""
 
     def __init__(self, character, view, renderer, writer, *, contexts: int = 2, studio=None):
         from olga.render.glthread import GLThread
@@ -345,7 +347,7 @@ class PipelinedFrames:
         n = len(self.slots)
         self.stages: dict[str, float] = {"normals": 0.0, "handoff": 0.0, "contexts": float(n)}
         self._slot_ms = [dict.fromkeys(("upload", "turn_wait", "draw", "readback", "copy",
-                                        "drawn_area"), 0.0) for _ in range(n)]
+                                        "gl_cpu", "drawn_area"), 0.0) for _ in range(n)]
         self.frames = 0  # frames put
         self._drawn = 0  # frames drawn (dealt to the GL threads in turn)
         self._last_vertices = None
@@ -398,6 +400,7 @@ class PipelinedFrames:
         ``d - 1``."""
         clock = time.perf_counter
         slot, ms = self.slots[i], self._slot_ms[i]
+        cpu = time.thread_time()
         try:
             t0 = clock()
             if vertices is not None:
@@ -420,6 +423,7 @@ class PipelinedFrames:
         ms["draw"] += t5 - t2
         ms["readback"] += t4 - t3
         ms["copy"] += t5 - t4
+        ms["gl_cpu"] += time.thread_time() - cpu  # this thread's CPU (llvmpipe's front end too)
         ms["drawn_area"] += share
 
     def close(self) -> None:
