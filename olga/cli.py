@@ -9,6 +9,11 @@ written) end the command with their message and exit status 2, never with a trac
 other exception is a bug: one line naming it, a hint to run again with ``--debug`` and to report
 it, exit status 1.  ``olga --debug ...`` (or ``--debug`` after the subcommand, or the
 environment variable ``OLGA_DEBUG=1``) prints the Python traceback as well.
+
+``--detail full`` after any subcommand draws every triangle of a big character in the window,
+the exports and the rendered images (``OLGA_DETAIL=full`` for the process and the workers it
+starts; the default ``auto`` draws a level of detail where it is not seen:
+:mod:`olga.render.detail`).
 """
 
 from __future__ import annotations
@@ -57,6 +62,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="print the Python traceback of an error (for bug reports)")
+        p.add_argument("--detail", choices=("auto", "full"), default=argparse.SUPPRESS,
+                       help="full: draw every triangle of a big character (default auto: a "
+                            "level of detail where its error is under a pixel)")
         p.set_defaults(_module=module_name)
         if only is None or name == only:
             module = importlib.import_module(module_name)
@@ -83,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return 0
+        if getattr(args, "detail", None):
+            os.environ["OLGA_DETAIL"] = args.detail  # every renderer made from here on
         module = importlib.import_module(args._module)
         return int(module.main(args) or 0)
     except OlgaError as exc:

@@ -7,10 +7,18 @@ append your fixtures at the end of this file.
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 import numpy as np
 import pytest
 
 GL_SIZE = (320, 240)
+
+# the levels of detail the renderers make (olga/render/detail.py) are cached in a folder of
+# this run, shared by its subprocesses, not in the user's cache
+os.environ["OLGA_CACHE_DIR"] = tempfile.mkdtemp(prefix="olga-test-cache-")
+os.environ.pop("OLGA_DETAIL", None)
 
 
 @pytest.fixture(scope="session")

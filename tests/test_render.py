@@ -537,7 +537,7 @@ def test_clusters_left_out_of_a_drawing_of_the_changes_give_the_pixels_of_a_full
             rect, a, b = _kept_and_full(character, _gesture_values(character, t),
                                         (kept, kept_fb), (full, full_fb), cam,
                                         changes_only=i > 0)
-            whole_parts = sum(kept.ranges[p].count for p in kept._culled)
+            whole_parts = sum(kept.drawn_parts[p].count for p in kept._culled)
             left_out.append((rect, kept.culled_triangles, whole_parts))
             assert a.std() > 10  # a real picture
             assert np.array_equal(a, b), (t, rect, int(np.abs(a.astype(int) - b).max()))

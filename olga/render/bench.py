@@ -339,7 +339,9 @@ def compare_drawing(character, view, frames: int = 60, width: int = WIDTH, heigh
     view.make_current()
     restore = (view.width, view.height, view.samples_requested)
     view.resize(width, height, samples)
-    new, old = Renderer(character), Renderer(character, **BASELINE_OPTIONS)
+    new = Renderer(character)
+    old = Renderer(character, background_last=BASELINE_OPTIONS["background_last"],
+                   frustum_cull=BASELINE_OPTIONS["frustum_cull"])
     camera = Camera.preset("face", character, aspect=width / height)
     wall: dict[str, list[float]] = {"baseline": [], "new": []}
     cpu: dict[str, list[float]] = {"baseline": [], "new": []}

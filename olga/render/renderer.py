@@ -33,6 +33,7 @@ from OpenGL.raw.GL.VERSION.GL_1_1 import glDrawElements as _draw_elements
 from OpenGL.raw.GL.VERSION.GL_2_0 import glVertexAttribPointer as _attrib_pointer
 
 from olga.errors import OlgaError
+from olga.render import detail as lod
 from olga.render import scene
 from olga.render.camera import Camera
 from olga.render.framebuffer import Framebuffer  # also imported from here, its first home
@@ -53,6 +54,31 @@ CLUSTER_TRIANGLES = 256
 #: Olga (24,927 triangles) clusters made the drawing of only what changed slower (issuing 4.7
 #: against 3.9 ms a frame: more boxes and draw calls than triangles saved)
 CLUSTER_FROM = 50_000
+
+
+#: meshes of at least this many triangles get a level of detail (:mod:`olga.render.detail`)
+#: besides the full mesh; smaller ones (Olga, 24,927) are always drawn whole
+DETAIL_FROM = CLUSTER_FROM
+
+
+class _Mesh:
+    """The triangles one level draws over the renderer's shared vertex buffers: its layout
+    (:class:`~olga.render.scene.MeshLayout`), the index buffer, the cluster boxes' vertex
+    lists, and ``level`` (the :class:`~olga.render.detail.Level`, None for the full mesh)."""
+
+    def __init__(self, layout: scene.MeshLayout, level: lod.Level | None):
+        self.layout, self.level = layout, level
+        self.name = "full" if level is None else "detail"
+        self.indices = scene.vertex_cache_order(layout.triangles, layout.clusters)
+        if self.indices.size and int(self.indices.max()) >= layout.n_gpu:
+            raise OlgaError(f"the triangles index vertex {int(self.indices.max())} but the "
+                            f"mesh has {layout.n_gpu} vertices")
+        self.bounds_index, self.bounds_offsets = scene.cluster_vertices(
+            layout.triangles, layout.clusters)
+        self.one_sided_clusters = layout.clusters[:, 0] < layout.n_one_sided
+        self.index_buffer = 0
+        #: moved vertices -> their triangles' vertices (:mod:`olga.render.partial`)
+        self.damage_regions: dict[bytes, np.ndarray] = {}
 
 
 #: which of a box's (min, max) corners each of its 8 corners takes, per axis
@@ -132,22 +158,43 @@ class Renderer:
         colour clear, so it is shaded only where nothing else was drawn (early depth test);
         the image is the same pixel for pixel.  False draws it first, over every pixel, as
         before (kept as the baseline of ``olga bench render``).
+    detail
+        ``"auto"``: a mesh of :data:`DETAIL_FROM` triangles or more also gets a level of
+        detail (:func:`olga.render.detail.level_of_detail`: each part decimated, a subset of
+        its vertices), drawn instead of the full mesh whenever its measured error projects to
+        at most :data:`olga.render.detail.MAX_ERROR_PX` pixels of the view and no wireframe
+        or overlay is shown; ``"full"``: every triangle, always.  None (default): the
+        ``OLGA_DETAIL`` environment variable, else ``"auto"``.  The vertices, normals and
+        everything read back from the renderer stay those of the full mesh.
     """
 
     def __init__(self, character, *, outline: bool = True, outline_width: float = 2.0,
                  background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58)),
                  background_last: bool = True, frustum_cull: bool = True,
-                 cluster_triangles: int | None = None):
+                 cluster_triangles: int | None = None, detail: str | None = None):
         self.character = character
         self.n = len(character.rest_vertices)
+        self.detail = lod.default_detail() if detail is None else lod.check_detail(detail)
         rest = scene.checked_vertices(character.rest_vertices, self.n, "rest vertices")
-        layout = scene.mesh_layout(character)
+        base = scene.mesh_layout(character)
         if cluster_triangles is None:
-            big = len(layout.triangles) >= CLUSTER_FROM
+            big = len(base.triangles) >= CLUSTER_FROM
             cluster_triangles = CLUSTER_TRIANGLES if big else 0
+        layout = base
         if cluster_triangles > 0:
-            layout = scene.clustered_layout(layout, layout.gather(rest), cluster_triangles)
+            layout = scene.clustered_layout(base, base.gather(rest), cluster_triangles)
         self.layout = layout
+        self._meshes = [_Mesh(layout, None)]
+        if self.detail == "auto" and len(base.triangles) >= DETAIL_FROM:
+            level = lod.level_of_detail(base, character, lod.TOLERANCE)
+            triangles = level.triangles.astype(np.int64)
+            if layout.order is not None:  # the level is in the numbers of ``base``
+                renumber = np.empty(layout.n_gpu, dtype=np.int64)
+                renumber[layout.order] = np.arange(layout.n_gpu)
+                triangles = renumber[triangles]
+            self._meshes.append(_Mesh(scene.level_layout(
+                layout, triangles, level.counts, layout.gather(rest), cluster_triangles), level))
+        self._mesh = self._meshes[0]
         self.ranges = self.layout.parts
         self.outline = outline
         self.outline_width = float(outline_width)
@@ -174,19 +221,16 @@ class Renderer:
         #: and a kept picture are made of; set by :meth:`update`)
         self._uploaded = (self.layout.gather(self.vertices), self.layout.gather(self.normals))
         self._clusters = layout.clusters
-        self._bounds_index, self._bounds_offsets = scene.cluster_vertices(
-            layout.triangles, layout.clusters)
         self._cluster_bounds: np.ndarray | None = None  # (clusters, 2, 3), current positions
         #: clusters left out of the last draw ``(k,) bool``, and the parts left out whole
         self._cluster_culled = np.zeros(len(layout.clusters), dtype=bool)
         self._culled: tuple = ()
-        self._one_sided_clusters = layout.clusters[:, 0] < layout.n_one_sided
+        self._box: np.ndarray | None = None  # (2, 3): the box of the positions uploaded
         #: settings changed so far (wireframe, visibility, overlay, markers): part of what a
         #: kept picture was drawn with
         self._settings = 0
         #: the picture the target holds, if the last draw kept it
         self._picture: KeptPicture | None = None
-        self._damage_regions: dict[bytes, np.ndarray] = {}  # moved vertices -> their triangles' vertices
         #: the rectangle the last draw covered, ``(x, y, w, h)`` window pixels (y up); None
         #: when nothing had changed
         self.drawn_rect: tuple[int, int, int, int] | None = None
@@ -222,15 +266,13 @@ class Renderer:
         GL.glDisableVertexAttribArray(3)
         GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
         self.material_buffer = self._vertex_buffer(4, 4, layout.materials, GL.GL_STATIC_DRAW)
-        indices = scene.vertex_cache_order(layout.triangles, layout.clusters)
-        if indices.size and int(indices.max()) >= layout.n_gpu:
-            raise OlgaError(
-                f"the triangles index vertex {int(indices.max())} but the mesh has {self.n} vertices"
-            )
-        self._indices = indices  # (m, 3), the triangles as drawn
-        self.index_buffer = GL.glGenBuffers(1)
+        for mesh in self._meshes:  # each level's triangles; the VAO binds the one drawn
+            mesh.index_buffer = GL.glGenBuffers(1)
+            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, mesh.index_buffer)
+            GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(mesh.indices.nbytes, 4),
+                            mesh.indices, GL.GL_STATIC_DRAW)
+        self.index_buffer = self._mesh.index_buffer
         GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.index_buffer)
-        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(indices.nbytes, 4), indices, GL.GL_STATIC_DRAW)
         GL.glBindVertexArray(0)
 
         self.marker_vao = GL.glGenVertexArrays(1)
@@ -259,8 +301,8 @@ class Renderer:
             return
         self._released = True
         buffers = [self.position_buffer, self.normal_buffer, self.color_buffer,
-                   self.overlay_buffer, self.material_buffer, self.index_buffer,
-                   self.marker_buffer]
+                   self.overlay_buffer, self.material_buffer, self.marker_buffer,
+                   *(mesh.index_buffer for mesh in self._meshes)]
         GL.glDeleteBuffers(len(buffers), buffers)
         GL.glDeleteVertexArrays(3, [self.vao, self.marker_vao, self.empty_vao])
         for program in (self.mesh_program, self.line_program, self.marker_program,
@@ -278,6 +320,7 @@ class Renderer:
         positions = self.layout.gather(self.vertices)
         directions = self.layout.gather(self.normals)
         self._cluster_bounds = None
+        self._box = None
         self._uploaded = (positions, directions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
@@ -375,8 +418,9 @@ class Renderer:
         width, height = max(int(width), 1), max(int(height), 1)
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height)
+        self._use(self._choose_mesh(camera, view, height))
         drawn_with = (view.tobytes(), projection.tobytes(), width, height, float(scale),
-                      self._settings)
+                      self._settings, self._mesh.name)
         rect = self._changed_rect(drawn_with, view, projection, width, height, scale) \
             if changes_only else None
         self._picture = None
@@ -407,8 +451,8 @@ class Renderer:
             return None
         clip_from_world = np.asarray(projection, np.float64) @ np.asarray(view, np.float64)
         return self._picture.changed_rect(
-            drawn_with, *self._uploaded, self._indices,
-            self._damage_regions, clip_from_world, width, height,
+            drawn_with, *self._uploaded, self._mesh.indices,
+            self._mesh.damage_regions, clip_from_world, width, height,
             self._outline_px(height, scale) + 2.0)
 
     def _draw_all(self, view, projection, width, height, scale, rect) -> None:
@@ -430,11 +474,12 @@ class Renderer:
                   if self.frustum_cull or rect is not None
                   else np.zeros(len(self._clusters), dtype=bool))
         if self._spans is None or not np.array_equal(culled, self._cluster_culled):
-            parts = self.layout.cluster_parts
+            parts = self._mesh.layout.cluster_parts
             shown = np.array([self._visible[r.name] for r in self.ranges], dtype=bool)
             keep = ~culled & shown[parts]
-            self._spans = (scene.cluster_spans(self._clusters, keep & self._one_sided_clusters),
-                           scene.cluster_spans(self._clusters, keep & ~self._one_sided_clusters))
+            one = self._mesh.one_sided_clusters
+            self._spans = (scene.cluster_spans(self._clusters, keep & one),
+                           scene.cluster_spans(self._clusters, keep & ~one))
             self._cluster_culled = culled
             total = np.bincount(parts, minlength=len(self.ranges))
             left_out = np.bincount(parts[culled], minlength=len(self.ranges))
@@ -455,6 +500,57 @@ class Renderer:
             self._draw_markers(view, projection, scale)
         GL.glUseProgram(0)
 
+    def _choose_mesh(self, camera: Camera, view: np.ndarray, height: int) -> _Mesh:
+        """The level to draw: the coarsest whose error projects to at most
+        :data:`~olga.render.detail.MAX_ERROR_PX` pixels at the nearest point of the box of the
+        current positions (infinite when the eye is inside it: a close-up), the full mesh
+        with a wireframe or an overlay (the editor's views of the mesh itself)."""
+        if len(self._meshes) == 1 or self.wireframe or self._overlay_on \
+                or self._pending_overlay is not None and self._pending_overlay[0] is not None:
+            return self._meshes[0]
+        if self._box is None:
+            positions = self._uploaded[0]
+            self._box = np.stack([positions.min(axis=0), positions.max(axis=0)])
+        corners = self._box[_BOX_CORNERS, np.arange(3)]  # (8, 3)
+        depth = -(corners @ np.asarray(view, np.float64)[2, :3] + float(view[2, 3]))
+        nearest = float(depth.min())
+        for mesh in reversed(self._meshes[1:]):
+            level = mesh.level
+            if level is not None and level.projected_error(camera, height, nearest) \
+                    <= lod.MAX_ERROR_PX:
+                return mesh
+        return self._meshes[0]
+
+    def _use(self, mesh: _Mesh) -> None:
+        """Make ``mesh`` the one drawn: its index buffer bound in the VAO, its clusters."""
+        if mesh is self._mesh:
+            return
+        self._mesh = mesh
+        self._clusters = mesh.layout.clusters
+        self._cluster_bounds = None
+        self._cluster_culled = np.zeros(len(self._clusters), dtype=bool)
+        self._spans = None
+        self.index_buffer = mesh.index_buffer
+        GL.glBindVertexArray(self.vao)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, mesh.index_buffer)
+        GL.glBindVertexArray(0)
+
+    @property
+    def drawn_detail(self) -> str:
+        """The level the last draw used: ``"full"`` or ``"detail"`` (the level of detail)."""
+        return self._mesh.name
+
+    @property
+    def drawn_parts(self) -> list[scene.DrawRange]:
+        """The parts as the last draw drew them (of the level of detail, or :attr:`ranges`):
+        ``first, count`` in its triangles."""
+        return self._mesh.layout.parts
+
+    @property
+    def detail_level(self) -> lod.Level | None:
+        """The level of detail this renderer may draw (None: the full mesh only)."""
+        return self._meshes[-1].level
+
     @property
     def culled_triangles(self) -> int:
         """How many triangles the last draw left out (their clusters lay outside the view or
@@ -465,9 +561,10 @@ class Renderer:
         """``(clusters, 2, 3)``: min and max corner of each cluster's box, of the positions
         last uploaded."""
         if self._cluster_bounds is None:
-            rows = np.take(self._uploaded[0], self._bounds_index, axis=0)
-            lo = np.minimum.reduceat(rows, self._bounds_offsets, axis=0)
-            hi = np.maximum.reduceat(rows, self._bounds_offsets, axis=0)
+            mesh = self._mesh
+            rows = np.take(self._uploaded[0], mesh.bounds_index, axis=0)
+            lo = np.minimum.reduceat(rows, mesh.bounds_offsets, axis=0)
+            hi = np.maximum.reduceat(rows, mesh.bounds_offsets, axis=0)
             self._cluster_bounds = np.stack([lo, hi], axis=1)
         return self._cluster_bounds
 

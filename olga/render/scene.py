@@ -101,6 +101,9 @@ class MeshLayout:
     clusters: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
     #: (k,) int64: the part of each cluster (its index in ``parts``)
     cluster_parts: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    #: (n_gpu,) int64: the GPU vertex of the layout this one was renumbered from
+    #: (:func:`clustered_layout`), None if it was not
+    order: np.ndarray | None = None
 
     def gather(self, per_vertex: np.ndarray) -> np.ndarray:
         """A per-character-vertex array ``(n, k)`` as per-GPU-vertex ``(n_gpu, k)``."""
@@ -183,6 +186,31 @@ def _morton(cells: np.ndarray) -> np.ndarray:
     return code
 
 
+def _cluster_parts(layout: MeshLayout, triangles: np.ndarray, parts: list[DrawRange],
+                   rest: np.ndarray, size: int):
+    """The ``triangles`` of each of ``parts`` (ranges into them) in Z order of their centres
+    at ``rest``, cut into clusters of ``size``: ``(triangles, clusters (k, 2), owners (k,))``
+    or None when there are no triangles."""
+    size = max(int(size), 1)
+    rest = np.asarray(rest, dtype=np.float64)
+    pieces, clusters, owners = [], [], []
+    for index, r in enumerate(parts):
+        tri = triangles[r.first:r.first + r.count].astype(np.int64)
+        if not len(tri):
+            continue
+        centres = rest[tri].mean(axis=1)
+        lo, hi = centres.min(axis=0), centres.max(axis=0)
+        cells = np.clip((centres - lo) / max(float((hi - lo).max()), 1e-12) * 1023.0, 0, 1023)
+        pieces.append(tri[np.argsort(_morton(cells.astype(np.int64)), kind="stable")])
+        starts = np.arange(r.first, r.first + r.count, size)
+        clusters.append(np.c_[starts, np.minimum(size, r.first + r.count - starts)])
+        owners.append(np.full(len(starts), index))
+    if not pieces:
+        return None
+    return (np.concatenate(pieces), np.concatenate(clusters).astype(np.int64),
+            np.concatenate(owners).astype(np.int64))
+
+
 def clustered_layout(layout: MeshLayout, rest: np.ndarray, size: int = 256) -> MeshLayout:
     """``layout`` with each part's triangles cut into clusters of ``size`` triangles that lie
     close together (in Z order of their centres at ``rest (n_gpu, 3)``, the GPU vertices'
@@ -194,25 +222,13 @@ def clustered_layout(layout: MeshLayout, rest: np.ndarray, size: int = 256) -> M
     Only the GPU buffers change: ``remap`` (always set here) still names the character vertex
     of each GPU vertex, each part keeps its triangles (in another order, each triangle with its
     corners in the same order) and its range, and the colours and materials follow their
-    vertices.  ``clusters (k, 2) int64``: ``first, count`` triangles, in triangle order, each
-    inside one part; ``cluster_parts (k,) int64``: the index of its part in ``parts``."""
-    size = max(int(size), 1)
-    rest = np.asarray(rest, dtype=np.float64)
-    pieces, clusters, owners = [], [], []
-    for index, r in enumerate(layout.parts):
-        tri = layout.triangles[r.first:r.first + r.count].astype(np.int64)
-        if not len(tri):
-            continue
-        centres = rest[tri].mean(axis=1)
-        lo, hi = centres.min(axis=0), centres.max(axis=0)
-        cells = np.clip((centres - lo) / max(float((hi - lo).max()), 1e-12) * 1023.0, 0, 1023)
-        pieces.append(tri[np.argsort(_morton(cells.astype(np.int64)), kind="stable")])
-        starts = np.arange(r.first, r.first + r.count, size)
-        clusters.append(np.c_[starts, np.minimum(size, r.first + r.count - starts)])
-        owners.append(np.full(len(starts), index))
-    if not pieces:
+    vertices; ``order (n_gpu,)`` names the GPU vertex of ``layout`` each one was.
+    ``clusters (k, 2) int64``: ``first, count`` triangles, in triangle order, each inside one
+    part; ``cluster_parts (k,) int64``: the index of its part in ``parts``."""
+    cut = _cluster_parts(layout, layout.triangles, layout.parts, rest, size)
+    if cut is None:
         return layout
-    tris = np.concatenate(pieces)
+    tris, clusters, owners = cut
     used, first_use = np.unique(tris.ravel(), return_index=True)
     unused = np.setdiff1d(np.arange(layout.n_gpu), used)
     order = np.concatenate([used[np.argsort(first_use, kind="stable")], unused])  # new -> old
@@ -223,8 +239,42 @@ def clustered_layout(layout: MeshLayout, rest: np.ndarray, size: int = 256) -> M
                      np.ascontiguousarray(layout.colors[order]),
                      np.ascontiguousarray(layout.materials[order]), layout.parts,
                      layout.n_one_sided)
-    out.clusters = np.concatenate(clusters).astype(np.int64)
-    out.cluster_parts = np.concatenate(owners).astype(np.int64)
+    out.clusters = clusters
+    out.cluster_parts = owners
+    out.order = order
+    return out
+
+
+def level_layout(layout: MeshLayout, triangles: np.ndarray, counts: np.ndarray,
+                 rest: np.ndarray, size: int = 256) -> MeshLayout:
+    """``layout`` drawing a level of detail (:mod:`olga.render.detail`): the same GPU
+    vertices (``remap``, colours, materials: the buffers are shared), other triangles:
+    ``triangles (m', 3)`` in ``layout``'s GPU vertex numbers, part after part in the order of
+    ``layout.parts``, ``counts (parts,)`` each.  Each part's triangles are cut into clusters
+    of ``size`` in Z order of their centres at ``rest (n_gpu, 3)`` (``size`` 0: one cluster
+    per part), as :func:`clustered_layout` does, without renumbering the vertices."""
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    counts = np.asarray(counts, dtype=np.int64)
+    if len(counts) != len(layout.parts) or int(counts.sum()) != len(tris):
+        raise OlgaError(f"a level of {len(tris)} triangles in {int(counts.sum())} for "
+                        f"{len(counts)} parts does not fit a layout of {len(layout.parts)} parts")
+    firsts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    parts = [DrawRange(r.name, int(a), int(c), r.color, r.two_sided, r.roughness, r.outline)
+             for r, a, c in zip(layout.parts, firsts, counts, strict=True)]
+    n_one_sided = sum(r.count for r in parts if not r.two_sided)
+    if size > 0:
+        cut = _cluster_parts(layout, tris, parts, rest, size)
+        tris, clusters, owners = cut if cut is not None else (tris, np.zeros((0, 2), np.int64),
+                                                             np.zeros(0, np.int64))
+    else:
+        whole = [i for i, r in enumerate(parts) if r.count]
+        clusters = np.array([[parts[i].first, parts[i].count] for i in whole],
+                            dtype=np.int64).reshape(-1, 2)
+        owners = np.array(whole, dtype=np.int64)
+    out = MeshLayout(layout.n_gpu, layout.remap, np.ascontiguousarray(tris.astype(np.uint32)),
+                     layout.colors, layout.materials, parts, n_one_sided)
+    out.clusters = clusters
+    out.cluster_parts = owners
     return out
 
 
