@@ -264,12 +264,16 @@ def test_each_part_of_the_level_keeps_its_boundary_and_only_its_own_vertices(gl,
     try:
         full, lod = r._meshes[0].layout, r._meshes[1].layout
         assert [p.name for p in full.parts] == [p.name for p in lod.parts]
+        assert lod.n_gpu < 0.35 * full.n_gpu  # the level's buffers hold only its vertices
         for a, b in zip(full.parts, lod.parts, strict=True):
-            mine = full.triangles[a.first:a.first + a.count].astype(np.int64)
-            kept = lod.triangles[b.first:b.first + b.count].astype(np.int64)
+            # in character vertex numbers (each layout numbers its GPU vertices its own way)
+            mine = full.gather(np.arange(dense.n_vertices)[:, None])[:, 0][
+                full.triangles[a.first:a.first + a.count].astype(np.int64)]
+            kept = lod.gather(np.arange(dense.n_vertices)[:, None])[:, 0][
+                lod.triangles[b.first:b.first + b.count].astype(np.int64)]
             assert 0 < len(kept) <= len(mine)
             assert np.isin(kept, mine).all(), a.name  # the part's own vertices only
-            edge = detail.part_boundary(mine, full.n_gpu)
+            edge = detail.part_boundary(mine, dense.n_vertices)
             assert np.isin(np.flatnonzero(edge), kept).all(), a.name
             assert _boundary_edges(kept) == _boundary_edges(mine), a.name
     finally:

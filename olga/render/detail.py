@@ -395,6 +395,19 @@ class Level:
         return float(self.error * focal / nearest)
 
 
+#: which of a box's (min, max) corners each of its 8 corners takes, per axis
+_BOX_CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
+
+
+def nearest_depth(box: np.ndarray, view: np.ndarray) -> float:
+    """How far in front of the eye (mm, along the view axis) the nearest point of ``box (2,
+    3)`` (min and max corner) is, for the ``view (4, 4)`` matrix; 0 or less when the eye is
+    level with the box or inside it."""
+    corners = np.asarray(box, np.float64)[_BOX_CORNERS, np.arange(3)]  # (8, 3)
+    view = np.asarray(view, np.float64)
+    return float((-(corners @ view[2, :3] + view[2, 3])).min())
+
+
 def poses(character) -> np.ndarray:
     """``(p, n, 3) float64``: the character at rest and in four poses with every parameter at
     one of its extremes (all at the minimum, all at the maximum, and the two alternations),

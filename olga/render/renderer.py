@@ -62,9 +62,11 @@ DETAIL_FROM = CLUSTER_FROM
 
 
 class _Mesh:
-    """The triangles one level draws over the renderer's shared vertex buffers: its layout
-    (:class:`~olga.render.scene.MeshLayout`), the index buffer, the cluster boxes' vertex
-    lists, and ``level`` (the :class:`~olga.render.detail.Level`, None for the full mesh)."""
+    """What one level draws: its layout (:class:`~olga.render.scene.MeshLayout`: its own GPU
+    vertices, gathered from the character's), its vertex array and buffers, the cluster
+    boxes' vertex lists, and ``level`` (the :class:`~olga.render.detail.Level`, None for the
+    full mesh).  ``uploaded``: the positions and normals in its buffers, in its GPU order
+    (None: not yet those of the renderer's current vertices)."""
 
     def __init__(self, layout: scene.MeshLayout, level: lod.Level | None):
         self.layout, self.level = layout, level
@@ -76,7 +78,9 @@ class _Mesh:
         self.bounds_index, self.bounds_offsets = scene.cluster_vertices(
             layout.triangles, layout.clusters)
         self.one_sided_clusters = layout.clusters[:, 0] < layout.n_one_sided
-        self.index_buffer = 0
+        self.vao = self.index_buffer = self.position_buffer = self.normal_buffer = 0
+        self.buffers: list[int] = []
+        self.uploaded: tuple[np.ndarray, np.ndarray] | None = None
         #: moved vertices -> their triangles' vertices (:mod:`olga.render.partial`)
         self.damage_regions: dict[bytes, np.ndarray] = {}
 
@@ -187,13 +191,10 @@ class Renderer:
         self._meshes = [_Mesh(layout, None)]
         if self.detail == "auto" and len(base.triangles) >= DETAIL_FROM:
             level = lod.level_of_detail(base, character, lod.TOLERANCE)
-            triangles = level.triangles.astype(np.int64)
-            if layout.order is not None:  # the level is in the numbers of ``base``
-                renumber = np.empty(layout.n_gpu, dtype=np.int64)
-                renumber[layout.order] = np.arange(layout.n_gpu)
-                triangles = renumber[triangles]
-            self._meshes.append(_Mesh(scene.level_layout(
-                layout, triangles, level.counts, layout.gather(rest), cluster_triangles), level))
+            coarse = scene.level_layout(base, level.triangles, level.counts)
+            if cluster_triangles > 0:
+                coarse = scene.clustered_layout(coarse, coarse.gather(rest), cluster_triangles)
+            self._meshes.append(_Mesh(coarse, level))
         self._mesh = self._meshes[0]
         self.ranges = self.layout.parts
         self.outline = outline
@@ -219,7 +220,8 @@ class Renderer:
         )
         #: the positions and normals in the buffers, in GPU vertex order (what the part boxes
         #: and a kept picture are made of; set by :meth:`update`)
-        self._uploaded = (self.layout.gather(self.vertices), self.layout.gather(self.normals))
+        for mesh in self._meshes:
+            mesh.uploaded = (mesh.layout.gather(self.vertices), mesh.layout.gather(self.normals))
         self._clusters = layout.clusters
         self._cluster_bounds: np.ndarray | None = None  # (clusters, 2, 3), current positions
         #: clusters left out of the last draw ``(k,) bool``, and the parts left out whole
@@ -239,7 +241,6 @@ class Renderer:
     # ------------------------------------------------------------------ GL setup
 
     def _create_gl(self):
-        layout = self.layout
         self.mesh_program = _Program(
             "mesh.vert", "mesh.frag", ("u_view", "u_projection", "u_light", "u_half"),
         )
@@ -253,27 +254,13 @@ class Renderer:
         self.background_program = _Program(
             "background.vert", "background.frag", ("u_top", "u_bottom"),
         )
-        self.vao = GL.glGenVertexArrays(1)
-        GL.glBindVertexArray(self.vao)
-        self.position_buffer = self._vertex_buffer(
-            0, 3, layout.gather(self.vertices), GL.GL_DYNAMIC_DRAW)
-        self.normal_buffer = self._vertex_buffer(
-            1, 3, layout.gather(self.normals), GL.GL_DYNAMIC_DRAW)
-        self.color_buffer = self._vertex_buffer(2, 4, layout.colors, GL.GL_STATIC_DRAW)
-        self.overlay_buffer = self._vertex_buffer(
-            3, 4, np.zeros((layout.n_gpu, 4), dtype=np.float32), GL.GL_DYNAMIC_DRAW
-        )
-        GL.glDisableVertexAttribArray(3)
-        GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
-        self.material_buffer = self._vertex_buffer(4, 4, layout.materials, GL.GL_STATIC_DRAW)
-        for mesh in self._meshes:  # each level's triangles; the VAO binds the one drawn
-            mesh.index_buffer = GL.glGenBuffers(1)
-            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, mesh.index_buffer)
-            GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(mesh.indices.nbytes, 4),
-                            mesh.indices, GL.GL_STATIC_DRAW)
-        self.index_buffer = self._mesh.index_buffer
-        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self.index_buffer)
-        GL.glBindVertexArray(0)
+        for mesh in self._meshes:  # a vertex array of its own for each level
+            self._mesh_buffers(mesh)
+        full = self._meshes[0]
+        self.vao, self.index_buffer = full.vao, full.index_buffer
+        self.position_buffer, self.normal_buffer = full.position_buffer, full.normal_buffer
+        #: the overlay is drawn on the full mesh only (a level is never drawn with one)
+        self.overlay_buffer = full.buffers[3]
 
         self.marker_vao = GL.glGenVertexArrays(1)
         self.marker_buffer = GL.glGenBuffers(1)
@@ -286,6 +273,29 @@ class Renderer:
         GL.glBindVertexArray(0)
         self.empty_vao = GL.glGenVertexArrays(1)  # the background triangle has no attributes
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+    def _mesh_buffers(self, mesh: _Mesh) -> None:
+        """The vertex array of ``mesh``: positions, normals, colours, overlay (off), materials
+        and its triangles."""
+        layout = mesh.layout
+        assert mesh.uploaded is not None
+        mesh.vao = GL.glGenVertexArrays(1)
+        GL.glBindVertexArray(mesh.vao)
+        mesh.position_buffer = self._vertex_buffer(0, 3, mesh.uploaded[0], GL.GL_DYNAMIC_DRAW)
+        mesh.normal_buffer = self._vertex_buffer(1, 3, mesh.uploaded[1], GL.GL_DYNAMIC_DRAW)
+        colors = self._vertex_buffer(2, 4, layout.colors, GL.GL_STATIC_DRAW)
+        overlay = self._vertex_buffer(
+            3, 4, np.zeros((layout.n_gpu, 4), dtype=np.float32), GL.GL_DYNAMIC_DRAW)
+        GL.glDisableVertexAttribArray(3)
+        GL.glVertexAttrib4f(3, 0.0, 0.0, 0.0, 0.0)
+        materials = self._vertex_buffer(4, 4, layout.materials, GL.GL_STATIC_DRAW)
+        mesh.index_buffer = GL.glGenBuffers(1)
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, mesh.index_buffer)
+        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(mesh.indices.nbytes, 4), mesh.indices,
+                        GL.GL_STATIC_DRAW)
+        GL.glBindVertexArray(0)
+        mesh.buffers = [mesh.position_buffer, mesh.normal_buffer, colors, overlay, materials,
+                        mesh.index_buffer]
 
     def _vertex_buffer(self, location: int, size: int, data: np.ndarray, usage) -> int:
         buffer = GL.glGenBuffers(1)
@@ -300,11 +310,10 @@ class Renderer:
         if self._released:
             return
         self._released = True
-        buffers = [self.position_buffer, self.normal_buffer, self.color_buffer,
-                   self.overlay_buffer, self.material_buffer, self.marker_buffer,
-                   *(mesh.index_buffer for mesh in self._meshes)]
+        buffers = [self.marker_buffer, *(b for mesh in self._meshes for b in mesh.buffers)]
         GL.glDeleteBuffers(len(buffers), buffers)
-        GL.glDeleteVertexArrays(3, [self.vao, self.marker_vao, self.empty_vao])
+        arrays = [self.marker_vao, self.empty_vao, *(mesh.vao for mesh in self._meshes)]
+        GL.glDeleteVertexArrays(len(arrays), arrays)
         for program in (self.mesh_program, self.line_program, self.marker_program,
                         self.background_program):
             program.release()
@@ -313,20 +322,35 @@ class Renderer:
 
     def update(self, vertices: np.ndarray, normals: np.ndarray) -> None:
         """Upload the current ``vertices (n, 3)`` and ``normals (n, 3)`` (float32, copied into
-        the existing buffers with ``glBufferSubData``)."""
+        the existing buffers with ``glBufferSubData``): into those of the level drawn last; a
+        draw that chooses another level uploads into its buffers first."""
         self._check_alive()
         self.vertices = scene.checked_vertices(vertices, self.n)
         self.normals = scene.checked_vertices(normals, self.n, "normals")
-        positions = self.layout.gather(self.vertices)
-        directions = self.layout.gather(self.normals)
         self._cluster_bounds = None
         self._box = None
-        self._uploaded = (positions, directions)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.position_buffer)
+        for mesh in self._meshes:
+            mesh.uploaded = None
+        self._upload(self._mesh)
+
+    def _upload(self, mesh: _Mesh) -> None:
+        """The current vertices and normals into ``mesh``'s buffers, in its GPU order."""
+        positions = mesh.layout.gather(self.vertices)
+        directions = mesh.layout.gather(self.normals)
+        mesh.uploaded = (positions, directions)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, mesh.position_buffer)
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, positions.nbytes, positions)
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self.normal_buffer)
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, mesh.normal_buffer)
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, directions.nbytes, directions)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, 0)
+
+    @property
+    def _uploaded(self) -> tuple[np.ndarray, np.ndarray]:
+        """The positions and normals in the buffers of the level drawn, in its GPU vertex
+        order (what the cluster boxes and a kept picture are made of)."""
+        uploaded = self._mesh.uploaded
+        assert uploaded is not None, "draw() uploads the level it chooses"
+        return uploaded
 
     def set_wireframe(self, on: bool) -> None:
         """Draw the triangle edges over the shaded surface."""
@@ -419,6 +443,8 @@ class Renderer:
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height)
         self._use(self._choose_mesh(camera, view, height))
+        if self._mesh.uploaded is None:
+            self._upload(self._mesh)
         drawn_with = (view.tobytes(), projection.tobytes(), width, height, float(scale),
                       self._settings, self._mesh.name)
         rect = self._changed_rect(drawn_with, view, projection, width, height, scale) \
@@ -486,13 +512,13 @@ class Renderer:
             self._culled = tuple(int(i) for i in np.flatnonzero((left_out == total) & (total > 0)))
         one_sided, two_sided = self._spans
 
-        GL.glBindVertexArray(self.vao)
+        GL.glBindVertexArray(self._mesh.vao)
         self._draw_lit(one_sided, two_sided, view, projection)
         if self.outline and one_sided:
             self._draw_outline(one_sided, view, projection, width, height, scale)
         if behind:
             self._draw_background_behind()
-            GL.glBindVertexArray(self.vao)
+            GL.glBindVertexArray(self._mesh.vao)
         if self.wireframe:
             self._draw_wireframe(one_sided, two_sided, view, projection, width, height)
         GL.glBindVertexArray(0)
@@ -509,11 +535,10 @@ class Renderer:
                 or self._pending_overlay is not None and self._pending_overlay[0] is not None:
             return self._meshes[0]
         if self._box is None:
-            positions = self._uploaded[0]
-            self._box = np.stack([positions.min(axis=0), positions.max(axis=0)])
-        corners = self._box[_BOX_CORNERS, np.arange(3)]  # (8, 3)
-        depth = -(corners @ np.asarray(view, np.float64)[2, :3] + float(view[2, 3]))
-        nearest = float(depth.min())
+            v = self.vertices  # per column: ``min(axis=0)`` of (n, 3) rows is 25x slower
+            self._box = np.array([[v[:, k].min() for k in range(3)],
+                                  [v[:, k].max() for k in range(3)]])
+        nearest = lod.nearest_depth(self._box, view)
         for mesh in reversed(self._meshes[1:]):
             level = mesh.level
             if level is not None and level.projected_error(camera, height, nearest) \
@@ -522,7 +547,7 @@ class Renderer:
         return self._meshes[0]
 
     def _use(self, mesh: _Mesh) -> None:
-        """Make ``mesh`` the one drawn: its index buffer bound in the VAO, its clusters."""
+        """Make ``mesh`` the one drawn: its vertex array, its clusters."""
         if mesh is self._mesh:
             return
         self._mesh = mesh
@@ -530,10 +555,6 @@ class Renderer:
         self._cluster_bounds = None
         self._cluster_culled = np.zeros(len(self._clusters), dtype=bool)
         self._spans = None
-        self.index_buffer = mesh.index_buffer
-        GL.glBindVertexArray(self.vao)
-        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, mesh.index_buffer)
-        GL.glBindVertexArray(0)
 
     @property
     def drawn_detail(self) -> str:

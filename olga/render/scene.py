@@ -101,9 +101,6 @@ class MeshLayout:
     clusters: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
     #: (k,) int64: the part of each cluster (its index in ``parts``)
     cluster_parts: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    #: (n_gpu,) int64: the GPU vertex of the layout this one was renumbered from
-    #: (:func:`clustered_layout`), None if it was not
-    order: np.ndarray | None = None
 
     def gather(self, per_vertex: np.ndarray) -> np.ndarray:
         """A per-character-vertex array ``(n, k)`` as per-GPU-vertex ``(n_gpu, k)``."""
@@ -186,8 +183,8 @@ def _morton(cells: np.ndarray) -> np.ndarray:
     return code
 
 
-def _cluster_parts(layout: MeshLayout, triangles: np.ndarray, parts: list[DrawRange],
-                   rest: np.ndarray, size: int):
+def _cluster_parts(triangles: np.ndarray, parts: list[DrawRange], rest: np.ndarray,
+                   size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The ``triangles`` of each of ``parts`` (ranges into them) in Z order of their centres
     at ``rest``, cut into clusters of ``size``: ``(triangles, clusters (k, 2), owners (k,))``
     or None when there are no triangles."""
@@ -222,10 +219,10 @@ def clustered_layout(layout: MeshLayout, rest: np.ndarray, size: int = 256) -> M
     Only the GPU buffers change: ``remap`` (always set here) still names the character vertex
     of each GPU vertex, each part keeps its triangles (in another order, each triangle with its
     corners in the same order) and its range, and the colours and materials follow their
-    vertices; ``order (n_gpu,)`` names the GPU vertex of ``layout`` each one was.
+    vertices.
     ``clusters (k, 2) int64``: ``first, count`` triangles, in triangle order, each inside one
     part; ``cluster_parts (k,) int64``: the index of its part in ``parts``."""
-    cut = _cluster_parts(layout, layout.triangles, layout.parts, rest, size)
+    cut = _cluster_parts(layout.triangles, layout.parts, rest, size)
     if cut is None:
         return layout
     tris, clusters, owners = cut
@@ -241,41 +238,34 @@ def clustered_layout(layout: MeshLayout, rest: np.ndarray, size: int = 256) -> M
                      layout.n_one_sided)
     out.clusters = clusters
     out.cluster_parts = owners
-    out.order = order
     return out
 
 
-def level_layout(layout: MeshLayout, triangles: np.ndarray, counts: np.ndarray,
-                 rest: np.ndarray, size: int = 256) -> MeshLayout:
-    """``layout`` drawing a level of detail (:mod:`olga.render.detail`): the same GPU
-    vertices (``remap``, colours, materials: the buffers are shared), other triangles:
-    ``triangles (m', 3)`` in ``layout``'s GPU vertex numbers, part after part in the order of
-    ``layout.parts``, ``counts (parts,)`` each.  Each part's triangles are cut into clusters
-    of ``size`` in Z order of their centres at ``rest (n_gpu, 3)`` (``size`` 0: one cluster
-    per part), as :func:`clustered_layout` does, without renumbering the vertices."""
+def level_layout(layout: MeshLayout, triangles: np.ndarray, counts: np.ndarray) -> MeshLayout:
+    """The layout of a level of detail of ``layout`` (:mod:`olga.render.detail`): ``triangles
+    (m', 3)`` in ``layout``'s GPU vertex numbers, part after part in the order of
+    ``layout.parts``, ``counts (parts,)`` each.  Its GPU vertices are only those its triangles
+    use (``remap`` names their character vertices; colours and materials follow them), one
+    cluster per part (:func:`clustered_layout` cuts it further, numbering the vertices in the
+    order its own clusters use them: llvmpipe draws a level in the full mesh's vertex order
+    about a third slower)."""
     tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     counts = np.asarray(counts, dtype=np.int64)
     if len(counts) != len(layout.parts) or int(counts.sum()) != len(tris):
         raise OlgaError(f"a level of {len(tris)} triangles in {int(counts.sum())} for "
                         f"{len(counts)} parts does not fit a layout of {len(layout.parts)} parts")
+    kept, inverse = np.unique(tris, return_inverse=True)
     firsts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     parts = [DrawRange(r.name, int(a), int(c), r.color, r.two_sided, r.roughness, r.outline)
              for r, a, c in zip(layout.parts, firsts, counts, strict=True)]
-    n_one_sided = sum(r.count for r in parts if not r.two_sided)
-    if size > 0:
-        cut = _cluster_parts(layout, tris, parts, rest, size)
-        tris, clusters, owners = cut if cut is not None else (tris, np.zeros((0, 2), np.int64),
-                                                             np.zeros(0, np.int64))
-    else:
-        whole = [i for i, r in enumerate(parts) if r.count]
-        clusters = np.array([[parts[i].first, parts[i].count] for i in whole],
-                            dtype=np.int64).reshape(-1, 2)
-        owners = np.array(whole, dtype=np.int64)
-    out = MeshLayout(layout.n_gpu, layout.remap, np.ascontiguousarray(tris.astype(np.uint32)),
-                     layout.colors, layout.materials, parts, n_one_sided)
-    out.clusters = clusters
-    out.cluster_parts = owners
-    return out
+    whole = [i for i, r in enumerate(parts) if r.count]
+    return MeshLayout(
+        len(kept), kept if layout.remap is None else layout.remap[kept],
+        np.ascontiguousarray(inverse.reshape(-1, 3).astype(np.uint32)),
+        np.ascontiguousarray(layout.colors[kept]), np.ascontiguousarray(layout.materials[kept]),
+        parts, sum(r.count for r in parts if not r.two_sided),
+        np.array([[parts[i].first, parts[i].count] for i in whole], dtype=np.int64).reshape(-1, 2),
+        np.array(whole, dtype=np.int64))
 
 
 def cluster_vertices(triangles: np.ndarray, clusters: np.ndarray

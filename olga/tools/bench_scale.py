@@ -12,16 +12,27 @@ the other on the same machine state.  For each character:
 - ``export``: the export benchmark's sentence (about 5.8 s of speech) to an MP4, 640 x 480 at
   25 fps, pipelined: ``realtime_factor`` is seconds of speech per second of wall clock.
 
+The dense Olga is measured twice, one run after the other: ``dense`` as the renderer draws it
+by default (its level of detail wherever the level's error projects to under a pixel,
+:mod:`olga.render.detail`: the face view at 800 x 600 and the export's 640 x 480 both get it)
+and ``dense_full`` with every triangle (``OLGA_DETAIL=full``, what ``--detail full`` gives).
+``detail`` says what the level is: its triangles, its measured error in millimetres and in
+pixels of the two views, and how long it took to make (or to read from the cache).
+
 Goals (issue 16) for the dense one: window at least 30 fps, export at least real time.  The
 load average is given with every figure: they are wall-clock.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
+
+import numpy as np
 
 TARGET_WINDOW_FPS = 30.0
 TARGET_REALTIME = 1.0
@@ -42,6 +53,46 @@ def _export(character, utterance, tracks) -> dict:
     return {"wall_s": round(wall, 3), "cpu_s": round(cpu, 3), "frames": info.frames,
             "realtime_factor": round(utterance.duration / wall, 3),
             "fps": round(info.frames / wall, 2), "load_average": round(os.getloadavg()[0], 2)}
+
+
+@contextlib.contextmanager
+def _detail(value: str) -> Iterator[None]:
+    """``OLGA_DETAIL=value`` for the renderers made inside (the export's among them)."""
+    before = os.environ.get("OLGA_DETAIL")
+    os.environ["OLGA_DETAIL"] = value
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("OLGA_DETAIL", None)
+        else:
+            os.environ["OLGA_DETAIL"] = before
+
+
+def _level(character) -> dict:
+    """The level of detail of ``character`` and what the two views make of it."""
+    from olga.render import detail
+    from olga.render.camera import Camera
+    from olga.render.offscreen import OffscreenView
+    from olga.render.renderer import Renderer
+
+    out: dict = {}
+    with OffscreenView(80, 60, 0):
+        t0 = time.perf_counter()
+        renderer = Renderer(character, detail="auto")
+        out["made_or_read_s"] = round(time.perf_counter() - t0, 2)
+        level = renderer.detail_level
+        renderer.release()
+    if level is None:
+        return {"level": None}
+    out.update(triangles=int(len(level.triangles)), error_mm=round(level.error, 3),
+               tolerance_mm=level.tolerance, max_error_px=detail.MAX_ERROR_PX)
+    box = np.stack([character.rest_vertices.min(axis=0), character.rest_vertices.max(axis=0)])
+    for w, h in ((800, 600), (640, 480)):
+        cam = Camera.preset("face", character, aspect=w / h)
+        nearest = detail.nearest_depth(box, cam.view_matrix())
+        out[f"face_{w}x{h}_px"] = round(level.projected_error(cam, h, nearest), 3)
+    return out
 
 
 def run(as_json: bool = False, frames: int = 90, character=None) -> dict:
@@ -65,19 +116,24 @@ def run(as_json: bool = False, frames: int = 90, character=None) -> dict:
                     "audio_s": round(utterance.duration, 3), "cores": os.cpu_count(),
                     "targets": {"window_fps": TARGET_WINDOW_FPS,
                                 "export_realtime_factor": TARGET_REALTIME}}
-    for name, character in (("olga", small), ("dense", dense)):
-        r: dict = {"vertices": character.n_vertices, "triangles": int(len(character.triangles))}
-        with OffscreenView(bench.WIDTH, bench.HEIGHT, 4) as view:
-            r["offscreen"] = {m: bench.measure(character, frames=frames, view=view, motion=f)
-                              for m, f in motions.items()}
-        window = {m: bench.measure_window(character, frames=frames, motion=f)
-                  for m, f in motions.items()}
-        if all("window_error" not in w for w in window.values()):
-            r["window"] = window
-        else:
-            r["window_error"] = next(w["window_error"] for w in window.values()
-                                     if "window_error" in w)
-        r["export"] = _export(character, utterance, tracks)
+    with _detail("auto"):
+        result["detail"] = _level(dense)
+    for name, character, level in (("olga", small, "auto"), ("dense", dense, "auto"),
+                                   ("dense_full", dense, "full")):
+        r: dict = {"vertices": character.n_vertices, "triangles": int(len(character.triangles)),
+                   "detail": level}
+        with _detail(level):
+            with OffscreenView(bench.WIDTH, bench.HEIGHT, 4) as view:
+                r["offscreen"] = {m: bench.measure(character, frames=frames, view=view,
+                                                   motion=f) for m, f in motions.items()}
+            window = {m: bench.measure_window(character, frames=frames, motion=f)
+                      for m, f in motions.items()}
+            if all("window_error" not in w for w in window.values()):
+                r["window"] = window
+            else:
+                r["window_error"] = next(w["window_error"] for w in window.values()
+                                         if "window_error" in w)
+            r["export"] = _export(character, utterance, tracks)
         result[name] = r
     if not as_json:
         _print(result)
@@ -88,9 +144,18 @@ def _print(r: dict) -> None:
     print(f"scale: {r['source']} and a dense copy ({r['dense_made_from']}, made in "
           f"{r['dense_made_s']:.1f} s); {os.cpu_count()} cores, figures wall-clock")
     keys = ("deform_ms", "normals_ms", "pose_wait_ms", "upload_ms", "draw_ms")
-    for name in ("olga", "dense"):
+    lv = r["detail"]
+    if lv.get("level") is None and "triangles" not in lv:
+        print("  dense: no level of detail")
+    else:
+        print(f"  dense's level of detail: {lv['triangles']:,} triangles, error "
+              f"{lv['error_mm']:.3f} mm = {lv['face_800x600_px']:.2f} px in the window's face "
+              f"view, {lv['face_640x480_px']:.2f} px in the export's (drawn up to "
+              f"{lv['max_error_px']:g} px); made or read in {lv['made_or_read_s']:.1f} s")
+    for name in ("olga", "dense", "dense_full"):
         c = r[name]
-        print(f"  {name}: {c['vertices']:,} vertices, {c['triangles']:,} triangles")
+        print(f"  {name}: {c['vertices']:,} vertices, {c['triangles']:,} triangles, detail "
+              f"{c['detail']}")
         for motion, o in c["offscreen"].items():
             stages = " / ".join(f"{o[k]:.1f}" for k in keys)
             print(f"    offscreen {motion:<9} {o['fps']:6.1f} fps (p10 {o['fps_p10']:.1f})  "
@@ -108,6 +173,7 @@ def _print(r: dict) -> None:
         print(f"    export    {e['realtime_factor']:.2f}x real time ({e['wall_s']:.2f} s wall, "
               f"{e['cpu_s']:.2f} s CPU, {e['fps']:.1f} frames/s)  load {e['load_average']:.2f}")
     d = r["dense"]
+    print("  dense, as drawn by default (its level of detail):")
     if "window" in d:
         w = min(d["window"].values(), key=lambda w: w["window_fps"])
         verdict = "meets" if w["window_fps"] >= TARGET_WINDOW_FPS else "misses"
