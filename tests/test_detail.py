@@ -99,8 +99,7 @@ def test_the_measured_error_bounds_the_distance_at_rest_and_posed(cap_level):
     removed = np.setdiff1d(np.arange(len(v)), np.unique(new))
     for pose, bound in zip(poses, measured, strict=True):
         exact = _brute_distance(pose[removed], pose, new).max()
-        assert 0.0 < exact <= bound + 1e-9
-        assert bound < 1.0  # and close to the tolerance (0.3 mm) asked for
+        assert 0.0 < exact <= bound + 1e-9 <= 0.3 + 2e-9  # the tolerance asked for
     # a pose the decimation did not see is measured too, and can be worse
     other = np.stack([v, _bent(v) * 1.0, v + 0.01 * v[:, [1, 2, 0]] ** 2 / 10.0])
     assert np.isfinite(detail.surface_error(other, t, new, kept_by)).all()

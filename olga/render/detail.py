@@ -12,15 +12,16 @@ vertices differently), each vertex picks its cheapest valid collapse, and a set 
 no two of which lie within two edges of each other is applied at once (vectorised; no Python
 loop over vertices).  A collapse is valid when it keeps the surface a manifold (the link
 condition: ``u`` and ``v`` share exactly two neighbours), turns no triangle by more than 60
-degrees in any pose, and its error is under the tolerance.  Vertices on a boundary of their
+degrees in any pose, and keeps ``u`` and every removed vertex that ``u`` or a neighbour
+stands for within the tolerance of the triangles around the kept vertex that stands for it
+afterwards, in every pose (so every removed vertex stays within the tolerance of the level,
+round after round).  Vertices on a boundary of their
 part (a part's seam with another, the lips' and eyelids' edges, any edge not shared by exactly
 two of the part's triangles) are never removed, so boundary edges never collapse.
 
 :func:`surface_error` measures what the level costs: the distance of each removed vertex, in
 each pose, from the nearest of the level's triangles found near it (an upper bound of its
-distance to the level's surface).  The collapses' own check is a running estimate (the
-distance of ``u`` from its new triangles, plus what it had absorbed): on the dense Olga the
-measured error is about twice the tolerance, so the renderer uses the measured one.
+distance to the level's surface); the renderer uses it (at most the tolerance).
 
 :func:`level_of_detail` makes the :class:`Level` a renderer draws, from the character at rest
 and in four extreme poses (:func:`poses`), cached on disk by the hash of that geometry.  The
@@ -52,11 +53,11 @@ if TYPE_CHECKING:
 #: how far (mm) a removed vertex may lie from the level's surface in any pose, when decimating
 TOLERANCE = 0.15
 #: the level is drawn while its error projects to at most this many pixels of the view
-MAX_ERROR_PX = 1.0
+MAX_ERROR_PX = 0.5
 #: what the renderer's ``detail`` argument accepts
 DETAILS = ("auto", "full")
 #: bumped when the decimation changes, so that cached levels made before are not used
-VERSION = 1
+VERSION = 2
 
 #: a collapse may turn a triangle's normal by at most this much (cosine of 60 degrees)
 MIN_NORMAL_COS = 0.5
@@ -147,9 +148,8 @@ def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
              locked: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Half-edge collapses of ``triangles (m, 3)`` over vertices at ``positions (p, n, 3)``
     (the rest and other poses), cheapest first by the quadric error summed over the poses,
-    while each removed vertex stays within ``tolerance`` of the triangles that replace its
-    own in every pose, counting what it had absorbed before (a running estimate; the level's
-    error is measured afterwards by :func:`surface_error`).
+    while every removed vertex stays within ``tolerance`` of the triangles around the kept
+    vertex that stands for it, in every pose (measured afterwards by :func:`surface_error`).
 
     Returns ``(triangles (m', 3) int64, origin (m',) int64, kept_by (n,) int64)``: the level's
     triangles, each of kept vertices and wound as the surface; the input triangle each one
@@ -173,7 +173,7 @@ def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
     p = positions.shape[0]
     quadrics = (incidence @ _face_quadrics(positions, tri).reshape(m, -1)).reshape(n, p, 10)
     area = (quadrics[..., 0] + quadrics[..., 4] + quadrics[..., 7]).sum(axis=1)  # sum of w
-    state = _State(positions, fixed, quadrics, area, np.zeros(n), float(tolerance))
+    state = _State(positions, fixed, quadrics, area, float(tolerance))
     for _ in range(MAX_ROUNDS):
         chosen = state.round(tri)
         if chosen is None:
@@ -185,6 +185,7 @@ def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
         keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])
         tri, origin = tri[keep], origin[keep]
         kept_by = step[kept_by]
+        state.owner = kept_by
         if len(u) < MIN_ROUND_SHARE * n:  # the tail: many rounds for little
             break
     return tri, origin, kept_by
@@ -192,18 +193,19 @@ def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
 
 class _State:
     """What :func:`decimate` carries from round to round: per vertex its quadrics ``(n, p,
-    10)``, their area ``(n,)``, the distance it may stand for (``absorbed (n,)``), and the
-    collapses found invalid (``refused``, keys ``u * n + v``)."""
+    10)``, their area ``(n,)`` and the kept vertex that stands for it (``owner (n,)``), and
+    the collapses found invalid (``refused``, keys ``u * n + v``)."""
 
     def __init__(self, positions: np.ndarray, fixed: np.ndarray, quadrics: np.ndarray,
-                 area: np.ndarray, absorbed: np.ndarray, tolerance: float):
+                 area: np.ndarray, tolerance: float):
         self.positions, self.fixed, self.quadrics = positions, fixed, quadrics
-        self.area, self.absorbed, self.tolerance = area, absorbed, tolerance
+        self.area, self.tolerance = area, tolerance
+        self.owner = np.arange(positions.shape[1])
         self.refused = np.zeros(0, dtype=np.int64)
 
     def round(self, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """The collapses ``(u, v)`` of one round of ``tri (m, 3)``, the quadrics, areas and
-        absorbed distances updated for them; None when none is left."""
+        """The collapses ``(u, v)`` of one round of ``tri (m, 3)``, the quadrics and areas
+        updated for them; None when none is left."""
         import scipy.sparse
 
         n = self.positions.shape[1]
@@ -213,8 +215,7 @@ class _State:
         inner = edges[counts == 2]
         u = np.concatenate([inner[:, 0], inner[:, 1]])
         v = np.concatenate([inner[:, 1], inner[:, 0]])
-        free = ~fixed[u] & (self.absorbed[u] <= self.tolerance)
-        free &= ~np.isin(u * n + v, self.refused)
+        free = ~fixed[u] & ~np.isin(u * n + v, self.refused)
         u, v = u[free], v[free]
         if not len(u):
             return None
@@ -239,14 +240,14 @@ class _State:
         vertex_faces = scipy.sparse.csr_matrix(
             (np.ones(3 * m, dtype=np.int32), (tri.ravel(), np.repeat(np.arange(m), 3))),
             shape=(n, m))
-        error = _collapse_error(u, v, adjacency, vertex_faces, tri, self.positions)
-        error += self.absorbed[u]
-        good = error <= self.tolerance
+        good = _collapse_error(u, v, adjacency, vertex_faces, tri, self.positions) \
+            <= self.tolerance
+        good[good] = _owned_error(u[good], v[good], self.owner, adjacency, tri,
+                                  self.positions) <= self.tolerance
         self.refused = np.union1d(self.refused, u[~good] * n + v[~good])
         u, v = u[good], v[good]
         self.quadrics[v] += self.quadrics[u]
         self.area[v] += self.area[u]
-        self.absorbed[v] = np.maximum(self.absorbed[v], error[good])
         return u, v
 
 
@@ -294,6 +295,52 @@ def _collapse_error(u: np.ndarray, v: np.ndarray, adjacency: scipy.sparse.csr_ma
     nearest = np.full(len(u), np.inf)
     np.minimum.at(nearest, which, d)
     return np.where((common == 2) & ~turned, nearest, np.inf)
+
+
+def _owned_error(u: np.ndarray, v: np.ndarray, owner: np.ndarray,
+                 adjacency: scipy.sparse.csr_matrix, tri: np.ndarray, positions: np.ndarray
+                 ) -> np.ndarray:
+    """``(k,)``: for each collapse ``u -> v`` (no two within two edges), the largest distance
+    (over the poses) of a vertex it concerns from the triangles around the kept vertex that
+    stands for it afterwards: ``u`` itself and every removed vertex that ``u`` or one of its
+    neighbours stands for.  Kept below the tolerance, this keeps every removed vertex within
+    it of the triangles around its ``owner``, round after round (the level's error is then
+    at most the tolerance)."""
+    import scipy.sparse
+
+    n, k = len(owner), len(u)
+    if not k:
+        return np.zeros(0)
+    region = np.full(n, -1, dtype=np.int64)
+    ring = adjacency[u]
+    region[ring.indices] = np.repeat(np.arange(k), np.diff(ring.indptr))
+    region[u] = np.arange(k)
+    step = np.arange(n)
+    step[u] = v
+    new = step[tri]
+    new = new[(new[:, 0] != new[:, 1]) & (new[:, 1] != new[:, 2]) & (new[:, 2] != new[:, 0])]
+    removed = np.flatnonzero(owner != np.arange(n))
+    removed = removed[region[owner[removed]] >= 0]
+    members = np.concatenate([u, removed])
+    which = np.concatenate([np.arange(k), region[owner[removed]]])
+    stands = np.concatenate([v, step[owner[removed]]])
+    m = len(new)
+    vertex_faces = scipy.sparse.csr_matrix(
+        (np.ones(3 * m, dtype=np.int32), (new.ravel(), np.repeat(np.arange(m), 3))),
+        shape=(n, m))
+    rows = vertex_faces[stands]
+    pair = np.repeat(np.arange(len(members)), np.diff(rows.indptr))
+    faces = new[rows.indices]
+    d = _point_triangle_distance(positions[:, members[pair]], positions[:, faces[:, 0]],
+                                 positions[:, faces[:, 1]], positions[:, faces[:, 2]])
+    worst = np.zeros(len(members))
+    for pose in d:  # the nearest triangle in each pose, the worst pose
+        best = np.full(len(members), np.inf)
+        np.minimum.at(best, pair, pose)
+        worst = np.maximum(worst, best)
+    out = np.zeros(k)
+    np.maximum.at(out, which, worst)
+    return out
 
 
 def _point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray
