@@ -64,7 +64,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                        help="print the Python traceback of an error (for bug reports)")
         p.add_argument("--detail", choices=("auto", "full"), default=argparse.SUPPRESS,
                        help="full: draw every triangle of a big character (default auto: a "
-                            "level of detail where its error is under a pixel)")
+                            "level of detail where its error is under half a pixel)")
         p.set_defaults(_module=module_name)
         if only is None or name == only:
             module = importlib.import_module(module_name)

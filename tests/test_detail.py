@@ -216,7 +216,7 @@ def test_the_level_is_drawn_where_its_error_is_under_a_pixel(gl, dense, monkeypa
     r = Renderer(dense)
     try:
         level = r.detail_level
-        assert level is not None and 0.0 < level.error < 0.5  # mm
+        assert level is not None and 0.0 < level.error <= detail.TOLERANCE + 1e-6  # mm
         assert len(level.triangles) < 0.35 * len(dense.triangles)
         face = Camera.preset("face", dense, aspect=800 / 600)
         _draw(gl, r, face, 800, 600, 0)

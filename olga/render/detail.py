@@ -51,7 +51,7 @@ if TYPE_CHECKING:
     import scipy.sparse
 
 #: how far (mm) a removed vertex may lie from the level's surface in any pose, when decimating
-TOLERANCE = 0.15
+TOLERANCE = 0.12
 #: the level is drawn while its error projects to at most this many pixels of the view
 MAX_ERROR_PX = 0.5
 #: what the renderer's ``detail`` argument accepts

@@ -13,7 +13,7 @@ the other on the same machine state.  For each character:
   25 fps, pipelined: ``realtime_factor`` is seconds of speech per second of wall clock.
 
 The dense Olga is measured twice, one run after the other: ``dense`` as the renderer draws it
-by default (its level of detail wherever the level's error projects to under a pixel,
+by default (its level of detail wherever the level's error projects to under half a pixel,
 :mod:`olga.render.detail`: the face view at 800 x 600 and the export's 640 x 480 both get it)
 and ``dense_full`` with every triangle (``OLGA_DETAIL=full``, what ``--detail full`` gives).
 ``detail`` says what the level is: its triangles, its measured error in millimetres and in
