@@ -8,6 +8,7 @@ append your fixtures at the end of this file.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 
 import numpy as np
@@ -16,9 +17,14 @@ import pytest
 GL_SIZE = (320, 240)
 
 # the levels of detail the renderers make (olga/render/detail.py) are cached in a folder of
-# this run, shared by its subprocesses, not in the user's cache
-os.environ["OLGA_CACHE_DIR"] = tempfile.mkdtemp(prefix="olga-test-cache-")
+# this run, shared by its subprocesses, not in the user's cache; removed at the end
+_CACHE = tempfile.mkdtemp(prefix="olga-test-cache-")
+os.environ["OLGA_CACHE_DIR"] = _CACHE
 os.environ.pop("OLGA_DETAIL", None)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    shutil.rmtree(_CACHE, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

@@ -325,3 +325,37 @@ def test_picking_sees_the_full_mesh(dense):
     front = removed[np.argmax(v[removed][:, 2])]  # the frontmost vertex the level leaves out
     hit = pick(v[front] + (0, 0, 500.0), (0, 0, -1.0), v, dense.triangles)
     assert hit is not None and hit[2] == front
+
+
+@pytest.mark.gl
+def test_the_window_makes_a_level_on_its_own_thread_and_draws_every_triangle_meanwhile(
+        gl, toy_character, tmp_path, monkeypatch, capfd):
+    """A level not in the cache: the window's renderer (``detail_in_background``) draws the
+    full mesh at once and the level once it is made; the export's waits for it.  One line
+    says what is being made, one when it is ready."""
+    from olga.render.renderer import DETAIL_FROM, Renderer
+    from olga.subdivide import subdivided
+
+    monkeypatch.setenv("OLGA_CACHE_DIR", str(tmp_path))
+    big = subdivided(toy_character, 2)
+    assert len(big.triangles) >= DETAIL_FROM
+    cam = Camera.preset("face", big, aspect=4 / 3)
+    r = Renderer(big, detail_in_background=True)
+    try:
+        _draw(gl, r, cam, 400, 300, 0)
+        assert r.drawn_detail == "full" and r.detail_level is None
+        assert r._level_thread is not None
+        r._level_thread.join(timeout=120)
+        _draw(gl, r, cam, 400, 300, 0)
+        assert r.detail_level is not None and r.drawn_detail == "detail"
+    finally:
+        r.release()
+    err = capfd.readouterr().err
+    assert "making a level of detail of a" in err and "every triangle is drawn" in err
+    assert "level of detail ready:" in err
+    again = Renderer(big)  # now in the cache: at once, nothing said
+    try:
+        assert again.detail_level is not None
+        assert "making" not in capfd.readouterr().err
+    finally:
+        again.release()

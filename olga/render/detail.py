@@ -37,6 +37,8 @@ from __future__ import annotations
 import hashlib
 import io
 import os
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -496,6 +498,48 @@ def cache_folder() -> Path:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "olga" / "detail"
 
 
+class LevelMaker:
+    """How one character's level of detail is got: the inputs made at once (its layout's
+    triangles and the positions of :func:`poses`, cheap), then :meth:`cached` (the file of
+    :func:`cache_folder` named by their hash, or None) or :meth:`make` (decimated, measured
+    and written to the cache atomically: about 35 s for the dense Olga).  :meth:`make` uses
+    only these arrays, so it may run on a thread of its own (the window draws every triangle
+    meanwhile)."""
+
+    def __init__(self, layout: MeshLayout, character, tolerance: float = TOLERANCE,
+                 cache: bool = True):
+        self.layout, self.tolerance, self.cache = layout, float(tolerance), cache
+        self.positions = np.stack([layout.gather(p) for p in poses(character)])
+        self.triangles = np.asarray(layout.triangles, dtype=np.int64)
+        key = hashlib.sha256()
+        for part in (np.int64(VERSION), np.float64(tolerance), self.triangles,
+                     np.array([r.count for r in layout.parts]),
+                     self.positions.astype(np.float32)):
+            key.update(np.ascontiguousarray(part).tobytes())
+        self.path = cache_folder() / f"{key.hexdigest()[:32]}.npz"
+
+    def cached(self) -> Level | None:
+        return _read_level(self.path) if self.cache else None
+
+    def make(self, say: Callable[[str], None] | None = None) -> Level:
+        """The level, decimated and measured now (and cached); ``say(line)``: told when it
+        is ready, with its size, error and time."""
+        t0 = time.perf_counter()
+        level = _make_level(self.layout, self.positions, self.triangles, self.tolerance)
+        if self.cache:
+            _write_level(self.path, level)
+        if say is not None:
+            say(f"olga: level of detail ready: {len(level.triangles):,} of "
+                f"{len(self.triangles):,} triangles, within {level.error:.3f} mm "
+                f"({time.perf_counter() - t0:.1f} s)")
+        return level
+
+    def notice(self, meanwhile: str) -> str:
+        """The one line said when a level is made (it takes a while, once)."""
+        return (f"olga: making a level of detail of a {len(self.triangles):,}-triangle mesh, "
+                f"once (cached in {self.path.parent}); {meanwhile}")
+
+
 def level_of_detail(layout: MeshLayout, character, tolerance: float = TOLERANCE,
                     cache: bool = True) -> Level:
     """The :class:`Level` of ``layout`` (the character's :class:`~olga.render.scene.
@@ -503,22 +547,10 @@ def level_of_detail(layout: MeshLayout, character, tolerance: float = TOLERANCE,
     error measured over :func:`poses`.  With ``cache`` it is kept in :func:`cache_folder`
     under the hash of everything it is made from (the triangles, the positions in every
     pose, the tolerance, :data:`VERSION`), written atomically; a cached file that cannot be
-    read is made again."""
-    positions = np.stack([layout.gather(p) for p in poses(character)])
-    triangles = np.asarray(layout.triangles, dtype=np.int64)
-    key = hashlib.sha256()
-    for part in (np.int64(VERSION), np.float64(tolerance), triangles,
-                 np.array([r.count for r in layout.parts]), positions.astype(np.float32)):
-        key.update(np.ascontiguousarray(part).tobytes())
-    path = cache_folder() / f"{key.hexdigest()[:32]}.npz"
-    if cache:
-        level = _read_level(path)
-        if level is not None:
-            return level
-    level = _make_level(layout, positions, triangles, tolerance)
-    if cache:
-        _write_level(path, level)
-    return level
+    read is made again (:class:`LevelMaker`)."""
+    maker = LevelMaker(layout, character, tolerance, cache)
+    level = maker.cached()
+    return level if level is not None else maker.make()
 
 
 def _make_level(layout: MeshLayout, positions: np.ndarray, triangles: np.ndarray,

@@ -24,6 +24,8 @@ EGL context is invisible to that bookkeeping, and the same renderer must draw in
 from __future__ import annotations
 
 import ctypes
+import sys
+import threading
 from importlib import resources
 
 import numpy as np
@@ -127,6 +129,11 @@ class _Program:
         GL.glDeleteProgram(self.id)
 
 
+def _say(line: str) -> None:
+    """A line for the user on stderr (a level of detail being made: it takes a while)."""
+    print(line, file=sys.stderr)
+
+
 def _srgb_rgba(rgba) -> tuple[float, float, float, float]:
     r, g, b = scene.srgb_encode(np.asarray(rgba[:3]))
     return float(r), float(g), float(b), float(rgba[3]) if len(rgba) > 3 else 1.0
@@ -169,13 +176,19 @@ class Renderer:
         at most :data:`olga.render.detail.MAX_ERROR_PX` pixels of the view and no wireframe
         or overlay is shown; ``"full"``: every triangle, always.  None (default): the
         ``OLGA_DETAIL`` environment variable, else ``"auto"``.  The vertices, normals and
-        everything read back from the renderer stay those of the full mesh.
+        everything read back from the renderer stay those of the full mesh.  A level not yet
+        in the cache is made first (one line on stderr says so; about 35 s for the dense Olga)
+        ...
+    detail_in_background
+        ... or, if True (the window's views), on a thread of its own while every triangle is
+        drawn; the first draw after it is ready uploads it and uses it from then on.
     """
 
     def __init__(self, character, *, outline: bool = True, outline_width: float = 2.0,
                  background=((0.80, 0.84, 0.90), (0.46, 0.50, 0.58)),
                  background_last: bool = True, frustum_cull: bool = True,
-                 cluster_triangles: int | None = None, detail: str | None = None):
+                 cluster_triangles: int | None = None, detail: str | None = None,
+                 detail_in_background: bool = False):
         self.character = character
         self.n = len(character.rest_vertices)
         self.detail = lod.default_detail() if detail is None else lod.check_detail(detail)
@@ -189,12 +202,24 @@ class Renderer:
             layout = scene.clustered_layout(base, base.gather(rest), cluster_triangles)
         self.layout = layout
         self._meshes = [_Mesh(layout, None)]
+        self._base, self._cluster_size, self._rest = base, cluster_triangles, rest
+        #: a level being made on its own thread: ``[level or exception]`` once it is done
+        self._level_made: list = []
+        self._level_thread: threading.Thread | None = None
         if self.detail == "auto" and len(base.triangles) >= DETAIL_FROM:
-            level = lod.level_of_detail(base, character, lod.TOLERANCE)
-            coarse = scene.level_layout(base, level.triangles, level.counts)
-            if cluster_triangles > 0:
-                coarse = scene.clustered_layout(coarse, coarse.gather(rest), cluster_triangles)
-            self._meshes.append(_Mesh(coarse, level))
+            maker = lod.LevelMaker(base, character, lod.TOLERANCE)
+            level = maker.cached()
+            if level is None and detail_in_background:
+                _say(maker.notice("every triangle is drawn until then"))
+                self._level_thread = threading.Thread(
+                    target=self._make_level, args=(maker,), daemon=True,
+                    name="olga-level-of-detail")
+                self._level_thread.start()
+            elif level is None:
+                _say(maker.notice("drawing waits for it"))
+                level = maker.make(_say)
+            if level is not None:
+                self._meshes.append(self._level_mesh(level))
         self._mesh = self._meshes[0]
         self.ranges = self.layout.parts
         self.outline = outline
@@ -237,6 +262,36 @@ class Renderer:
         #: when nothing had changed
         self.drawn_rect: tuple[int, int, int, int] | None = None
         self._create_gl()
+
+    def _level_mesh(self, level: lod.Level) -> _Mesh:
+        coarse = scene.level_layout(self._base, level.triangles, level.counts)
+        if self._cluster_size > 0:
+            coarse = scene.clustered_layout(coarse, coarse.gather(self._rest), self._cluster_size)
+        return _Mesh(coarse, level)
+
+    def _make_level(self, maker: lod.LevelMaker) -> None:
+        """On the level's own thread: make it (numpy only, no GL) and hand it over."""
+        try:
+            self._level_made.append(maker.make(_say))
+        except Exception as exc:  # noqa: BLE001  (reported by the next draw, which goes on)
+            self._level_made.append(exc)
+
+    def _take_level(self) -> None:
+        """A level made on its own thread, once ready: its buffers made (the context is
+        current in :meth:`draw`) and drawn from then on; an error is said and every triangle
+        drawn."""
+        if self._level_thread is None or not self._level_made:
+            return
+        made = self._level_made.pop()
+        self._level_thread = None
+        if isinstance(made, Exception):
+            _say(f"olga: the level of detail could not be made ({type(made).__name__}: {made});"
+                 " drawing every triangle")
+            return
+        mesh = self._level_mesh(made)
+        mesh.uploaded = (mesh.layout.gather(self.vertices), mesh.layout.gather(self.normals))
+        self._mesh_buffers(mesh)
+        self._meshes.append(mesh)
 
     # ------------------------------------------------------------------ GL setup
 
@@ -439,6 +494,7 @@ class Renderer:
         """
         self._check_alive()
         self._upload_pending()
+        self._take_level()
         width, height = max(int(width), 1), max(int(height), 1)
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height)

@@ -395,7 +395,9 @@ def _make_class():
             from olga.render.camera import Camera
             from olga.render.renderer import Renderer
 
-            renderer = self.renderer = Renderer(self.character, **self.renderer_options)
+            # a level of detail not yet cached is made on its own thread (the window stays live)
+            options = {"detail_in_background": True, **self.renderer_options}
+            renderer = self.renderer = Renderer(self.character, **options)
             if self.camera is None:
                 self.camera = Camera.preset("face", self.character, aspect=self._aspect())
             self._apply_state(overlay=True, markers=True)
