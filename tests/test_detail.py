@@ -256,6 +256,40 @@ def test_the_level_is_drawn_where_its_error_is_under_a_pixel(gl, dense, monkeypa
 
 
 @pytest.mark.gl
+def test_a_view_near_the_limit_keeps_the_level_it_drew(gl, dense):
+    """Hysteresis: between RETURN_SHARE x and 1 x the limit the level drawn the frame before is
+    kept (no switching frame after frame); above the limit always every triangle, under the
+    share always the level."""
+    from olga.render.renderer import Renderer
+
+    r = Renderer(dense)
+    try:
+        level = r.detail_level
+        assert level is not None
+        face = Camera.preset("face", dense, aspect=800 / 600)
+        box = np.array([dense.rest_vertices.min(axis=0), dense.rest_vertices.max(axis=0)])
+
+        def at(px):  # the face view moved along its axis until the level's error is px pixels
+            nearest = detail.nearest_depth(box, face.view_matrix())
+            wanted = nearest * level.projected_error(face, 600, nearest) / px
+            cam = face.copy()
+            cam.distance = face.distance - (nearest - wanted)
+            got = level.projected_error(cam, 600, detail.nearest_depth(box, cam.view_matrix()))
+            assert got == pytest.approx(px, rel=1e-3)
+            return cam
+
+        limit, share = detail.MAX_ERROR_PX, detail.RETURN_SHARE
+        between, above, under = at(limit * (1 + share) / 2), at(limit * 1.05), at(limit * share * 0.95)
+        drawn = []
+        for cam in (face, between, above, between, under, between):
+            _draw(gl, r, cam, 800, 600, 0)
+            drawn.append(r.drawn_detail)
+        assert drawn == ["detail", "detail", "full", "full", "detail", "detail"]
+    finally:
+        r.release()
+
+
+@pytest.mark.gl
 def test_each_part_of_the_level_keeps_its_boundary_and_only_its_own_vertices(gl, dense):
     from olga.render.renderer import Renderer
 

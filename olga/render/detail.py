@@ -47,7 +47,7 @@ import numpy as np
 
 from olga.errors import OlgaError
 from olga.render.camera import Camera
-from olga.render.scene import MeshLayout
+from olga.render.scene import BOX_CORNERS, MeshLayout
 
 if TYPE_CHECKING:
     import scipy.sparse
@@ -56,6 +56,8 @@ if TYPE_CHECKING:
 TOLERANCE = 0.12
 #: the level is drawn while its error projects to at most this many pixels of the view
 MAX_ERROR_PX = 0.5
+#: ... and a level not drawn the frame before is taken only at this share of it (hysteresis)
+RETURN_SHARE = 0.8
 #: what the renderer's ``detail`` argument accepts
 DETAILS = ("auto", "full")
 #: bumped when the decimation changes, so that cached levels made before are not used
@@ -444,15 +446,11 @@ class Level:
         return float(self.error * focal / nearest)
 
 
-#: which of a box's (min, max) corners each of its 8 corners takes, per axis
-_BOX_CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
-
-
 def nearest_depth(box: np.ndarray, view: np.ndarray) -> float:
     """How far in front of the eye (mm, along the view axis) the nearest point of ``box (2,
     3)`` (min and max corner) is, for the ``view (4, 4)`` matrix; 0 or less when the eye is
     level with the box or inside it."""
-    corners = np.asarray(box, np.float64)[_BOX_CORNERS, np.arange(3)]  # (8, 3)
+    corners = np.asarray(box, np.float64)[BOX_CORNERS, np.arange(3)]  # (8, 3)
     view = np.asarray(view, np.float64)
     return float((-(corners @ view[2, :3] + view[2, 3])).min())
 

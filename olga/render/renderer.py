@@ -87,10 +87,6 @@ class _Mesh:
         self.damage_regions: dict[bytes, np.ndarray] = {}
 
 
-#: which of a box's (min, max) corners each of its 8 corners takes, per axis
-_BOX_CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
-
-
 def _shader_source(name: str) -> str:
     return resources.files("olga.render").joinpath("shaders", name).read_text(encoding="utf-8")
 
@@ -586,7 +582,10 @@ class Renderer:
         """The level to draw: the coarsest whose error projects to at most
         :data:`~olga.render.detail.MAX_ERROR_PX` pixels at the nearest point of the box of the
         current positions (infinite when the eye is inside it: a close-up), the full mesh
-        with a wireframe or an overlay (the editor's views of the mesh itself)."""
+        with a wireframe or an overlay (the editor's views of the mesh itself).  A level not
+        drawn last is taken only at :data:`~olga.render.detail.RETURN_SHARE` of that, so that
+        a view near the limit does not switch levels frame after frame (each switch redraws
+        the whole kept picture and moves a few pixels); the error drawn stays within it."""
         if len(self._meshes) == 1 or self.wireframe or self._overlay_on \
                 or self._pending_overlay is not None and self._pending_overlay[0] is not None:
             return self._meshes[0]
@@ -597,8 +596,8 @@ class Renderer:
         nearest = lod.nearest_depth(self._box, view)
         for mesh in reversed(self._meshes[1:]):
             level = mesh.level
-            if level is not None and level.projected_error(camera, height, nearest) \
-                    <= lod.MAX_ERROR_PX:
+            limit = lod.MAX_ERROR_PX * (1.0 if mesh is self._mesh else lod.RETURN_SHARE)
+            if level is not None and level.projected_error(camera, height, nearest) <= limit:
                 return mesh
         return self._meshes[0]
 
@@ -654,7 +653,7 @@ class Renderer:
         if not len(self._clusters):
             return np.zeros(0, dtype=bool)
         b = self._bounds()
-        corners = b[:, _BOX_CORNERS, np.arange(3)]  # (clusters, 8, 3)
+        corners = b[:, scene.BOX_CORNERS, np.arange(3)]  # (clusters, 8, 3)
         clip_from_world = (np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
         clip = corners @ clip_from_world[:3, :3].T + clip_from_world[:3, 3]
         w = corners @ clip_from_world[3, :3] + clip_from_world[3, 3]

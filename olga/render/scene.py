@@ -13,6 +13,10 @@ import numpy as np
 
 from olga.errors import OlgaError
 
+#: which of a box's (min, max) corners each of its 8 corners takes, per axis (the renderer's
+#: view test of the parts and clusters, the level of detail's nearest point)
+BOX_CORNERS = np.array([[i >> 2 & 1, i >> 1 & 1, i & 1] for i in range(8)])
+
 
 @dataclass(frozen=True)
 class DrawRange:
