@@ -23,6 +23,7 @@ import importlib
 import os
 import sys
 import traceback
+import warnings
 
 from olga.errors import OlgaError
 
@@ -84,10 +85,13 @@ def main(argv: list[str] | None = None) -> int:
     if first in ("-h", "--help"):
         only = "__none__"
     name = f"olga {first}" if first in SUBCOMMANDS else "olga"
+    shown = warnings.showwarning
     try:
         parser = build_parser(only=only)
         args = parser.parse_args(argv)
         debug = debug or getattr(args, "debug", False)
+        if not debug:
+            warnings.showwarning = warning_printer(name)
         if args.command is None:
             parser.print_help()
             return 0
@@ -119,6 +123,22 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}: this is a bug; run it again with --debug for the details and "
                   "please report it with them", file=sys.stderr)
         return 1
+    finally:
+        warnings.showwarning = shown
+
+
+def warning_printer(name: str):
+    """A ``warnings.showwarning`` that prints ``NAME: warning: MESSAGE``, one line, without
+    the file and source line of Python's own format (which ``--debug`` keeps)."""
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        try:
+            print(f"{name}: warning: {text}", file=file or sys.stderr)
+        except (OSError, ValueError):  # stderr closed: nothing to tell
+            pass
+
+    return show
 
 
 def _traceback(debug: bool) -> None:

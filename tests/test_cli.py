@@ -108,3 +108,34 @@ def test_bench_character_goes_with_the_benches_that_draw_one(capsys):
     assert "deform measures its own mesh: --character goes with export, render, scale" in err
     assert main(["bench", "render", "--character", "/nonexistent/x.glb"]) == 2
     assert "/nonexistent/x.glb" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_a_warning_is_one_line_without_the_source(monkeypatch, capsys, debug):
+    """A warning while a command runs (no audio device: speech plays silently) is one line,
+    ``olga NAME: warning: MESSAGE``, not Python's file:line and source line (kept with
+    --debug); the default printer is back after the command."""
+    import warnings
+
+    from olga.speech.audio import AudioWarning
+
+    module = types.ModuleType("olga_fake_warn")
+    module.configure = lambda parser: None
+
+    def main(args):
+        warnings.warn(f"no audio output (debug={debug})\n  silent", AudioWarning, stacklevel=1)
+        return 0
+
+    module.main = main
+    monkeypatch.setitem(sys.modules, "olga_fake_warn", module)
+    monkeypatch.setitem(cli.SUBCOMMANDS, "warns", ("olga_fake_warn", "a subcommand that warns"))
+    before = warnings.showwarning
+    with pytest.warns(AudioWarning) if debug else warnings.catch_warnings():
+        warnings.simplefilter("always")
+        assert cli.main(["--debug", "warns"] if debug else ["warns"]) == 0
+    err = capsys.readouterr().err
+    if debug:  # Python's own printer (here pytest's, which records it)
+        assert "olga warns: warning:" not in err
+    else:
+        assert err == f"olga warns: warning: no audio output (debug={debug}) silent\n"
+    assert warnings.showwarning is before
