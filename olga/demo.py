@@ -61,10 +61,14 @@ def main(argv=None) -> int:
     from olga.render import offscreen
 
     offscreen.prepare_platform()
+    import warnings
+
     from olga import paths, video
+    from olga.cli import warning_printer
     from olga.errors import OlgaError
 
     args = parse(argv)
+    warnings.showwarning = warning_printer("demo")  # one line, as the olga command prints them
     character = Path(args.character) if args.character else paths.default_character()
     with tempfile.TemporaryDirectory(prefix="olga-demo-") as tmp:
         script = Path(tmp) / "greeting.tcl"
