@@ -1,4 +1,4 @@
-"""Small mesh maths: smooth vertex normals.
+"""Small mesh maths: smooth vertex normals, edges, vertex-face incidence.
 
 Conventions: ``vertices (n, 3) float32``, ``triangles (m, 3)`` integer, counter-clockwise seen
 from outside; normals ``(n, 3) float32`` unit length (zero for vertices of no triangle).
@@ -9,6 +9,33 @@ from __future__ import annotations
 import numpy as np
 
 from olga.maths import unit
+
+
+def unique_edges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The undirected edges ``(e, 2) int64`` (lower vertex first, sorted) of ``triangles (m,
+    3)`` and how many triangles use each ``(e,) int64`` (2 inside a closed surface, 1 on a
+    boundary)."""
+    f = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if not len(f):
+        return np.zeros((0, 2), np.int64), np.zeros(0, np.int64)
+    a = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
+    b = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    span = int(hi.max()) + 1
+    keys, counts = np.unique(lo * span + hi, return_counts=True)
+    return np.stack([keys // span, keys % span], axis=1), counts.astype(np.int64)
+
+
+def vertex_faces(triangles: np.ndarray, n: int, dtype=np.float32):
+    """The incidence matrix ``(n, m)`` (scipy CSR, ones of ``dtype``): row ``i`` holds the
+    triangles that use vertex ``i``."""
+    import scipy.sparse
+
+    f = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    m = len(f)
+    return scipy.sparse.csr_matrix(
+        (np.ones(3 * m, dtype=dtype), (f.reshape(-1), np.repeat(np.arange(m), 3))),
+        shape=(int(n), m))
 
 
 class NormalSolver:
@@ -29,16 +56,10 @@ class NormalSolver:
     partial_limit = 0.4
 
     def __init__(self, triangles: np.ndarray, n_vertices: int):
-        import scipy.sparse
-
         self.triangles = np.ascontiguousarray(triangles, dtype=np.int64)
         self.n = int(n_vertices)
         self._corners = [np.ascontiguousarray(self.triangles[:, c]) for c in range(3)]
-        m = len(self.triangles)
-        self._incidence = scipy.sparse.csr_matrix(
-            (np.ones(3 * m, np.float32), (self.triangles.reshape(-1), np.repeat(np.arange(m), 3))),
-            shape=(self.n, m),
-        )
+        self._incidence = vertex_faces(self.triangles, self.n)
         self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # v, faces (3, m), normals
         #: vertices recomputed by the last call (n for a full recompute), for measurements
         self.last_recomputed = 0

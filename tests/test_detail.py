@@ -3,6 +3,8 @@ and the renderer drawing the level only where its error is under a pixel."""
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 
@@ -130,9 +132,15 @@ def test_a_level_is_cached_by_the_hash_of_its_geometry(tmp_path, monkeypatch, to
     again = detail.level_of_detail(layout, toy_character, 0.5)
     assert np.array_equal(first.triangles, again.triangles) and first.error == again.error
     assert int(first.counts.sum()) == len(first.triangles) < len(layout.triangles)
-    files[0].write_bytes(b"not a level")  # a broken cache file is made again
-    assert np.array_equal(detail.level_of_detail(layout, toy_character, 0.5).triangles,
-                          first.triangles)
+    good = files[0].read_bytes()
+    wrong = io.BytesIO()  # a readable file that does not fit the layout: a vertex too many
+    np.savez(wrong, triangles=first.triangles + np.uint32(layout.n_gpu), counts=first.counts,
+             error=first.error, tolerance=first.tolerance)
+    for broken in (b"not a level", good[:len(good) // 2], wrong.getvalue()):
+        files[0].write_bytes(broken)  # a broken cache file is made again
+        assert np.array_equal(detail.level_of_detail(layout, toy_character, 0.5).triangles,
+                              first.triangles)
+        assert files[0].read_bytes() == good
     detail.level_of_detail(layout, toy_character, 0.25)  # another tolerance: another file
     moved = toy_character.replace(rest_vertices=toy_character.rest_vertices * 1.01)
     detail.level_of_detail(scene.mesh_layout(moved), moved, 0.5)  # other geometry: another

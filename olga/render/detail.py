@@ -38,6 +38,7 @@ import hashlib
 import io
 import os
 import time
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,6 +47,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from olga.errors import OlgaError
+from olga.geometry import unique_edges, vertex_faces
+from olga.maths import unit
 from olga.render.camera import Camera
 from olga.render.scene import BOX_CORNERS, MeshLayout
 
@@ -74,22 +77,11 @@ MIN_ROUND_SHARE = 0.002
 def part_boundary(triangles: np.ndarray, n: int) -> np.ndarray:
     """``(n,) bool``: the vertices on an edge that is not shared by exactly two of
     ``triangles (m, 3)`` (the part's boundary, and any non-manifold edge)."""
-    edges, counts = _edges(triangles)
+    edges, counts = unique_edges(triangles)
     out = np.zeros(n, dtype=bool)
     odd = edges[counts != 2]
     out[odd.ravel()] = True
     return out
-
-
-def _edges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unique undirected edges ``(e, 2)`` (low, high) of ``triangles`` and how many
-    triangles use each."""
-    a = np.concatenate([triangles[:, 0], triangles[:, 1], triangles[:, 2]])
-    b = np.concatenate([triangles[:, 1], triangles[:, 2], triangles[:, 0]])
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    span = int(hi.max()) + 1 if len(hi) else 1
-    keys, counts = np.unique(lo * span + hi, return_counts=True)
-    return np.stack([keys // span, keys % span], axis=1), counts
 
 
 def _face_quadrics(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -142,10 +134,9 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Unit face normals ``(p, m, 3)``."""
+    """Unit face normals ``(p, m, 3)`` (zero for a triangle of no area)."""
     a, b, c = (positions[:, triangles[:, k]] for k in range(3))
-    n = _cross(b - a, c - a)
-    return n / np.maximum(np.sqrt(_dot(n, n)), 1e-30)[..., None]
+    return unit(_cross(b - a, c - a))
 
 
 def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
@@ -159,7 +150,6 @@ def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
     triangles, each of kept vertices and wound as the surface; the input triangle each one
     was (so its part); and for each vertex the kept vertex that replaced it (itself if kept).
     ``locked (n,) bool``: vertices never removed, besides the boundary (:func:`part_boundary`)."""
-    import scipy.sparse
 
     positions = np.asarray(positions, dtype=np.float64)
     tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
@@ -172,8 +162,7 @@ def decimate(positions: np.ndarray, triangles: np.ndarray, tolerance: float,
     if not len(tri):
         return tri, origin, kept_by
     m = len(tri)
-    incidence = scipy.sparse.csr_matrix(
-        (np.ones(3 * m), (tri.ravel(), np.repeat(np.arange(m), 3))), shape=(n, m))
+    incidence = vertex_faces(tri, n, np.float64)
     p = positions.shape[0]
     quadrics = (incidence @ _face_quadrics(positions, tri).reshape(m, -1)).reshape(n, p, 10)
     area = (quadrics[..., 0] + quadrics[..., 4] + quadrics[..., 7]).sum(axis=1)  # sum of w
@@ -213,7 +202,7 @@ class _State:
         import scipy.sparse
 
         n = self.positions.shape[1]
-        edges, counts = _edges(tri)
+        edges, counts = unique_edges(tri)
         fixed = self.fixed.copy()
         fixed[edges[counts != 2].ravel()] = True
         inner = edges[counts == 2]
@@ -240,11 +229,8 @@ class _State:
               np.concatenate([edges[:, 1], edges[:, 0]]))), shape=(n, n))
         winners = _independent(u, cost, adjacency, n)
         u, v = u[winners], v[winners]
-        m = len(tri)
-        vertex_faces = scipy.sparse.csr_matrix(
-            (np.ones(3 * m, dtype=np.int32), (tri.ravel(), np.repeat(np.arange(m), 3))),
-            shape=(n, m))
-        good = _collapse_error(u, v, adjacency, vertex_faces, tri, self.positions) \
+        good = _collapse_error(u, v, adjacency, vertex_faces(tri, n, np.int32), tri,
+                               self.positions) \
             <= self.tolerance
         good[good] = _owned_error(u[good], v[good], self.owner, adjacency, tri,
                                   self.positions) <= self.tolerance
@@ -275,7 +261,7 @@ def _independent(u: np.ndarray, cost: np.ndarray, adjacency: scipy.sparse.csr_ma
 
 
 def _collapse_error(u: np.ndarray, v: np.ndarray, adjacency: scipy.sparse.csr_matrix,
-                    vertex_faces: scipy.sparse.csr_matrix, tri: np.ndarray,
+                    faces_of: scipy.sparse.csr_matrix, tri: np.ndarray,
                     positions: np.ndarray) -> np.ndarray:
     """``(k,)``: how far (the largest over the poses) vertex ``u`` lies from the triangles
     that replace its own when it collapses into ``v``; infinite where the collapse would
@@ -284,7 +270,7 @@ def _collapse_error(u: np.ndarray, v: np.ndarray, adjacency: scipy.sparse.csr_ma
     if not len(u):
         return np.zeros(0)
     common = np.asarray(adjacency[u].multiply(adjacency[v]).sum(axis=1)).ravel()
-    rows = vertex_faces[u]
+    rows = faces_of[u]
     which = np.repeat(np.arange(len(u)), np.diff(rows.indptr))
     old = tri[rows.indices]
     has_v = (old == v[which, None]).any(axis=1)
@@ -310,7 +296,6 @@ def _owned_error(u: np.ndarray, v: np.ndarray, owner: np.ndarray,
     neighbours stands for.  Kept below the tolerance, this keeps every removed vertex within
     it of the triangles around its ``owner``, round after round (the level's error is then
     at most the tolerance)."""
-    import scipy.sparse
 
     n, k = len(owner), len(u)
     if not k:
@@ -328,11 +313,7 @@ def _owned_error(u: np.ndarray, v: np.ndarray, owner: np.ndarray,
     members = np.concatenate([u, removed])
     which = np.concatenate([np.arange(k), region[owner[removed]]])
     stands = np.concatenate([v, step[owner[removed]]])
-    m = len(new)
-    vertex_faces = scipy.sparse.csr_matrix(
-        (np.ones(3 * m, dtype=np.int32), (new.ravel(), np.repeat(np.arange(m), 3))),
-        shape=(n, m))
-    rows = vertex_faces[stands]
+    rows = vertex_faces(new, n, np.int32)[stands]
     pair = np.repeat(np.arange(len(members)), np.diff(rows.indptr))
     faces = new[rows.indices]
     d = _point_triangle_distance(positions[:, members[pair]], positions[:, faces[:, 0]],
@@ -396,18 +377,14 @@ def surface_error(positions: np.ndarray, full: np.ndarray, triangles: np.ndarray
     which = np.repeat(np.arange(len(removed)), k)
     faces = np.asarray(nearest).reshape(-1)
     if kept_by is not None:
-        edges, _ = _edges(full)
+        edges, _ = unique_edges(full)
         ring = scipy.sparse.csr_matrix(
             (np.ones(2 * len(edges) + n, dtype=np.int32),
              (np.concatenate([edges[:, 0], edges[:, 1], np.arange(n)]),
               np.concatenate([edges[:, 1], edges[:, 0], np.arange(n)]))), shape=(n, n))
-        m = len(triangles)
-        vertex_faces = scipy.sparse.csr_matrix(
-            (np.ones(3 * m, dtype=np.int32), (triangles.ravel(), np.repeat(np.arange(m), 3))),
-            shape=(n, m))
         kept = scipy.sparse.csr_matrix(
             (np.ones(n, dtype=np.int32), (np.arange(n), np.asarray(kept_by))), shape=(n, n))
-        around = (ring[removed] @ kept @ vertex_faces).tocsr()
+        around = (ring[removed] @ kept @ vertex_faces(triangles, n, np.int32)).tocsr()
         which = np.concatenate([which, np.repeat(np.arange(len(removed)), np.diff(around.indptr))])
         faces = np.concatenate([faces, around.indices])
     corners = triangles[faces]
@@ -517,7 +494,17 @@ class LevelMaker:
         self.path = cache_folder() / f"{key.hexdigest()[:32]}.npz"
 
     def cached(self) -> Level | None:
-        return _read_level(self.path) if self.cache else None
+        """The level in the cache, or None (no cache, no file, a file that cannot be read or
+        does not fit this layout: made again)."""
+        if not self.cache:
+            return None
+        level = _read_level(self.path)
+        if level is None or len(level.counts) != len(self.layout.parts) \
+                or int(level.counts.sum()) != len(level.triangles) \
+                or (len(level.triangles) and int(level.triangles.max()) >= self.layout.n_gpu) \
+                or not np.isfinite(level.error):
+            return None
+        return level
 
     def make(self, say: Callable[[str], None] | None = None) -> Level:
         """The level, decimated and measured now (and cached); ``say(line)``: told when it
@@ -568,7 +555,7 @@ def _read_level(path: Path) -> Level | None:
         with np.load(path) as f:
             return Level(f["triangles"].astype(np.uint32), f["counts"].astype(np.int64),
                          float(f["error"]), float(f["tolerance"]))
-    except (OSError, KeyError, ValueError):
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):
         return None
 
 

@@ -72,7 +72,6 @@ class _Mesh:
 
     def __init__(self, layout: scene.MeshLayout, level: lod.Level | None):
         self.layout, self.level = layout, level
-        self.name = "full" if level is None else "detail"
         self.indices = scene.vertex_cache_order(layout.triangles, layout.clusters)
         if self.indices.size and int(self.indices.max()) >= layout.n_gpu:
             raise OlgaError(f"the triangles index vertex {int(self.indices.max())} but the "
@@ -85,6 +84,11 @@ class _Mesh:
         self.uploaded: tuple[np.ndarray, np.ndarray] | None = None
         #: moved vertices -> their triangles' vertices (:mod:`olga.render.partial`)
         self.damage_regions: dict[bytes, np.ndarray] = {}
+
+    @property
+    def name(self) -> str:
+        """``"full"`` (every triangle) or ``"detail"`` (the level of detail)."""
+        return "full" if self.level is None else "detail"
 
 
 def _shader_source(name: str) -> str:

@@ -148,14 +148,22 @@ def mesh_layout(character) -> MeshLayout:
         out_parts.append(DrawRange(r.name, first, r.count, r.color, r.two_sided, r.roughness,
                                    r.outline))
         first += r.count
-    n_one_sided = sum(r.count for r in out_parts if not r.two_sided)
     tris = (np.concatenate(out_triangles) if out_triangles else np.zeros((0, 3))).astype(np.uint32)
-    whole = [i for i, r in enumerate(out_parts) if r.count]
     return MeshLayout(n_gpu, remap, np.ascontiguousarray(tris), np.ascontiguousarray(colors),
-                      materials, out_parts, n_one_sided,
-                      np.array([[out_parts[i].first, out_parts[i].count] for i in whole],
-                               dtype=np.int64).reshape(-1, 2),
-                      np.array(whole, dtype=np.int64))
+                      materials, out_parts, _one_sided(out_parts), *_part_clusters(out_parts))
+
+
+def _one_sided(parts: list[DrawRange]) -> int:
+    """Triangles of the one-sided parts (which come first in a layout)."""
+    return sum(r.count for r in parts if not r.two_sided)
+
+
+def _part_clusters(parts: list[DrawRange]) -> tuple[np.ndarray, np.ndarray]:
+    """One cluster per part with triangles: ``(clusters (k, 2), cluster_parts (k,))`` of a
+    :class:`MeshLayout`."""
+    whole = [i for i, r in enumerate(parts) if r.count]
+    return (np.array([[parts[i].first, parts[i].count] for i in whole],
+                     dtype=np.int64).reshape(-1, 2), np.array(whole, dtype=np.int64))
 
 
 def vertex_cache_order(triangles: np.ndarray, spans) -> np.ndarray:
@@ -262,14 +270,11 @@ def level_layout(layout: MeshLayout, triangles: np.ndarray, counts: np.ndarray) 
     firsts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     parts = [DrawRange(r.name, int(a), int(c), r.color, r.two_sided, r.roughness, r.outline)
              for r, a, c in zip(layout.parts, firsts, counts, strict=True)]
-    whole = [i for i, r in enumerate(parts) if r.count]
     return MeshLayout(
         len(kept), kept if layout.remap is None else layout.remap[kept],
         np.ascontiguousarray(inverse.reshape(-1, 3).astype(np.uint32)),
         np.ascontiguousarray(layout.colors[kept]), np.ascontiguousarray(layout.materials[kept]),
-        parts, sum(r.count for r in parts if not r.two_sided),
-        np.array([[parts[i].first, parts[i].count] for i in whole], dtype=np.int64).reshape(-1, 2),
-        np.array(whole, dtype=np.int64))
+        parts, _one_sided(parts), *_part_clusters(parts))
 
 
 def cluster_vertices(triangles: np.ndarray, clusters: np.ndarray

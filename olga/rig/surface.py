@@ -9,27 +9,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from olga.geometry import unique_edges
+
 
 def components(n: int, faces: np.ndarray) -> np.ndarray:
     """``(n,) int64`` connected-component label of every vertex (unused vertices get their own)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    e = _edges(faces)
+    e = unique_edges(faces)[0]
     g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
     return connected_components(g, directed=False)[1].astype(np.int64)
-
-
-def _edges(faces: np.ndarray) -> np.ndarray:
-    """``(k, 2)`` unique undirected edges (smaller index first)."""
-    f = np.asarray(faces, np.int64)
-    if not len(f):
-        return np.zeros((0, 2), np.int64)
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    e.sort(axis=1)
-    n = int(e.max()) + 1
-    key = np.unique(e[:, 0] * n + e[:, 1])
-    return np.stack([key // n, key % n], 1)
 
 
 class SurfaceGraph:
@@ -44,7 +34,7 @@ class SurfaceGraph:
 
         v = np.asarray(vertices, np.float64)
         n = len(v)
-        e = _edges(faces)
+        e = unique_edges(faces)[0]
         if link > 0:
             comp = components(n, faces)
             pairs = cKDTree(v).query_pairs(link, output_type="ndarray")
